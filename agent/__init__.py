@@ -1,0 +1,15 @@
+"""spatial-teach: a robot that learns spatial relations from a few human demonstrations.
+
+This package stays light: it re-exports value types only, so `nlu` and `sim` can import it.
+"""
+
+from agent.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.world import Demonstration, Scene, SceneObject, Task
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Cue", "Demonstration", "FrameMode", "GroundedCommand", "NluError", "Outcome",
+    "RelationRegistry", "RelationSpec", "Scene", "SceneObject", "Task", "__version__",
+]

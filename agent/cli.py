@@ -1,0 +1,55 @@
+"""The composition root: `spatial-teach SUBCOMMAND ...`.
+
+Each subcommand lives in `agent/commands/<name>.py` with `add_arguments(parser)` and
+`run(args) -> int`; they import heavy libraries inside `run`, so `--help` stays fast.
+Errors raised anywhere are rendered here, and only here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from agent import __version__
+from agent.errors import RobotError
+
+SUBCOMMANDS: dict[str, str] = {
+    "demo": "a short self-running teaching session (the main job)",
+    "chat": "talk to the robot (typed, or piped transcripts)",
+    "run": "run a scripted conversation with expectations",
+    "parse": "ground an utterance, or a JSON Lines batch, to a command, cue or error",
+    "nlu": "build the language pipeline from templates/",
+    "demos": "generate demonstrations with the simulated person",
+    "evaluate": "reproduce the paper's quantitative evaluation",
+    "memory": "inspect, export or reset the robot's long-term memory",
+    "diagram": "write the dialogue state machine as a mermaid diagram",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="spatial-teach", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"spatial-teach {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="developer logging to stderr")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
+    for name, help_text in SUBCOMMANDS.items():
+        module = importlib.import_module(f"agent.commands.{name}")
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+    try:
+        return int(args._run(args) or 0)
+    except RobotError as e:
+        print(f"spatial-teach: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0

@@ -1,0 +1,14 @@
+"""`spatial-teach memory` (not built yet)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    pass
+
+
+def run(args: argparse.Namespace) -> int:
+    print("spatial-teach memory: not built yet")
+    return 1

@@ -1,0 +1,144 @@
+"""The small interfaces the dialogue and the evaluation depend on.
+
+.. tip:: Adapters (``sim.*``, ``nlu.*``, ``agent.recording``) satisfy these structurally;
+   they need not import this module. Constructing an adapter only stores its configuration;
+   ``setup()`` connects to physics, loads a pipeline or opens a file, ``shutdown()`` releases
+   it. So adapters can be built and handed around (tests, configuration) for free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from agent.outcomes import Outcome
+from agent.world import Quat, Scene, Task, Vec3
+
+
+class Reason(str, Enum):
+    """Why a placing candidate is (in)feasible (paper §4.4 step 2)."""
+
+    OK = "ok"
+    COLLISION = "collision"
+    OFF_TABLE = "off_table"
+    UNREACHABLE = "unreachable"
+    UNSTABLE = "unstable"
+
+
+@dataclass(frozen=True)
+class CandidateCheck:
+    """The feasibility verdict on N candidates for one target.
+
+    `positions` are the candidates as they would really rest (bounding-box centre, world
+    frame, metres; z lowered or raised onto the support below), (N, 3) float.
+    """
+
+    positions: np.ndarray
+    reasons: list[Reason]
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return np.array([r is Reason.OK for r in self.reasons], bool)
+
+
+class FeasibilityChecker(Protocol):
+    def check(self, task: Task, positions: np.ndarray) -> CandidateCheck:
+        """Judge (N, 3) world positions for `task.target`, in the scene `task.scene`."""
+        ...
+
+
+class PlacementModel(Protocol):
+    """Anything that can propose placing positions for a task: learned or baseline."""
+
+    def propose(self, task: Task, n: int, rng: np.random.Generator) -> np.ndarray:
+        """(n, 3) world positions (a baseline may return fewer, e.g. its one fixed offset)."""
+        ...
+
+    def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
+        """(N,) ranking scores of world positions; higher is better."""
+        ...
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    ok: bool
+    reason: str
+    """"ok", "unreachable", "dropped", "off_target", "unknown_object"."""
+    position: Vec3 | None = None
+    """Where the object ended up (bounding-box centre)."""
+    error: float | None = None
+    """Distance from the planned position, metres."""
+
+
+@dataclass(frozen=True)
+class LinkPose:
+    name: str
+    position: Vec3
+    orientation: Quat
+
+
+class Simulator(Protocol):
+    """The world the robot acts in and the person demonstrates in."""
+
+    def setup(self) -> None: ...
+    def shutdown(self) -> None: ...
+    def reset(self, scene: Scene) -> None: ...
+    def observe(self) -> Scene: ...
+    def move(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+        """The person moves an object; it comes to rest on whatever is below (x, y)."""
+        ...
+    def check(self, task: Task, positions: np.ndarray) -> CandidateCheck: ...
+    def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult: ...
+    def arm_links(self) -> list[LinkPose]: ...
+    def camera_image(self, width: int = 320, height: int = 240) -> np.ndarray | None: ...
+
+
+class Person(Protocol):
+    """The simulated person: an oracle with its own sense of every relation."""
+
+    def demonstrate(self, sim: Simulator, task: Task, rng: np.random.Generator) -> Scene | None:
+        """Move `task.target` in `sim` so the relation holds; the new scene, or None if impossible."""
+        ...
+
+    def judge(self, task: Task, position: Sequence[float]) -> bool:
+        """Does putting the target at `position` satisfy the relation (in `task.scene`)?"""
+        ...
+
+
+class Understander(Protocol):
+    def setup(self) -> None: ...
+    def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome: ...
+
+
+class Recorder(Protocol):
+    """Structured logging of a session (implemented by agent.recording with rerun)."""
+
+    def set_step(self, step: int) -> None: ...
+    def log_state(self, source: str, dest: str, trigger: str) -> None: ...
+    def log_utterance(self, speaker: str, text: str) -> None: ...
+    def log_outcome(self, outcome: Outcome) -> None: ...
+    def log_scene(self, scene: Scene, arm: list[LinkPose] | None = None, sim_time: float | None = None) -> None: ...
+    def log_plan(self, task: Task, plan: object, model: object | None) -> None: ...
+    def log_model(self, relation: str, params: dict[str, float]) -> None: ...
+    def log_image(self, image: np.ndarray) -> None: ...
+    def close(self) -> None: ...
+
+
+@dataclass
+class NullRecorder:
+    """Recording turned off (--no-record): every call is a no-op."""
+
+    calls: list[str] = field(default_factory=list)
+
+    def set_step(self, step: int) -> None: pass
+    def log_state(self, source: str, dest: str, trigger: str) -> None: pass
+    def log_utterance(self, speaker: str, text: str) -> None: pass
+    def log_outcome(self, outcome: Outcome) -> None: pass
+    def log_scene(self, scene: Scene, arm: list[LinkPose] | None = None, sim_time: float | None = None) -> None: pass
+    def log_plan(self, task: Task, plan: object, model: object | None) -> None: pass
+    def log_model(self, relation: str, params: dict[str, float]) -> None: pass
+    def log_image(self, image: np.ndarray) -> None: pass
+    def close(self) -> None: pass
