@@ -1,14 +1,91 @@
-"""`spatial-teach memory` (not built yet)."""
+"""`spatial-teach memory [--memory PATH] show | export FILE | reset [--yes]`: the robot's long-term memory."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterator
+
+if TYPE_CHECKING:
+    from agent.memory import LongTermMemory, RelationEntry
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    parser.add_argument("--memory", metavar="PATH", type=Path, default=None,
+                        help="the memory file (default: $SPATIAL_TEACH_MEMORY, else the user's data directory)")
+    sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+    sub.add_parser("show", help="what the robot has learned, relation by relation")
+    export = sub.add_parser("export", help="write every demonstration as JSON Lines (formats.md)")
+    export.add_argument("file", metavar="FILE", type=Path)
+    reset = sub.add_parser("reset", help="forget everything learned")
+    reset.add_argument("--yes", action="store_true", help="do not ask for confirmation")
 
 
 def run(args: argparse.Namespace) -> int:
-    print("spatial-teach memory: not built yet")
-    return 1
+    from agent.formats import write_demonstrations
+    from agent.memory import LongTermMemory
+    from agent.paths import default_memory_path
+
+    path: Path = args.memory or default_memory_path()
+    if not path.exists():
+        # Inspecting must not create a memory as a side effect.
+        print(f"no memory at {path} yet: the robot has learned nothing")
+        if args.action == "export":
+            write_demonstrations(args.file, [])
+            print(f"wrote 0 demonstrations to {args.file}")
+        return 0
+    with LongTermMemory(path) as memory:
+        if args.action == "show":
+            print(f"memory: {path} ({len(memory)} demonstrations)")
+            for line in describe(memory):
+                print(line)
+        elif args.action == "export":
+            demos = memory.demonstrations()
+            write_demonstrations(args.file, demos)
+            print(f"wrote {len(demos)} demonstrations to {args.file}")
+        elif args.action == "reset":
+            n = len(memory)
+            if not args.yes and not _confirm(f"Forget all {n} demonstrations and every learned model in {path}? [y/N] "):
+                print("nothing changed")
+                return 1
+            memory.reset()
+            print(f"forgot {n} demonstrations; {path} is empty now")
+    return 0
+
+
+def _confirm(question: str) -> bool:
+    if not sys.stdin.isatty():
+        print("refusing to reset without --yes (stdin is not a terminal)", file=sys.stderr)
+        return False
+    return input(question).strip().lower() in {"y", "yes"}
+
+
+def describe(memory: LongTermMemory) -> Iterator[str]:
+    """Each learned relation in plain words, then the ones not learned yet."""
+    entries = memory.entries()
+    for e in entries:
+        if e.params is not None:
+            yield from _describe_entry(e)
+    unlearned = [e.spec.id for e in entries if e.params is None]
+    if unlearned:
+        yield f"not learned yet: {', '.join(unlearned)}"
+
+
+def _describe_entry(e: RelationEntry) -> Iterator[str]:
+    from agent.relations import FrameMode
+
+    d = e.params
+    assert d is not None
+    s = d.summary()
+    rbar = math.hypot(*d.resultant) / d.n
+    spread = math.degrees(math.sqrt(max(-2.0 * math.log(min(rbar, 1.0)), 0.0))) if rbar > 0 else 180.0
+    relative = e.spec.frame_mode is not FrameMode.ABSOLUTE
+    zero = "the direction towards the target's start" if relative else "+x (the robot's right)"
+    unit = "times the target's initial distance" if e.spec.frame_mode is FrameMode.RELATIVE else "times half the references' diagonal"
+    plural = "" if e.n_demonstrations == 1 else "s"
+    yield f"{e.spec.id} ({e.spec.phrase}): {e.n_demonstrations} demonstration{plural}, last updated {e.updated_at} from '{e.last_demo_id}'"
+    yield f"    distance  {s['r_mean']:.3f} ± {s['r_std']:.3f} {unit}"
+    yield f"    height    {s['h_mean']:.3f} ± {s['h_std']:.3f} times the references' height, above their bottom"
+    yield f"    direction {math.degrees(s['mu_phi']):.1f}° from {zero}, spread ± {spread:.1f}° (kappa {s['kappa']:.4g})"

@@ -1,0 +1,66 @@
+"""`spatial-teach memory show | export | reset`, run in process."""
+
+import pytest
+
+from agent.cli import main
+from agent.formats import read_demonstrations
+from agent.memory import LongTermMemory
+from tests.agent.helpers import demo
+
+
+@pytest.fixture
+def taught(tmp_path):
+    path = tmp_path / "memory.sqlite"
+    with LongTermMemory(path) as m:
+        m.add_demonstration(demo("right_of", (0.05, 0.10), "right_of-001"))
+        m.add_demonstration(demo("right_of", (0.07, 0.12), "right_of-002"))
+        m.add_demonstration(demo("behind", (-0.15, 0.30), "behind-001"))
+    return path
+
+
+def test_show_describes_each_learned_relation_in_plain_words(taught, capsys):
+    assert main(["memory", "--memory", str(taught), "show"]) == 0
+    out = capsys.readouterr().out
+    assert "(3 demonstrations)" in out
+    assert "right_of (right of): 2 demonstrations" in out and "from 'right_of-002'" in out
+    assert "behind (behind): 1 demonstration," in out and "direction 90.0° from +x" in out
+    assert "not learned yet: left_of" in out
+
+
+def test_show_of_a_missing_file_says_so_without_creating_it(tmp_path, capsys):
+    path = tmp_path / "nothing.sqlite"
+    assert main(["memory", "--memory", str(path), "show"]) == 0
+    assert "learned nothing" in capsys.readouterr().out and not path.exists()
+
+
+def test_the_environment_variable_chooses_the_file(taught, monkeypatch, capsys):
+    monkeypatch.setenv("SPATIAL_TEACH_MEMORY", str(taught))
+    assert main(["memory", "show"]) == 0
+    assert "(3 demonstrations)" in capsys.readouterr().out
+
+
+def test_export_writes_the_demonstrations_as_json_lines(taught, tmp_path, capsys):
+    out = tmp_path / "demos.jsonl"
+    assert main(["memory", "--memory", str(taught), "export", str(out)]) == 0
+    assert [d.id for d in read_demonstrations(out)] == ["right_of-001", "right_of-002", "behind-001"]
+    assert "wrote 3 demonstrations" in capsys.readouterr().out
+
+
+def test_reset_needs_confirmation_when_not_on_a_terminal(taught, monkeypatch):
+    monkeypatch.setattr("sys.stdin.isatty", lambda: False, raising=False)
+    assert main(["memory", "--memory", str(taught), "reset"]) == 1
+    with LongTermMemory(taught) as m:
+        assert len(m) == 3
+
+
+def test_reset_with_yes_forgets_everything(taught, capsys):
+    assert main(["memory", "--memory", str(taught), "reset", "--yes"]) == 0
+    with LongTermMemory(taught) as m:
+        assert len(m) == 0 and m.model("right_of") is None
+
+
+def test_a_foreign_file_is_a_clear_error_with_its_own_exit_code(tmp_path, capsys):
+    path = tmp_path / "notes.txt"
+    path.write_text("not a memory")
+    assert main(["memory", "--memory", str(path), "show"]) == 3
+    assert f"{path}" in capsys.readouterr().err and path.read_text() == "not a memory"
