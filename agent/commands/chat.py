@@ -1,14 +1,64 @@
-"""`spatial-teach chat` (not built yet)."""
+"""`spatial-teach chat`: a typed dialogue with the robot.
+
+Each line is said to the robot, except world actions starting with "/" (see /help). When
+stdin is not a terminal (a transcript piped in), lines are read one at a time and every
+robot utterance is printed as its own "robot: ..." line, so sessions can be scripted and diffed.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+
+from agent.commands._options import add_session_arguments, session_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    add_session_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    print("spatial-teach chat: not built yet")
-    return 1
+    from agent import __version__
+    from agent.session import open_session, world_action
+    from agent.speech import render
+
+    interactive = sys.stdin.isatty()
+
+    def speak(text: str) -> None:
+        print(f"robot: {text}", flush=True)
+
+    session = open_session(session_options(args), on_say=speak)
+    try:
+        if getattr(session.world, "gui_message", None):
+            print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
+        if interactive:
+            print(render("chat_welcome", version=__version__))
+        for line in _lines(interactive):
+            text = line.strip()
+            if not text:
+                continue
+            if text in ("/quit", "/exit"):
+                break
+            if text.startswith("/"):
+                for out in world_action(session, text):
+                    print(out, flush=True)
+            else:
+                session.say(text)  # replies are printed by `speak` as they are said
+    finally:
+        session.close()
+    if session.recording_path is not None:
+        print(render("chat_recording", path=session.recording_path), file=sys.stderr)
+    return 0
+
+
+def _lines(interactive: bool):  # type: ignore[no-untyped-def]
+    """Prompted input on a terminal; otherwise one line at a time, as it arrives."""
+    if interactive:
+        while True:
+            try:
+                yield input("you> ")
+            except EOFError:
+                print()
+                return
+    else:
+        yield from iter(sys.stdin.readline, "")

@@ -1,14 +1,95 @@
-"""`spatial-teach demo` (not built yet)."""
+"""`spatial-teach demo`: a short self-running teaching session on the shipped breakfast table.
+
+The robot starts knowing nothing (a fresh memory, unless --memory is given). It is asked to
+put the cup to the right of the plate, asks to be shown, the simulated person demonstrates,
+the robot thanks; then, with the table rearranged, it performs the task itself. The same
+again for "between", a relation with two references. Every line is printed as it is said,
+and the session is recorded for the rerun viewer.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
+
+# The person's side of the demo: (kind, arguments). "teach" says the utterance and, whenever
+# the robot then waits for a demonstration, lets the simulated person demonstrate and give the
+# cue. "move" is the person rearranging the table by hand.
+ACTS: tuple[tuple[str, ...], ...] = (
+    ("say", "What do you know?"),
+    ("teach", "Put the cup to the right of the plate."),
+    ("move", "cup", "-0.10", "0.10"),
+    ("move", "plate", "0.05", "0.0"),
+    ("teach", "Put the cup to the right of the plate."),
+    ("move", "bowl", "-0.40", "0.0"),
+    ("teach", "Put the milk between the plate and the bowl."),
+    ("move", "milk", "0.12", "0.20"),
+    ("move", "spoon", "0.30", "-0.22"),
+    ("move", "plate", "0.05", "-0.10"),
+    ("move", "bowl", "-0.40", "-0.10"),
+    ("teach", "Put the milk between the plate and the bowl."),
+    ("say", "What does 'between' mean?"),
+    ("say", "What do you know?"),
+)
+CUE = "Put it here."
+MAX_DEMONSTRATIONS = 3
+"""Per command: if the robot still cannot do it after this many demonstrations, the demo moves on."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    from agent.commands._options import add_session_arguments
+
+    add_session_arguments(parser, scene=False, memory_help="long-term memory file (default: a fresh one in logs/)")
 
 
 def run(args: argparse.Namespace) -> int:
-    print("spatial-teach demo: not built yet")
-    return 1
+    from agent.commands._options import session_options
+    from agent.session import default_recording_path, open_session, rounded_mm, world_action
+    from agent.speech import render
+
+    stamp_path = default_recording_path("demo-")
+    memory = args.memory or str(stamp_path.with_suffix(".sqlite"))
+    record = None if args.no_record else (args.record or str(stamp_path))
+    options = session_options(args, scene="breakfast", memory=memory, record=record)
+
+    def speak(text: str) -> None:
+        print(f"robot: {text}", flush=True)
+
+    def person(text: str) -> None:
+        print(f"person: {text}", flush=True)
+
+    session = open_session(options, on_say=speak)
+    if getattr(session.world, "gui_message", None):
+        print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
+    try:
+        for kind, *rest in ACTS:
+            if kind == "say":
+                person(rest[0])
+                session.say(rest[0])
+            elif kind == "move":
+                for line in world_action(session, " ".join(["/move", *rest])):
+                    print(line, flush=True)
+            elif kind == "teach":
+                person(rest[0])
+                session.say(rest[0])
+                for _ in range(MAX_DEMONSTRATIONS):
+                    if session.dialogue.pending_task() is None:
+                        break
+                    shown = session.demonstrate()
+                    if shown is None:
+                        print(render("chat_demo_failed", name=session.dialogue.pending.command.target), flush=True)  # type: ignore[union-attr]
+                        break
+                    name, (x, y, _) = shown
+                    print(render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y)), flush=True)
+                    person(CUE)
+                    session.say(CUE)
+    finally:
+        session.close()
+    print(file=sys.stderr)
+    if session.recording_path is not None:
+        print(render("demo_recording"))
+        print(f"rerun {session.recording_path}")
+    if not args.memory:
+        print(render("demo_memory", path=Path(memory)), file=sys.stderr)
+    return 0

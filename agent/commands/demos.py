@@ -1,14 +1,80 @@
-"""`spatial-teach demos` (not built yet)."""
+"""`spatial-teach demos generate|check`: demonstration data made (or re-judged) by the simulated person."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    sub = parser.add_subparsers(dest="demos_command", required=True, metavar="ACTION")
+    gen = sub.add_parser("generate", help="the simulated person demonstrates tasks in random cluttered scenes")
+    gen.add_argument("--out", required=True, help="Demonstration JSON Lines file to write (formats.md)")
+    gen.add_argument("--per-relation", type=int, default=10, help="demonstrations per relation (default 10)")
+    gen.add_argument("--seed", type=int, default=0, help="the same seed gives the same file (default 0)")
+    gen.add_argument("--relations", nargs="+", metavar="ID", help="relation ids (default: all twelve)")
+    chk = sub.add_parser("check", help="re-judge a demonstration file with the simulated person and the world")
+    chk.add_argument("file", help="Demonstration JSON Lines file")
+
+
+def _relations(ids: list[str] | None) -> list:
+    from agent.errors import RobotError
+    from agent.relations import RelationRegistry
+
+    registry = RelationRegistry()
+    if not ids:
+        return list(registry)
+    unknown = [i for i in ids if i not in registry]
+    if unknown:
+        raise RobotError(f"unknown relation id(s): {', '.join(unknown)} (known: {', '.join(registry.ids)})")
+    return [registry[i] for i in ids]
 
 
 def run(args: argparse.Namespace) -> int:
-    print("spatial-teach demos: not built yet")
-    return 1
+    if args.demos_command == "generate":
+        return _generate(args)
+    return _check(args)
+
+
+def _generate(args: argparse.Namespace) -> int:
+    import time
+    from collections import Counter
+
+    from agent.formats import write_demonstrations
+    from sim.demos import generate
+
+    if args.per_relation < 1:
+        print("spatial-teach demos: --per-relation must be at least 1", file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    demos = generate(per_relation=args.per_relation, seed=args.seed, relations=_relations(args.relations))
+    write_demonstrations(args.out, demos)
+    counts = Counter(d.relation for d in demos)
+    print(
+        f"wrote {len(demos)} demonstrations ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
+        f"to {args.out} in {time.perf_counter() - start:.1f} s"
+    )
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from agent.formats import read_demonstrations
+    from sim.demos import DemoValidator
+    from sim.person import SimulatedPerson
+
+    demos = read_demonstrations(args.file)
+    validator = DemoValidator.create(SimulatedPerson())
+    bad = 0
+    try:
+        for demo in demos:
+            if not validator.person.knows(demo.relation):
+                print(f"{demo.id}: no ground truth for relation '{demo.relation}' (not judged)")
+                continue
+            problem = validator.problem(demo)
+            if problem is not None:
+                bad += 1
+                print(f"{demo.id}: {problem}")
+    finally:
+        validator.close()
+    print(f"{len(demos) - bad} of {len(demos)} demonstrations are judged correct and feasible")
+    return 1 if bad else 0

@@ -1,14 +1,51 @@
-"""`spatial-teach run` (not built yet)."""
+"""`spatial-teach run SCRIPT`: play a scripted conversation and check its expectations (agent.script).
+
+Unless --memory is given, the robot starts from a fresh, empty memory in a temporary
+directory, so a script always means the same thing. Exits 1 with a diff at the first
+expectation that fails.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+import tempfile
+from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    from agent.commands._options import add_session_arguments
+
+    parser.add_argument("script", metavar="SCRIPT", help="the conversation script (format: docs/dialogue.md)")
+    add_session_arguments(parser, memory_help="long-term memory file (default: a fresh, empty one)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print only the verdict, not the transcript")
 
 
 def run(args: argparse.Namespace) -> int:
-    print("spatial-teach run: not built yet")
-    return 1
+    from agent.commands._options import session_options
+    from agent.script import read_script, run_script
+    from agent.session import SessionDriver
+
+    script = read_script(args.script)
+    with tempfile.TemporaryDirectory(prefix="spatial-teach-run-") as tmp:
+        memory = args.memory or str(Path(tmp) / "memory.sqlite")
+        scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
+        seed = args.seed if args.seed is not None else (script.seed or 0)
+        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed))
+        try:
+            result = run_script(script, driver, echo=None if args.quiet else print)
+        finally:
+            driver.close()
+    if not result.ok:
+        print(result.failure, file=sys.stderr, end="")
+        return 1
+    print(f"{args.script}: all expectations met ({len(script.steps)} steps)")
+    return 0
+
+
+def resolve_scene(scene: str | None, base: Path) -> str | None:
+    """A script's @scene: a named scene, or a file relative to the script."""
+    if scene is None:
+        return None
+    candidate = base / scene
+    return str(candidate) if candidate.suffix == ".json" and candidate.exists() else scene

@@ -1,0 +1,31 @@
+"""Command-line options shared by chat, run and demo (they all open a session)."""
+
+from __future__ import annotations
+
+import argparse
+
+from agent.session import SessionOptions
+
+
+def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True, memory_help: str | None = None) -> None:
+    if scene:
+        parser.add_argument("--scene", metavar="NAME|FILE", default=None,
+                            help="a named scene (breakfast, simple, ...) or a scene JSON file (default: breakfast)")
+    parser.add_argument("--memory", metavar="PATH", default=None,
+                        help=memory_help or "long-term memory file (default: $SPATIAL_TEACH_MEMORY or the user's data dir)")
+    rec = parser.add_mutually_exclusive_group()
+    rec.add_argument("--record", metavar="PATH", default=None, help="rerun recording file (default: logs/<timestamp>.rrd)")
+    rec.add_argument("--no-record", action="store_true", help="do not record the session")
+    parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of every random choice (default: 0)")
+    parser.add_argument("--candidates", type=int, default=50, metavar="N", help="placing candidates per plan (default: 50)")
+
+
+def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:
+    values: dict[str, object] = {
+        "scene": getattr(args, "scene", None) or "breakfast",
+        "memory": args.memory, "record": args.record, "no_record": args.no_record,
+        "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": args.candidates,
+    }
+    values.update(overrides)
+    return SessionOptions(**values)  # type: ignore[arg-type]

@@ -1,0 +1,368 @@
+"""The paper's learning scenarios (§5.1) -> the evaluation report (formats.md "Evaluation report").
+
+A learning scenario for relation s starts with no model. For k = 1..n the robot attempts task T_k
+with its current model and is given demonstration D_k only when it fails; after each interaction
+(and once before the first) the current model is evaluated on all n tasks. Repeated with a seeded
+shuffle of the task order. The baselines (Table 1) are evaluated once on all tasks.
+
+The robot learns exactly as in the dialogue: through the real long-term memory
+(`memory.add_demonstration`), planning with `agent.placement.plan` and the simulator's
+feasibility check. This module never imports `sim` or `nlu`: the feasibility checker and the
+person's judge arrive as ports (`Parts`), built by the command module, once per worker process.
+
+Determinism: every random generator is derived from (seed, relation, repetition, model state,
+task) with stable hashes, so the report is the same however the work is split across processes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from typing import Any, Callable, Iterable, Protocol, Sequence
+
+import numpy as np
+
+from agent.ports import FeasibilityChecker, PlacementModel
+from agent.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.world import Demonstration, Task
+
+POSITION_DECIMALS = 6
+"""Positions are rounded to 1e-6 m in the report, so that batch and incremental learning, whose
+float parameters may differ in the last bits, give byte-identical reports."""
+
+_LEARNED, _BASELINE, _ORDER = 0, 1, 2
+"""Tags that keep the three kinds of random stream apart."""
+
+
+# --- the parts the scenarios run on -------------------------------------------------------------
+
+
+class PlanLike(Protocol):
+    @property
+    def ok(self) -> bool: ...
+    position: np.ndarray | None
+
+
+class Learner(Protocol):
+    """What a scenario needs of the long-term memory (agent.memory.LongTermMemory)."""
+
+    relations: RelationRegistry
+
+    def add_relation(self, spec: RelationSpec) -> None: ...
+    def add_demonstration(self, demo: Demonstration) -> object: ...
+    def model(self, relation_id: str) -> PlacementModel | None: ...
+    def close(self) -> None: ...
+
+
+Judge = Callable[[Task, Sequence[float]], bool]
+Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
+
+
+def _real_memory(mode: str) -> Learner:
+    from agent.memory import LongTermMemory
+
+    return LongTermMemory(":memory:", mode=mode)  # type: ignore[return-value]
+
+
+def _real_plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
+               rng: np.random.Generator) -> PlanLike:
+    from agent.placement import plan
+
+    return plan(task, model, checker, n, rng)
+
+
+def _real_baseline(relation_id: str) -> PlacementModel | None:
+    from agent.baselines import baseline_model
+
+    return baseline_model(relation_id)
+
+
+@dataclass
+class Parts:
+    """The ports a worker runs scenarios on; `checker` and `judge` come from the command module."""
+
+    checker: FeasibilityChecker
+    judge: Judge
+    new_memory: Callable[[str], Learner] = _real_memory
+    plan: Planner = _real_plan
+    baseline: Callable[[str], PlacementModel | None] = _real_baseline
+    close: Callable[[], None] = lambda: None
+
+
+PartsFactory = Callable[[], Parts]
+"""Builds the parts in a worker process; must be picklable (a module-level function)."""
+
+
+@dataclass(frozen=True)
+class EvaluationConfig:
+    """Everything the report's results depend on (`mode` and `workers` must not change them)."""
+
+    seed: int = 0
+    repetitions: int = 10
+    candidates: int = 50
+    relations: tuple[str, ...] | None = None
+    """Relation ids to evaluate, in this order; None: every relation of the file, in file order."""
+    mode: str = "incremental"
+    workers: int = 1
+
+
+# --- seeds ----------------------------------------------------------------------------------------
+
+
+def stable_key(text: str) -> int:
+    """A 64-bit integer from a string that, unlike hash(), is the same in every process."""
+    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:8], "little")
+
+
+def plan_rng(seed: int, relation: str, repetition: int, n_demonstrations: int, task_id: str) -> np.random.Generator:
+    """The generator for planning one task with the model learned from the first n demonstrations.
+
+    Keyed on the model's state (how many demonstrations of this repetition's order it has seen)
+    rather than on the interaction: an interaction without a demonstration leaves the model, and
+    therefore its evaluation, unchanged; and the robot's attempt at T_k is the very plan the
+    evaluation after k-1 interactions made of T_k.
+    """
+    return np.random.default_rng([seed, _LEARNED, stable_key(relation), repetition, n_demonstrations, stable_key(task_id)])
+
+
+def baseline_rng(seed: int, relation: str, task_id: str) -> np.random.Generator:
+    return np.random.default_rng([seed, _BASELINE, stable_key(relation), stable_key(task_id)])
+
+
+def task_order(seed: int, relation: str, repetition: int, task_ids: Sequence[str]) -> list[str]:
+    """The repetition's seeded shuffle of the tasks (file order in, permuted ids out)."""
+    rng = np.random.default_rng([seed, _ORDER, stable_key(relation), repetition])
+    return [task_ids[i] for i in rng.permutation(len(task_ids))]
+
+
+# --- one unit of work: a learning scenario or a baseline -----------------------------------------
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One learning scenario (relation, repetition), or the baseline (repetition None)."""
+
+    relation: str
+    repetition: int | None
+    demos: tuple[Demonstration, ...]
+    seed: int
+    candidates: int
+    mode: str
+
+
+@dataclass
+class UnitResult:
+    relation: str
+    repetition: int | None
+    payload: dict[str, Any] | None
+    plan_seconds: list[float] = field(default_factory=list)
+
+
+def relation_spec(relation: str, demos: Sequence[Demonstration]) -> RelationSpec:
+    """A prior-knowledge entry for a relation the registry lacks (learned under a new name).
+
+    The file says only how many references it takes; we assume an absolute frame (azimuth along
+    +x, radius scaled by the references' box), as the directional relations have.
+    """
+    counts = [len(d.references) for d in demos]
+    return RelationSpec(relation, relation.replace("_", " "), min(counts), max(counts), FrameMode.ABSOLUTE)
+
+
+def _outcome(task: Task, plan: PlanLike, judge: Judge) -> dict[str, Any]:
+    if not plan.ok or plan.position is None:
+        return {"solved": False, "position": None, "correct": None}
+    position = [round(float(v), POSITION_DECIMALS) + 0.0 for v in plan.position]  # +0.0: no "-0.0"
+    return {"solved": True, "position": position, "correct": bool(judge(task, position))}
+
+
+def _timed_plan(parts: Parts, task: Task, model: PlacementModel | None, n: int, rng: np.random.Generator,
+                times: list[float]) -> PlanLike:
+    start = time.perf_counter()
+    plan = parts.plan(task, model, parts.checker, n, rng)
+    if model is not None:
+        times.append(time.perf_counter() - start)
+    return plan
+
+
+def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
+    """One learning scenario: the repetition's order and the evaluation after each interaction."""
+    assert unit.repetition is not None
+    rel, rep = unit.relation, unit.repetition
+    demos = {d.id: d for d in unit.demos}
+    order = task_order(unit.seed, rel, rep, [d.id for d in unit.demos])
+    times: list[float] = []
+    memory = parts.new_memory(unit.mode)
+    try:
+        if rel not in memory.relations:
+            memory.add_relation(relation_spec(rel, unit.demos))
+
+        def evaluate_model(model: PlacementModel | None, n_demos: int) -> dict[str, dict[str, Any]]:
+            out = {}
+            for d in unit.demos:
+                rng = plan_rng(unit.seed, rel, rep, n_demos, d.id)
+                out[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
+            return out
+
+        n_demos = 0
+        tasks = evaluate_model(None, 0)
+        interactions: list[dict[str, Any]] = [{"after": 0, "demonstrations": 0, "tasks": tasks}]
+        for k, task_id in enumerate(order, 1):
+            # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
+            demonstrated = not tasks[task_id]["solved"]
+            if demonstrated:
+                memory.add_demonstration(demos[task_id])
+                n_demos += 1
+                tasks = evaluate_model(memory.model(rel), n_demos)
+            interactions.append({"after": k, "task": task_id, "demonstrated": demonstrated,
+                                 "demonstrations": n_demos, "tasks": tasks})
+    finally:
+        memory.close()
+    return UnitResult(rel, rep, {"order": order, "interactions": interactions}, times)
+
+
+def run_baseline(unit: Unit, parts: Parts) -> UnitResult:
+    """The relation's fixed-offset model on all tasks, through the same feasibility check; None
+    (no baseline) for a relation Table 1 does not define."""
+    model = parts.baseline(unit.relation)
+    if model is None:
+        return UnitResult(unit.relation, None, None)
+    times: list[float] = []
+    tasks = {}
+    for d in unit.demos:
+        rng = baseline_rng(unit.seed, unit.relation, d.id)
+        tasks[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
+    return UnitResult(unit.relation, None, {"tasks": tasks}, times)
+
+
+def run_unit(unit: Unit, parts: Parts) -> UnitResult:
+    return run_baseline(unit, parts) if unit.repetition is None else run_scenario(unit, parts)
+
+
+# --- worker processes -------------------------------------------------------------------------------
+
+_WORKER_PARTS: Parts | None = None
+
+
+def _init_worker(make_parts: PartsFactory) -> None:
+    global _WORKER_PARTS
+    _WORKER_PARTS = make_parts()
+
+
+def _run_in_worker(unit: Unit) -> UnitResult:
+    assert _WORKER_PARTS is not None, "worker not initialised"
+    return run_unit(unit, _WORKER_PARTS)
+
+
+def _execute(units: list[Unit], make_parts: PartsFactory, workers: int,
+             progress: Callable[[int, int], None] | None) -> list[UnitResult]:
+    """Run the units in-process (workers=1) or in a process pool; results in the units' order."""
+    results: list[UnitResult | None] = [None] * len(units)
+    done = 0
+    if progress:
+        progress(0, len(units))
+    if workers <= 1:
+        parts = make_parts()
+        try:
+            for i, unit in enumerate(units):
+                results[i] = run_unit(unit, parts)
+                done += 1
+                if progress:
+                    progress(done, len(units))
+        finally:
+            parts.close()
+    else:
+        # spawn: each worker builds its own physics client from scratch (pybullet is per process).
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
+                                 initargs=(make_parts,)) as pool:
+            futures = {pool.submit(_run_in_worker, unit): i for i, unit in enumerate(units)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                done += 1
+                if progress:
+                    progress(done, len(units))
+    return [r for r in results if r is not None]
+
+
+# --- the whole evaluation ----------------------------------------------------------------------------
+
+
+def group_by_relation(demos: Iterable[Demonstration], relations: Sequence[str] | None) -> dict[str, list[Demonstration]]:
+    """Demonstrations per relation, in file order; relations as asked, else in order of appearance."""
+    groups: dict[str, list[Demonstration]] = {}
+    for d in demos:
+        groups.setdefault(d.relation, []).append(d)
+    if relations is None:
+        return groups
+    missing = [r for r in relations if r not in groups]
+    if missing:
+        raise ValueError(f"no demonstrations of {', '.join(missing)} in the file (it has {', '.join(groups) or 'none'})")
+    return {r: groups[r] for r in dict.fromkeys(relations)}
+
+
+def plan_time_stats(seconds: Sequence[float]) -> dict[str, Any]:
+    if not seconds:
+        return {"count": 0, "median_ms": None, "p95_ms": None}
+    a = np.asarray(seconds) * 1e3
+    return {"count": int(a.size), "median_ms": round(float(np.median(a)), 3),
+            "p95_ms": round(float(np.percentile(a, 95)), 3)}
+
+
+def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_parts: PartsFactory,
+             progress: Callable[[int, int], None] | None = None,
+             source: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The evaluation report: every task's outcome per interaction, the baselines, the summary.
+
+    `source` describes the demonstration file (path, sha256) for the report's config. The report's
+    "run" section (mode, workers, timing) is the only part allowed to differ between runs with the
+    same config and data.
+    """
+    from agent import __version__
+    from agent.report import summarize
+
+    if config.mode not in ("incremental", "batch"):
+        raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
+    start = time.perf_counter()
+    groups = group_by_relation(demos, config.relations)
+    units = []
+    for rel, group in groups.items():
+        for rep in [None, *range(config.repetitions)]:
+            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode))
+    results = _execute(units, make_parts, config.workers, progress)
+
+    relations: dict[str, dict[str, Any]] = {rel: {"baseline": None, "repetitions": []} for rel in groups}
+    plan_seconds: list[float] = []
+    for r in results:
+        plan_seconds += r.plan_seconds
+        if r.repetition is None:
+            relations[r.relation]["baseline"] = r.payload
+        else:
+            relations[r.relation]["repetitions"].append(r.payload)
+
+    report: dict[str, Any] = {
+        "config": {
+            "version": __version__,
+            "seed": config.seed,
+            "repetitions": config.repetitions,
+            "candidates": config.candidates,
+            "relations": list(groups),
+            "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
+            "position_decimals": POSITION_DECIMALS,
+        },
+        "relations": relations,
+    }
+    report["summary"] = summarize(report)
+    report["run"] = {
+        "mode": config.mode,
+        "workers": config.workers,
+        "total_seconds": round(time.perf_counter() - start, 3),
+        "plans": plan_time_stats(plan_seconds),
+    }
+    return report
+
+
+def results_part(report: dict[str, Any]) -> dict[str, Any]:
+    """The report without its "run" section: what must be identical across modes and workers."""
+    return {k: v for k, v in report.items() if k != "run"}

@@ -1,0 +1,179 @@
+"""Utterances about the robot's own knowledge: recognising them, and describing a model in words.
+
+"What do you know?", "what does 'left of' mean?", "undo" and "forget 'left of'" are about
+the robot, not the table, so the dialogue answers them before asking the NLU. The phrases
+live in templates/meta.toml; this module only compiles and applies them. The plain-words
+summary is pure arithmetic over the stored demonstrations and the learned distribution.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from scipy import special
+
+from agent.paths import templates_dir
+from agent.relations import FrameMode, RelationRegistry, RelationSpec, slug
+from agent.speech import render
+from agent.world import Demonstration, references_aabb
+
+INTENTS = ("new_relation", "undo", "forget", "what_does_mean", "what_do_you_know")
+
+_STOP = {"of", "to", "from", "on", "the", "in", "side", "a", "an"}
+
+
+@dataclass(frozen=True)
+class MetaRequest:
+    """A recognised question or instruction about the robot's knowledge."""
+
+    intent: str
+    """One of INTENTS."""
+    phrase: str | None = None
+    """The relation asked about, as the person said it (quotes and fillers removed)."""
+    references: int = 1
+    """For new_relation: how many reference objects it takes ("... with two objects")."""
+
+
+@dataclass(frozen=True)
+class _Grammar:
+    intents: tuple[tuple[str, tuple[re.Pattern[str], ...]], ...]
+    leading: tuple[str, ...]
+    trailing: tuple[str, ...]
+    quotes: str
+
+
+@lru_cache(maxsize=4)
+def _grammar(path: Path) -> _Grammar:
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    intents = []
+    for name, body in data["intents"].items():
+        if name not in INTENTS:
+            raise ValueError(f"{path}: unknown intent {name!r}; expected one of {INTENTS}")
+        intents.append((name, tuple(re.compile(p) for p in body["patterns"])))
+    phrase = data.get("phrase", {})
+    # Longest fillers first, so "to the" is dropped before "to".
+    by_length = lambda ws: tuple(sorted(ws, key=len, reverse=True))  # noqa: E731
+    return _Grammar(tuple(intents), by_length(phrase.get("leading", [])), by_length(phrase.get("trailing", [])),
+                    str(phrase.get("quotes", "'\"")))
+
+
+def _normalise(text: str) -> str:
+    return " ".join(text.lower().strip().strip("?!.,;: ").split())
+
+
+def parse_meta(text: str, path: Path | None = None) -> MetaRequest | None:
+    """The meta request in `text`, or None if it is an ordinary utterance (for the NLU)."""
+    g = _grammar(path or templates_dir() / "meta.toml")
+    norm = _normalise(text)
+    for intent, patterns in g.intents:
+        for p in patterns:
+            m = p.search(norm)
+            if m:
+                groups = m.groupdict()
+                phrase = groups.get("phrase")
+                return MetaRequest(intent, _clean_phrase(phrase, g) if phrase else None, 2 if groups.get("count") else 1)
+    return None
+
+
+def _clean_phrase(phrase: str, g: _Grammar) -> str:
+    p = _normalise(phrase).strip(g.quotes).strip()
+    changed = True
+    while changed:
+        changed = False
+        for w in g.leading:
+            if p.startswith(w + " "):
+                p, changed = p[len(w) + 1:].strip(g.quotes + " "), True
+        for w in g.trailing:
+            if p.endswith(" " + w):
+                p, changed = p[: -len(w) - 1].strip(g.quotes + " "), True
+    return p.strip(g.quotes).strip()
+
+
+def _content(words: str) -> frozenset[str]:
+    return frozenset(w for w in words.replace("_", " ").split() if w not in _STOP)
+
+
+def resolve_relation(phrase: str, relations: RelationRegistry) -> RelationSpec | None:
+    """The relation a person means by `phrase` ("left of", "right", "to the right of", "in_front_of")."""
+    p = " ".join(phrase.lower().split())
+    spec = relations.by_phrase(p) or relations.get(p) or relations.get(slug(p))
+    if spec is not None:
+        return spec
+    words = _content(p)
+    if not words:
+        return None
+    for s in relations:
+        if _content(s.phrase) == words or _content(s.word) == words:
+            return s
+    return None
+
+
+# --- the plain-words summary of a learned relation ------------------------------------------------
+
+_OCTANTS = ("right", "right_behind", "behind", "left_behind", "left", "left_front", "front", "right_front")
+
+
+def direction_words(mu_phi: float, kappa: float, mode: FrameMode) -> str:
+    """Where the model puts the target, seen from the references (world frame: +x right, +y behind)."""
+    if kappa < 0.5:  # a von Mises this flat has no preferred direction worth naming
+        return render("direction_any")
+    if mode is FrameMode.ABSOLUTE:
+        octant = int(round(mu_phi / (math.pi / 4))) % 8
+        return render(f"direction_{_OCTANTS[octant]}")
+    a = abs(math.remainder(mu_phi, 2 * math.pi))
+    if a < math.pi / 3:
+        return render("direction_toward")
+    if a > 2 * math.pi / 3:
+        return render("direction_away")
+    return render("direction_sideways")
+
+
+def angular_spread_degrees(kappa: float) -> float:
+    """Circular standard deviation sqrt(-2 ln A(kappa)) of a von Mises, in degrees (Mardia & Jupp 2000)."""
+    rbar = float(special.i1e(kappa) / special.i0e(kappa)) if kappa > 0 else 0.0
+    if rbar <= 0.0:
+        return 180.0
+    return math.degrees(math.sqrt(max(-2.0 * math.log(rbar), 0.0)))
+
+
+CENTRE_RADIUS = 0.5
+"""Scaled radius below which the target sits "in the middle" of the references: no direction is named."""
+
+
+def describe(spec: RelationSpec, demos: Sequence[Demonstration], mu_phi: float | None, kappa: float | None,
+             r_mean: float | None = None) -> str:
+    """A short description of a learned relation: typical distance, spread and direction.
+
+    Distances are measured in metres on the demonstrations (what a person can picture); the
+    direction and its spread come from the model's von Mises (mu_phi, kappa). A model whose
+    scaled radius is small puts the target among its references, where a direction means little.
+    """
+    if not demos:
+        return ""
+    dists, on_top = [], []
+    for d in demos:
+        lo, hi = references_aabb(d.scene, d.references)
+        centre = (lo + hi) / 2.0
+        final = d.target_final_position
+        dists.append(float(np.hypot(*(final[:2] - centre[:2]))))
+        half_height = d.scene.get(d.target).size[2] / 2.0
+        on_top.append(final[2] - half_height >= hi[2] - 0.01)
+    text = render("summary_distance", distance=round(100 * float(np.median(dists))),
+                  ref_kind=render("ref_kind_one" if len(demos[0].references) == 1 else "ref_kind_many"))
+    if len(dists) > 1:
+        text += render("summary_spread", spread=round(100 * float(np.std(dists))))
+    if all(on_top):
+        text += render("summary_on_top")
+    elif mu_phi is not None and kappa is not None and (r_mean is None or r_mean >= CENTRE_RADIUS):
+        text += render("summary_direction", direction=direction_words(mu_phi, kappa, spec.frame_mode))
+        if kappa >= 0.5:
+            text += render("summary_direction_spread", angle=max(1, round(angular_spread_degrees(kappa))))
+    return text + render("summary_end")

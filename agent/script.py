@@ -1,0 +1,221 @@
+"""Scripted conversations: utterances, world actions and expectations in a small line format.
+
+    # a comment                      blank lines and comments are ignored
+    @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N
+    > put the cup right of the plate  the person says something
+    /move cup 0.3 0.1                a world action, as in `spatial-teach chat` (/demo, /scene, /models ...)
+    /restart                         close the session and open a new one on the same memory file
+    ? reply ~ REGEX                  a robot reply of the last step matches (case-insensitive search)
+    ? reply !~ REGEX                 no robot reply of the last step matches
+    ? state wait_for_cue             the dialogue is in this state
+    ? near cup 0.3 0.1 0.02          the object's centre is within 0.02 m of (0.3, 0.1) on the table
+    ? demonstrations right_of 1      the memory holds this many demonstrations of the relation
+    ? grounded error unknown_object  the NLU's result for the last utterance: command [RELATION], cue, or
+                                     error [CODE] (formats.md kinds and codes); "meta" for a question
+                                     about the robot's knowledge
+
+Parsing is pure (`parse_script`); `run_script` drives any `ScriptSession` and stops at the
+first expectation that fails, returning a readable diff of expected against actual.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from agent.errors import FormatError
+
+EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
+ACTIONS = ("/move", "/demo", "/scene", "/models", "/restart", "/help")
+
+
+@dataclass(frozen=True)
+class Step:
+    line: int
+    kind: str
+    """"say" | "action" | "expect"."""
+    text: str
+    """The utterance, the action line, or the expectation (without its leading "? ")."""
+
+
+@dataclass(frozen=True)
+class Script:
+    steps: tuple[Step, ...]
+    scene: str | None = None
+    seed: int | None = None
+    path: str | None = None
+
+
+def parse_script(text: str, path: str | None = None) -> Script:
+    """A Script from its text; a malformed line raises FormatError naming it."""
+    steps: list[Step] = []
+    scene: str | None = None
+    seed: int | None = None
+    for i, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        if line.startswith("@"):
+            if steps:
+                raise FormatError("directives must come before the first step", path, i, "directive")
+            name, _, value = line[1:].partition(" ")
+            value = value.strip()
+            if name == "scene" and value:
+                scene = value
+            elif name == "seed" and re.fullmatch(r"-?\d+", value):
+                seed = int(value)
+            else:
+                raise FormatError(f"unknown directive {line!r} (expected @scene NAME or @seed N)", path, i, "directive")
+        elif line.startswith(">"):
+            utterance = line[1:].strip()
+            if not utterance:
+                raise FormatError("an utterance line needs text after '>'", path, i, "utterance")
+            steps.append(Step(i, "say", utterance))
+        elif line.startswith("/"):
+            if line.split()[0] not in ACTIONS:
+                raise FormatError(f"unknown action {line.split()[0]!r} (expected one of {', '.join(ACTIONS)})", path, i, "action")
+            steps.append(Step(i, "action", line))
+        elif line.startswith("?"):
+            body = line[1:].strip()
+            _check_expectation(body, path, i)
+            steps.append(Step(i, "expect", body))
+        else:
+            raise FormatError("a line starts with '>', '/', '?', '@' or '#'", path, i, "line")
+    return Script(tuple(steps), scene, seed, path)
+
+
+def read_script(path: str | Path) -> Script:
+    return parse_script(Path(path).read_text(encoding="utf-8"), str(path))
+
+
+def _check_expectation(body: str, path: str | None, line: int) -> None:
+    kind, _, rest = body.partition(" ")
+    words = rest.split()
+    if kind == "reply":
+        m = re.fullmatch(r"(!?~)\s*(.+)", rest.strip())
+        if not m:
+            raise FormatError("expected '? reply ~ REGEX' or '? reply !~ REGEX'", path, line, "reply")
+        try:
+            re.compile(m.group(2))
+        except re.error as e:
+            raise FormatError(f"bad regular expression: {e}", path, line, "reply") from None
+    elif kind == "state":
+        if len(words) != 1:
+            raise FormatError("expected '? state NAME'", path, line, "state")
+    elif kind == "near":
+        if len(words) < 4 or not all(_is_number(w) for w in words[-3:]):
+            raise FormatError("expected '? near OBJECT X Y TOLERANCE'", path, line, "near")
+    elif kind == "demonstrations":
+        if len(words) != 2 or not words[1].isdigit():
+            raise FormatError("expected '? demonstrations RELATION N'", path, line, "demonstrations")
+    elif kind == "grounded":
+        if not 1 <= len(words) <= 2 or words[0] not in ("command", "cue", "error", "meta"):
+            raise FormatError("expected '? grounded command|cue|error|meta [RELATION|CODE]'", path, line, "grounded")
+    else:
+        raise FormatError(f"unknown expectation {kind!r} (expected one of {', '.join(EXPECTATIONS)})", path, line, "expectation")
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+# --- running ---------------------------------------------------------------------------------------
+
+
+class ScriptSession(Protocol):
+    """What the runner needs of a session (agent.session.Session, through `SessionDriver`)."""
+
+    def say(self, text: str) -> list[str]: ...
+    def act(self, line: str) -> list[str]: ...
+    def state(self) -> str: ...
+    def position(self, name: str) -> np.ndarray: ...
+    def demonstrations(self, relation: str) -> int: ...
+    def grounded(self) -> tuple[str, str | None]:
+        """The last utterance's (kind, relation or error code); ("meta", intent) for meta questions."""
+        ...
+
+
+@dataclass
+class ScriptResult:
+    ok: bool
+    transcript: list[str] = field(default_factory=list)
+    """"person: ...", "robot: ..." and action lines, in order."""
+    failure: str | None = None
+    """The failed expectation as a diff (expected vs actual) with its script line."""
+
+
+def run_script(script: Script, session: ScriptSession, echo: Callable[[str], None] | None = None) -> ScriptResult:
+    """Play the script; stop at the first failed expectation."""
+    result = ScriptResult(True)
+    last: list[str] = []
+
+    def note(line: str) -> None:
+        result.transcript.append(line)
+        if echo is not None:
+            echo(line)
+
+    for step in script.steps:
+        if step.kind == "say":
+            note(f"person: {step.text}")
+            last = session.say(step.text)
+            for r in last:
+                note(f"robot: {r}")
+        elif step.kind == "action":
+            note(step.text)
+            last = session.act(step.text)
+            for r in last:
+                note(r)
+        else:
+            failure = _expect(step.text, session, last)
+            if failure is not None:
+                where = f"{script.path or '<script>'}:{step.line}"
+                result.ok = False
+                result.failure = f"{where}: expectation failed: ? {step.text}\n{failure}"
+                return result
+    return result
+
+
+def _expect(body: str, session: ScriptSession, replies: list[str]) -> str | None:
+    """None if the expectation holds, else a diff of expected (-) and actual (+)."""
+    kind, _, rest = body.partition(" ")
+    if kind == "reply":
+        negate, pattern = rest.strip().startswith("!~"), rest.strip().lstrip("!~").strip()
+        hits = [r for r in replies if re.search(pattern, r, re.IGNORECASE)]
+        if negate and hits:
+            return "- robot: (no reply matching /{}/)\n".format(pattern) + "".join(f"+ robot: {r}\n" for r in hits)
+        if not negate and not hits:
+            actual = "".join(f"+ robot: {r}\n" for r in replies) or "+ (the robot said nothing)\n"
+            return f"- robot: (a reply matching /{pattern}/)\n{actual}"
+        return None
+    words = rest.split()
+    if kind == "state":
+        state = session.state()
+        return None if state == words[0] else f"- state {words[0]}\n+ state {state}\n"
+    if kind == "near":
+        name = " ".join(words[:-3])
+        x, y, tol = (float(w) for w in words[-3:])
+        try:
+            p = session.position(name)
+        except KeyError:
+            return f"- {name} near ({x}, {y})\n+ there is no object called '{name}'\n"
+        d = float(np.hypot(p[0] - x, p[1] - y))
+        if d <= tol:
+            return None
+        return f"- {name} within {tol} m of ({x}, {y})\n+ {name} at ({p[0]:.3f}, {p[1]:.3f}), {d:.3f} m away\n"
+    if kind == "demonstrations":
+        n = session.demonstrations(words[0])
+        return None if n == int(words[1]) else f"- {words[1]} demonstrations of {words[0]}\n+ {n} demonstrations of {words[0]}\n"
+    if kind == "grounded":
+        got_kind, detail = session.grounded()
+        want = f"{words[0]} {words[1]}" if len(words) > 1 else words[0]
+        got = f"{got_kind} {detail}" if len(words) > 1 and detail else got_kind
+        return None if got == want else f"- grounded {want}\n+ grounded {got_kind} {detail or ''}".rstrip() + "\n"
+    raise AssertionError(f"unchecked expectation {kind!r}")  # parse_script rejects these

@@ -1,0 +1,325 @@
+"""A teaching session: the world, the person, the memory, the recorder and the dialogue, stepped together.
+
+`Session` is what `chat`, `run` and `demo` drive: each utterance or world action is one
+dialogue step (the recording's "step" timeline), after which the scene and a small camera
+image are logged. It talks to its parts through the ports; `open_session` is the one place
+that builds the real adapters (pybullet world, spaCy NLU, rerun recorder, SQLite memory),
+importing them only when called, as the composition root does.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from agent import __version__
+from agent.dialogue import DialogueConfig, DialogueManager
+from agent.ports import NullRecorder, Person, Recorder, Simulator, Understander
+from agent.speech import render
+from agent.world import Scene
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SessionOptions:
+    """How to set up a session (the chat/run/demo command-line options)."""
+
+    scene: str = "breakfast"
+    """A named scene (sim.SCENE_NAMES) or a scene file (formats.md)."""
+    memory: str | None = None
+    """The long-term memory file; None: the user's default (agent.paths.default_memory_path)."""
+    record: str | None = None
+    """The .rrd file; None: logs/<timestamp>.rrd."""
+    no_record: bool = False
+    gui: bool = False
+    seed: int = 0
+    candidates: int = 50
+    image_size: tuple[int, int] = (160, 120)
+    """Width and height of the camera image logged at each step (small: it is rendered on the CPU)."""
+    execution_frames: float = 0.1
+    """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
+
+
+def rounded_mm(v: float) -> float:
+    """A coordinate rounded to the millimetre, without printing "-0.000"."""
+    return round(float(v), 3) + 0.0
+
+
+def default_recording_path(prefix: str = "") -> Path:
+    from agent.paths import logs_dir
+
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return logs_dir() / f"{prefix}{stamp}.rrd"
+
+
+@dataclass
+class Session:
+    """One conversation in one world; every method is one step on the recording's timeline."""
+
+    dialogue: DialogueManager
+    world: Simulator
+    person: Person | None = None
+    recorder: Recorder = field(default_factory=NullRecorder)
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(1))
+    """The simulated person's randomness (the dialogue has its own)."""
+    image_size: tuple[int, int] | None = (160, 120)
+    step: int = 0
+    closers: list[Callable[[], None]] = field(default_factory=list)
+    recording_path: Path | None = None
+    _imaged_key: tuple[float, ...] | None = None
+    _image: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self._log_step()
+
+    # --- steps ---------------------------------------------------------------------------------
+
+    def say(self, text: str) -> list[str]:
+        """The person says `text`; the robot's replies (also passed to the dialogue's on_say as spoken)."""
+        self._next_step()
+        replies = self.dialogue.respond(text)
+        self._log_step()
+        return replies
+
+    def move(self, name: str, x: float, y: float) -> Scene:
+        """The person moves an object by hand (it comes to rest on whatever is below)."""
+        self._next_step()
+        if name not in self.world.observe():
+            raise KeyError(name)
+        scene = self.world.move(name, x, y)
+        self._log_step()
+        return scene
+
+    def demonstrate(self) -> tuple[str, tuple[float, float, float]] | None:
+        """The simulated person performs the pending task; (target, where it went), or None if none/impossible."""
+        task = self.dialogue.pending_task()
+        if task is None or self.person is None:
+            return None
+        self._next_step()
+        scene = self.person.demonstrate(self.world, task, self.rng)
+        self._log_step()
+        if scene is None:
+            return None
+        return task.target, tuple(float(v) for v in scene.get(task.target).position)  # type: ignore[return-value]
+
+    # --- views ---------------------------------------------------------------------------------
+
+    def scene_lines(self) -> list[str]:
+        return [render("chat_object", name=o.name, shape=o.shape, x=rounded_mm(o.position[0]), y=rounded_mm(o.position[1]),
+                       z=rounded_mm(o.position[2]))
+                for o in self.world.observe()]
+
+    def model_lines(self) -> list[str]:
+        memory = self.dialogue.memory
+        lines = []
+        for e in memory.entries():
+            if e.n_demonstrations == 0:
+                continue
+            s = memory.distribution(e.spec.id).summary()  # type: ignore[union-attr]
+            lines.append(render("chat_model", phrase=e.spec.phrase, demos=e.n_demonstrations, **s))
+        return lines or [render("knows_nothing")]
+
+    # --- lifetime ------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        self.recorder.close()
+        for close in reversed(self.closers):
+            close()
+        self.closers.clear()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- recording -----------------------------------------------------------------------------
+
+    def _next_step(self) -> None:
+        self.step += 1
+        self.recorder.set_step(self.step)
+
+    def _log_step(self) -> None:
+        """The scene (with the arm) and a camera image after each step.
+
+        Rendering costs ~25 ms (CPU renderer), so the image is rendered again only when an
+        object or the arm moved; otherwise the last one, still exact, is logged again.
+        """
+        if isinstance(self.recorder, NullRecorder):
+            return
+        scene, arm = self.world.observe(), self.world.arm_links()
+        self.recorder.log_scene(scene, arm, getattr(self.world, "sim_time", None))
+        if self.image_size:
+            key = tuple(round(v, 4) for o in scene for v in (*o.position, *o.orientation)) + tuple(
+                round(v, 4) for link in arm for v in link.position)
+            if key != self._imaged_key or self._image is None:
+                self._image = self.world.camera_image(*self.image_size)
+                self._imaged_key = key
+            if self._image is not None:
+                self.recorder.log_image(self._image)
+
+
+def world_action(session: Session, line: str) -> list[str]:
+    """A chat/script world action (/move, /demo, /scene, /models, /help) -> the lines to show."""
+    word, *args = line.split()
+    if word == "/move":
+        if len(args) < 3:
+            return [render("chat_usage_move")]
+        name = " ".join(args[:-2])
+        try:
+            x, y = float(args[-2]), float(args[-1])
+        except ValueError:
+            return [render("chat_usage_move")]
+        try:
+            scene = session.move(name, x, y)
+        except KeyError:
+            return [render("chat_no_object", name=name)]
+        p = scene.get(name).position
+        return [render("chat_moved", name=name, x=rounded_mm(p[0]), y=rounded_mm(p[1]))]
+    if word == "/demo":
+        task = session.dialogue.pending_task()
+        if task is None or session.person is None:
+            return [render("chat_no_demo")]
+        done = session.demonstrate()
+        if done is None:
+            return [render("chat_demo_failed", name=task.target)]
+        name, (x, y, _) = done
+        return [render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y))]
+    if word == "/scene":
+        return session.scene_lines()
+    if word == "/models":
+        return session.model_lines()
+    if word == "/help":
+        return [render("chat_help")]
+    return [render("chat_bad_action", action=word)]
+
+
+class SessionDriver:
+    """Runs scripts on real sessions (agent.script.ScriptSession), and can restart on the same memory."""
+
+    def __init__(self, options: SessionOptions, *, understander: Understander | None = None) -> None:
+        self.options = options
+        self.understander = understander
+        self.session = open_session(options, understander=understander)
+        self.understander = self.session.dialogue.understander
+
+    def say(self, text: str) -> list[str]:
+        return self.session.say(text)
+
+    def act(self, line: str) -> list[str]:
+        if line.split()[0] == "/restart":
+            self.session.close()
+            self.session = open_session(replace(self.options, record=None, no_record=True),
+                                        understander=self.understander)
+            return []
+        return world_action(self.session, line)
+
+    def state(self) -> str:
+        return self.session.dialogue.state
+
+    def position(self, name: str) -> np.ndarray:
+        return self.session.world.observe().position(name)
+
+    def demonstrations(self, relation: str) -> int:
+        entry = self.session.dialogue.memory.entry(relation)
+        return entry.n_demonstrations if entry else 0
+
+    def grounded(self) -> tuple[str, str | None]:
+        return self.session.dialogue.last_grounding()
+
+    def close(self) -> None:
+        self.session.close()
+
+
+def stream_execution(world: Any, recorder: Recorder, every: float) -> None:
+    """Log the arm and objects every `every` sim seconds while physics runs (e.g. during a pick-and-place).
+
+    Chains onto the world's per-step hook when it has one (sim.PybulletWorld's arm driver);
+    worlds without it are recorded before and after each step only.
+    """
+    driver = getattr(world, "driver", None)
+    if every <= 0 or driver is None or not hasattr(driver, "on_step"):
+        return
+    previous = driver.on_step
+    last = [getattr(world, "sim_time", 0.0)]
+
+    def on_step() -> None:
+        if previous is not None:
+            previous()
+        now = getattr(world, "sim_time", 0.0)
+        if now - last[0] >= every:
+            last[0] = now
+            recorder.log_scene(world.observe(), world.arm_links(), now)
+
+    driver.on_step = on_step
+
+
+def open_session(
+    options: SessionOptions,
+    *,
+    on_say: Callable[[str], None] | None = None,
+    understander: Understander | None = None,
+) -> Session:
+    """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
+    from agent.memory import LongTermMemory
+    from agent.paths import default_memory_path
+    from sim import PybulletWorld, SimConfig, load_scene
+
+    scene = load_scene(options.scene)
+    memory_path = Path(options.memory) if options.memory else default_memory_path()
+    if str(memory_path) != ":memory:":
+        memory_path.parent.mkdir(parents=True, exist_ok=True)
+    memory = LongTermMemory(memory_path)
+    closers: list[Callable[[], None]] = [memory.close]
+    try:
+        world = PybulletWorld(SimConfig(gui=options.gui))
+        world.setup()
+        closers.append(world.shutdown)
+        world.reset(scene)
+        if understander is None:
+            from nlu import SpacyUnderstander
+
+            understander = SpacyUnderstander(relations=memory.relations)
+            understander.setup()
+        elif hasattr(understander, "relations"):
+            # A shared pipeline must know this memory's relations, including those taught at run time.
+            understander.relations = memory.relations
+        recorder: Recorder = NullRecorder()
+        path: Path | None = None
+        if not options.no_record:
+            from agent.recording import RerunRecorder
+
+            path = Path(options.record) if options.record else default_recording_path()
+            config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}
+            recorder = RerunRecorder(path, config=config)
+            stream_execution(world, recorder, options.execution_frames)
+        person = _simulated_person()
+        dialogue = DialogueManager(
+            understander=understander, world=world, memory=memory, recorder=recorder,
+            rng=np.random.default_rng([options.seed, 0]), config=DialogueConfig(candidates=options.candidates),
+            on_say=on_say,
+        )
+        session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
+                          options.image_size, closers=closers, recording_path=path)
+    except BaseException:
+        for close in reversed(closers):
+            close()
+        raise
+    logger.debug("session: spatial-teach %s, scene %s, memory %s, recording %s", __version__, options.scene,
+                 memory_path, path)
+    return session
+
+
+def _simulated_person() -> Person | None:
+    try:
+        from sim.person import SimulatedPerson
+    except ImportError:  # the simulated person is optional for typed chats
+        logger.warning("no simulated person available: /demo is disabled")
+        return None
+    return SimulatedPerson()  # type: ignore[no-any-return]

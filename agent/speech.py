@@ -1,0 +1,53 @@
+"""What the robot says: utterances rendered by key from templates/responses.toml.
+
+Keeping every sentence in one data file lets the wording change (or be translated)
+without touching the dialogue logic, and lets tests check that no key is missing.
+"""
+
+from __future__ import annotations
+
+import string
+import tomllib
+from functools import lru_cache
+from pathlib import Path
+from typing import Sequence
+
+from agent.paths import templates_dir
+
+
+@lru_cache(maxsize=4)
+def _load(path: Path) -> dict[str, str]:
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    bad = [k for k, v in data.items() if not isinstance(v, str)]
+    if bad:
+        raise ValueError(f"{path}: every response must be a string, not: {bad}")
+    return data
+
+
+def responses(path: Path | None = None) -> dict[str, str]:
+    """All templates by key (cached per file)."""
+    return _load(path or templates_dir() / "responses.toml")
+
+
+def fields_of(template: str) -> set[str]:
+    """The {field} names a template needs."""
+    return {name for _, name, _, _ in string.Formatter().parse(template) if name}
+
+
+def render(key: str, /, **fields: object) -> str:
+    """The sentence for `key` with its fields filled in; a missing key or field is a bug (KeyError)."""
+    return responses()[key].format(**fields)
+
+
+def plural(n: int, noun: str) -> str:
+    """The template word for `noun` that fits the count: plural(1, "demonstration") -> "demonstration"."""
+    return render(f"{noun}_one" if n == 1 else f"{noun}_many")
+
+
+def objects_phrase(names: Sequence[str]) -> str:
+    """Reference names in plain English: ["fork", "spoon"] -> "the fork and the spoon"."""
+    items = [f"the {n}" for n in names]
+    if len(items) <= 1:
+        return "".join(items)
+    return f"{', '.join(items[:-1])} {render('and')} {items[-1]}"

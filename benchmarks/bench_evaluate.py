@@ -1,0 +1,124 @@
+"""Runtime of the paper's evaluation, and where the time goes.
+
+    .venv/bin/python benchmarks/bench_evaluate.py                      # full: 12 relations x 10 repetitions, 1 and 2 workers
+    .venv/bin/python benchmarks/bench_evaluate.py --repetitions 2 --workers 2
+    .venv/bin/python benchmarks/bench_evaluate.py --profile            # in-process breakdown: feasibility, model, memory, judge
+    .venv/bin/python benchmarks/bench_evaluate.py --radius-scale none  # ablation: the frame's radius in metres
+
+Prints the total wall time per worker count, the number of plans and the median and 95th
+percentile time of one plan; with --profile, the time spent in each part.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from agent.evaluation import EvaluationConfig, Parts, evaluate, results_part
+from agent.formats import read_demonstrations
+
+SPENT: dict[str, list[float]] = defaultdict(list)
+
+
+def _timed(name: str, fn: Any) -> Any:
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            SPENT[name].append(time.perf_counter() - start)
+    return wrapper
+
+
+class _TimedChecker:
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.check = _timed("feasibility check", inner.check)
+
+
+class _TimedMemory:
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.relations = inner.relations
+        self.add_relation = inner.add_relation
+        self.add_demonstration = _timed("memory: add_demonstration", inner.add_demonstration)
+        self.model = _timed("memory: model()", inner.model)
+        self.close = inner.close
+
+
+def profiled_parts() -> Parts:
+    parts = make_sim_parts()
+    new_memory = parts.new_memory
+    return Parts(checker=_TimedChecker(parts.checker), judge=_timed("judge", parts.judge),
+                 new_memory=lambda mode: _TimedMemory(new_memory(mode)), plan=_timed("plan (all)", parts.plan),
+                 baseline=parts.baseline, close=parts.close)
+
+
+def ablation(demos: list[Any], config: EvaluationConfig, radius_scale: str) -> None:
+    from agent.frame import FrameConfig
+    from agent.learning import ModelConfig
+    from agent.memory import LongTermMemory
+    from agent.report import comparison_rows
+
+    model_config = ModelConfig(frame=FrameConfig(radius_scale=radius_scale))
+
+    def parts() -> Parts:
+        p = make_sim_parts()
+        p.new_memory = lambda mode: LongTermMemory(":memory:", mode=mode, config=model_config)
+        return p
+
+    report = evaluate(demos, config, parts)
+    print(f"radius_scale={radius_scale}: {report['run']['total_seconds']:.1f} s")
+    for figure, paper, here, correct in comparison_rows(report["summary"]):
+        print(f"  {figure:40s} paper {paper:16s} here {here:16s} correct {correct}")
+    for rel, r in report["summary"]["relations"].items():
+        print(f"  {rel:12s} all at end {100 * r['all']['mean'][-1]:5.1f} %  correct {100 * r['all_correct']['mean'][-1]:5.1f} %"
+              f"  demonstrations {r['demonstrations']['mean'][-1]:.2f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--demos", type=Path, default=DEFAULT_DEMOS)
+    ap.add_argument("--relations", nargs="+")
+    ap.add_argument("--repetitions", type=int, default=10)
+    ap.add_argument("--candidates", type=int, default=50)
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--profile", action="store_true", help="one in-process run with a breakdown per part")
+    ap.add_argument("--radius-scale", choices=("half_diagonal", "max_half_extent", "none"),
+                    help="ablation: one in-process run with this FrameConfig.radius_scale; prints the comparison")
+    args = ap.parse_args()
+    demos = read_demonstrations(args.demos)
+    base = dict(repetitions=args.repetitions, candidates=args.candidates,
+                relations=tuple(args.relations) if args.relations else None)
+    if args.radius_scale:
+        ablation(demos, EvaluationConfig(**base, workers=1), args.radius_scale)
+        return
+    if args.profile:
+        start = time.perf_counter()
+        report = evaluate(demos, EvaluationConfig(**base, workers=1), profiled_parts)
+        total = time.perf_counter() - start
+        print(f"profile, 1 worker: {total:.2f} s total")
+        for name, times in sorted(SPENT.items(), key=lambda kv: -sum(kv[1])):
+            a = np.asarray(times) * 1e3
+            print(f"  {name:28s} {a.sum() / 1e3:7.2f} s  {a.size:6d} calls  median {np.median(a):7.3f} ms  "
+                  f"p95 {np.percentile(a, 95):7.3f} ms")
+        return
+    reports = []
+    for workers in args.workers:
+        report = evaluate(demos, EvaluationConfig(**base, workers=workers), make_sim_parts)
+        run = report["run"]
+        print(f"workers {workers}: {run['total_seconds']:.2f} s total, {run['plans']['count']} plans, "
+              f"plan median {run['plans']['median_ms']} ms, p95 {run['plans']['p95_ms']} ms")
+        reports.append(results_part(report))
+    if len(reports) > 1:
+        print("identical reports across worker counts:", all(r == reports[0] for r in reports))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""How long one plan and one feasibility check take (paper §4.4 step 2 at evaluation scale).
+
+A plan = 50 candidates from a learned model (fitted to the committed demonstrations), checked
+at 8 rotations against a 10-object cluttered scene, then ranked. Tasks cycle through scenes,
+so scene switching (the evaluation's pattern) is included. Target: median plan <= 10 ms.
+
+    .venv/bin/python benchmarks/bench_plan.py [--plans 600] [--candidates 50] [--exact]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from agent.formats import read_demonstrations
+from agent.learning import LearnedModel, fit_demonstrations
+from agent.placement import plan
+from agent.relations import RelationRegistry
+from agent.world import Task
+from sim import PybulletWorld, SimConfig, random_scene
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "demos.jsonl"
+RELATIONS = ("right_of", "close_to", "between", "among", "on_top_of", "other_side")
+
+
+def tasks_in_cluttered_scenes(n_scenes: int, rng: np.random.Generator) -> list[Task]:
+    registry = RelationRegistry()
+    tasks = []
+    while len(tasks) < n_scenes:
+        scene = random_scene(rng, (10, 10))
+        names = [o.name for o in scene.objects if o.active] or scene.names
+        names = names if len(names) >= 4 else scene.names
+        rid = RELATIONS[len(tasks) % len(RELATIONS)]
+        k = registry[rid].min_references
+        pick = [names[i] for i in rng.permutation(len(names))[: k + 1]]
+        tasks.append(Task(scene, rid, pick[0], tuple(pick[1:])))
+    return tasks
+
+
+def percentiles(ts: list[float]) -> str:
+    a = np.asarray(ts) * 1e3
+    return f"median {np.median(a):.2f} ms, p95 {np.percentile(a, 95):.2f} ms, max {a.max():.2f} ms (n={len(a)})"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plans", type=int, default=600)
+    ap.add_argument("--candidates", type=int, default=50)
+    ap.add_argument("--scenes", type=int, default=60)
+    ap.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
+    args = ap.parse_args()
+
+    registry = RelationRegistry()
+    demos = read_demonstrations(DATA)
+    models = {
+        rid: LearnedModel(fit_demonstrations([d for d in demos if d.relation == rid], registry[rid]), registry[rid])
+        for rid in RELATIONS
+    }
+    rng = np.random.default_rng(0)
+    tasks = tasks_in_cluttered_scenes(args.scenes, rng)
+    t0 = time.perf_counter()
+    world = PybulletWorld(SimConfig(broad_phase=not args.exact))
+    world.setup()
+    print(f"world setup (incl. reachability map): {time.perf_counter() - t0:.2f} s")
+
+    for task in tasks:  # warm the per-scene caches once, as the evaluation's first pass does
+        world.check(task, np.zeros((1, 3)))
+
+    plan_times, check_times, statuses, reasons = [], [], Counter(), Counter()
+    for i in range(args.plans):
+        task = tasks[i % len(tasks)]
+        model = models[task.relation]
+        t = time.perf_counter()
+        result = plan(task, model, world, args.candidates, rng)
+        plan_times.append(time.perf_counter() - t)
+        statuses[result.status] += 1
+        reasons.update(r.value for r in result.reasons)
+        candidates = model.propose(task, args.candidates, rng)
+        t = time.perf_counter()
+        world.check(task, candidates)
+        check_times.append(time.perf_counter() - t)
+
+    single = []
+    for i in range(args.plans):
+        task = tasks[i % len(tasks)]
+        one = models[task.relation].propose(task, 1, rng)
+        t = time.perf_counter()
+        world.check(task, one)
+        single.append(time.perf_counter() - t)
+
+    mode = "exact (pybullet for every pair)" if args.exact else "broad phase + pybullet"
+    print(f"mode: {mode}; {args.candidates} candidates x 8 rotations; 10-object scenes; {len(tasks)} scenes cycled")
+    print(f"one plan:                      {percentiles(plan_times)}")
+    print(f"one check of {args.candidates} candidates:     {percentiles(check_times)}")
+    print(f"one check of a single candidate: {percentiles(single)}")
+    print(f"plan outcomes: {dict(statuses)}")
+    total = sum(reasons.values())
+    print("candidate verdicts: " + ", ".join(f"{k} {v / total:.0%}" for k, v in reasons.most_common()))
+    world.shutdown()
+
+
+if __name__ == "__main__":
+    main()

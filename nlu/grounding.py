@@ -1,0 +1,398 @@
+"""Pure grounding: recognised mentions + the scene's object names -> GroundedCommand | NluError.
+
+Object phrases are matched against the scene by nlu.names (substring matching at word level, with
+plurals, aliases and typos); relation phrases against the registry's phrasings, keywords and
+typo corrections. Objects the NER did not label but that are named in the sentence are still
+found, by scanning for the scene's names, and given their role from where they stand relative to
+the relation phrase. "it" means the caller's `context_target`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Sequence
+
+from agent.outcomes import GroundedCommand, NluError, Outcome
+from agent.relations import RelationRegistry, RelationSpec
+from nlu.mentions import Parsed
+from nlu.names import (DETERMINERS, PRONOUNS, SEPARATORS, Match, SceneNames, find_objects, is_word, word_distance,
+                       words_of)
+from nlu.templates import Templates
+
+__all__ = ["Lexicon", "SceneNames", "example_command", "ground", "match_relation", "words_of", "is_word"]
+
+
+# --- relations ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Lexicon:
+    """What grounding knows besides the scene: relations and their phrasings, and the words to skip."""
+
+    specs: dict[str, RelationSpec]
+    phrases: dict[str, tuple[tuple[str, ...], ...]]
+    keywords: dict[str, tuple[str, ...]]
+    adjectives: frozenset[str]
+    skippable: frozenset[str]
+    messages: dict[str, str]
+    relation_vocabulary: frozenset[str] = field(default=frozenset())
+    novel_relations: frozenset[tuple[str, ...]] = field(default=frozenset())
+    """Relation-like phrases that are not relations (yet): "next to" is a relation, just not a known one."""
+    verbs: frozenset[str] = field(default=frozenset())
+    """Placing verbs: a sentence with one is a command even when nothing in it can be grounded."""
+    fillers: frozenset[str] = field(default=frozenset())
+    """Hesitations ("uh", "um"): an utterance of nothing else is empty."""
+
+    @classmethod
+    def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
+        specs = {s.id: s for s in registry}
+        phrases: dict[str, tuple[tuple[str, ...], ...]] = {}
+        keywords: dict[str, tuple[str, ...]] = {}
+        for s in registry:
+            known = templates.relations.get(s.id)
+            said = {words_of(s.phrase)} | ({words_of(p) for p in known.phrases} if known else set())
+            phrases[s.id] = tuple(sorted((p for p in said if p), key=lambda p: (-len(p), p)))
+            keywords[s.id] = known.keywords if known else ()
+        skippable = {w for line in templates.verbs + templates.fillers + templates.polite_before
+                     + templates.polite_after for w in words_of(line)}
+        vocabulary = {w for ps in phrases.values() for p in ps for w in p} | {w for ks in keywords.values() for w in ks}
+        return cls(specs, phrases, keywords, frozenset(templates.adjectives), frozenset(skippable),
+                   dict(templates.messages), frozenset(vocabulary),
+                   frozenset(words_of(p) for p in templates.novel_relations),
+                   frozenset(w for v in templates.verbs for w in words_of(v)),
+                   frozenset(f for f in templates.fillers if " " not in f))
+
+    def say(self, key: str, **fields: object) -> str:
+        return self.messages[key].format(**fields)
+
+
+def _contains(words: Sequence[str], phrase: Sequence[str]) -> bool:
+    n = len(phrase)
+    return any(tuple(words[i:i + n]) == tuple(phrase) for i in range(len(words) - n + 1))
+
+
+def match_relation(words: Sequence[str], lex: Lexicon) -> str | None:
+    """The relation id a phrase means: exact phrasing, then the longest phrasing it contains, then a
+    keyword; each tried again after correcting typos against the relation words."""
+    said = [w for w in words if is_word(w)]
+    corrected = [c for w in said for c in _correct(w, lex.relation_vocabulary)]
+    for ws in (said, corrected):
+        for rid, ps in lex.phrases.items():
+            if tuple(ws) in ps:
+                return rid
+        best: tuple[int, str] | None = None
+        for rid, ps in lex.phrases.items():
+            for p in ps:
+                if (best is None or len(p) > best[0]) and _contains(ws, p):
+                    best = (len(p), rid)
+        if best is not None:
+            return best[1]
+        if any(_contains(ws, p) for p in lex.novel_relations):
+            return None  # "right next to" is "next to", not "right of"
+        for w in ws:
+            for rid, ks in lex.keywords.items():
+                if w in ks:
+                    return rid
+    return None
+
+
+def _correct(word: str, vocabulary: frozenset[str]) -> tuple[str, ...]:
+    """A relation word as meant: itself, its typo-corrected form, or a run-together pair ("infront")."""
+    if word in vocabulary:
+        return (word,)
+    for i in range(1, len(word)):
+        if word[:i] in vocabulary and word[i:] in vocabulary:
+            return (word[:i], word[i:])
+    return (_closest(word, vocabulary),)
+
+
+@lru_cache(maxsize=16384)
+def _closest(word: str, vocabulary: frozenset[str]) -> str:
+    """The nearest known word within typo tolerance. On a tie a dropped or doubled letter beats a
+    replaced one, being the commoner slip: "closr" -> closer, "closee" -> close."""
+    best, best_key = word, None
+    for v in vocabulary:
+        d = word_distance(word, v)
+        key = (d, len(v) == len(word), v)
+        if d is not None and d > 0 and (best_key is None or key < best_key):
+            best, best_key = v, key
+    return best
+
+
+# --- putting a command together --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Obj:
+    """An object phrase: grounded (name), a pronoun, or unknown (neither). start/end are the words
+    of the object's name itself when grounded, so the words around it can be read as the relation."""
+
+    start: int
+    end: int
+    role: str | None
+    name: str | None = None
+    pronoun: str | None = None
+    said: str = ""
+    determined: bool = False
+    """An unknown phrase after "the"/"a": surely meant as an object, so reported even if the rest fits."""
+
+    @property
+    def grounded(self) -> bool:
+        return self.name is not None or self.pronoun is not None
+
+
+def _parts(words: Sequence[str], start: int, end: int) -> list[tuple[int, int]]:
+    """Split a (reference) phrase at "and", commas and determiners: "the fork the spoon and the knife"."""
+    parts: list[tuple[int, int]] = []
+    cur: int | None = None
+    for i in range(start, end):
+        w = words[i]
+        if w in SEPARATORS or not is_word(w) or w in DETERMINERS:
+            if cur is not None:
+                parts.append((cur, i))
+            cur = None
+            continue
+        if cur is None:
+            cur = i
+    if cur is not None:
+        parts.append((cur, end))
+    return parts
+
+
+def _relation_like(said: Sequence[str], lex: Lexicon) -> bool:
+    """Words that are (misspelt) relation words, which the NER took for an object: "the rigth of"."""
+    return bool(said) and all(w in lex.relation_vocabulary or _closest(w, lex.relation_vocabulary) != w
+                              for w in said)
+
+
+def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene: SceneNames, lex: Lexicon) -> list[_Obj]:
+    """Ground one TARGET/REFERENCE mention (possibly naming several objects)."""
+    content = [i for i in range(start, end) if is_word(words[i]) and words[i] not in DETERMINERS]
+    if len(content) == 1 and words[content[0]] in PRONOUNS:
+        return [_Obj(content[0], content[0] + 1, role, pronoun=words[content[0]])]
+    matches = [Match(m.name, m.start + start, m.end + start, m.cost)
+               for m in find_objects(words[start:end], scene, fuzzy=True)]
+    if not matches:  # the NER may have cut a multi-word name short: look just around it
+        lo, hi = max(0, start - 2), min(len(words), end + 2)
+        matches = [Match(m.name, m.start + lo, m.end + lo, m.cost) for m in find_objects(words[lo:hi], scene, fuzzy=True)
+                   if m.start + lo < end and m.end + lo > start]
+    out: list[_Obj] = []
+    for a, b in _parts(words, start, end) or [(start, end)]:
+        inside = [m for m in matches if m.start < b and m.end > a]
+        if inside:
+            m = max(inside, key=lambda m: (m.end - m.start, -m.cost, m.start))  # the head noun comes last
+            out.append(_Obj(m.start, m.end, role, name=m.name))
+            continue
+        said = [words[i] for i in range(a, b) if is_word(words[i])]
+        nouns = [w for w in said if w not in lex.adjectives and w not in lex.skippable]
+        if not nouns or _relation_like(nouns, lex):
+            continue  # a verb, filler, bare adjective or relation word the NER mislabelled
+        determined = a > 0 and words[a - 1] in DETERMINERS
+        out.append(_Obj(a, b, role, said=" ".join(nouns), determined=determined))
+    return _merge_same(out)
+
+
+def _merge_same(objs: list[_Obj]) -> list[_Obj]:
+    """"the red cup" split by a stray separator must not become two cups."""
+    out: list[_Obj] = []
+    for o in objs:
+        if out and o.name is not None and out[-1].name == o.name and out[-1].end >= o.start - 1:
+            continue
+        out.append(o)
+    return out
+
+
+def _join(items: Sequence[str]) -> str:
+    return ", ".join(items)
+
+
+def example_command(scene: SceneNames) -> str:
+    a, b = (scene.names + ("cup", "plate"))[:2] if len(scene.names) != 1 else (scene.names[0], "plate")
+    return f"put the {a} to the right of the {b}"
+
+
+def _refs_text(refs: Sequence[str]) -> str:
+    names = [f"the {r}" for r in refs]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def _content(words: Sequence[str], start: int, end: int) -> list[str]:
+    return [w for w in words[start:end] if is_word(w) and w not in DETERMINERS and w not in SEPARATORS]
+
+
+def _find_objects_in_sentence(parsed: Parsed, scene: SceneNames, lex: Lexicon) -> list[_Obj]:
+    """Object phrases the NER labelled, then the scene names and pronouns it did not label."""
+    words = parsed.words
+    covered = [False] * len(words)
+    objs: list[_Obj] = []
+    in_relation = [False] * len(words)
+    for m in parsed.mentions:
+        for i in range(m.start, m.end):
+            covered[i] = True
+            in_relation[i] = m.label == "RELATION"
+        if m.label in ("TARGET", "REFERENCE"):
+            objs += _object_phrase(words, m.start, m.end, m.label, scene, lex)
+    for m in find_objects(words, scene, fuzzy=False):
+        span = range(m.start, m.end)
+        single_common = m.end - m.start == 1 and words[m.start] in lex.skippable  # "can you ..."
+        # A relation mention may have swallowed the reference ("to the cup"), never a relation word.
+        free = all(not covered[i] or (in_relation[i] and words[i] not in lex.relation_vocabulary) for i in span)
+        if free and not single_common:
+            objs.append(_Obj(m.start, m.end, None, name=m.name))
+    for i, w in enumerate(words):
+        if w == "it" and not covered[i]:
+            objs.append(_Obj(i, i + 1, None, pronoun=w))
+    return sorted(objs, key=lambda o: o.start)
+
+
+def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> tuple[str | None, int, str]:
+    """(relation id or None, word index where it is said, the phrase as said)."""
+    words = parsed.words
+    relations = [m for m in parsed.mentions if m.label == "RELATION"]
+    for m in relations:
+        rid = m.relation_id if m.relation_id in lex.specs else match_relation(parsed.span(m), lex)
+        if rid is not None:
+            return rid, m.start, " ".join(_content(words, m.start, m.end))
+    # The NER may have split a misspelt phrase ("the rigth of") or missed it: read the words between
+    # consecutive objects, which is where a relation phrase stands.
+    anchors = [o for o in objs if o.grounded]
+    gaps = [(a.end, b.start) for a, b in zip(anchors, anchors[1:]) if b.start > a.end]
+    for lo, hi in gaps:
+        rid = match_relation(words[lo:hi], lex)
+        if rid is not None:
+            return rid, lo, " ".join(_content(words, lo, hi))
+    said = next((" ".join(_content(words, lo, hi)) for lo, hi in gaps if _content(words, lo, hi)), "")
+    if not said and relations:
+        said = " ".join(_content(words, relations[0].start, relations[0].end))
+    return None, relations[0].start if relations else -1, said
+
+
+def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
+    """Does the utterance name a relation, known or new ("next to")? Cue words do not count:
+    "put it right here" names none."""
+    for m in parsed.mentions:
+        said = tuple(_content(parsed.words, m.start, m.end))
+        if m.label != "RELATION" or not said or {"here", "there"} & set(said):
+            continue
+        if said in lex.novel_relations or m.relation_id in lex.specs or match_relation(said, lex) is not None:
+            return True
+    return False
+
+
+def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None) -> Outcome:
+    """Turn recognised mentions into a command, or the error a person should hear about first."""
+    words = parsed.words
+    objects_text = _join(scene.names)
+    if not any(is_word(w) for w in words):
+        return NluError("empty_input", lex.say("empty_input", example=example_command(scene)))
+    objs = _find_objects_in_sentence(parsed, scene, lex)
+    unknown = [o for o in objs if not o.grounded]
+    grounded = [o for o in objs if o.grounded]
+    relation = _relation(parsed, grounded, lex)
+    # Nothing to ground, no placing verb, no relation phrase: small talk, not a command.
+    said_relation = relation[0] is not None or any(
+        m.label == "RELATION" and tuple(_content(words, m.start, m.end)) in lex.novel_relations
+        for m in parsed.mentions)
+    if not any(o.name for o in objs) and not said_relation and not lex.verbs & set(words):
+        return NluError("not_understood", lex.say("not_understood", text=_quote(parsed.text),
+                                                  example=example_command(scene)))
+
+    def unknown_object(o: _Obj) -> NluError:
+        if not scene.names:
+            return NluError("unknown_object", lex.say("unknown_object_empty_scene", name=o.said))
+        return NluError("unknown_object", lex.say("unknown_object", name=o.said, objects=objects_text))
+
+    hard = [o for o in unknown if o.determined]
+    if hard:
+        return unknown_object(hard[0])
+    outcome = _command(parsed, grounded, relation, scene, lex, context_target)
+    # An unknown word without an article may be a filler the NER mislabelled ("so yeah put ..."):
+    # it only matters if the command does not work out without it, and is part of the relation
+    # phrase if it stands in it ("put the can diagonal to the book").
+    phrase_words = set(relation[2].split())
+    unknown = [o for o in unknown if not (relation[0] is None and set(o.said.split()) <= phrase_words)]
+    if unknown and not isinstance(outcome, GroundedCommand):
+        return unknown_object(unknown[0])
+    return outcome
+
+
+def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, str], scene: SceneNames,
+             lex: Lexicon, context_target: str | None) -> Outcome:
+    objects_text = _join(scene.names)
+    rid, r_at, said = relation
+    if rid is None:
+        if said:
+            known = _join([s.phrase for s in lex.specs.values()])
+            return NluError("unknown_relation", lex.say("unknown_relation", phrase=said, relations=known))
+        if not objs:
+            return NluError("not_understood", lex.say("not_understood", text=_quote(parsed.text),
+                                                      example=example_command(scene)))
+        first = next((o.name for o in objs if o.name), None) or context_target or "object"
+        return NluError("not_understood", lex.say("unknown_relation_no_phrase", target=first,
+                                                  example=example_command(scene)))
+    spec = lex.specs[rid]
+    phrase = spec.phrase
+
+    # Roles: trust the NER's labels, and place what it did not label by where it stands.
+    targets = [o for o in objs if o.role == "TARGET"]
+    refs = [o for o in objs if o.role == "REFERENCE"]
+    loose = [o for o in objs if o.role is None]
+    relation_first = all(o.start > r_at for o in objs)
+    if not targets:
+        before = [o for o in refs + loose if o.end <= r_at]
+        if before and not relation_first:  # "stack the cup onto the plate": the NER called the cup a reference
+            targets = [max(before, key=lambda o: o.end)]
+        elif loose and loose[-1].start > r_at and len(refs) + len(loose) > spec.min_references:
+            targets = [loose[-1]]  # "between the fork and the spoon, put the plate"
+    refs = sorted([o for o in refs + loose if o not in targets and o.start >= r_at], key=lambda o: o.start)
+    if not refs and len(targets) > 1:  # the NER called a reference a target
+        refs = [o for o in targets if o.start >= r_at]
+        targets = [o for o in targets if o.start < r_at] or targets[:1]
+
+    target = next((o for o in targets if o.name), None)
+    pronoun = next((o for o in targets if o.pronoun), None)
+    if target is not None:
+        target_name: str = target.name  # type: ignore[assignment]
+    elif pronoun is not None and context_target is not None and context_target in scene.names:
+        target_name = context_target
+    elif pronoun is not None:
+        return NluError("missing_target", lex.say("missing_target_pronoun", pronoun=pronoun.pronoun,
+                                                  objects=objects_text))
+    else:
+        return NluError("missing_target", lex.say("missing_target", objects=objects_text))
+
+    ref_names: list[str] = []
+    for o in refs:
+        if o.name is not None:
+            ref_names.append(o.name)
+        elif context_target is not None and context_target in scene.names:
+            ref_names.append(context_target)  # "put the cup next to it": the previous target
+    ref_names = list(dict.fromkeys(ref_names))
+    if target_name in ref_names:
+        if len(ref_names) == 1 or not spec.accepts(len(ref_names) - 1):
+            return NluError("target_is_reference", lex.say("target_is_reference", target=target_name, phrase=phrase))
+        ref_names.remove(target_name)
+    if len(ref_names) < spec.min_references:
+        if not ref_names:
+            return NluError("missing_reference", lex.say("missing_reference", target=target_name, phrase=phrase))
+        return NluError("missing_reference", lex.say("missing_reference_count", phrase=phrase, target=target_name,
+                                                     needed=_number(spec.min_references), named=_named(ref_names)))
+    if not spec.accepts(len(ref_names)):
+        return NluError("not_understood", lex.say("too_many_references", phrase=phrase, n=len(ref_names),
+                                                  references=_refs_text(ref_names)))
+    return GroundedCommand(target_name, rid, tuple(ref_names))
+
+
+def _quote(text: str, limit: int = 60) -> str:
+    """The utterance as the robot repeats it back: trimmed, and cut short if long."""
+    t = " ".join(text.split())
+    return t if len(t) <= limit else t[:limit - 3].rstrip() + "..."
+
+
+def _number(n: int) -> str:
+    return {1: "one", 2: "two", 3: "three"}.get(n, str(n))
+
+
+def _named(refs: Sequence[str]) -> str:
+    return "only " + _refs_text(refs) if refs else "none"

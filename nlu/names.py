@@ -1,0 +1,175 @@
+"""Word-level matching of what people say against the scene's object names (pure).
+
+Substring matching as in the paper (§4.4 step 1), made robust: case and determiners do not
+matter, plurals are folded ("knives" -> knife), the catalogue's aliases count ("milk carton" ->
+milk), part of a multi-word name will do if unambiguous, and small typos are forgiven.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Iterable, Sequence
+
+from agent.catalogue import CATALOGUE, lookup
+
+PRONOUNS = frozenset({"it", "this", "that", "them"})
+DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "some", "both",
+                         "one", "its"})
+SEPARATORS = frozenset({"and", ",", "&", "plus", "or", "as", "well", ";", "with"})
+_WORD = re.compile(r"[^\W_]+")
+
+
+def words_of(text: str) -> tuple[str, ...]:
+    """Lower-cased words of a name or phrase, split as the tokenizer splits ("t-shirt" -> t, shirt)."""
+    return tuple(_WORD.findall(text.lower()))
+
+
+def is_word(w: str) -> bool:
+    return any(c.isalnum() for c in w)
+
+
+# --- words: plurals and typos --------------------------------------------------------------------
+
+
+@lru_cache(maxsize=65536)
+def singulars(word: str) -> frozenset[str]:
+    """The word and the singulars it might be the plural of ("knives" -> knive, knif, knife)."""
+    out = {word}
+    if len(word) > 3 and word.endswith("ies"):
+        out.add(word[:-3] + "y")
+    if len(word) > 3 and word.endswith("ves"):
+        out |= {word[:-3] + "f", word[:-3] + "fe"}
+    if len(word) > 3 and word.endswith("es"):
+        out.add(word[:-2])
+    if len(word) > 2 and word.endswith("s") and not word.endswith("ss"):
+        out.add(word[:-1])
+    return frozenset(out)
+
+
+def edit_distance(a: str, b: str, limit: int = 3) -> int:
+    """Optimal-string-alignment distance (insert, delete, substitute, swap neighbours), capped at limit+1."""
+    if abs(len(a) - len(b)) > limit:
+        return limit + 1
+    prev2: list[int] = []
+    prev = list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        cur = [i] + [0] * len(b)
+        for j in range(1, len(b) + 1):
+            cost = 0 if a[i - 1] == b[j - 1] else 1
+            cur[j] = min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + cost)
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                cur[j] = min(cur[j], prev2[j - 2] + 1)
+        prev2, prev = prev, cur
+    return min(prev[-1], limit + 1)
+
+
+def tolerance(word: str) -> int:
+    """Typos forgiven in a known word: one in 3-6 letters, two from 7 letters on."""
+    return 0 if len(word) <= 2 else 1 if len(word) <= 6 else 2
+
+
+@lru_cache(maxsize=65536)
+def word_distance(said: str, known: str) -> int | None:
+    """0 for the same word (up to plural), the typo distance if forgivable, else None.
+
+    In three-letter words only a dropped, doubled or swapped letter counts as a typo
+    ("cupp", "cpu" -> cup): a replaced one makes another word (cup/cap/can).
+    """
+    if known in singulars(said) or said == known:
+        return 0
+    if len(known) == 3 and len(said) == 3 and sorted(said) != sorted(known):
+        return None
+    best = min(edit_distance(s, known) for s in singulars(said) | {said})
+    return best if best <= tolerance(known) else None
+
+
+# --- the scene's names ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Form:
+    """One way to say a scene object: its name (priority 0), an alias (1), or its head noun (2)."""
+
+    words: tuple[str, ...]
+    name: str
+    priority: int
+
+
+@dataclass(frozen=True)
+class SceneNames:
+    names: tuple[str, ...]
+    forms: tuple[Form, ...]
+
+    @classmethod
+    def from_objects(cls, objects: Iterable[str]) -> SceneNames:
+        names = tuple(dict.fromkeys(o for o in objects if words_of(o)))
+        forms: list[Form] = []
+        for n in names:
+            forms.append(Form(words_of(n), n, 0))
+            entry = CATALOGUE.get(" ".join(words_of(n))) or lookup(n)
+            if entry is not None:
+                for alias in (entry.name, *entry.aliases):
+                    if words_of(alias) != words_of(n):
+                        forms.append(Form(words_of(alias), n, 1))
+        # Part of a multi-word name, if no other object shares it: its head noun ("the box" for the
+        # cereal box), then its first word ("the remote" for the remote control).
+        taken = {f.words for f in forms}
+        for position, priority in ((-1, 2), (0, 3)):
+            owners: dict[str, set[str]] = {}
+            for n in names:
+                for w in words_of(n):
+                    owners.setdefault(w, set()).add(n)
+            for n in names:
+                w = words_of(n)
+                part = w[position] if len(w) > 1 else None
+                if part and len(owners[part]) == 1 and (part,) not in taken and part not in DETERMINERS:
+                    forms.append(Form((part,), n, priority))
+                    taken.add((part,))
+        return cls(names, tuple(forms))
+
+
+@dataclass(frozen=True)
+class Match:
+    name: str
+    start: int
+    end: int
+    cost: int
+    """Typos corrected (0 for an exact match) plus the form's priority as a tie-breaker."""
+
+
+def _match_at(words: Sequence[str], i: int, form: Form, fuzzy: bool) -> int | None:
+    """Total typo distance if `form` is said at words[i:], else None."""
+    if i + len(form.words) > len(words):
+        return None
+    total = 0
+    for said, known in zip(words[i:i + len(form.words)], form.words):
+        if fuzzy:
+            d = word_distance(said, known)
+            if d is None:
+                return None
+        else:
+            d = 0 if known in singulars(said) else None
+            if d is None:
+                return None
+        total += d
+    return total
+
+
+def find_objects(words: Sequence[str], scene: SceneNames, fuzzy: bool) -> list[Match]:
+    """Non-overlapping object matches: longest first, then fewest typos, then names before aliases."""
+    found: list[tuple[int, int, int, int, Match]] = []
+    for i in range(len(words)):
+        if not is_word(words[i]) or words[i] in DETERMINERS:
+            continue
+        for f in scene.forms:
+            d = _match_at(words, i, f, fuzzy)
+            if d is not None:
+                found.append((-len(f.words), d, f.priority, -i, Match(f.name, i, i + len(f.words), d + f.priority)))
+    found.sort(key=lambda t: t[:4])
+    chosen: list[Match] = []
+    for *_, m in found:
+        if all(m.end <= c.start or m.start >= c.end for c in chosen):
+            chosen.append(m)
+    return sorted(chosen, key=lambda m: m.start)

@@ -1,0 +1,97 @@
+"""SpacyUnderstander: utterance + scene object names -> GroundedCommand | Cue | NluError.
+
+Construction only stores configuration; `setup()` loads the pipeline (about 0.5 s), so the
+object can be built and passed around freely (see agent.ports). `understand` never raises for
+anything a person can say: every failure is an NluError with the sentence the robot says.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from pathlib import Path
+from typing import Any, Sequence
+
+from agent.outcomes import GroundedCommand, NluError, Outcome
+from agent.relations import RelationRegistry
+from nlu import pipeline
+from nlu.cues import CueSpotter
+from nlu.grounding import Lexicon, example_command, ground, says_relation
+from nlu.names import SceneNames, words_of
+from nlu.mentions import Parsed, from_doc
+from nlu.templates import Templates
+
+logger = logging.getLogger(__name__)
+
+_HYPHEN = re.compile(r"(?<=[^\W\d_])-(?=[^\W\d_])")
+
+
+class SpacyUnderstander:
+    """The Understander port, backed by the trained role NER, a relation ruler and grounding."""
+
+    def __init__(self, relations: RelationRegistry | None = None, model_path: Path | None = None,
+                 templates_dir: Path | None = None) -> None:
+        self.relations = relations if relations is not None else RelationRegistry()
+        self.model_path = model_path
+        self.templates_dir = templates_dir
+        self._nlp: Any = None
+        self._templates: Templates | None = None
+        self._signature: tuple[tuple[str, str], ...] = ()
+        self._lexicon: Lexicon | None = None
+        self._scenes: dict[tuple[str, ...], SceneNames] = {}
+        self._cues: CueSpotter | None = None
+
+    def setup(self) -> None:
+        """Load templates and the pipeline; idempotent."""
+        if self._nlp is not None:
+            return
+        self._templates = Templates.load(self.templates_dir)
+        self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns)
+        self._nlp = pipeline.load(self.model_path)
+        self._sync_relations()
+
+    def _sync_relations(self) -> Lexicon:
+        """Rebuild the ruler and lexicon when the registry changed (relations taught at run time)."""
+        signature = tuple((s.id, s.phrase) for s in self.relations)
+        if self._lexicon is None or signature != self._signature:
+            assert self._templates is not None
+            self._lexicon = Lexicon.build(self._templates, self.relations)
+            pipeline.set_relation_phrases(
+                self._nlp, {rid: [" ".join(p) for p in ps] for rid, ps in self._lexicon.phrases.items()})
+            self._signature = signature
+        return self._lexicon
+
+    def _scene(self, objects: Sequence[str]) -> SceneNames:
+        key = tuple(objects)
+        scene = self._scenes.get(key)
+        if scene is None:
+            if len(self._scenes) > 64:
+                self._scenes.clear()
+            scene = self._scenes[key] = SceneNames.from_objects(key)
+        return scene
+
+    def parse(self, text: str) -> Parsed:
+        """The mentions the pipeline recognises (for debugging and tests)."""
+        self.setup()
+        self._sync_relations()
+        return from_doc(self._nlp(text))
+
+    def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
+        self.setup()
+        lexicon = self._sync_relations()
+        scene = self._scene(objects)
+        if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
+            return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
+        # A runaway transcript must not stall the turn; "right-hand" is said and matched as "right hand".
+        text = _HYPHEN.sub(" ", text[:2000])
+        parsed = from_doc(self._nlp(text))
+        outcome = ground(parsed, scene, lexicon, context_target)
+        assert self._cues is not None
+        cue = self._cues.spot(text)
+        # "Put it here" is a cue unless the words also make a command ("put the cup here, right of the
+        # plate"), or one that went wrong but names a relation ("put it there, next to the plate").
+        if cue is not None and not isinstance(outcome, GroundedCommand) and not says_relation(parsed, lexicon):
+            outcome = cue
+        logger.debug("%r -> %s -> %s", text, parsed.mentions, outcome)
+        return outcome
+

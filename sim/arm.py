@@ -1,0 +1,228 @@
+"""The Franka Panda: loading, top-down inverse kinematics, a reachability map, and joint motion.
+
+The gripper always points straight down with one fixed yaw in the world. Why: the grasp is a
+fixed constraint, so whatever yaw the hand has at the pick it must have at the place for the
+object to keep its orientation (paper §4.4: "our method aims to keep the object's orientation").
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from sim import client as sim_client
+
+PANDA_URDF = "franka_panda/panda.urdf"
+ARM_JOINTS = tuple(range(7))
+FINGER_JOINTS = (9, 10)
+EE_LINK = 11
+"""panda_grasptarget: the point between the fingertips."""
+REST = (0.0, -0.4, 0.0, -2.4, 0.0, 2.0, 0.785)
+BASE_YAW = math.pi / 2
+"""The arm faces +y (away from the robot, across the table), formats.md's world frame."""
+DOWN_EULER = (math.pi, 0.0, math.pi / 2)
+"""Gripper pointing down, fingers closing along world x: the yaw the hand has at REST."""
+MAX_FORCE = 87.0
+
+
+def load_panda(c: object, base: tuple[float, float, float]) -> int:
+    """A fixed-base Panda at `base`, at REST, that collides with nothing.
+
+    Why no collisions: the paper's feasibility test does not model the hand; a hand that
+    pushed neighbours aside would make results depend on gripper geometry it never checks.
+    The carried object still collides with everything (it is held by a constraint).
+    """
+    robot = c.loadURDF(  # type: ignore[attr-defined]
+        PANDA_URDF,
+        basePosition=list(base),
+        baseOrientation=c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW]),  # type: ignore[attr-defined]
+        useFixedBase=True,
+    )
+    for link in range(-1, c.getNumJoints(robot)):  # type: ignore[attr-defined]
+        c.setCollisionFilterGroupMask(robot, link, 0, 0)  # type: ignore[attr-defined]
+    set_joints(c, robot, REST)
+    for j in FINGER_JOINTS:
+        c.resetJointState(robot, j, 0.04)  # type: ignore[attr-defined]
+    return robot
+
+
+def place_base(c: object, robot: int, base: tuple[float, float, float] | list[float] | np.ndarray) -> None:
+    """Put the URDF base frame at `base`, facing +y.
+
+    Why not plain `resetBasePositionAndOrientation(robot, base)`: that places the base link's
+    centre of mass, which sits 5 cm off the URDF frame for the Panda; `loadURDF` places the frame.
+    """
+    orn = c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW])  # type: ignore[attr-defined]
+    info = c.getDynamicsInfo(robot, -1)  # type: ignore[attr-defined]
+    com, com_orn = c.multiplyTransforms(list(map(float, base)), orn, info[3], info[4])  # type: ignore[attr-defined]
+    c.resetBasePositionAndOrientation(robot, com, com_orn)  # type: ignore[attr-defined]
+
+
+def joint_limits(c: object, robot: int) -> tuple[np.ndarray, np.ndarray]:
+    infos = [c.getJointInfo(robot, j) for j in ARM_JOINTS]  # type: ignore[attr-defined]
+    return np.array([i[8] for i in infos]), np.array([i[9] for i in infos])
+
+
+def set_joints(c: object, robot: int, q: tuple[float, ...] | list[float] | np.ndarray) -> None:
+    for j, v in zip(ARM_JOINTS, q):
+        c.resetJointState(robot, j, float(v))  # type: ignore[attr-defined]
+
+
+def down_quaternion(c: object) -> tuple[float, float, float, float]:
+    return tuple(c.getQuaternionFromEuler(list(DOWN_EULER)))  # type: ignore[attr-defined,return-value]
+
+
+def seed_for(base: np.ndarray, goal: np.ndarray) -> list[float]:
+    """REST turned about the base towards the goal, with the wrist turned back to keep the hand's yaw.
+
+    Turning joint 1 and joint 7 together is an exact symmetry of the top-down pose, so the
+    solver behaves the same in every direction (and a radial reachability map is valid).
+    """
+    az = math.atan2(goal[1] - base[1], goal[0] - base[0]) - BASE_YAW
+    az = (az + math.pi) % (2 * math.pi) - math.pi
+    seed = list(REST)
+    seed[0] = az
+    seed[6] = REST[6] + az
+    return seed
+
+
+class IkSolver:
+    """Top-down IK on a Panda kept for computing only (its joints are set freely).
+
+    It lives in the feasibility client, so solving never teleports the arm the world shows.
+    """
+
+    def __init__(self, c: object, base: tuple[float, float, float], tolerance: float = 0.01) -> None:
+        self.c = c
+        self.base = np.asarray(base, float)
+        self.robot = load_panda(c, base)
+        self.down = down_quaternion(c)
+        self.tolerance = tolerance
+        self.lower, self.upper = joint_limits(c, self.robot)
+
+    def move_base(self, base: tuple[float, float, float]) -> None:
+        if np.allclose(base, self.base):
+            return
+        self.base = np.asarray(base, float)
+        place_base(self.c, self.robot, base)
+
+    def solve(self, goal: np.ndarray | list[float], seed: list[float] | None = None, refine: int = 3) -> tuple[np.ndarray, float]:
+        """Joint angles (7,) putting the grasp point at `goal` pointing down, and the FK error in metres.
+
+        The error is measured by forward kinematics, because pybullet's IK returns a pose
+        even for unreachable goals (library-notes §4: 94 mm off, no error), and after clamping
+        to the joint limits, which pybullet's IK ignores but the real motors do not.
+        """
+        goal = np.asarray(goal, float)
+        c = self.c
+        set_joints(c, self.robot, seed if seed is not None else seed_for(self.base, goal))
+        q = np.zeros(7)
+        err = np.inf
+        for _ in range(refine):
+            sol = c.calculateInverseKinematics(  # type: ignore[attr-defined]
+                self.robot, EE_LINK, list(goal), list(self.down), maxNumIterations=100, residualThreshold=1e-5
+            )
+            q = np.clip(np.asarray(sol[:7], float), self.lower, self.upper)
+            set_joints(c, self.robot, q)
+            ee = c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)[4]  # type: ignore[attr-defined]
+            err = float(np.linalg.norm(np.subtract(ee, goal)))
+            if err < 1e-3:
+                break
+        return q, err
+
+    def reachable(self, goal: np.ndarray | list[float]) -> bool:
+        return self.solve(goal)[1] <= self.tolerance
+
+
+@dataclass(frozen=True)
+class ReachMap:
+    """Top-down reachability by horizontal distance from the base and height, validated by real IK.
+
+    Exactly radial (see `seed_for`). A point counts as reachable only when all four grid
+    nodes around it are: a conservative reading of a smooth map (tests check it against IK).
+    """
+
+    r: np.ndarray  # (R,) metres from the base axis
+    z: np.ndarray  # (Z,) metres above the base
+    ok: np.ndarray  # (R, Z) bool
+
+    def reachable(self, base: np.ndarray, points: np.ndarray) -> np.ndarray:
+        pts = np.atleast_2d(np.asarray(points, float))
+        rel = pts - np.asarray(base, float)
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        z = rel[:, 2]
+        inside = (r >= self.r[0]) & (r <= self.r[-1]) & (z >= self.z[0]) & (z <= self.z[-1])
+        dr, dz = self.r[1] - self.r[0], self.z[1] - self.z[0]
+        i = np.clip(((r - self.r[0]) / dr).astype(int), 0, len(self.r) - 2)
+        k = np.clip(((z - self.z[0]) / dz).astype(int), 0, len(self.z) - 2)
+        ok = self.ok[i, k] & self.ok[i + 1, k] & self.ok[i, k + 1] & self.ok[i + 1, k + 1]
+        return inside & ok
+
+
+@functools.lru_cache(maxsize=4)
+def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max: float = 1.0, z_min: float = -0.04, z_max: float = 0.64) -> ReachMap:
+    """Compute the map once per process with real IK (about a second), in a private client."""
+    c, _ = sim_client.connect(gui=False)
+    try:
+        solver = IkSolver(c, (0.0, 0.0, 0.0), tolerance)
+        rs = np.round(np.arange(0.0, r_max + 1e-9, dr), 6)
+        zs = np.round(np.arange(z_min, z_max + 1e-9, dz), 6)
+        ok = np.zeros((len(rs), len(zs)), bool)
+        direction = (math.cos(BASE_YAW), math.sin(BASE_YAW))
+        for i, r in enumerate(rs):
+            for k, z in enumerate(zs):
+                goal = np.array([r * direction[0], r * direction[1], z])
+                ok[i, k] = solver.solve(goal)[1] <= tolerance
+        return ReachMap(rs, zs, ok)
+    finally:
+        sim_client.disconnect(c)
+
+
+class ArmDriver:
+    """Drives the world's Panda with position-controlled motors, stepping physics as it goes."""
+
+    def __init__(self, c: object, robot: int, on_step: object = None) -> None:
+        self.c = c
+        self.robot = robot
+        self.on_step = on_step
+
+    def joints(self) -> np.ndarray:
+        return np.array([s[0] for s in self.c.getJointStates(self.robot, list(ARM_JOINTS))])  # type: ignore[attr-defined]
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self.c.stepSimulation()  # type: ignore[attr-defined]
+            if self.on_step is not None:
+                self.on_step()  # type: ignore[operator]
+
+    def move_to(self, q: np.ndarray, max_steps: int = 480, tol: float = 2e-3) -> bool:
+        """Servo the arm to joint angles `q`; True if it arrived within `tol` radians."""
+        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+            self.robot, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=list(map(float, q)), forces=[MAX_FORCE] * 7
+        )
+        for _ in range(max_steps):
+            self.step()
+            if np.max(np.abs(self.joints() - q)) < tol:
+                return True
+        return False
+
+    def gripper(self, width: float, settle: int = 0) -> None:
+        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+            self.robot, list(FINGER_JOINTS), p.POSITION_CONTROL, targetPositions=[width] * 2, forces=[20.0] * 2
+        )
+        self.step(settle)
+
+    def ee_pose(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        s = self.c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)  # type: ignore[attr-defined]
+        return tuple(s[4]), tuple(s[5])  # type: ignore[return-value]
+
+    def hold(self) -> None:
+        """Hold the current joint angles (motors on), e.g. after a reset."""
+        q = self.joints()
+        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+            self.robot, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=list(map(float, q)), forces=[MAX_FORCE] * 7
+        )

@@ -1,0 +1,96 @@
+"""The only place that connects to and disconnects from pybullet physics servers.
+
+Every world gets its own `BulletClient`, so several worlds live side by side in one
+process (tests, parallel evaluation) without sharing pybullet's global state.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import logging
+import contextlib
+import os
+import sys
+from typing import Iterator
+
+logger = logging.getLogger(__name__)
+
+
+@contextlib.contextmanager
+def _quiet_fd(stream: object) -> Iterator[None]:
+    """Silence C-level prints to a standard stream's file descriptor.
+
+    pybullet prints "pybullet build time" (stderr) on import and "argv[0]=" (stdout) on
+    connect; on stdout that would corrupt transcripts and JSON Lines the CLI writes.
+    """
+    try:
+        fd = stream.fileno()  # type: ignore[attr-defined]
+    except (AttributeError, OSError, ValueError):  # captured or replaced stream: nothing to guard
+        yield
+        return
+    stream.flush()  # type: ignore[attr-defined]
+    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)
+
+
+with _quiet_fd(sys.stderr):
+    import pybullet as p
+    import pybullet_data
+    from pybullet_utils import bullet_client as bc
+
+
+def display_available() -> bool:
+    """True when an X display can really be opened.
+
+    Why a probe: `p.connect(p.GUI)` without an X server does not raise, it ends the whole
+    process with exit code 1 (library-notes §4). So we ask Xlib ourselves first.
+    """
+    lib = ctypes.util.find_library("X11")
+    if not os.environ.get("DISPLAY") or lib is None:
+        return False
+    try:
+        x11 = ctypes.cdll.LoadLibrary(lib)
+    except OSError:
+        return False
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    handle = x11.XOpenDisplay(None)
+    if handle:
+        x11.XCloseDisplay(ctypes.c_void_p(handle))
+    return bool(handle)
+
+
+def connect(gui: bool = False) -> tuple[bc.BulletClient, str | None]:
+    """A new physics client (DIRECT, or GUI when asked and possible) and why GUI was refused, if it was."""
+    refused = None
+    mode = p.DIRECT
+    if gui:
+        if display_available():
+            mode = p.GUI
+        else:
+            refused = "no display available (DISPLAY unset or X server unreachable); running without a window"
+            logger.warning("--gui: %s", refused)
+    with _quiet_fd(sys.stdout):
+        client = bc.BulletClient(connection_mode=mode)
+    client.setAdditionalSearchPath(pybullet_data.getDataPath())
+    return client, refused
+
+
+def disconnect(client: bc.BulletClient | None) -> None:
+    if client is None:
+        return
+    try:
+        client.disconnect()
+    except p.error:  # already disconnected
+        pass
+
+
+def data_path() -> str:
+    return pybullet_data.getDataPath()

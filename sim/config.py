@@ -1,0 +1,35 @@
+"""Configuration of the simulated world (SimConfig): physics, feasibility and execution parameters."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    gui: bool = False
+    """Open the pybullet window. Falls back to DIRECT (with a warning) when no display is available."""
+    time_step: float = 1.0 / 240.0
+    """Physics step, seconds (pybullet's default)."""
+
+    # Feasibility (paper §4.4, step 2)
+    margin: float = 0.025
+    """Collision margin, metres: candidates closer than this to another object are infeasible."""
+    rotations: int = 8
+    """Yaw rotations of the target (about gravity) at which collisions are checked."""
+    broad_phase: bool = True
+    """Decide easy pairs with vectorised bounding-box tests; False = pybullet for every pair (reference)."""
+    stack_relations: tuple[str, ...] = ("on_top_of",)
+    """Relations whose target must rest on the (first) reference's top rather than on the table."""
+    reach_tolerance: float = 0.01
+    """IK solutions whose end effector misses the goal by more than this (metres) count as unreachable."""
+
+    # Execution (pick-and-place)
+    grasp_depth: float = 0.03
+    """How far below the object's top the grasp point lies (at most half the object's height)."""
+    approach_height: float = 0.12
+    """Height above the grasp point of the approach and retreat poses."""
+    place_tolerance: float = 0.01
+    """An execution is "off_target" when the object ends farther than this from the planned position."""
+    settle_steps: int = 120
+    """Physics steps after a person's move or a release, for the object to come to rest."""

@@ -1,0 +1,173 @@
+"""Demonstration data: the simulated person demonstrates tasks in random cluttered scenes.
+
+Every demonstration is checked before it is kept: the person's own judge accepts the final
+pose, and the world finds it physically sound (on the table or the reference, at rest,
+reachable, free of other objects by the person's margin, no other object disturbed).
+"""
+
+from __future__ import annotations
+
+import logging
+import zlib
+from dataclasses import dataclass
+from typing import Iterable
+
+import numpy as np
+
+from agent.formats import dump_demonstration, parse_demonstration
+from agent.ports import Reason
+from agent.relations import DEFAULT_RELATIONS, RelationSpec
+from agent.world import Demonstration, Scene, Task
+from sim import geometry
+from sim.config import SimConfig
+from sim.feasibility import FeasibilityChecker
+from sim.person import SimulatedPerson
+from sim.scenes import random_scene
+from sim.world import PybulletWorld
+
+logger = logging.getLogger(__name__)
+
+PHRASES = {"right_of": "to the right of", "left_of": "to the left of"}
+"""Command phrases where the relation's own phrase does not read as English after "put the X"."""
+
+
+def command_text(spec: RelationSpec, target: str, references: Iterable[str]) -> str:
+    """ "Put the cup to the right of the plate." / "... between the milk and the bowl." """
+    refs = [f"the {r}" for r in references]
+    names = refs[0] if len(refs) == 1 else ", ".join(refs[:-1]) + " and " + refs[-1]
+    return f"Put the {target} {PHRASES.get(spec.id, spec.phrase)} {names}."
+
+
+def _distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    return float(np.hypot(a[0] - b[0], a[1] - b[1]))
+
+
+def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np.random.Generator) -> Task | None:
+    """A sensible task for `spec` among the scene's active objects, or None if this scene has none.
+
+    "Sensible": the target does not satisfy the relation already, and the relation is not
+    degenerate here (e.g. "closer" from a target that is already next to the reference).
+    """
+    active = [o for o in scene.objects if o.active]
+    most = spec.max_references if spec.max_references is not None else 3
+    n_refs = int(rng.integers(spec.min_references, most + 1))
+    if len(active) < n_refs + 1:
+        return None
+    picks = [active[i] for i in rng.permutation(len(active))[: n_refs + 1]]
+    target, refs = picks[0], picks[1:]
+    d0 = _distance(target.position, refs[0].position)
+    rid = spec.id
+    if rid == "on_top_of":
+        ref = refs[0]
+        if ref.shape == "sphere" or min(ref.size[:2]) < 0.8 * max(target.size[:2]):
+            return None
+    elif rid == "closer" and d0 < 0.25:
+        return None
+    elif rid == "farther" and d0 > 0.30:
+        return None
+    elif rid == "other_side" and not 0.12 <= d0 <= 0.35:
+        return None
+    elif rid == "far_from" and d0 >= 0.35:
+        return None
+    elif rid == "close_to" and geometry.footprint_distance(target, refs[0]) <= 0.10:
+        return None
+    elif rid == "between" and _distance(refs[0].position, refs[1].position) < 0.25:
+        return None
+    elif rid == "among":
+        centres = np.array([r.position[:2] for r in refs])
+        if np.linalg.norm(centres - centres.mean(axis=0), axis=1).mean() < 0.12:
+            return None
+    task = Task(scene, rid, target.name, tuple(r.name for r in refs))
+    if person.judge(task, target.position):
+        return None
+    return task
+
+
+@dataclass
+class DemoValidator:
+    """The checks a demonstration must pass before it is written."""
+
+    person: SimulatedPerson
+    checker: FeasibilityChecker
+
+    @classmethod
+    def create(cls, person: SimulatedPerson) -> DemoValidator:
+        # The person's margin, less a little for physics settling: "free of collisions" for a person.
+        margin = max(0.0, person.config.margin - person.config.settle_tolerance)
+        return cls(person, FeasibilityChecker(SimConfig(margin=margin, rotations=1)))
+
+    def problem(self, demo: Demonstration) -> str | None:
+        """Why `demo` is not a good demonstration, or None if it is."""
+        task = demo.task
+        final = demo.target_final_position
+        if not self.person.judge(task, final):
+            return "the judge does not accept the final position"
+        check = self.checker.check(task, final[None, :])
+        if check.reasons[0] is not Reason.OK:
+            return f"the final position is not feasible: {check.reasons[0].value}"
+        if np.linalg.norm(check.positions[0] - final) > self.person.config.settle_tolerance:
+            return "the target is not at rest on its support"
+        return None
+
+    def close(self) -> None:
+        self.checker.shutdown()
+
+
+def generate(
+    per_relation: int = 10,
+    seed: int = 0,
+    relations: Iterable[RelationSpec] = DEFAULT_RELATIONS,
+    world: PybulletWorld | None = None,
+    person: SimulatedPerson | None = None,
+    max_attempts: int = 400,
+) -> list[Demonstration]:
+    """`per_relation` checked demonstrations of each relation; the same seed gives the same list.
+
+    Each relation draws from its own generator, seeded by (seed, CRC-32 of the relation id), so
+    a relation's data does not depend on which other relations are generated with it.
+    """
+    own_world = world is None
+    world = world or PybulletWorld()
+    person = person or SimulatedPerson()
+    validator = DemoValidator.create(person)
+    demos: list[Demonstration] = []
+    try:
+        for spec in relations:
+            rng = np.random.default_rng([seed, zlib.crc32(spec.id.encode("utf-8"))])
+            kept: list[Demonstration] = []
+            attempts = 0
+            while len(kept) < per_relation:
+                attempts += 1
+                if attempts > max_attempts * per_relation:
+                    raise RuntimeError(f"could not make {per_relation} demonstrations of {spec.id!r}")
+                scene = random_scene(rng)
+                task = make_task(scene, spec, person, rng)
+                if task is None:
+                    continue
+                world.reset(scene)
+                final = person.demonstrate(world, task, rng)
+                if final is None:
+                    continue
+                target = final.get(task.target)
+                demo = Demonstration(
+                    id=f"{spec.id}-{len(kept):03d}",
+                    relation=spec.id,
+                    target=task.target,
+                    references=task.references,
+                    scene=scene,
+                    final={task.target: (target.position, target.orientation)},
+                    command=command_text(spec, task.target, task.references),
+                )
+                demo = parse_demonstration(dump_demonstration(demo))  # exactly what the file will hold
+                problem = validator.problem(demo)
+                if problem is not None:
+                    logger.debug("%s: rejected (%s)", demo.id, problem)
+                    continue
+                kept.append(demo)
+            logger.info("%s: %d demonstrations from %d attempts", spec.id, len(kept), attempts)
+            demos += kept
+    finally:
+        validator.close()
+        if own_world:
+            world.shutdown()
+    return demos

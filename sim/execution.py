@@ -1,0 +1,133 @@
+"""Pick-and-place by the Panda: IK waypoints, motor motion with physics stepping, a fixed-constraint grasp.
+
+approach above the object → descend → grasp → lift → carry → descend at the place → release →
+retreat → home. The hand keeps one yaw throughout, so the object keeps its orientation.
+Failures are values: "unreachable" (no IK solution within tolerance), "dropped" (the object
+left the hand or fell off the table), "off_target" (it came to rest too far from the goal).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as p
+
+from agent.ports import ExecutionResult
+from sim import arm, geometry
+
+if TYPE_CHECKING:
+    from sim.world import PybulletWorld
+
+RELEASE_CLEARANCE = 0.003
+"""The object is let go this far above its resting height, so it never starts inside the support."""
+CARRY_CLEARANCE = 0.04
+"""While carried, the object's bottom stays this far above every other object's top."""
+
+
+CARTESIAN_STEP = 0.03
+"""Longest straight-line step between IK waypoints, metres."""
+
+
+def _waypoints(world: PybulletWorld, target: str, goal: np.ndarray) -> dict[str, np.ndarray]:
+    """Grasp-point positions of each phase, in order; the hand keeps its offset to the object's centre."""
+    scene = world.observe()
+    obj = scene.get(target)
+    ext = geometry.shape_half_extents(obj)
+    depth = min(world.config.grasp_depth, float(ext[2]))
+    start = np.asarray(obj.position, float)
+    grip = np.array([0.0, 0.0, ext[2] - depth])  # grasp point relative to the object's centre
+    pick = start + grip
+    place = goal + grip + np.array([0.0, 0.0, RELEASE_CLEARANCE])
+    others_top = max((geometry.top_z(o) for o in scene.objects if o.name != target), default=0.0)
+    carry_z = max(
+        pick[2] + world.config.approach_height,
+        place[2] + world.config.approach_height,
+        others_top + CARRY_CLEARANCE + (2 * ext[2] - depth),
+    )
+    return {
+        "above_pick": np.array([pick[0], pick[1], carry_z]),
+        "pick": pick,
+        "lift": np.array([pick[0], pick[1], carry_z]),
+        "above_place": np.array([place[0], place[1], carry_z]),
+        "place": place,
+        "retreat": np.array([place[0], place[1], carry_z]),
+    }
+
+
+def _segment(a: np.ndarray | None, b: np.ndarray) -> list[np.ndarray]:
+    """Points every <= CARTESIAN_STEP from a (exclusive) to b (inclusive); just b from anywhere."""
+    if a is None:
+        return [b]
+    n = max(1, int(np.ceil(np.linalg.norm(b - a) / CARTESIAN_STEP)))
+    return [a + (b - a) * (i / n) for i in range(1, n + 1)]
+
+
+def _follow(driver: arm.ArmDriver, qs: list[np.ndarray]) -> None:
+    """Pass through the intermediate configurations loosely and stop precisely at the last one."""
+    for q in qs[:-1]:
+        driver.move_to(q, tol=0.02)
+    driver.move_to(qs[-1])
+
+
+def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> ExecutionResult:
+    """Plan every waypoint first (nothing moves if one is out of reach), then execute and check."""
+    c = world.c
+    solver = world.checker.solver
+    driver = world.driver
+    assert c is not None and solver is not None and driver is not None
+    solver.move_base(world.observe().robot_base)
+    points = _waypoints(world, target, goal)
+    plan: dict[str, list[np.ndarray]] = {}
+    seed: list[float] | None = None
+    previous: np.ndarray | None = None
+    for name, point in points.items():
+        # Straight Cartesian segments in short steps: joint-space jumps would swing the hand
+        # (and the carried object) through the scene and overshoot when setting it down.
+        steps = _segment(previous, point)
+        plan[name] = []
+        for waypoint in steps:
+            q, err = solver.solve(waypoint, seed=seed)
+            if err > world.config.reach_tolerance:
+                return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - world.observe().position(target))))
+            plan[name].append(q)
+            seed = list(q)
+        previous = point
+
+    body = world.body(target)
+    driver.gripper(0.04)
+    _follow(driver, plan["above_pick"])
+    _follow(driver, plan["pick"])
+    driver.gripper(0.0, settle=10)
+    ee_pos, ee_orn = driver.ee_pose()
+    obj_pos, obj_orn = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
+    inv_pos, inv_orn = c.invertTransform(ee_pos, ee_orn)  # type: ignore[attr-defined]
+    rel_pos, rel_orn = c.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)  # type: ignore[attr-defined]
+    grasp = c.createConstraint(  # type: ignore[attr-defined]
+        world.robot, arm.EE_LINK, body, -1, p.JOINT_FIXED, [0, 0, 0],
+        parentFramePosition=rel_pos, childFramePosition=[0, 0, 0], parentFrameOrientation=rel_orn,
+    )
+    c.changeConstraint(grasp, maxForce=500)  # type: ignore[attr-defined]
+    held = True
+    try:
+        for name in ("lift", "above_place", "place"):
+            _follow(driver, plan[name])
+            ee_now, ee_orn_now = driver.ee_pose()
+            obj_now, _ = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
+            expected = np.asarray(c.multiplyTransforms(ee_now, ee_orn_now, rel_pos, rel_orn)[0])  # type: ignore[attr-defined]
+            if np.linalg.norm(np.asarray(obj_now) - expected) > 0.03:
+                held = False
+                break
+    finally:
+        c.removeConstraint(grasp)  # type: ignore[attr-defined]
+    driver.gripper(0.04, settle=world.config.settle_steps)
+    _follow(driver, plan["retreat"])
+    driver.move_to(np.asarray(arm.REST))
+    final = np.asarray(c.getBasePositionAndOrientation(body)[0], float)  # type: ignore[attr-defined]
+    error = float(np.linalg.norm(final - goal))
+    position = tuple(float(v) for v in final)
+    if not held or final[2] < -0.05:
+        return ExecutionResult(False, "dropped", position, error)  # type: ignore[arg-type]
+    if error > world.config.place_tolerance:
+        return ExecutionResult(False, "off_target", position, error)  # type: ignore[arg-type]
+    return ExecutionResult(True, "ok", position, error)  # type: ignore[arg-type]

@@ -1,0 +1,240 @@
+"""Feasibility of placing candidates (paper §4.4 step 2): on the table, stable, reachable, collision-free.
+
+A candidate is judged with the target virtually placed there at its original orientation
+and, for collisions, at `rotations` yaws about gravity, against every other object within
+`margin`. The checker keeps its own physics client with static ghost bodies, so it can judge
+any task scene whatever the world currently shows, and it never disturbs the world.
+
+Speed: a vectorised broad phase on bounding boxes settles most (candidate, rotation, object)
+triples; only pairs whose inflated boxes overlap go to pybullet's exact `getClosestPoints`.
+The broad phase is conservative (boxes enclose the shapes), so the verdicts equal those of
+querying pybullet for every pair (`SimConfig(broad_phase=False)`, tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agent.ports import CandidateCheck, Reason
+from agent.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
+from sim import arm, bodies, geometry
+from sim import client as sim_client
+from sim.config import SimConfig
+
+_OK, _COLLISION, _OFF_TABLE, _UNREACHABLE, _UNSTABLE = range(5)
+_REASONS = (Reason.OK, Reason.COLLISION, Reason.OFF_TABLE, Reason.UNREACHABLE, Reason.UNSTABLE)
+_EPS = 1e-9
+
+
+def _shape_key(obj: SceneObject) -> tuple[str, tuple[float, ...]]:
+    return obj.shape, tuple(round(float(v), 7) for v in obj.size)
+
+
+def _yaw_quaternions(base: tuple[float, ...], yaws: np.ndarray) -> list[tuple[float, float, float, float]]:
+    """Orientations yaw(k) ⊗ base: the object turned about world z, as pybullet quaternions."""
+    out = []
+    bx, by, bz, bw = base
+    for yaw in yaws:
+        s, c = float(np.sin(yaw / 2)), float(np.cos(yaw / 2))
+        # (0, 0, s, c) * (bx, by, bz, bw)
+        out.append((c * bx - s * by, c * by + s * bx, c * bz + s * bw, c * bw - s * bz))
+    return out
+
+
+@dataclass
+class _Prepared:
+    """What a task scene needs for checking, computed once per (scene, target)."""
+
+    scene: Scene
+    target: SceneObject
+    others: list[SceneObject]
+    other_names: list[str]
+    lo: np.ndarray  # (M, 3) AABBs of the other objects
+    hi: np.ndarray
+    extents: np.ndarray  # (K, 3) target half extents at each distinct yaw
+    quats: list[tuple[float, float, float, float]]
+    target_extent: np.ndarray  # (3,) at the original orientation
+    bodies: dict[str, int]  # name -> ghost body (assigned on activation)
+
+
+class FeasibilityChecker:
+    """Implements the `FeasibilityChecker` port; owned by a `PybulletWorld`, usable on its own."""
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config or SimConfig()
+        self.c: object | None = None
+        self._pool: dict[tuple[str, tuple[float, ...]], list[int]] = {}
+        self._cache: dict[tuple[Scene, str], _Prepared] = {}
+        self._active: _Prepared | None = None
+        self.solver: arm.IkSolver | None = None
+        self.reach: arm.ReachMap | None = None
+
+    # --- lifecycle ---------------------------------------------------------------------------
+
+    def setup(self) -> None:
+        if self.c is not None:
+            return
+        self.c, _ = sim_client.connect(gui=False)
+        self.solver = arm.IkSolver(self.c, DEFAULT_ROBOT_BASE, self.config.reach_tolerance)
+        self.reach = arm.reach_map(self.config.reach_tolerance)
+
+    def shutdown(self) -> None:
+        sim_client.disconnect(self.c)  # type: ignore[arg-type]
+        self.c, self.solver, self._active = None, None, None
+        self._pool.clear()
+        self._cache.clear()
+
+    # --- the check ---------------------------------------------------------------------------
+
+    def check(self, task: Task, positions: np.ndarray) -> CandidateCheck:
+        """Judge (N, 3) candidate positions for `task.target` in `task.scene`; z of the input is ignored.
+
+        Returns the resting positions (bottom on the highest support under the footprint
+        centre) and one `Reason` per candidate, the first failing test in the order
+        off_table, unstable, unreachable, collision.
+        """
+        self.setup()
+        pos = np.atleast_2d(np.asarray(positions, float))
+        if pos.size == 0:
+            return CandidateCheck(np.zeros((0, 3)), [])
+        if pos.shape[1] != 3:
+            raise ValueError(f"positions must be (N, 3), got {pos.shape}")
+        prep = self._activate(task.scene, task.target)
+        scene, target = prep.scene, prep.target
+        stack = task.relation in self.config.stack_relations
+        if stack and not task.references:
+            raise ValueError(f"relation {task.relation!r} needs a reference to stand on")
+        for ref in task.references:
+            if ref not in scene:
+                raise ValueError(f"reference {ref!r} is not an object of the scene")
+
+        xy = pos[:, :2]
+        support, height = geometry.supports(scene, xy, exclude=target.name)
+        rest = np.column_stack([xy, height + prep.target_extent[2]])
+        code = np.full(len(pos), _OK)
+
+        sx, sy = scene.table_size
+        if stack:
+            off = (np.abs(xy[:, 0]) > sx / 2) | (np.abs(xy[:, 1]) > sy / 2)
+        else:
+            ex, ey = prep.target_extent[:2]
+            off = (np.abs(xy[:, 0]) + ex > sx / 2 + _EPS) | (np.abs(xy[:, 1]) + ey > sy / 2 + _EPS)
+        code[off] = _OFF_TABLE
+
+        support_names = np.array([scene.objects[i].name if i >= 0 else "" for i in support])
+        if stack:
+            unstable = support_names != task.references[0]
+            code[(code == _OK) & unstable] = _UNSTABLE
+
+        todo = code == _OK
+        if todo.any():
+            code[todo & ~self._reachable(scene, rest, prep.target_extent)] = _UNREACHABLE
+
+        # Standing on another object when the relation does not ask for it: that object is in the way.
+        if not stack:
+            code[(code == _OK) & (support >= 0)] = _COLLISION
+
+        todo_idx = np.flatnonzero(code == _OK)
+        if len(todo_idx):
+            skip = task.references[0] if stack else None
+            hit = self._collides(prep, rest[todo_idx], skip)
+            code[todo_idx[hit]] = _COLLISION
+        return CandidateCheck(rest, [_REASONS[k] for k in code])
+
+    def _reachable(self, scene: Scene, rest: np.ndarray, extent: np.ndarray) -> np.ndarray:
+        """Top-down grasp reachable at the placing pose and at the approach pose above it."""
+        assert self.reach is not None
+        depth = min(self.config.grasp_depth, float(extent[2]))
+        grasp = rest.copy()
+        grasp[:, 2] = rest[:, 2] + extent[2] - depth
+        approach = grasp.copy()
+        approach[:, 2] += self.config.approach_height
+        base = np.asarray(scene.robot_base, float)
+        return self.reach.reachable(base, grasp) & self.reach.reachable(base, approach)
+
+    def _collides(self, prep: _Prepared, rest: np.ndarray, skip: str | None) -> np.ndarray:
+        """(n,) bool: within `margin` of another object at any of the distinct yaws."""
+        margin = self.config.margin
+        keep = [i for i, name in enumerate(prep.other_names) if name != skip]
+        hit = np.zeros(len(rest), bool)
+        if not keep:
+            return hit
+        lo_o, hi_o = prep.lo[keep], prep.hi[keep]
+        lo_t = rest[:, None, :] - prep.extents[None]  # (n, K, 3)
+        hi_t = rest[:, None, :] + prep.extents[None]
+        # Separation along the best axis; boxes farther apart than the margin cannot be closer than it.
+        sep = np.maximum(lo_o[None, None] - hi_t[:, :, None], lo_t[:, :, None] - hi_o[None, None]).max(-1)  # (n, K, M)
+        if self.config.broad_phase:
+            near = sep < margin
+        else:
+            near = np.ones_like(sep, bool)
+        c = self.c
+        target_body = prep.bodies[prep.target.name]
+        other_bodies = [prep.bodies[prep.other_names[i]] for i in keep]
+        for n in np.flatnonzero(near.any(axis=(1, 2))):
+            for k in np.flatnonzero(near[n].any(axis=1)):
+                c.resetBasePositionAndOrientation(target_body, rest[n].tolist(), prep.quats[k])  # type: ignore[attr-defined]
+                for m in np.flatnonzero(near[n, k]):
+                    pts = c.getClosestPoints(target_body, other_bodies[m], margin)  # type: ignore[attr-defined]
+                    if pts and min(pt[8] for pt in pts) < margin:
+                        hit[n] = True
+                        break
+                if hit[n]:
+                    break
+        return hit
+
+    # --- per-scene caching -------------------------------------------------------------------
+
+    def _prepare(self, scene: Scene, target_name: str) -> _Prepared:
+        if target_name not in scene:
+            raise ValueError(f"target {target_name!r} is not an object of the scene")
+        target = scene.get(target_name)
+        others = [o for o in scene.objects if o.name != target_name]
+        boxes = [geometry.aabb(o) for o in others]
+        lo = np.array([b[0] for b in boxes]).reshape(-1, 3)
+        hi = np.array([b[1] for b in boxes]).reshape(-1, 3)
+        yaws = geometry.distinct_yaws(target, self.config.rotations)
+        return _Prepared(
+            scene=scene,
+            target=target,
+            others=others,
+            other_names=[o.name for o in others],
+            lo=lo,
+            hi=hi,
+            extents=geometry.shape_half_extents(target, yaws),
+            quats=_yaw_quaternions(target.orientation, yaws),
+            target_extent=geometry.shape_half_extents(target),
+            bodies={},
+        )
+
+    def _activate(self, scene: Scene, target_name: str) -> _Prepared:
+        """Make the ghost bodies show `scene` (reusing pooled bodies of the same shape and size)."""
+        active = self._active
+        if active is not None and active.target.name == target_name and (active.scene is scene or active.scene == scene):
+            return active
+        key = (scene, target_name)
+        prep = self._cache.get(key)
+        if prep is None:
+            if len(self._cache) > 512:
+                self._cache.clear()
+            prep = self._prepare(scene, target_name)
+            self._cache[key] = prep
+        assert self.solver is not None
+        self.solver.move_base(scene.robot_base)
+        used: dict[tuple[str, tuple[float, ...]], int] = {}
+        prep.bodies = {}
+        c = self.c
+        for obj in scene.objects:
+            k = _shape_key(obj)
+            pool = self._pool.setdefault(k, [])
+            i = used.get(k, 0)
+            if i == len(pool):
+                pool.append(bodies.create_object(c, obj, static=True, visual=False))
+            body = pool[i]
+            used[k] = i + 1
+            c.resetBasePositionAndOrientation(body, list(obj.position), list(obj.orientation))  # type: ignore[attr-defined]
+            prep.bodies[obj.name] = body
+        self._active = prep
+        return prep

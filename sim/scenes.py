@@ -1,0 +1,144 @@
+"""Named scenes that ship with the project, scene validation, and a seeded generator of cluttered tables."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from agent.catalogue import CATALOGUE
+from agent.errors import FormatError
+from agent.formats import parse_scene
+from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
+from sim import geometry
+
+SCENES_DIR = Path(__file__).resolve().parent / "scenes"
+SCENE_NAMES: list[str] = sorted(p.stem for p in SCENES_DIR.glob("*.json"))
+
+PENETRATION_TOLERANCE = 0.002
+"""Objects may touch (stacked, side by side) but not sink into each other by more than this."""
+
+
+def load_scene(name_or_path: str | Path) -> Scene:
+    """A named scene ("breakfast") or a scene file, format-checked and physically validated."""
+    path = Path(name_or_path)
+    if str(name_or_path) in SCENE_NAMES:
+        path = SCENES_DIR / f"{name_or_path}.json"
+    elif not path.exists():
+        raise FormatError(f"no such scene file, and not a named scene ({', '.join(SCENE_NAMES)})", str(name_or_path))
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise FormatError(f"not valid JSON: {e.msg}", str(path), e.lineno, None) from None
+    from agent.formats import _Where  # the same line finder the format readers use
+
+    scene = parse_scene(data, _Where(str(path), None, text))
+    validate_scene(scene, str(path), text)
+    return scene
+
+
+def validate_scene(scene: Scene, path: str | None = None, text: str | None = None) -> None:
+    """Reject objects off the table, below its top, or sunk into each other, naming line and field."""
+    sx, sy = scene.table_size
+
+    def fail(i: int, field: str, message: str) -> FormatError:
+        line = None
+        if text is not None:
+            idx = text.find(f'"{scene.objects[i].name}"')
+            line = None if idx < 0 else text.count("\n", 0, idx) + 1
+        return FormatError(message, path, line, f"objects[{i}].{field}")
+
+    for i, obj in enumerate(scene.objects):
+        x, y, _ = obj.position
+        if abs(x) > sx / 2 or abs(y) > sy / 2:
+            raise fail(i, "position", f"'{obj.name}' stands off the table (x, y must lie within ±{sx / 2}, ±{sy / 2})")
+        lo, _ = geometry.aabb(obj)
+        if lo[2] < -PENETRATION_TOLERANCE:
+            raise fail(i, "position", f"'{obj.name}' reaches {-lo[2]:.3f} m below the table top (z must be at least size z / 2)")
+    for i, a in enumerate(scene.objects):
+        for b in scene.objects[i + 1 :]:
+            if _penetration(a, b) > PENETRATION_TOLERANCE:
+                raise fail(i, "position", f"'{a.name}' overlaps '{b.name}'")
+
+
+def _penetration(a: SceneObject, b: SceneObject) -> float:
+    """How deep two upright objects overlap (0 when apart or only touching); tilted ones are not judged."""
+    if not (geometry.is_upright(a) and geometry.is_upright(b)):
+        return 0.0
+    if geometry.footprint_distance(a, b) > 0.0:
+        return 0.0
+    la, ha = geometry.aabb(a)
+    lb, hb = geometry.aabb(b)
+    return float(min(ha[2], hb[2]) - max(la[2], lb[2]))
+
+
+# --- random cluttered tables -------------------------------------------------------------------
+
+CLUTTER_GAP = 0.03
+"""Minimum free space between objects of a generated scene, metres."""
+EDGE = 0.03
+"""Generated objects keep this far from the table's edge."""
+ACTIVE_REACH = (0.30, 0.68)
+"""Active objects stand within this range of horizontal distances from the robot base, where the
+arm can pick them top-down (closer than about 0.27 m the Panda's joint limits forbid it)."""
+
+
+def random_scene(
+    rng: np.random.Generator,
+    n_objects: tuple[int, int] = (4, 10),
+    *,
+    table_size: tuple[float, float] = DEFAULT_TABLE_SIZE,
+    robot_base: tuple[float, float, float] = DEFAULT_ROBOT_BASE,
+    max_tries: int = 400,
+) -> Scene:
+    """A cluttered table: n ∈ n_objects distinct catalogue objects, upright, not overlapping.
+
+    Between 1 and n // 2 of them are inactive clutter (anywhere on the table); the active ones
+    stand within the arm's reach. Boxes get a random yaw. Same generator state, same scene.
+    """
+    while True:
+        scene = _try_random_scene(rng, n_objects, table_size, robot_base, max_tries)
+        n_active = sum(o.active for o in scene)
+        if len(scene) >= n_objects[0] and n_active >= 2 and n_active < len(scene):
+            return scene
+
+
+def _try_random_scene(
+    rng: np.random.Generator,
+    n_objects: tuple[int, int],
+    table_size: tuple[float, float],
+    robot_base: tuple[float, float, float],
+    max_tries: int,
+) -> Scene:
+    lo_n, hi_n = n_objects
+    n = int(rng.integers(lo_n, hi_n + 1))
+    names = list(CATALOGUE)
+    chosen = [names[i] for i in rng.permutation(len(names))[:n]]
+    n_inactive = int(rng.integers(1, max(1, n // 2) + 1))
+    inactive = set(chosen[n - n_inactive :])
+    sx, sy = table_size
+    base = np.asarray(robot_base[:2], float)
+    placed: list[SceneObject] = []
+    for name in chosen:
+        entry = CATALOGUE[name]
+        yaw = float(rng.uniform(-np.pi, np.pi)) if entry.shape == "box" else 0.0
+        for _ in range(max_tries):
+            # Rounded as a scene file would store them, so generated scenes round-trip exactly.
+            x = round(float(rng.uniform(-sx / 2, sx / 2)), 4)
+            y = round(float(rng.uniform(-sy / 2, sy / 2)), 4)
+            orientation = tuple(round(v, 8) for v in yaw_quat(yaw))
+            obj = SceneObject(
+                name, entry.shape, entry.size, (x, y, round(entry.size[2] / 2.0, 6)), orientation,  # type: ignore[arg-type]
+                entry.color, name not in inactive,
+            )
+            lo, hi = geometry.aabb(obj)
+            if lo[0] < -sx / 2 + EDGE or hi[0] > sx / 2 - EDGE or lo[1] < -sy / 2 + EDGE or hi[1] > sy / 2 - EDGE:
+                continue
+            if obj.active and not ACTIVE_REACH[0] <= np.hypot(x - base[0], y - base[1]) <= ACTIVE_REACH[1]:
+                continue
+            if all(geometry.footprint_distance(obj, other) >= CLUTTER_GAP for other in placed):
+                placed.append(obj)
+                break
+    return Scene(tuple(placed), tuple(table_size), tuple(robot_base))  # type: ignore[arg-type]

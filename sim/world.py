@@ -1,0 +1,211 @@
+"""PybulletWorld: the table, the Panda and the objects in real pybullet physics (the `Simulator` port).
+
+Construction only stores the configuration; `setup()` connects (it is also called lazily by
+every method), `shutdown()` disconnects. Each world has its own physics client, plus a
+private one for feasibility checks, so worlds in one process never interfere.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+from dataclasses import replace
+from typing import Iterator, Sequence
+
+import numpy as np
+import pybullet as p
+
+from agent.ports import CandidateCheck, ExecutionResult, LinkPose
+from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, Task
+from sim import arm, bodies, geometry
+from sim import client as sim_client
+from sim.config import SimConfig
+from sim.feasibility import FeasibilityChecker
+
+logger = logging.getLogger(__name__)
+
+
+class PybulletWorld:
+    """The world the robot acts in and the person demonstrates in."""
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config or SimConfig()
+        self.c: object | None = None
+        self.gui = False
+        """True when a pybullet window is really open."""
+        self.gui_message: str | None = None
+        """Why --gui was refused (no display), for the CLI to print; None otherwise."""
+        self.checker = FeasibilityChecker(self.config)
+        self._scene: Scene = Scene(())
+        self._bodies: dict[str, int] = {}
+        self._table: list[int] = []
+        self._table_size: tuple[float, float] | None = None
+        self.robot: int = -1
+        self.driver: arm.ArmDriver | None = None
+        self.sim_time = 0.0
+
+    # --- lifecycle ---------------------------------------------------------------------------
+
+    def setup(self) -> None:
+        if self.c is not None:
+            return
+        self.c, self.gui_message = sim_client.connect(self.config.gui)
+        c = self.c
+        self.gui = self.gui_message is None and self.config.gui
+        c.setGravity(0, 0, -9.81)  # type: ignore[attr-defined]
+        c.setTimeStep(self.config.time_step)  # type: ignore[attr-defined]
+        if self.gui:
+            c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)  # type: ignore[attr-defined]
+            c.resetDebugVisualizerCamera(1.3, 180, -40, [0, 0, 0])  # type: ignore[attr-defined]
+        bodies.create_floor(c)
+        self._build_table(DEFAULT_TABLE_SIZE)
+        self.robot = arm.load_panda(c, DEFAULT_ROBOT_BASE)
+        self.driver = arm.ArmDriver(c, self.robot, on_step=self._tick)
+        self.driver.hold()
+        self.checker.setup()
+        if self.gui:
+            # Physics runs on its own clock, so a person can drag objects with the mouse
+            # (ctrl + left drag in pybullet's window) while the dialogue waits for input.
+            c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
+
+    @contextlib.contextmanager
+    def _stepping(self) -> Iterator[None]:
+        """Step physics ourselves (deterministically) for a while, even in a real-time GUI."""
+        if self.gui:
+            self.c.setRealTimeSimulation(0)  # type: ignore[attr-defined]
+        try:
+            yield
+        finally:
+            if self.gui:
+                self.c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
+
+    def shutdown(self) -> None:
+        self.checker.shutdown()
+        sim_client.disconnect(self.c)  # type: ignore[arg-type]
+        self.c = None
+        self._bodies = {}
+
+    def __enter__(self) -> PybulletWorld:
+        self.setup()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.shutdown()
+
+    def _tick(self) -> None:
+        self.sim_time += self.config.time_step
+
+    def _build_table(self, size: tuple[float, float]) -> None:
+        for body in self._table:
+            self.c.removeBody(body)  # type: ignore[attr-defined]
+        self._table = bodies.create_table(self.c, size)
+        self._table_size = tuple(size)  # type: ignore[assignment]
+
+    # --- scenes ------------------------------------------------------------------------------
+
+    def reset(self, scene: Scene) -> None:
+        """Show `scene`: objects at their poses (at rest), the arm at REST at the scene's base."""
+        self.setup()
+        c = self.c
+        for body in self._bodies.values():
+            c.removeBody(body)  # type: ignore[attr-defined]
+        if tuple(scene.table_size) != self._table_size:
+            self._build_table(scene.table_size)
+        arm.place_base(c, self.robot, scene.robot_base)
+        arm.set_joints(c, self.robot, arm.REST)
+        assert self.driver is not None
+        self.driver.hold()
+        self._bodies = {o.name: bodies.create_object(c, o) for o in scene.objects}
+        self._scene = scene
+
+    def observe(self) -> Scene:
+        """The current scene: every object's pose as physics has it now."""
+        self.setup()
+        objs = []
+        for obj in self._scene.objects:
+            pos, orn = bodies.pose_of(self.c, self._bodies[obj.name])
+            objs.append(replace(obj, position=pos, orientation=orn))
+        return replace(self._scene, objects=tuple(objs))
+
+    @property
+    def object_names(self) -> list[str]:
+        return self._scene.names
+
+    def step(self, n: int = 1) -> None:
+        self.setup()
+        assert self.driver is not None
+        with self._stepping():
+            self.driver.step(n)
+
+    # --- the person's hands ------------------------------------------------------------------
+
+    def move(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+        """The person puts `name` at (x, y), keeping its orientation, resting on whatever is below.
+
+        With `z`, the object's centre is put at that height instead and physics decides where
+        it comes to rest. Either way physics runs until things settle.
+        """
+        self.setup()
+        if name not in self._bodies:
+            raise KeyError(name)
+        scene = self.observe()
+        obj = scene.get(name)
+        if z is None:
+            _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
+            z = float(geometry.rest_z(obj, height)[0]) + 5e-4
+        body = self._bodies[name]
+        self.c.resetBasePositionAndOrientation(body, [float(x), float(y), float(z)], list(obj.orientation))  # type: ignore[attr-defined]
+        self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])  # type: ignore[attr-defined]
+        self.step(self.config.settle_steps)
+        return self.observe()
+
+    # --- feasibility -------------------------------------------------------------------------
+
+    def check(self, task: Task, positions: np.ndarray) -> CandidateCheck:
+        """The feasibility of placing candidates in `task.scene` (whatever the world shows now)."""
+        return self.checker.check(task, positions)
+
+    # --- the robot's hands -------------------------------------------------------------------
+
+    def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult:
+        """Pick `target` top-down and place it with its orientation kept, its centre at `position`."""
+        from sim.execution import pick_and_place
+
+        self.setup()
+        if target not in self._bodies:
+            return ExecutionResult(False, "unknown_object")
+        with self._stepping():
+            return pick_and_place(self, target, np.asarray(position, float))
+
+    def arm_links(self) -> list[LinkPose]:
+        """World poses of the Panda's base and links (URDF link frames), for the recorder."""
+        self.setup()
+        c = self.c
+        pos, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
+        out = [LinkPose("panda_link0", tuple(pos), tuple(orn))]  # type: ignore[arg-type]
+        n = c.getNumJoints(self.robot)  # type: ignore[attr-defined]
+        states = c.getLinkStates(self.robot, list(range(n)), computeForwardKinematics=True)  # type: ignore[attr-defined]
+        for j, s in enumerate(states):
+            link = c.getJointInfo(self.robot, j)[12].decode()  # type: ignore[attr-defined]
+            out.append(LinkPose(link, tuple(s[4]), tuple(s[5])))  # type: ignore[arg-type]
+        return out
+
+    def camera_image(self, width: int = 320, height: int = 240) -> np.ndarray | None:
+        """An RGB (height, width, 3) uint8 view of the table from behind the robot (CPU renderer)."""
+        self.setup()
+        c = self.c
+        sx, sy = self._scene.table_size
+        view = c.computeViewMatrix(  # type: ignore[attr-defined]
+            cameraEyePosition=[0.0, -sy / 2 - 0.75, 0.75], cameraTargetPosition=[0.0, 0.0, 0.0], cameraUpVector=[0, 0, 1]
+        )
+        proj = c.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0)  # type: ignore[attr-defined]
+        w, h, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)  # type: ignore[attr-defined]
+        return np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[:, :, :3].copy()
+
+    # --- internals for sim.execution -----------------------------------------------------------
+
+    def body(self, name: str) -> int:
+        return self._bodies[name]
+
+    def scene_object(self, name: str) -> SceneObject:
+        return self._scene.get(name)

@@ -1,0 +1,33 @@
+"""Reading a recording back with rerun's own reader, for the tests' assertions."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+from rerun.chunk import RrdReader
+
+
+def columns(path: Path) -> dict[str, dict[str, list[Any]]]:
+    """entity path -> column name -> all cells in the order they were logged.
+
+    Chunks may be stored out of order, so rows are sorted by their row id (a TUID, which
+    grows with logging time).
+    """
+    rows: dict[str, dict[str, list[tuple[bytes, Any]]]] = defaultdict(lambda: defaultdict(list))
+    for chunk in RrdReader(str(path)).stream():
+        batch = chunk.to_record_batch()
+        ids = batch.column("rerun.controls.RowId").to_pylist()
+        for f in batch.schema:
+            if (f.metadata or {}).get(b"rerun:kind") == b"data":  # not row ids or timelines (ns timestamps)
+                rows[chunk.entity_path][f.name].extend(zip(ids, batch.column(f.name).to_pylist()))
+    return {e: {c: [cell for _, cell in sorted(v, key=lambda r: r[0])] for c, v in cs.items()} for e, cs in rows.items()}
+
+
+def texts(cols: dict[str, dict[str, list[Any]]], entity: str) -> list[str]:
+    return [cell[0] for cell in cols.get(entity, {}).get("TextLog:text", [])]
+
+
+def scalars(cols: dict[str, dict[str, list[Any]]], entity: str) -> list[float]:
+    return [cell[0] for cell in cols.get(entity, {}).get("Scalars:scalars", [])]

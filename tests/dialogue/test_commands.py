@@ -1,0 +1,76 @@
+"""The chat, run and diagram commands as a user calls them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from agent.cli import main
+from agent.commands.diagram import embed
+from agent.dialogue import mermaid
+from agent.paths import ROOT
+from tests.dialogue.conftest import SCRIPTS
+
+TRANSCRIPTS = Path(__file__).parent / "transcripts"
+
+
+def chat(transcript: Path, memory: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "agent", "chat", "--scene", str(SCRIPTS / "scene.json"), "--memory", str(memory),
+         "--no-record"], input=transcript.read_text(), capture_output=True, text=True, timeout=120)
+
+
+def test_a_piped_chat_prints_the_golden_transcript(tmp_path: Path) -> None:
+    """Regenerate after review: python -m agent chat --scene tests/dialogue/scripts/scene.json --memory /tmp/x.sqlite
+    --no-record < tests/dialogue/transcripts/teach_and_perform.in > tests/dialogue/transcripts/teach_and_perform.out"""
+    done = chat(TRANSCRIPTS / "teach_and_perform.in", tmp_path / "memory.sqlite")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == (TRANSCRIPTS / "teach_and_perform.out").read_text()
+
+
+def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    script = tmp_path / "wrong.txt"
+    script.write_text(f"@scene {SCRIPTS / 'scene.json'}\n> put the cup to the right of the plate\n? reply ~ ^Done\n")
+    assert main(["run", str(script), "--no-record", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert f"{script}:3: expectation failed: ? reply ~ ^Done" in err
+    assert "- robot: (a reply matching /^Done/)" in err
+    assert "+ robot: I am sorry, I don't know what 'right' means yet" in err
+
+
+def test_a_malformed_script_is_rejected_with_its_line(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    script = tmp_path / "bad.txt"
+    script.write_text("> hello\n? weather sunny\n")
+    assert main(["run", str(script)]) == 2
+    assert f"{script}:2" in capsys.readouterr().err
+
+
+def test_the_diagram_in_the_docs_is_up_to_date() -> None:
+    """Regenerate with: spatial-teach diagram"""
+    text = mermaid().rstrip("\n") + "\n"
+    assert (ROOT / "docs" / "dialogue.mmd").read_text() == text
+    md = (ROOT / "docs" / "dialogue.md").read_text()
+    assert embed(md, text) == md
+
+
+def test_the_diagram_command_writes_the_machine_and_refreshes_the_doc(tmp_path: Path) -> None:
+    out, doc = tmp_path / "d.mmd", tmp_path / "d.md"
+    doc.write_text("# Title\n<!-- diagram:begin -->\nold\n<!-- diagram:end -->\nafter\n")
+    assert main(["diagram", "--out", str(out), "--doc", str(doc)]) == 0
+    assert "wait_for_cue --> understand: hear" in out.read_text()
+    md = doc.read_text()
+    assert "old" not in md and "```mermaid\n" + out.read_text() + "```" in md and md.endswith("after\n")
+
+
+def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) -> None:
+    rrd = tmp_path / "demo.rrd"
+    done = subprocess.run([sys.executable, "-m", "agent", "demo", "--record", str(rrd), "--memory",
+                           str(tmp_path / "m.sqlite")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert "robot: I am sorry, I don't know what 'right' means yet, can you show me what to do?" in lines
+    assert "robot: Thanks, I think I now know the meaning of 'between' a bit better." in lines
+    assert lines.count("robot: Done.") == 2  # "right of" and "between", each in a new arrangement
+    assert all(line.startswith(("person: ", "robot: ", "(", "The session is recorded", "rerun ")) for line in lines)
+    assert lines[-1] == f"rerun {rrd}" and rrd.stat().st_size > 0

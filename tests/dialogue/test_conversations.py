@@ -1,0 +1,46 @@
+"""The conversation scripts under scripts/, run through the real NLU, pybullet world and SQLite memory.
+
+Each script is one flow of the dialogue (its first comment says which); a failing
+expectation shows the script line and a diff of what the robot really said or did.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from agent.commands.run import resolve_scene
+from agent.script import read_script, run_script
+from agent.session import SessionDriver, SessionOptions
+from tests.dialogue.conftest import SCRIPTS
+
+ALL = sorted(SCRIPTS.glob("*.txt"))
+
+
+def play(path: Path, memory: Path, understander, **options) -> None:  # type: ignore[no-untyped-def]
+    script = read_script(path)
+    scene = resolve_scene(script.scene, path.parent) or "breakfast"
+    driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
+                                          **options), understander=understander)
+    try:
+        result = run_script(script, driver)
+    finally:
+        driver.close()
+    assert result.ok, result.failure + "\ntranscript:\n  " + "\n  ".join(result.transcript)
+
+
+@pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
+def test_conversation(path: Path, tmp_path: Path, understander) -> None:  # type: ignore[no-untyped-def]
+    play(path, tmp_path / "memory.sqlite", understander)
+
+
+def test_a_restarted_robot_performs_what_it_was_taught(tmp_path: Path) -> None:
+    """Two processes, one memory file: taught in the first, performed without asking in the second."""
+    memory = tmp_path / "memory.sqlite"
+    for name in ("1_teach.txt", "2_perform.txt"):
+        done = subprocess.run([sys.executable, "-m", "agent", "run", str(SCRIPTS / "two_sessions" / name),
+                               "--memory", str(memory), "--no-record"], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, f"{name}:\n{done.stdout}\n{done.stderr}"

@@ -1,0 +1,261 @@
+"""The state machine's flows (paper §3.4, §4.4), on a physics-free world and a regex understander.
+
+The real memory and model are used; the world and NLU are small doubles (tests/dialogue/doubles.py)
+so each flow is checked in milliseconds. test_conversations.py runs the same flows end to end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agent.dialogue import LISTENING, TRANSITIONS, DialogueManager, State, mermaid
+from agent.memory import LongTermMemory
+from agent.speech import render
+from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld
+
+COMMAND = "put the cup right of the plate"
+
+
+@pytest.fixture
+def world() -> TableWorld:
+    return TableWorld()
+
+
+@pytest.fixture
+def memory():
+    with LongTermMemory(":memory:") as m:
+        yield m
+
+
+@pytest.fixture
+def recorder() -> ListRecorder:
+    return ListRecorder()
+
+
+@pytest.fixture
+def dialogue(world: TableWorld, memory: LongTermMemory, recorder: ListRecorder) -> DialogueManager:
+    return DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, recorder=recorder,
+                           rng=np.random.default_rng(0))
+
+
+def teach(dialogue: DialogueManager, world: TableWorld, x: float = 0.25, y: float = 0.05) -> list[str]:
+    dialogue.respond(COMMAND)
+    world.move("cup", x, y)
+    return dialogue.respond("put it here")
+
+
+# --- the five flows ------------------------------------------------------------------------------
+
+
+def test_a_command_without_a_model_asks_to_be_shown(dialogue: DialogueManager) -> None:
+    assert dialogue.respond(COMMAND) == [render("no_model", word="right")]
+    assert dialogue.current is State.WAIT_FOR_CUE
+
+
+def test_a_command_whose_candidates_are_all_infeasible_asks_to_be_shown(dialogue, world) -> None:
+    teach(dialogue, world)
+    world.blocked = True
+    assert dialogue.respond(COMMAND) == [render("insufficient_model")]
+    assert dialogue.current is State.WAIT_FOR_CUE
+
+
+def test_a_command_with_a_feasible_candidate_is_executed(dialogue, world) -> None:
+    teach(dialogue, world, 0.25, 0.05)
+    world.move("cup", -0.3, 0.15)
+    replies = dialogue.respond(COMMAND)
+    assert replies == [render("executing", target="cup", phrase="right of", references="the plate"), render("done")]
+    assert dialogue.current is State.IDLE
+    assert np.allclose(world.scene.position("cup")[:2], [0.25, 0.05], atol=0.01)
+
+
+def test_a_demonstration_is_stored_with_the_scene_at_command_time(dialogue, world, memory) -> None:
+    before = world.scene
+    assert teach(dialogue, world, 0.25, 0.05) == [render("thanks", word="right")]
+    (demo,) = memory.demonstrations("right_of")
+    assert demo.id == "right_of-001" and demo.command == COMMAND
+    assert [o.position for o in demo.scene] == [o.position for o in before]
+    assert demo.target == "cup" and demo.references == ("plate",)
+    assert np.allclose(demo.target_final_position, [0.25, 0.05, 0.05])
+    assert memory.entry("right_of").n_demonstrations == 1
+    assert dialogue.current is State.IDLE
+
+
+def test_a_correction_after_execution_takes_the_same_update_path(dialogue, world, memory) -> None:
+    teach(dialogue, world, 0.25, 0.05)
+    dialogue.respond(COMMAND)
+    world.move("cup", 0.30, -0.10)
+    assert dialogue.respond("no, put it here") == [render("thanks", word="right")]
+    second = memory.demonstrations("right_of")[1]
+    assert np.allclose(second.target_final_position[:2], [0.30, -0.10])
+    assert second.scene.get("cup").position == pytest.approx((0.25, 0.05, 0.05))  # where the command found it
+
+
+# --- cues that cannot be learned -------------------------------------------------------------------
+
+
+def test_a_cue_when_nothing_moved_asks_again(dialogue, memory) -> None:
+    dialogue.respond(COMMAND)
+    assert dialogue.respond("put it here") == [render("nothing_moved", target="cup")]
+    assert dialogue.current is State.WAIT_FOR_CUE and len(memory) == 0
+
+
+def test_a_demonstration_with_the_wrong_object_is_not_learned(dialogue, world, memory) -> None:
+    dialogue.respond(COMMAND)
+    world.move("milk", 0.2, -0.2)
+    assert dialogue.respond("put it here") == [render("wrong_object", moved="the milk", target="cup")]
+    assert dialogue.current is State.WAIT_FOR_CUE and len(memory) == 0
+    world.move("cup", 0.25, 0.05)
+    assert dialogue.respond("put it here") == [render("thanks", word="right")]
+
+
+def test_a_cue_with_no_task_pending_says_so(dialogue) -> None:
+    assert dialogue.respond("put it here") == [render("no_task")]
+    assert dialogue.current is State.IDLE
+
+
+def test_a_second_cue_after_thanks_has_no_task(dialogue, world) -> None:
+    teach(dialogue, world)
+    assert dialogue.respond("put it here") == [render("no_task")]
+
+
+def test_a_new_command_while_waiting_drops_the_pending_one(dialogue, world) -> None:
+    dialogue.respond(COMMAND)
+    replies = dialogue.respond("put the milk left of the plate")
+    assert replies == [render("dropped_pending", target="cup", phrase="right of", references="the plate"),
+                       render("no_model", word="left")]
+    world.move("milk", -0.25, 0.05)
+    assert dialogue.respond("put it here") == [render("thanks", word="left")]
+
+
+# --- errors and context ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("waiting", [False, True], ids=["idle", "waiting"])
+def test_an_nlu_error_is_answered_with_its_sentence_and_the_state_is_kept(dialogue, waiting: bool) -> None:
+    if waiting:
+        dialogue.respond(COMMAND)
+    before = dialogue.current
+    assert dialogue.respond("put the banana right of the plate") == ["I don't know an object called 'banana'."]
+    assert dialogue.current is before
+
+
+def test_it_refers_to_the_previous_commands_target(dialogue, world) -> None:
+    teach(dialogue, world)
+    dialogue.respond("put it left of the milk")
+    assert dialogue.understander.calls[-1][2] == "cup"
+    assert dialogue.pending is not None and dialogue.pending.command.target == "cup"
+
+
+def test_an_execution_failure_asks_to_be_shown(dialogue, world) -> None:
+    teach(dialogue, world)
+    world.fail_execution = "unreachable"
+    replies = dialogue.respond(COMMAND)
+    assert replies[-1] == render("execution_failed", target="cup", failure=render("failure_unreachable"))
+    assert dialogue.current is State.WAIT_FOR_CUE
+
+
+# --- what it knows ---------------------------------------------------------------------------------
+
+
+def test_what_do_you_know_lists_learned_relations(dialogue, world) -> None:
+    assert dialogue.respond("what do you know?") == [render("knows_nothing")]
+    teach(dialogue, world)
+    (reply,) = dialogue.respond("what do you know?")
+    assert reply == "I have learned 1 relation: 'right of' (1 demonstration)."
+
+
+def test_what_a_relation_means_is_summarised(dialogue, world) -> None:
+    assert dialogue.respond("what does 'right of' mean?") == [render("meaning_unknown", phrase="right of")]
+    teach(dialogue, world, 0.25, 0.05)
+    (reply,) = dialogue.respond("what does 'right of' mean?")
+    assert reply.startswith("'right of': I learned it from 1 demonstration. I usually put the object about 25 cm")
+    assert "to its right" in reply
+
+
+def test_a_question_about_an_unknown_relation_lists_the_known_ones(dialogue) -> None:
+    (reply,) = dialogue.respond("what does 'zorp' mean?")
+    assert reply.startswith("I don't know a relation called 'zorp'.") and "'right of'" in reply
+
+
+def test_undo_forgets_exactly_the_last_demonstration(dialogue, world, memory) -> None:
+    teach(dialogue, world, 0.25, 0.05)
+    teach(dialogue, world, 0.28, 0.00)
+    assert dialogue.respond("forget the last demonstration") == [
+        render("undone", phrase="right of", n=1, demonstrations="demonstration")]
+    assert [d.id for d in memory.demonstrations()] == ["right_of-001"]
+    assert dialogue.respond("undo") == [render("undone_all", phrase="right of")]
+    assert dialogue.respond("undo") == [render("nothing_to_undo")]
+
+
+def test_forget_a_relation(dialogue, world, memory) -> None:
+    teach(dialogue, world)
+    assert dialogue.respond("forget 'right of'") == [render("forgotten", phrase="right of", n=1,
+                                                            demonstrations="demonstration")]
+    assert memory.model("right_of") is None
+    assert dialogue.respond("forget 'right of'") == [render("nothing_to_forget", phrase="right of")]
+
+
+def test_meta_questions_keep_the_pending_task(dialogue, world) -> None:
+    dialogue.respond(COMMAND)
+    dialogue.respond("what do you know?")
+    assert dialogue.current is State.WAIT_FOR_CUE
+    world.move("cup", 0.25, 0.05)
+    assert dialogue.respond("put it here") == [render("thanks", word="right")]
+
+
+# --- recording hooks and the table itself ------------------------------------------------------------
+
+
+def test_every_state_change_utterance_plan_and_update_is_recorded(dialogue, world, recorder) -> None:
+    teach(dialogue, world)
+    assert recorder.states[:5] == [("idle", "understand", "hear"), ("understand", "command", "grounded"),
+                                   ("command", "plan", "stored"), ("plan", "query", "planned"),
+                                   ("query", "wait_for_cue", "asked")]
+    assert recorder.states[-1] == ("thank", "idle", "thanked")
+    assert recorder.utterances[0] == ("person", COMMAND)
+    assert recorder.utterances[1] == ("robot", render("no_model", word="right"))
+    assert len(recorder.plans) == 1 and recorder.models[0][0] == "right_of"
+    assert recorder.models[0][1]["demonstrations"] == 1.0 and recorder.models[0][1]["n"] == 3.0
+
+
+def test_the_reply_callback_hears_each_sentence_as_it_is_said(world, memory) -> None:
+    heard: list[str] = []
+    d = DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, on_say=heard.append)
+    assert d.respond(COMMAND) == heard
+
+
+def test_the_transition_table_names_only_known_states_and_conditions() -> None:
+    states = {s.value for s in State}
+    for t in TRANSITIONS:
+        sources = t["source"] if isinstance(t["source"], list) else [t["source"]]
+        assert set(sources) | {t["dest"]} <= states
+        conditions = t.get("conditions", [])
+        for c in [conditions] if isinstance(conditions, str) else conditions:
+            assert callable(getattr(DialogueManager, c))
+
+
+def test_every_state_but_the_listening_ones_moves_on_by_itself() -> None:
+    sources = {s for t in TRANSITIONS for s in (t["source"] if isinstance(t["source"], list) else [t["source"]])}
+    assert sources == {s.value for s in State}
+    hear = [t for t in TRANSITIONS if t["trigger"] == "hear"]
+    assert {s for t in hear for s in t["source"]} == {s.value for s in LISTENING}
+
+
+def test_the_diagram_shows_every_transition() -> None:
+    text = mermaid()
+    for t in TRANSITIONS:
+        sources = t["source"] if isinstance(t["source"], list) else [t["source"]]
+        for s in sources:
+            assert f"{s} --> {t['dest']}: {t['trigger']}" in text
+
+
+def test_the_dialogue_imports_no_adapter_library() -> None:
+    """architecture.md: the dialogue talks to the world, NLU and recorder only through the ports."""
+    import subprocess
+    import sys
+
+    code = ("import sys, agent.dialogue; "
+            "print([m for m in ('nlu', 'sim', 'spacy', 'pybullet', 'rerun') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

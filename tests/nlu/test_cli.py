@@ -1,0 +1,66 @@
+"""`spatial-teach parse` and `spatial-teach nlu`, run in process."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+from agent.cli import main
+
+
+def test_parse_prints_the_grounded_command_as_json(capsys):
+    assert main(["parse", "Put the tea to the right of the cup", "--objects", "tea,cup,milk"]) == 0
+    assert json.loads(capsys.readouterr().out) == \
+        {"kind": "command", "target": "tea", "relation": "right_of", "references": ["cup"]}
+
+
+def test_parse_jsonl_writes_one_line_per_input_line_in_order(tmp_path: Path, capsys):
+    requests = [
+        {"id": "c1", "text": "Put the tea to the right of the cup", "objects": ["tea", "cup", "milk"]},
+        {"id": "c2", "text": "no, put it here", "objects": ["tea", "cup", "milk"]},
+        {"id": "c3", "text": "put the banana behind the cup", "objects": ["tea", "cup", "milk"]},
+        {"id": "c4", "text": "now put it behind the milk", "objects": ["tea", "cup", "milk"], "context_target": "cup"},
+    ]
+    path = tmp_path / "in.jsonl"
+    path.write_text("\n".join(json.dumps(r) for r in requests) + "\n", encoding="utf-8")
+    assert main(["parse", "--jsonl", str(path)]) == 0
+    out = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [o["id"] for o in out] == ["c1", "c2", "c3", "c4"]
+    assert out[0] == {"id": "c1", "kind": "command", "target": "tea", "relation": "right_of", "references": ["cup"]}
+    assert out[1] == {"id": "c2", "kind": "cue", "correction": True}
+    assert out[2]["kind"] == "error" and out[2]["error"] == "unknown_object" and "banana" in out[2]["message"]
+    assert out[3] == {"id": "c4", "kind": "command", "target": "cup", "relation": "behind", "references": ["milk"]}
+
+
+def test_parse_jsonl_names_the_line_and_field_of_a_malformed_request(tmp_path: Path, capsys):
+    path = tmp_path / "in.jsonl"
+    path.write_text('{"id": "c1", "text": "put it here", "objects": []}\n{"id": "c2", "text": 3, "objects": []}\n')
+    assert main(["parse", "--jsonl", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert len(captured.out.splitlines()) == 1
+    assert ":2" in captured.err and "text" in captured.err
+
+
+def test_nlu_info_reports_the_shipped_model_up_to_date(capsys):
+    assert main(["nlu", "info"]) == 0
+    assert "up to date" in capsys.readouterr().out
+
+
+def test_nlu_train_builds_a_loadable_model_and_records_its_templates(tmp_path: Path, capsys):
+    from nlu.templates import templates_hash
+    from nlu.train import is_stale, read_record
+    from nlu.understander import SpacyUnderstander
+
+    out = tmp_path / "model"
+    assert main(["nlu", "train", "--output", str(out), "--n-train", "80", "--n-dev", "20", "--max-steps", "5"]) == 0
+    record = read_record(out)
+    assert record is not None and record["templates_sha256"] == templates_hash() and record["n_train"] == 80
+    assert not is_stale(out)
+    u = SpacyUnderstander(model_path=out)
+    assert u.understand("put it here", ["cup"]).kind == "cue"  # loads; 5 steps teach it little else
+
+
+def test_a_missing_model_is_reported_in_one_sentence(tmp_path: Path, capsys):
+    assert main(["parse", "put it here", "--model", str(tmp_path / "nowhere")]) == 4
+    assert "spatial-teach nlu train" in capsys.readouterr().err

@@ -1,0 +1,26 @@
+"""Quality on the hand-written held-out commands (tests/data/nlu_heldout.jsonl); see docs/nlu.md."""
+
+from __future__ import annotations
+
+from agent.paths import ROOT
+from nlu.heldout import evaluate, read_labelled
+
+HELDOUT = ROOT / "tests" / "data" / "nlu_heldout.jsonl"
+
+
+def test_the_heldout_set_is_large_and_covers_every_relation_cues_and_errors():
+    rows = read_labelled(HELDOUT)
+    groups = {r.group for r in rows}
+    assert len(rows) >= 300
+    assert {"cue", "error"} <= groups and len(groups - {"cue", "error"}) == 12
+    assert any(r.context_target for r in rows)
+    assert {r.gold["error"] for r in rows if r.group == "error"} >= {
+        "empty_input", "unknown_object", "unknown_relation", "missing_target", "missing_reference",
+        "target_is_reference", "not_understood"}
+
+
+def test_heldout_accuracy_is_at_least_95_percent_for_every_relation(understander):
+    report = evaluate(understander, read_labelled(HELDOUT))
+    assert report.accuracy() >= 0.95
+    low = {g: round(report.accuracy(g), 3) for g in report.totals if report.accuracy(g) < 0.95}
+    assert not low, report.wrong

@@ -1,0 +1,86 @@
+"""`spatial-teach demos`: generated demonstrations are reproducible, judged correct and feasible."""
+
+import json
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from agent.cli import main
+from agent.formats import read_demonstrations
+from agent.relations import RelationRegistry
+from sim.demos import DemoValidator, command_text, generate
+from sim.person import SimulatedPerson
+
+DATA = Path(__file__).resolve().parents[2] / "data" / "demos.jsonl"
+REGISTRY = RelationRegistry()
+
+
+@pytest.fixture(scope="module")
+def validator():
+    v = DemoValidator.create(SimulatedPerson())
+    yield v
+    v.close()
+
+
+def test_commands_read_as_english():
+    assert command_text(REGISTRY["right_of"], "cup", ["plate"]) == "Put the cup to the right of the plate."
+    assert command_text(REGISTRY["between"], "cup", ["milk", "bowl"]) == "Put the cup between the milk and the bowl."
+    assert command_text(REGISTRY["among"], "cup", ["a", "b", "c"]) == "Put the cup among the a, the b and the c."
+    assert command_text(REGISTRY["other_side"], "tea", ["jar"]) == "Put the tea on the other side of the jar."
+
+
+def test_the_same_seed_gives_the_same_demonstrations(world):
+    specs = [REGISTRY["close_to"], REGISTRY["between"]]
+    a = generate(per_relation=2, seed=3, relations=specs, world=world)
+    b = generate(per_relation=2, seed=3, relations=specs, world=world)
+    assert a == b
+    assert [d.id for d in a] == ["close_to-000", "close_to-001", "between-000", "between-001"]
+    assert generate(per_relation=2, seed=4, relations=specs, world=world) != a
+
+
+def test_a_relation_generated_alone_equals_the_same_relation_generated_with_others(world):
+    together = generate(per_relation=1, seed=0, relations=[REGISTRY["closer"], REGISTRY["among"]], world=world)
+    alone = generate(per_relation=1, seed=0, relations=[REGISTRY["among"]], world=world)
+    assert together[1:] == alone
+
+
+def test_committed_dataset_has_ten_of_each_relation():
+    demos = read_demonstrations(DATA)
+    assert Counter(d.relation for d in demos) == {s.id: 10 for s in REGISTRY}
+    assert all(len(d.scene) >= 4 and any(not o.active for o in d.scene) for d in demos)
+
+
+def test_committed_dataset_is_judged_correct_and_feasible(validator):
+    problems = {d.id: validator.problem(d) for d in read_demonstrations(DATA)}
+    assert {k: v for k, v in problems.items() if v} == {}
+
+
+def test_committed_dataset_is_what_the_command_generates(world):
+    committed = [d for d in read_demonstrations(DATA) if d.relation == "right_of"]
+    assert generate(per_relation=10, seed=0, relations=[REGISTRY["right_of"]], world=world) == committed
+
+
+def test_generate_command_writes_checked_json_lines(tmp_path, capsys):
+    out = tmp_path / "d.jsonl"
+    assert main(["demos", "generate", "--out", str(out), "--per-relation", "1", "--relations", "on_top_of", "farther"]) == 0
+    lines = out.read_text().splitlines()
+    assert [json.loads(line)["id"] for line in lines] == ["on_top_of-000", "farther-000"]
+    assert "wrote 2 demonstrations" in capsys.readouterr().out
+    assert main(["demos", "check", str(out)]) == 0
+
+
+def test_check_command_reports_a_demonstration_the_person_rejects(tmp_path, capsys):
+    line = json.loads(DATA.read_text().splitlines()[0])  # a right_of demonstration
+    ref = next(o for o in line["scene"]["objects"] if o["name"] == line["references"][0])
+    pose = line["final"][line["target"]]
+    pose["position"][0] = ref["position"][0] - 0.3  # now clearly not to the right
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text(json.dumps(line) + "\n")
+    assert main(["demos", "check", str(bad)]) == 1
+    assert "right_of-000: the judge does not accept" in capsys.readouterr().out
+
+
+def test_unknown_relation_is_refused_by_the_command(tmp_path, capsys):
+    assert main(["demos", "generate", "--out", str(tmp_path / "x.jsonl"), "--relations", "next_to"]) == 1
+    assert "unknown relation" in capsys.readouterr().err
