@@ -110,7 +110,8 @@ class FeasibilityChecker:
             if ref not in scene:
                 raise ValueError(f"reference {ref!r} is not an object of the scene")
 
-        xy = pos[:, :2]
+        finite = np.isfinite(pos[:, :2]).all(axis=1)
+        xy = np.where(finite[:, None], pos[:, :2], 0.0)  # a broken proposal is judged off the table below
         support, height = geometry.supports(scene, xy, exclude=target.name)
         rest = np.column_stack([xy, height + prep.target_extent[2]])
         code = np.full(len(pos), _OK)
@@ -121,16 +122,16 @@ class FeasibilityChecker:
         else:
             ex, ey = prep.target_extent[:2]
             off = (np.abs(xy[:, 0]) + ex > sx / 2 + _EPS) | (np.abs(xy[:, 1]) + ey > sy / 2 + _EPS)
+        off |= ~finite
         code[off] = _OFF_TABLE
 
-        support_names = np.array([scene.objects[i].name if i >= 0 else "" for i in support])
         if stack:
-            unstable = support_names != task.references[0]
-            code[(code == _OK) & unstable] = _UNSTABLE
+            on_reference = support == scene.names.index(task.references[0])
+            code[(code == _OK) & ~on_reference] = _UNSTABLE
 
-        todo = code == _OK
-        if todo.any():
-            code[todo & ~self._reachable(scene, rest, prep.target_extent)] = _UNREACHABLE
+        todo = np.flatnonzero(code == _OK)
+        if len(todo):
+            code[todo[~self._reachable(scene, rest[todo], prep.target_extent)]] = _UNREACHABLE
 
         # Standing on another object when the relation does not ask for it: that object is in the way.
         if not stack:
@@ -141,6 +142,7 @@ class FeasibilityChecker:
             skip = task.references[0] if stack else None
             hit = self._collides(prep, rest[todo_idx], skip)
             code[todo_idx[hit]] = _COLLISION
+        rest[~finite] = pos[~finite]
         return CandidateCheck(rest, [_REASONS[k] for k in code])
 
     def _reachable(self, scene: Scene, rest: np.ndarray, extent: np.ndarray) -> np.ndarray:

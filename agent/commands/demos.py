@@ -51,7 +51,7 @@ def _generate(args: argparse.Namespace) -> int:
     write_demonstrations(args.out, demos)
     counts = Counter(d.relation for d in demos)
     print(
-        f"wrote {len(demos)} demonstrations ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
+        f"wrote {len(demos)} demonstration{'' if len(demos) == 1 else 's'} ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
         f"to {args.out} in {time.perf_counter() - start:.1f} s"
     )
     return 0

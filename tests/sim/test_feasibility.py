@@ -154,3 +154,9 @@ def test_rotated_reference_is_respected(world):
 def test_unknown_target_is_a_bug_not_a_verdict(world):
     with pytest.raises(ValueError, match="target"):
         world.check(Task(Scene((MILK,)), "right_of", "cup", ("milk",)), np.zeros((1, 3)))
+
+
+def test_non_finite_candidates_are_off_the_table(world):
+    scene = Scene((MILK, CUP))
+    check = world.check(Task(scene, "right_of", "cup", ("milk",)), np.array([[np.nan, 0.0, 0.0], [0.2, np.inf, 0.0]]))
+    assert check.reasons == [Reason.OFF_TABLE, Reason.OFF_TABLE]

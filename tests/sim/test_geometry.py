@@ -1,7 +1,6 @@
 """The pure geometry the person and the scene generator use agrees with pybullet's distances."""
 
 import numpy as np
-import pybullet as p
 import pytest
 
 from agent.world import SceneObject, yaw_quat

@@ -135,3 +135,23 @@ def test_every_active_object_of_a_named_scene_can_be_picked(world, name):
             grasp = np.add(obj.position, (0, 0, obj.size[2] / 2 - min(0.03, obj.size[2] / 2)))
             for z in (0.0, world.config.approach_height):
                 assert world.checker.solver.solve(grasp + (0, 0, z))[1] <= world.config.reach_tolerance, obj.name
+
+
+def test_an_object_the_catalogue_lacks_is_first_class(world):
+    crate = SceneObject("crate", "box", (0.12, 0.10, 0.08), (0.15, 0.0, 0.04), color=(0.4, 0.3, 0.2))
+    cup = SceneObject("cup", "cylinder", (0.08, 0.08, 0.10), (-0.2, -0.1, 0.05))
+    scene = Scene((crate, cup))
+    world.reset(scene)
+    task = Task(scene, "right_of", "cup", ("crate",))
+    reasons = world.check(task, np.array([[0.30, 0.0, 0.0], [0.15, 0.0, 0.0]])).reasons
+    assert [r.value for r in reasons] == ["ok", "collision"]
+    assert world.pick_and_place("crate", (0.0, 0.1, 0.04)).ok
+
+
+def test_reachability_follows_the_scenes_robot_base(world):
+    milk = SceneObject("milk", "box", (0.07, 0.07, 0.2), (0.0, 0.0, 0.1))
+    cup = SceneObject("cup", "cylinder", (0.08, 0.08, 0.1), (-0.3, 0.0, 0.05))
+    near, far = Scene((milk, cup)), Scene((milk, cup), robot_base=(0.0, -0.9, 0.0))
+    pos = np.array([[0.2, 0.2, 0.0]])
+    assert world.check(Task(near, "right_of", "cup", ("milk",)), pos).reasons[0].value == "ok"
+    assert world.check(Task(far, "right_of", "cup", ("milk",)), pos).reasons[0].value == "unreachable"
