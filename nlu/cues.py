@@ -8,7 +8,7 @@ utterance with punctuation removed. Pure.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from agent.outcomes import Cue
 
@@ -24,17 +24,20 @@ def normalise(text: str) -> str:
 class CueSpotter:
     cue: re.Pattern[str]
     correction: re.Pattern[str]
+    homophones: dict[str, str] = field(default_factory=dict)
+    """Read "put it hear" as "put it here"."""
 
     @classmethod
-    def from_patterns(cls, cues: tuple[str, ...], corrections: tuple[str, ...]) -> CueSpotter:
+    def from_patterns(cls, cues: tuple[str, ...], corrections: tuple[str, ...],
+                      homophones: dict[str, str] | None = None) -> CueSpotter:
         def whole(patterns: tuple[str, ...]) -> re.Pattern[str]:
             return re.compile(r"(?<![\w'])(?:" + "|".join(f"(?:{p})" for p in patterns) + r")(?![\w'])")
 
-        return cls(whole(cues), whole(corrections))
+        return cls(whole(cues), whole(corrections), dict(homophones or {}))
 
     def spot(self, text: str) -> Cue | None:
         """The cue the utterance gives, if it contains a cue phrase; None otherwise."""
-        t = normalise(text)
+        t = " ".join(self.homophones.get(w, w) for w in normalise(text).split())
         if not self.cue.search(t):
             return None
         return Cue(correction=bool(self.correction.search(t)))

@@ -16,7 +16,7 @@ from typing import Sequence
 from agent.outcomes import GroundedCommand, NluError, Outcome
 from agent.relations import RelationRegistry, RelationSpec
 from nlu.mentions import Parsed
-from nlu.names import (DETERMINERS, PRONOUNS, SEPARATORS, Match, SceneNames, find_objects, is_word, word_distance,
+from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, SceneNames, find_objects, is_word, word_distance,
                        words_of)
 from nlu.templates import Templates
 
@@ -43,6 +43,8 @@ class Lexicon:
     """Placing verbs: a sentence with one is a command even when nothing in it can be grounded."""
     fillers: frozenset[str] = field(default=frozenset())
     """Hesitations ("uh", "um"): an utterance of nothing else is empty."""
+    homophones: dict[str, str] = field(default_factory=dict)
+    """Speech-recogniser spellings of the word meant: "rite" -> right, "serial" -> cereal."""
 
     @classmethod
     def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
@@ -61,7 +63,7 @@ class Lexicon:
                    dict(templates.messages), frozenset(vocabulary),
                    frozenset(words_of(p) for p in templates.novel_relations),
                    frozenset(w for v in templates.verbs for w in words_of(v)),
-                   frozenset(f for f in templates.fillers if " " not in f))
+                   frozenset(f for f in templates.fillers if " " not in f), dict(templates.homophones))
 
     def say(self, key: str, **fields: object) -> str:
         return self.messages[key].format(**fields)
@@ -188,7 +190,7 @@ def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene:
         nouns = [w for w in said if w not in lex.adjectives and w not in lex.skippable]
         if not nouns or _relation_like(nouns, lex):
             continue  # a verb, filler, bare adjective or relation word the NER mislabelled
-        determined = a > 0 and words[a - 1] in DETERMINERS
+        determined = a > 0 and words[a - 1] in ARTICLES
         out.append(_Obj(a, b, role, said=" ".join(nouns), determined=determined))
     return _merge_same(out)
 
@@ -262,10 +264,15 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> tuple[str |
         rid = match_relation(words[lo:hi], lex)
         if rid is not None:
             return rid, lo, " ".join(_content(words, lo, hi))
-    said = next((" ".join(_content(words, lo, hi)) for lo, hi in gaps if _content(words, lo, hi)), "")
-    if not said and relations:
-        said = " ".join(_content(words, relations[0].start, relations[0].end))
+    # What to call the unknown phrase: a new relation the NER labelled, else the words between objects.
+    labelled = [tuple(_content(words, m.start, m.end)) for m in relations]
+    gap_words = [[w for w in _content(words, lo, hi) if w not in _CUE_WORDS] for lo, hi in gaps]
+    said = next((" ".join(p) for p in labelled if p in lex.novel_relations), "") \
+        or next((" ".join(g) for g in gap_words if g), "") or next((" ".join(p) for p in labelled if p), "")
     return None, relations[0].start if relations else -1, said
+
+
+_CUE_WORDS = frozenset({"here", "there", "over"})
 
 
 def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
@@ -273,8 +280,10 @@ def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
     "put it right here" names none."""
     for m in parsed.mentions:
         said = tuple(_content(parsed.words, m.start, m.end))
-        if m.label != "RELATION" or not said or {"here", "there"} & set(said):
-            continue
+        after = [w for w in parsed.words[m.end:] if is_word(w) and w not in lex.skippable
+                 and w not in DETERMINERS and w not in {"here", "there"}]
+        if m.label != "RELATION" or not said or {"here", "there"} & set(said) or not after:
+            continue  # "put it back here": no reference follows, so no relation is named
         if said in lex.novel_relations or m.relation_id in lex.specs or match_relation(said, lex) is not None:
             return True
     return False
@@ -282,6 +291,7 @@ def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
 
 def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None) -> Outcome:
     """Turn recognised mentions into a command, or the error a person should hear about first."""
+    parsed = Parsed(parsed.text, tuple(lex.homophones.get(w, w) for w in parsed.words), parsed.mentions)
     words = parsed.words
     objects_text = _join(scene.names)
     if not any(is_word(w) for w in words):
@@ -312,9 +322,15 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     # phrase if it stands in it ("put the can diagonal to the book").
     phrase_words = set(relation[2].split())
     unknown = [o for o in unknown if not (relation[0] is None and set(o.said.split()) <= phrase_words)]
-    if unknown and not isinstance(outcome, GroundedCommand):
+    pronoun_target = any(o.pronoun and o.start < relation[1] for o in grounded)  # "that's wrong, put it ..."
+    explains = _UNKNOWN_MAY_EXPLAIN - ({"missing_target"} if pronoun_target else set())
+    if unknown and isinstance(outcome, NluError) and outcome.error in explains:
         return unknown_object(unknown[0])
     return outcome
+
+
+_UNKNOWN_MAY_EXPLAIN = frozenset({"missing_target", "missing_reference", "not_understood"})
+"""Errors an unrecognised word may be the cause of: it may be the object that seems missing."""
 
 
 def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, str], scene: SceneNames,
@@ -339,17 +355,22 @@ def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, 
     refs = [o for o in objs if o.role == "REFERENCE"]
     loose = [o for o in objs if o.role is None]
     relation_first = all(o.start > r_at for o in objs)
+    before = [o for o in refs + loose if o.end <= r_at and not relation_first]
+    if targets or len(before) > 1:  # "put the salt and (the) pepper behind the plate": two targets
+        targets = sorted(targets + [o for o in before if o.name], key=lambda o: o.start)
+    elif before:  # "stack the cup onto the plate": the NER called the cup a reference
+        targets = before
     if not targets:
-        before = [o for o in refs + loose if o.end <= r_at]
-        if before and not relation_first:  # "stack the cup onto the plate": the NER called the cup a reference
-            targets = [max(before, key=lambda o: o.end)]
-        elif loose and loose[-1].start > r_at and len(refs) + len(loose) > spec.min_references:
+        if loose and loose[-1].start > r_at and len(refs) + len(loose) > spec.min_references:
             targets = [loose[-1]]  # "between the fork and the spoon, put the plate"
     refs = sorted([o for o in refs + loose if o not in targets and o.start >= r_at], key=lambda o: o.start)
     if not refs and len(targets) > 1:  # the NER called a reference a target
         refs = [o for o in targets if o.start >= r_at]
         targets = [o for o in targets if o.start < r_at] or targets[:1]
 
+    named = list(dict.fromkeys(o.name for o in targets if o.name))
+    if len(named) > 1:
+        return NluError("not_understood", lex.say("one_target", targets=" or the ".join(named)))
     target = next((o for o in targets if o.name), None)
     pronoun = next((o for o in targets if o.pronoun), None)
     if target is not None:

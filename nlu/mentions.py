@@ -39,7 +39,7 @@ def from_doc(doc: Any) -> Parsed:
         if tok.is_space:
             continue
         index[tok.i] = len(words)
-        words.append(tok.lower_)
+        words.append(tok.lower_.lstrip("'’") or tok.lower_)  # "'s" -> "s", as nlu.names splits names
     mentions = []
     for ent in doc.ents:
         kept = [index[t.i] for t in ent if t.i in index]

@@ -17,6 +17,8 @@ from agent.catalogue import CATALOGUE, lookup
 PRONOUNS = frozenset({"it", "this", "that", "them"})
 DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "some", "both",
                          "one", "its"})
+ARTICLES = frozenset({"the", "a", "an", "my", "your", "our"})
+"""Determiners that surely introduce an object ("that" may be a pronoun: "that's wrong")."""
 SEPARATORS = frozenset({"and", ",", "&", "plus", "or", "as", "well", ";", "with"})
 _WORD = re.compile(r"[^\W_]+")
 

@@ -67,6 +67,8 @@ class Templates:
     correction_patterns: tuple[str, ...]
     cue_examples: tuple[str, ...]
     messages: dict[str, str]
+    homophones: dict[str, str]
+    """What a speech recogniser writes -> the word meant ("rite" -> right)."""
 
     @classmethod
     def load(cls, directory: Path | None = None) -> Templates:
@@ -95,6 +97,8 @@ class Templates:
             correction_patterns=tuple(_tagged(cues, "correction")),
             cue_examples=tuple(_tagged(cues, "example")),
             messages=messages,
+            homophones=dict(tuple(w.strip().lower() for w in line.split(":", 1))  # type: ignore[misc]
+                            for line in _lines(d / "homophones.txt") if ":" in line),
         )
 
 

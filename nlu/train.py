@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import re
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -101,6 +102,13 @@ def is_stale(model_dir: Path = DEFAULT_MODEL_DIR, templates_dir: Path | None = N
     )
 
 
+def _forget_corpus_paths(config: Path) -> None:
+    """The saved config names the temporary corpus files; blank them so that two trainings with the
+    same seed leave byte-identical model directories (and no dangling /tmp paths)."""
+    text = re.sub(r'(?m)^(train|dev) = ".*"$', r"\1 = null", config.read_text(encoding="utf-8"))
+    config.write_text(text, encoding="utf-8")
+
+
 def _safe_to_replace(output: Path) -> bool:
     return not output.exists() or (output.is_dir() and (not any(output.iterdir()) or (output / "meta.json").exists()))
 
@@ -140,5 +148,6 @@ def train_model(
         if output.exists():
             shutil.rmtree(output)
         shutil.copytree(best, output)
+    _forget_corpus_paths(output / "config.cfg")
     (output / RECORD_NAME).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     return record

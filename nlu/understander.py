@@ -46,7 +46,8 @@ class SpacyUnderstander:
         if self._nlp is not None:
             return
         self._templates = Templates.load(self.templates_dir)
-        self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns)
+        self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
+                                              self._templates.homophones)
         self._nlp = pipeline.load(self.model_path)
         self._sync_relations()
 

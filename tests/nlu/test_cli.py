@@ -64,3 +64,15 @@ def test_nlu_train_builds_a_loadable_model_and_records_its_templates(tmp_path: P
 def test_a_missing_model_is_reported_in_one_sentence(tmp_path: Path, capsys):
     assert main(["parse", "put it here", "--model", str(tmp_path / "nowhere")]) == 4
     assert "spatial-teach nlu train" in capsys.readouterr().err
+
+
+def test_training_twice_with_one_seed_gives_identical_model_files(tmp_path: Path, capsys):
+    import filecmp
+
+    args = ["--n-train", "60", "--n-dev", "20", "--max-steps", "4", "--seed", "7"]
+    for name in ("a", "b"):
+        assert main(["nlu", "train", "--output", str(tmp_path / name), *args]) == 0
+    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
+    _, mismatch, errors = filecmp.cmpfiles(tmp_path / "a", tmp_path / "b", [str(f) for f in files], shallow=False)
+    assert not mismatch and not errors
+    assert "spatial-teach-nlu-" not in (tmp_path / "a" / "config.cfg").read_text()  # no temporary paths kept

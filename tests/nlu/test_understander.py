@@ -180,3 +180,37 @@ def test_text_in_other_scripts_is_not_understood_rather_than_empty(understander)
 def test_names_with_accents_are_grounded(understander):
     out = understander.understand("put the crème brûlée to the left of the plate", ["crème brûlée", "plate"])
     assert out == GroundedCommand("crème brûlée", "left_of", ("plate",))
+
+
+def test_two_targets_are_refused_one_at_a_time(understander):
+    out = understander.understand("put the knife and the fork right of the plate", ["knife", "fork", "plate"])
+    assert out == NluError("not_understood", "I can move only one object at a time. Which one first: the knife "
+                                             "or the fork?")
+
+
+def test_a_cue_with_a_relation_word_but_no_reference_is_a_cue(understander):
+    assert understander.understand("put it back here", SCENE) == Cue(correction=False)
+
+
+def test_a_correction_before_a_command_does_not_hide_it(understander):
+    out = understander.understand("no, that's wrong. put it to the left of the plate", SCENE, context_target="cup")
+    assert out == GroundedCommand("cup", "left_of", ("plate",))
+
+
+def test_the_unknown_relation_is_quoted_as_said(understander):
+    out = understander.understand("put the cup over there next to the plate", SCENE)
+    assert out.error == "unknown_relation" and "'next to'" in out.message
+
+
+def test_speech_recogniser_homophones_are_read_as_meant(understander):
+    assert understander.understand("put the serial box rite of the bowl", SCENE) == \
+        GroundedCommand("cereal box", "right_of", ("bowl",))
+    assert understander.understand("no put it hear", SCENE) == Cue(correction=True)
+
+
+def test_importing_nlu_does_not_import_spacy():
+    import subprocess
+    import sys
+
+    code = "import sys, nlu; print('spacy' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() == "False"

@@ -1,0 +1,34 @@
+from __future__ import annotations
+
+import pytest
+
+from agent.outcomes import Cue
+from nlu.cues import CueSpotter, normalise
+from nlu.templates import Templates
+
+T = Templates.load()
+SPOTTER = CueSpotter.from_patterns(T.cue_patterns, T.correction_patterns, T.homophones)
+
+
+@pytest.mark.parametrize("text", ["Put it here.", "like THIS", "there you go!", "I'm done", "this is the spot"])
+def test_cue_phrases_are_spotted(text):
+    assert SPOTTER.spot(text) == Cue(correction=False)
+
+
+@pytest.mark.parametrize("text", ["No, put it here.", "nope... like this", "not there, here", "Wrong! It goes here"])
+def test_corrections_are_spotted(text):
+    assert SPOTTER.spot(text) == Cue(correction=True)
+
+
+@pytest.mark.parametrize("text", ["put the cup to the right of the plate", "where is the cup", "nothing",
+                                  "thereafter", "hereby"])
+def test_other_utterances_are_not_cues(text):
+    assert SPOTTER.spot(text) is None
+
+
+def test_keywords_match_whole_words_only():
+    assert SPOTTER.spot("undone") is None and SPOTTER.spot("done") == Cue()
+
+
+def test_normalise_keeps_apostrophes_and_drops_punctuation():
+    assert normalise("  No, I'm DONE!! ") == "no i'm done"
