@@ -51,7 +51,9 @@ class FrameConfig:
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped into [-pi, pi)."""
-    return (np.asarray(a, float) + np.pi) % (2.0 * np.pi) - np.pi
+    w = (np.asarray(a, float) + np.pi) % (2.0 * np.pi) - np.pi
+    # An angle a hair below -pi wraps to 2pi - tiny, which rounds to 2pi, i.e. +pi: fold it back.
+    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
 
 
 @dataclass(frozen=True, eq=False)

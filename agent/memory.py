@@ -147,15 +147,20 @@ class LongTermMemory:
 
     # --- opening ------------------------------------------------------------------------------
 
-    def _check_or_create(self) -> None:
+    def _header(self) -> tuple[int, set[str]]:
         try:
             app_id = self._conn.execute("PRAGMA application_id").fetchone()[0]
             tables = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as e:
             raise self._error(f"not a spatial-teach memory (not an SQLite database: {e})") from None
+        return int(app_id), tables
+
+    def _check_or_create(self) -> None:
+        app_id, tables = self._header()
         if app_id == 0 and not tables:
-            self._create()
-            return
+            if self._create():
+                return
+            app_id, tables = self._header()  # another process got there first: check what it made
         if app_id != APPLICATION_ID or "meta" not in tables:
             raise self._error("not a spatial-teach memory (an SQLite database of something else); refusing to touch it")
         meta = dict(self._query("SELECT key, value FROM meta"))
@@ -171,8 +176,11 @@ class LongTermMemory:
         if problems != ["ok"]:
             raise self._error(f"the memory file is corrupt ({'; '.join(problems[:3])})")
 
-    def _create(self) -> None:
+    def _create(self) -> bool:
+        """Initialise an empty file; False if another process initialised it first (then check it)."""
         with self._transaction():
+            if self._conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]:
+                return False
             for statement in filter(str.strip, _SCHEMA.split(";")):
                 self._conn.execute(statement)
             self._conn.executemany("INSERT INTO meta VALUES (?, ?)", [
@@ -182,6 +190,7 @@ class LongTermMemory:
             ])
             self._conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
             self._conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        return True
 
     def _adopt_config(self) -> None:
         """Models learned under another ModelConfig are refitted from their samples, in one transaction."""
@@ -405,7 +414,10 @@ def _connect(path: str) -> sqlite3.Connection:
         p = Path(path)
         if p.is_dir():
             raise MemoryFileError(f"{path}: is a directory, not a memory file")
-        p.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise MemoryFileError(f"{path}: cannot create its folder ({e.strerror or e})") from None
     try:
         conn = sqlite3.connect(path, isolation_level=None, timeout=10.0)
         conn.execute("PRAGMA synchronous = FULL")

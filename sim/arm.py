@@ -149,13 +149,19 @@ class ReachMap:
     r: np.ndarray  # (R,) metres from the base axis
     z: np.ndarray  # (Z,) metres above the base
     ok: np.ndarray  # (R, Z) bool
+    azimuth: tuple[float, float] = (-math.pi, math.pi)
+    """Turns of joint 1 (radians from the arm's facing direction +y) for which the symmetry holds:
+    beyond them joint 1 or joint 7 (turned back by the same angle) hits its limit, e.g. for
+    points behind a base placed at the table's far side."""
 
     def reachable(self, base: np.ndarray, points: np.ndarray) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, float))
         rel = pts - np.asarray(base, float)
         r = np.hypot(rel[:, 0], rel[:, 1])
         z = rel[:, 2]
+        az = (np.arctan2(rel[:, 1], rel[:, 0]) - BASE_YAW + math.pi) % (2 * math.pi) - math.pi
         inside = (r >= self.r[0]) & (r <= self.r[-1]) & (z >= self.z[0]) & (z <= self.z[-1])
+        inside &= (az >= self.azimuth[0]) & (az <= self.azimuth[1])
         dr, dz = self.r[1] - self.r[0], self.z[1] - self.z[0]
         i = np.clip(((r - self.r[0]) / dr).astype(int), 0, len(self.r) - 2)
         k = np.clip(((z - self.z[0]) / dz).astype(int), 0, len(self.z) - 2)
@@ -177,7 +183,11 @@ def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max
             for k, z in enumerate(zs):
                 goal = np.array([r * direction[0], r * direction[1], z])
                 ok[i, k] = solver.solve(goal)[1] <= tolerance
-        return ReachMap(rs, zs, ok)
+        # seed_for turns joint 1 by az and joint 7 by az too; keep both off their limits.
+        band = 0.05
+        lo = max(solver.lower[0], solver.lower[6] - REST[6]) + band
+        hi = min(solver.upper[0], solver.upper[6] - REST[6]) - band
+        return ReachMap(rs, zs, ok, (float(lo), float(hi)))
     finally:
         sim_client.disconnect(c)
 

@@ -27,7 +27,10 @@ def load_scene(name_or_path: str | Path) -> Scene:
         path = SCENES_DIR / f"{name_or_path}.json"
     elif not path.exists():
         raise FormatError(f"no such scene file, and not a named scene ({', '.join(SCENE_NAMES)})", str(name_or_path))
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:  # a directory, unreadable, or not text
+        raise FormatError(f"cannot read the scene file ({getattr(e, 'strerror', None) or e})", str(path)) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
@@ -98,11 +101,16 @@ def random_scene(
     Between 1 and n // 2 of them are inactive clutter (anywhere on the table); the active ones
     stand within the arm's reach. Boxes get a random yaw. Same generator state, same scene.
     """
-    while True:
+    lo_n, hi_n = n_objects
+    if not 3 <= lo_n <= hi_n <= len(CATALOGUE):
+        # At least two active objects and one piece of clutter; each catalogue object at most once.
+        raise ValueError(f"n_objects must satisfy 3 <= low <= high <= {len(CATALOGUE)}, got {n_objects}")
+    for _ in range(1000):  # bounded: a table too small for the objects must not hang the caller
         scene = _try_random_scene(rng, n_objects, table_size, robot_base, max_tries)
         n_active = sum(o.active for o in scene)
         if len(scene) >= n_objects[0] and n_active >= 2 and n_active < len(scene):
             return scene
+    raise ValueError(f"could not place {n_objects} objects on a {table_size} table")
 
 
 def _try_random_scene(

@@ -39,16 +39,28 @@ def run(args: argparse.Namespace) -> int:
 def _generate(args: argparse.Namespace) -> int:
     import time
     from collections import Counter
+    from pathlib import Path
 
+    from agent.errors import RobotError
     from agent.formats import write_demonstrations
     from sim.demos import generate
 
     if args.per_relation < 1:
         print("spatial-teach demos: --per-relation must be at least 1", file=sys.stderr)
         return 2
+    if args.seed < 0:
+        print("spatial-teach demos: --seed must be a non-negative integer", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    # Say so before generating for a while, not after.
+    if out.is_dir() or not out.parent.is_dir():
+        raise RobotError(f"cannot write {out}: {'it is a directory' if out.is_dir() else 'no such directory'}")
     start = time.perf_counter()
     demos = generate(per_relation=args.per_relation, seed=args.seed, relations=_relations(args.relations))
-    write_demonstrations(args.out, demos)
+    try:
+        write_demonstrations(args.out, demos)
+    except OSError as e:
+        raise RobotError(f"cannot write {args.out}: {e.strerror or e}") from None
     counts = Counter(d.relation for d in demos)
     print(
         f"wrote {len(demos)} demonstration{'' if len(demos) == 1 else 's'} ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
@@ -58,11 +70,15 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    from agent.errors import RobotError
     from agent.formats import read_demonstrations
     from sim.demos import DemoValidator
     from sim.person import SimulatedPerson
 
-    demos = read_demonstrations(args.file)
+    try:
+        demos = read_demonstrations(args.file)
+    except OSError as e:
+        raise RobotError(f"cannot read {args.file}: {e.strerror or e}") from None
     validator = DemoValidator.create(SimulatedPerson())
     bad = 0
     try:

@@ -24,7 +24,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.formats import write_demonstrations
     from agent.memory import LongTermMemory
     from agent.paths import default_memory_path
 
@@ -33,8 +32,7 @@ def run(args: argparse.Namespace) -> int:
         # Inspecting must not create a memory as a side effect.
         print(f"no memory at {path} yet: the robot has learned nothing")
         if args.action == "export":
-            write_demonstrations(args.file, [])
-            print(f"wrote 0 demonstrations to {args.file}")
+            _export(args.file, [])
         return 0
     with LongTermMemory(path) as memory:
         if args.action == "show":
@@ -42,9 +40,7 @@ def run(args: argparse.Namespace) -> int:
             for line in describe(memory):
                 print(line)
         elif args.action == "export":
-            demos = memory.demonstrations()
-            write_demonstrations(args.file, demos)
-            print(f"wrote {len(demos)} demonstrations to {args.file}")
+            _export(args.file, memory.demonstrations())
         elif args.action == "reset":
             n = len(memory)
             if not args.yes and not _confirm(f"Forget all {n} demonstrations and every learned model in {path}? [y/N] "):
@@ -53,6 +49,18 @@ def run(args: argparse.Namespace) -> int:
             memory.reset()
             print(f"forgot {n} demonstrations; {path} is empty now")
     return 0
+
+
+def _export(file: Path, demos: list) -> None:
+    """Write the JSON Lines export; a path that cannot be written is the user's error, not a traceback."""
+    from agent.errors import RobotError
+    from agent.formats import write_demonstrations
+
+    try:
+        write_demonstrations(file, demos)
+    except OSError as e:
+        raise RobotError(f"cannot write {file}: {e.strerror or e}") from None
+    print(f"wrote {len(demos)} demonstrations to {file}")
 
 
 def _confirm(question: str) -> bool:

@@ -121,3 +121,9 @@ def test_azimuths_lie_in_minus_pi_to_pi():
     rng = np.random.default_rng(0)
     phi = frame.to_cylindrical(rng.uniform(-1, 1, (500, 3)))[:, 1]
     assert phi.min() >= -math.pi and phi.max() < math.pi
+
+
+def test_an_angle_a_hair_below_minus_pi_wraps_to_minus_pi_not_plus_pi():
+    below = np.nextafter(-math.pi, -4.0)
+    assert -math.pi <= float(wrap_angle(below)) < math.pi
+    assert float(wrap_angle(math.pi)) == -math.pi

@@ -284,3 +284,17 @@ def test_an_empty_file_becomes_a_new_memory(path):
 def test_an_unknown_mode_is_a_bug():
     with pytest.raises(ValueError, match="mode"):
         LongTermMemory(":memory:", mode="lazy")
+
+
+def test_a_file_another_process_initialised_meanwhile_is_opened_not_refused(path, monkeypatch):
+    with LongTermMemory(path) as m:
+        m.add_demonstration(demo("right_of", (0.05, 0.10), "first"))
+    real, calls = LongTermMemory._header, []
+
+    def seen_empty_at_first(self):  # what a second opener saw before the first created the schema
+        calls.append(1)
+        return (0, set()) if len(calls) == 1 else real(self)
+
+    monkeypatch.setattr(LongTermMemory, "_header", seen_empty_at_first)
+    with LongTermMemory(path) as m:
+        assert len(m) == 1 and m.entry("right_of").n_demonstrations == 1

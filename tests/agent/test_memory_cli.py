@@ -64,3 +64,9 @@ def test_a_foreign_file_is_a_clear_error_with_its_own_exit_code(tmp_path, capsys
     path.write_text("not a memory")
     assert main(["memory", "--memory", str(path), "show"]) == 3
     assert f"{path}" in capsys.readouterr().err and path.read_text() == "not a memory"
+
+
+def test_export_to_an_unwritable_place_is_a_sentence_not_a_traceback(taught, tmp_path, capsys):
+    assert main(["memory", "--memory", str(taught), "export", str(tmp_path / "no" / "such" / "dir.jsonl")]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("spatial-teach: cannot write") and "Traceback" not in err

@@ -84,3 +84,18 @@ def test_check_command_reports_a_demonstration_the_person_rejects(tmp_path, caps
 def test_unknown_relation_is_refused_by_the_command(tmp_path, capsys):
     assert main(["demos", "generate", "--out", str(tmp_path / "x.jsonl"), "--relations", "next_to"]) == 1
     assert "unknown relation" in capsys.readouterr().err
+
+
+def test_an_unwritable_output_is_refused_before_generating(tmp_path, capsys):
+    assert main(["demos", "generate", "--out", str(tmp_path / "missing" / "x.jsonl"), "--relations", "right_of"]) == 1
+    assert "cannot write" in capsys.readouterr().err
+
+
+def test_checking_a_missing_file_is_a_sentence_not_a_traceback(tmp_path, capsys):
+    assert main(["demos", "check", str(tmp_path / "nothing.jsonl")]) == 1
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_a_negative_seed_is_refused_in_words(tmp_path, capsys):
+    assert main(["demos", "generate", "--out", str(tmp_path / "x.jsonl"), "--seed", "-1"]) == 2
+    assert "--seed must be a non-negative integer" in capsys.readouterr().err

@@ -160,3 +160,18 @@ def test_non_finite_candidates_are_off_the_table(world):
     scene = Scene((MILK, CUP))
     check = world.check(Task(scene, "right_of", "cup", ("milk",)), np.array([[np.nan, 0.0, 0.0], [0.2, np.inf, 0.0]]))
     assert check.reasons == [Reason.OFF_TABLE, Reason.OFF_TABLE]
+
+
+def test_reach_map_stays_honest_behind_a_base_at_the_far_side(world):
+    # The arm faces +y; from (0, 0.45) the table lies behind it, where joints 1 and 7 run out.
+    rng = np.random.default_rng(2)
+    base = np.array([0.0, 0.45, 0.0])
+    pts = np.column_stack([rng.uniform(-0.5, 0.5, 80), rng.uniform(-0.35, 0.35, 80), rng.uniform(0.0, 0.3, 80)])
+    claimed = world.checker.reach.reachable(base, pts)
+    assert claimed.sum() > 10
+    world.checker.solver.move_base(tuple(base))
+    try:
+        for pt in pts[claimed]:
+            assert world.checker.solver.solve(pt)[1] <= world.config.reach_tolerance, pt
+    finally:
+        world.checker.solver.move_base(tuple(world.observe().robot_base))

@@ -62,6 +62,11 @@ def test_malformed_json_names_the_line(tmp_path):
     assert err.value.line == 3
 
 
+def test_a_directory_is_not_a_scene_file(tmp_path):
+    with pytest.raises(FormatError, match="cannot read"):
+        load_scene(tmp_path)
+
+
 def test_unknown_scene_name_is_a_format_error():
     with pytest.raises(FormatError, match="named scene"):
         load_scene("no-such-scene")
@@ -88,3 +93,9 @@ def test_random_scene_is_a_valid_cluttered_table(seed):
         for b in scene.objects[i + 1 :]:
             assert geometry.footprint_distance(a, b) >= 0.03
     assert parse_scene(dump_scene(scene)) == scene
+
+
+@pytest.mark.parametrize("n_objects", [(2, 4), (8, 5), (25, 30)])
+def test_an_impossible_object_count_is_refused_instead_of_looping(n_objects):
+    with pytest.raises(ValueError, match="n_objects"):
+        random_scene(np.random.default_rng(0), n_objects)
