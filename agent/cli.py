@@ -49,7 +49,12 @@ def main(argv: list[str] | None = None) -> int:
     except RobotError as e:
         print(f"spatial-teach: {e}", file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt:
-        return 130
     except BrokenPipeError:
         return 0
+    except OSError as e:
+        # A file a person named could not be read or written: one sentence, no traceback.
+        where = f" '{e.filename}'" if getattr(e, "filename", None) else ""
+        print(f"spatial-teach: cannot use{where}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
