@@ -26,7 +26,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--data", type=Path, nargs="+",
                         default=[ROOT / "tests" / "data" / "nlu_heldout.jsonl",
-                                 ROOT / "tests" / "data" / "nlu_heldout_fresh.jsonl"])
+                                 ROOT / "tests" / "data" / "nlu_heldout_fresh.jsonl",
+                                 ROOT / "tests" / "data" / "nlu_heldout_blind.jsonl"])
     args = parser.parse_args()
 
     loads = [float(subprocess.run([sys.executable, "-c", LOAD], capture_output=True, text=True, check=True,

@@ -4,6 +4,7 @@ import json
 import re
 
 import numpy as np
+import pytest
 import spacy
 
 from agent.paths import ROOT
@@ -67,12 +68,13 @@ def test_reference_count_follows_the_relation():
             assert n_refs == 1, a.text
 
 
-def test_heldout_sentences_are_not_in_the_training_sentences():
+@pytest.mark.parametrize("name", ["nlu_heldout.jsonl", "nlu_heldout_fresh.jsonl"])
+def test_heldout_sentences_are_not_in_the_training_sentences(name):
     def key(text: str) -> str:
         return " ".join(re.findall(r"[a-z0-9']+", text.lower()))
 
     training = {key(a.text) for a in synthesise(Templates.load(), 4000, np.random.default_rng([0, 1]))}
-    with open(ROOT / "tests" / "data" / "nlu_heldout.jsonl", encoding="utf-8") as fh:
+    with open(ROOT / "tests" / "data" / name, encoding="utf-8") as fh:
         heldout = [json.loads(line)["text"] for line in fh if line.strip()]
     leaked = [t for t in heldout if key(t) and key(t) in training]
     assert not leaked
