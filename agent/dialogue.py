@@ -14,9 +14,10 @@ comes from templates/ through agent.speech.
 from __future__ import annotations
 
 import logging
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Callable, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 
 import numpy as np
 from transitions import EventData, Machine
@@ -136,6 +137,21 @@ class _Turn:
     replies: list[str] = field(default_factory=list)
 
 
+@contextmanager
+def _quiet(name: str) -> Iterator[None]:
+    log = logging.getLogger(name)
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
+
+
+def _unbound() -> RuntimeError:
+    return RuntimeError("a trigger stub: the state machine binds it when the DialogueManager is built")
+
+
 def _default_planner() -> Planner:
     from agent.placement import plan
 
@@ -175,7 +191,11 @@ class DialogueManager:
         self.last_target: str | None = None
         self._turn = _Turn("")
         self.state: str
-        self.machine = Machine(
+        with _quiet("transitions.core"):  # it warns about every convenience method model_override skips, by design
+            self.machine = self._build_machine()
+
+    def _build_machine(self) -> Machine:
+        return Machine(
             model=self,
             states=[s.value for s in State],
             transitions=TRANSITIONS,
@@ -185,6 +205,7 @@ class DialogueManager:
             send_event=True,
             after_state_change="_record_state",
             on_exception="_on_exception",
+            model_override=True,  # bind the trigger stubs below, add nothing else to the model
         )
 
     # --- public --------------------------------------------------------------------------------
@@ -199,7 +220,7 @@ class DialogueManager:
             raise RuntimeError(f"the dialogue is not listening (state {self.state})")
         self._turn = _Turn(text)
         self.recorder.log_utterance("person", text)
-        self.trigger("hear")  # type: ignore[attr-defined]
+        self.hear()
         return list(self._turn.replies)
 
     def last_grounding(self) -> tuple[str, str | None]:
@@ -222,6 +243,19 @@ class DialogueManager:
             return None
         c = self.pending.command
         return Task(self.working.scene_at(self.pending.t_command), c.relation, c.target, c.references)
+
+    # --- triggers: stubs the machine replaces (model_override), so readers and type checkers see them
+
+    def hear(self) -> bool: raise _unbound()
+    def grounded(self) -> bool: raise _unbound()
+    def stored(self) -> bool: raise _unbound()
+    def planned(self) -> bool: raise _unbound()
+    def executed(self) -> bool: raise _unbound()
+    def asked(self) -> bool: raise _unbound()
+    def learned(self) -> bool: raise _unbound()
+    def rejected(self) -> bool: raise _unbound()
+    def thanked(self) -> bool: raise _unbound()
+    def resume(self) -> bool: raise _unbound()
 
     # --- conditions (pure predicates over the turn and the pending task) -----------------------
 
@@ -256,7 +290,7 @@ class DialogueManager:
             outcome = self.understander.understand(self._turn.text, scene.names, context_target=self.last_target)
             self._turn.outcome = outcome
             self.recorder.log_outcome(outcome)
-        self.trigger("grounded")  # type: ignore[attr-defined]
+        self.grounded()
 
     def on_enter_command(self, event: EventData) -> None:
         command = self._turn.outcome
@@ -267,7 +301,7 @@ class DialogueManager:
         self.working.set_command(command, self._turn.t)
         self.pending = PendingTask(command, self._turn.text, self._turn.t, self._turn.t)
         self.last_target = command.target
-        self.trigger("stored")  # type: ignore[attr-defined]
+        self.stored()
 
     def on_enter_plan(self, event: EventData) -> None:
         assert self.pending is not None
@@ -278,7 +312,7 @@ class DialogueManager:
         self.recorder.log_plan(task, plan, model)
         self._turn.task, self._turn.plan = task, plan
         self._turn.query = "no_model" if plan.status == "no_model" else "insufficient_model"
-        self.trigger("planned")  # type: ignore[attr-defined]
+        self.planned()
 
     def on_enter_execute(self, event: EventData) -> None:
         assert self.pending is not None and self._turn.plan is not None and self._turn.plan.position is not None
@@ -293,14 +327,14 @@ class DialogueManager:
         else:
             self._turn.query = "execution_failed"
             self._turn.query_fields = {"target": c.target, "failure": self._failure_words(result.reason)}
-        self.trigger("executed")  # type: ignore[attr-defined]
+        self.executed()
 
     def on_enter_query(self, event: EventData) -> None:
         assert self.pending is not None
         self.pending.awaiting = True
         fields = dict(self._turn.query_fields) or self._task_fields(self.pending.command)
         self._say(self._turn.query, **fields)
-        self.trigger("asked")  # type: ignore[attr-defined]
+        self.asked()
 
     def on_enter_update(self, event: EventData) -> None:
         assert self.pending is not None
@@ -314,19 +348,19 @@ class DialogueManager:
                 self._say("wrong_object", moved=objects_phrase(moved), target=c.target)
             else:
                 self._say("nothing_moved", target=c.target)
-            self.trigger("rejected")  # type: ignore[attr-defined]
+            self.rejected()
             return
         demo = self._sample(self.working.scene_at(self.pending.t_command), now)
         self.memory.add_demonstration(demo)
         self._log_model(c.relation)
-        self.trigger("learned")  # type: ignore[attr-defined]
+        self.learned()
 
     def on_enter_thank(self, event: EventData) -> None:
         assert self.pending is not None
         self._say("thanks", word=self._word(self.pending.command.relation))
         self.pending = None
         self.working.clear_command()
-        self.trigger("thanked")  # type: ignore[attr-defined]
+        self.thanked()
 
     def on_enter_clarify(self, event: EventData) -> None:
         outcome = self._turn.outcome
@@ -336,7 +370,7 @@ class DialogueManager:
                 self._say("new_relation_hint")
         else:
             self._say("no_task")
-        self.trigger("resume")  # type: ignore[attr-defined]
+        self.resume()
 
     def on_enter_answer(self, event: EventData) -> None:
         meta = self._turn.meta
@@ -346,7 +380,7 @@ class DialogueManager:
         else:
             {"what_do_you_know": self._answer_knowledge, "what_does_mean": self._answer_meaning,
              "undo": self._answer_undo, "forget": self._answer_forget}[meta.intent](meta.phrase)
-        self.trigger("resume")  # type: ignore[attr-defined]
+        self.resume()
 
     # --- hooks ---------------------------------------------------------------------------------
 

@@ -12,7 +12,8 @@ Entity layout (what the blueprint arranges):
     /world/plan/distribution   points drawn from the relation's model around the references
     /world/plan/references     the references' bounding box, the model's frame anchor
     /camera/image              a small camera image of the scene at each dialogue step
-    /dialogue/person, /robot   utterances;  /dialogue/state  state changes;  /dialogue/nlu  grounding
+    /dialogue/person, /robot   utterances (/dialogue/world: what the person did by hand)
+    /dialogue/state, /nlu      state changes; each grounding result
     /model/<relation>/<param>  the model's parameters after each update, as time series
     /session/config            the configuration and version (static text document)
 
@@ -120,6 +121,7 @@ class RerunRecorder:
         self.distribution_points = distribution_points
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
         self.rec.save(str(self.path))
+        self.rec.send_recording_name(f"spatial-teach {self.path.stem}")
         self.rec.send_blueprint(blueprint())
         self._objects: dict[str, SceneObject] = {}
         self._table: tuple[float, float] | None = None

@@ -55,12 +55,16 @@ def default_recording_path(prefix: str = "") -> Path:
     from agent.paths import logs_dir
 
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    return logs_dir() / f"{prefix}{stamp}.rrd"
+    path, k = logs_dir() / f"{prefix}{stamp}.rrd", 1
+    while path.exists() or path.with_suffix(".sqlite").exists():  # two sessions in one second
+        k += 1
+        path = logs_dir() / f"{prefix}{stamp}-{k}.rrd"
+    return path
 
 
 @dataclass
 class Session:
-    """One conversation in one world; every method is one step on the recording's timeline."""
+    """One conversation in one world; each say, move and demonstrate is one step on the recording's timeline."""
 
     dialogue: DialogueManager
     world: Simulator
@@ -89,9 +93,9 @@ class Session:
 
     def move(self, name: str, x: float, y: float) -> Scene:
         """The person moves an object by hand (it comes to rest on whatever is below)."""
-        self._next_step()
         if name not in self.world.observe():
             raise KeyError(name)
+        self._next_step()
         scene = self.world.move(name, x, y)
         self._log_step()
         return scene
@@ -166,7 +170,18 @@ class Session:
 
 
 def world_action(session: Session, line: str) -> list[str]:
-    """A chat/script world action (/move, /demo, /scene, /models, /help) -> the lines to show."""
+    """A chat/script world action (/move, /demo, /scene, /models, /help) -> the lines to show.
+
+    What the person did to the world is also written to the recording's dialogue log ("world: ...").
+    """
+    lines = _world_action(session, line)
+    if line.split()[0] in ("/move", "/demo"):
+        for out in lines:
+            session.recorder.log_utterance("world", out)
+    return lines
+
+
+def _world_action(session: Session, line: str) -> list[str]:
     word, *args = line.split()
     if word == "/move":
         if len(args) < 3:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Iterator
 
 from agent.commands._options import add_session_arguments, session_options
 
@@ -33,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
             print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
         if interactive:
             print(render("chat_welcome", version=__version__))
+            if session.recording_path is not None:
+                print(render("chat_recording", path=session.recording_path), file=sys.stderr)
         for line in _lines(interactive):
             text = line.strip()
             if not text:
@@ -51,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _lines(interactive: bool):  # type: ignore[no-untyped-def]
+def _lines(interactive: bool) -> Iterator[str]:
     """Prompted input on a terminal; otherwise one line at a time, as it arrives."""
     if interactive:
         while True:

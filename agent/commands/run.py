@@ -25,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from agent.commands._options import session_options
     from agent.script import read_script, run_script
     from agent.session import SessionDriver
+    from agent.speech import render
 
     script = read_script(args.script)
     with tempfile.TemporaryDirectory(prefix="spatial-teach-run-") as tmp:
@@ -32,14 +33,17 @@ def run(args: argparse.Namespace) -> int:
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
         seed = args.seed if args.seed is not None else (script.seed or 0)
         driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed))
+        recording = driver.session.recording_path
         try:
             result = run_script(script, driver, echo=None if args.quiet else print)
         finally:
             driver.close()
+    if recording is not None:
+        print(render("chat_recording", path=recording), file=sys.stderr)
     if not result.ok:
         print(result.failure, file=sys.stderr, end="")
         return 1
-    print(f"{args.script}: all expectations met ({len(script.steps)} steps)")
+    print(render("run_passed", script=args.script, steps=len(script.steps)))
     return 0
 
 

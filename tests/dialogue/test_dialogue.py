@@ -259,3 +259,8 @@ def test_the_dialogue_imports_no_adapter_library() -> None:
             "print([m for m in ('nlu', 'sim', 'spacy', 'pybullet', 'rerun') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_every_trigger_is_declared_on_the_manager() -> None:
+    for t in TRANSITIONS:
+        assert callable(getattr(DialogueManager, t["trigger"]))

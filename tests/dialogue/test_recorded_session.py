@@ -45,6 +45,7 @@ def test_every_utterance_and_grounding_is_recorded(recording: dict) -> None:
     cols = recording["cols"]
     assert texts(cols, "/dialogue/person")[0] == "person: put the cup to the right of the plate"
     assert "robot: Done." in texts(cols, "/dialogue/robot")
+    assert texts(cols, "/dialogue/world")[0] == "world: (the person moves the cup to x=0.250 y=0.000)"
     grounded = [json.loads(t) for t in texts(cols, "/dialogue/nlu")]
     assert {"kind": "command", "target": "cup", "relation": "right_of", "references": ["plate"]} in grounded
     assert {"kind": "cue", "correction": False} in grounded

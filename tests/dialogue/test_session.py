@@ -1,0 +1,89 @@
+"""Sessions: world actions as typed in chat and scripts, one recording step each, arm streaming."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+
+from agent.dialogue import DialogueManager
+from agent.memory import LongTermMemory
+from agent.session import Session, rounded_mm, stream_execution, world_action
+from agent.speech import render
+from agent.world import SceneObject
+from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld
+
+
+@pytest.fixture
+def session():
+    world = TableWorld()
+    world.scene = world.scene.with_object(SceneObject("cereal box", "box", (0.19, 0.07, 0.26), (0.3, -0.2, 0.13)))
+    recorder = ListRecorder()
+    with LongTermMemory(":memory:") as memory:
+        dialogue = DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, recorder=recorder)
+        yield Session(dialogue, world, None, recorder)
+
+
+def test_move_takes_multi_word_names(session: Session) -> None:
+    assert world_action(session, "/move cereal box 0.1 0.25") == ["(the person moves the cereal box to x=0.100 y=0.250)"]
+    assert session.world.observe().position("cereal box")[:2] == pytest.approx([0.1, 0.25])
+
+
+@pytest.mark.parametrize("line, reply", [
+    ("/move cup", render("chat_usage_move")),
+    ("/move cup left 0.1", render("chat_usage_move")),
+    ("/move banana 0.1 0.1", render("chat_no_object", name="banana")),
+    ("/fly", render("chat_bad_action", action="/fly")),
+    ("/demo", render("chat_no_demo")),
+])
+def test_bad_world_actions_are_answered_not_raised(session: Session, line: str, reply: str) -> None:
+    assert world_action(session, line) == [reply]
+
+
+def test_scene_and_models_list_what_is_there(session: Session) -> None:
+    assert world_action(session, "/scene")[0] == "plate (cylinder) at x=0.000 y=0.050 z=0.010"
+    assert world_action(session, "/models") == [render("knows_nothing")]
+
+
+def test_every_utterance_and_action_is_one_step(session: Session) -> None:
+    session.say("put the cup right of the plate")
+    world_action(session, "/move cup 0.25 0.05")
+    world_action(session, "/scene")
+    assert session.step == 2
+
+
+def test_what_the_person_did_is_logged_with_the_dialogue(session: Session) -> None:
+    world_action(session, "/move cup 0.25 0.05")
+    assert session.recorder.utterances[-1] == ("world", "(the person moves the cup to x=0.250 y=0.050)")  # type: ignore[attr-defined]
+
+
+def test_coordinates_are_shown_to_the_millimetre_without_negative_zero() -> None:
+    assert f"{rounded_mm(-0.00004):.3f}" == "0.000"
+    assert rounded_mm(0.12345) == 0.123
+
+
+@dataclass
+class Driver:
+    on_step: object = None
+
+
+@dataclass
+class SteppingWorld(TableWorld):
+    driver: Driver = field(default_factory=Driver)
+    sim_time: float = 0.0
+    ticks: int = 0
+
+    def tick(self) -> None:
+        self.sim_time += 0.01
+        self.ticks += 1
+
+
+def test_execution_is_streamed_at_the_given_sim_interval_and_the_old_hook_still_runs() -> None:
+    world, recorder = SteppingWorld(), ListRecorder()
+    world.driver.on_step = world.tick
+    stream_execution(world, recorder, every=0.1)
+    for _ in range(100):
+        world.driver.on_step()  # type: ignore[operator]
+    assert world.ticks == 100 and 9 <= recorder.scenes <= 10
+    assert np.isclose(world.sim_time, 1.0)
