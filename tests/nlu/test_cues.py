@@ -10,7 +10,8 @@ T = Templates.load()
 SPOTTER = CueSpotter.from_patterns(T.cue_patterns, T.correction_patterns, T.homophones)
 
 
-@pytest.mark.parametrize("text", ["Put it here.", "like THIS", "there you go!", "I'm done", "this is the spot"])
+@pytest.mark.parametrize("text", ["Put it here.", "like THIS", "there you go!", "I'm done", "this is the spot",
+                                  "put it there", "over there", "done, thank you"])
 def test_cue_phrases_are_spotted(text):
     assert SPOTTER.spot(text) == Cue(correction=False)
 
@@ -23,6 +24,12 @@ def test_corrections_are_spotted(text):
 @pytest.mark.parametrize("text", ["put the cup to the right of the plate", "where is the cup", "nothing",
                                   "thereafter", "hereby"])
 def test_other_utterances_are_not_cues(text):
+    assert SPOTTER.spot(text) is None
+
+
+@pytest.mark.parametrize("text", ["hello there", "is there a cup", "what have you done", "hi there robot"])
+def test_there_and_done_are_cues_only_as_placement_phrases(text):
+    """A greeting or a question while the robot waits must not end a demonstration."""
     assert SPOTTER.spot(text) is None
 
 
