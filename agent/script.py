@@ -131,7 +131,7 @@ def _is_number(word: str) -> bool:
 
 
 class ScriptSession(Protocol):
-    """What the runner needs of a session (agent.session.Session, through `SessionDriver`)."""
+    """What the runner needs of a session (agent.session.Session, driven by agent.compose.SessionDriver)."""
 
     def say(self, text: str) -> list[str]: ...
     def act(self, line: str) -> list[str]: ...

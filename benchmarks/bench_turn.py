@@ -22,7 +22,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from agent.ports import ExecutionResult
-from agent.session import SessionOptions, open_session
+from agent.compose import open_session
+from agent.session import SessionOptions
 
 COMMAND = "put the cup to the right of the plate"
 

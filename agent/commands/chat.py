@@ -20,7 +20,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from agent import __version__
-    from agent.session import open_session, world_action
+    from agent.compose import open_session
+    from agent.session import world_action
     from agent.speech import render
 
     interactive = sys.stdin.isatty()

@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from agent.commands._options import session_options
-    from agent.session import default_recording_path, open_session, rounded_mm, world_action
+    from agent.compose import open_session
+    from agent.session import default_recording_path, rounded_mm, world_action
     from agent.speech import render
 
     stamp_path = default_recording_path("demo-")

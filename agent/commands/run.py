@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agent.commands._options import session_options
     from agent.script import read_script, run_script
-    from agent.session import SessionDriver
+    from agent.compose import SessionDriver
     from agent.speech import render
 
     script = read_script(args.script)

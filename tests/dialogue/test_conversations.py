@@ -14,7 +14,8 @@ import pytest
 
 from agent.commands.run import resolve_scene
 from agent.script import read_script, run_script
-from agent.session import SessionDriver, SessionOptions
+from agent.compose import SessionDriver
+from agent.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 
 ALL = sorted(SCRIPTS.glob("*.txt"))

@@ -12,7 +12,8 @@ import pytest
 import rerun as rr
 
 from agent.script import read_script, run_script
-from agent.session import SessionDriver, SessionOptions
+from agent.compose import SessionDriver
+from agent.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 from tests.dialogue.rrd import columns, scalars, texts
 

@@ -1,0 +1,124 @@
+"""The composition root for sessions: builds the real adapters and hands them to a Session.
+
+The pybullet world, the spaCy NLU, the rerun recorder and the SQLite memory are imported only
+here (and in agent/cli.py, agent/commands/*), and only when a session is opened, so that the
+dialogue and the session stay adapter-free and `spatial-teach --help` stays fast.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from agent import __version__
+from agent.dialogue import DialogueConfig, DialogueManager
+from agent.ports import NullRecorder, Person, Recorder, Understander
+from agent.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
+
+logger = logging.getLogger(__name__)
+
+
+def open_session(
+    options: SessionOptions,
+    *,
+    on_say: Callable[[str], None] | None = None,
+    understander: Understander | None = None,
+) -> Session:
+    """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
+    from agent.memory import LongTermMemory
+    from agent.paths import default_memory_path
+    from sim import PybulletWorld, SimConfig, load_scene
+
+    scene = load_scene(options.scene)
+    memory_path = Path(options.memory) if options.memory else default_memory_path()
+    if str(memory_path) != ":memory:":
+        memory_path.parent.mkdir(parents=True, exist_ok=True)
+    memory = LongTermMemory(memory_path)
+    closers: list[Callable[[], None]] = [memory.close]
+    try:
+        world = PybulletWorld(SimConfig(gui=options.gui))
+        world.setup()
+        closers.append(world.shutdown)
+        world.reset(scene)
+        if understander is None:
+            from nlu import SpacyUnderstander
+
+            understander = SpacyUnderstander(relations=memory.relations)
+            understander.setup()
+        elif hasattr(understander, "relations"):
+            # A shared pipeline must know this memory's relations, including those taught at run time.
+            understander.relations = memory.relations
+        recorder: Recorder = NullRecorder()
+        path: Path | None = None
+        if not options.no_record:
+            from agent.recording import RerunRecorder
+
+            path = Path(options.record) if options.record else default_recording_path()
+            config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}
+            recorder = RerunRecorder(path, config=config)
+            stream_execution(world, recorder, options.execution_frames)
+        person = _simulated_person()
+        dialogue = DialogueManager(
+            understander=understander, world=world, memory=memory, recorder=recorder,
+            rng=np.random.default_rng([options.seed, 0]), config=DialogueConfig(candidates=options.candidates),
+            on_say=on_say,
+        )
+        session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
+                          options.image_size, closers=closers, recording_path=path)
+    except BaseException:
+        for close in reversed(closers):
+            close()
+        raise
+    logger.debug("session: spatial-teach %s, scene %s, memory %s, recording %s", __version__, options.scene,
+                 memory_path, path)
+    return session
+
+
+def _simulated_person() -> Person | None:
+    try:
+        from sim.person import SimulatedPerson
+    except ImportError:  # the simulated person is optional for typed chats
+        logger.warning("no simulated person available: /demo is disabled")
+        return None
+    return SimulatedPerson()  # type: ignore[no-any-return]
+
+
+class SessionDriver:
+    """Runs scripts on real sessions (agent.script.ScriptSession), and can restart on the same memory."""
+
+    def __init__(self, options: SessionOptions, *, understander: Understander | None = None) -> None:
+        self.options = options
+        self.understander = understander
+        self.session = open_session(options, understander=understander)
+        self.understander = self.session.dialogue.understander
+
+    def say(self, text: str) -> list[str]:
+        return self.session.say(text)
+
+    def act(self, line: str) -> list[str]:
+        if line.split()[0] == "/restart":
+            self.session.close()
+            self.session = open_session(replace(self.options, record=None, no_record=True),
+                                        understander=self.understander)
+            return []
+        return world_action(self.session, line)
+
+    def state(self) -> str:
+        return self.session.dialogue.state
+
+    def position(self, name: str) -> np.ndarray:
+        return self.session.world.observe().position(name)
+
+    def demonstrations(self, relation: str) -> int:
+        entry = self.session.dialogue.memory.entry(relation)
+        return entry.n_demonstrations if entry else 0
+
+    def grounded(self) -> tuple[str, str | None]:
+        return self.session.dialogue.last_grounding()
+
+    def close(self) -> None:
+        self.session.close()

@@ -1,0 +1,75 @@
+"""The architecture's import rules (docs/architecture.md, "Boundaries"), checked on the source."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("agent", "nlu", "sim")
+
+
+def imported_roots(path: Path) -> set[str]:
+    """Top-level names of every module a file imports, at any depth (lazy imports included)."""
+    roots: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            roots |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            roots.add(node.module)
+    return roots
+
+
+def sources() -> list[Path]:
+    return sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+
+
+def rel(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+# Each third-party library lives in one place.
+HOMES = {
+    "spacy": ("nlu/",),
+    "pybullet": ("sim/",),
+    "pybullet_data": ("sim/",),
+    "pybullet_utils": ("sim/",),
+    "rerun": ("agent/recording.py",),
+    "transitions": ("agent/dialogue.py",),
+    "matplotlib": ("agent/plots.py",),
+}
+
+
+@pytest.mark.parametrize("library", sorted(HOMES))
+def test_each_third_party_library_is_used_in_one_place(library):
+    users = [rel(p) for p in sources()
+             if any(m == library or m.startswith(library + ".") for m in imported_roots(p))]
+    strays = [u for u in users if not u.startswith(HOMES[library])]
+    assert not strays, f"{library} imported outside {HOMES[library]}: {strays}"
+
+
+COMPOSITION_ROOT = ("agent/cli.py", "agent/commands/", "agent/compose.py")
+ADAPTERS = ("nlu", "sim", "agent.recording")
+
+
+def test_only_the_composition_root_imports_the_adapters():
+    strays = []
+    for p in sources():
+        r = rel(p)
+        if r.startswith(("nlu/", "sim/")) or r.startswith(COMPOSITION_ROOT):
+            continue
+        bad = [m for m in imported_roots(p) if any(m == a or m.startswith(a + ".") for a in ADAPTERS)]
+        if bad:
+            strays.append((r, bad))
+    assert not strays
+
+
+@pytest.mark.parametrize("package", ["nlu", "sim"])
+def test_adapters_import_only_leaf_modules_of_agent(package):
+    allowed = {"agent", "agent.world", "agent.catalogue", "agent.relations", "agent.outcomes", "agent.formats",
+               "agent.errors", "agent.ports", "agent.paths"}
+    strays = [(rel(p), m) for p in (ROOT / package).rglob("*.py") for m in imported_roots(p)
+              if m.startswith("agent") and m not in allowed]
+    assert not strays
