@@ -2,7 +2,8 @@
 
 approach above the object → descend → grasp → lift → carry → descend at the place → release →
 retreat → home. The hand keeps one yaw throughout, so the object keeps its orientation.
-Failures are values: "unreachable" (no IK solution within tolerance), "dropped" (the object
+Failures are values: "unreachable" (the pick or the place is off the reachability map, no IK
+solution within tolerance, or the hand did not get to the object; nothing is displaced), "dropped" (the object
 left the hand or fell off the table), "off_target" (it came to rest too far from the goal).
 """
 
@@ -25,6 +26,11 @@ CARRY_CLEARANCE = 0.04
 """While carried, the object's bottom stays this far above every other object's top."""
 
 
+REST_SLACK = 0.002
+"""A goal this far below the resting height at its (x, y) is released at the resting height instead."""
+PICK_TOLERANCE = 0.01
+"""The hand must be this close to the grasp point before the grasp is made (else nothing is moved)."""
+
 CARTESIAN_STEP = 0.03
 """Longest straight-line step between IK waypoints, metres."""
 
@@ -38,7 +44,16 @@ def _waypoints(world: PybulletWorld, target: str, goal: np.ndarray) -> dict[str,
     start = np.asarray(obj.position, float)
     grip = np.array([0.0, 0.0, ext[2] - depth])  # grasp point relative to the object's centre
     pick = start + grip
-    place = goal + grip + np.array([0.0, 0.0, RELEASE_CLEARANCE])
+    # Never drive the object into what will support it: a goal below the resting height at its
+    # (x, y) (e.g. the table's height over a plate's rim) cannot be reached by the object, and
+    # pressing it down there shoves the support and can topple the object. Release at the
+    # resting height instead; the final check then reports the miss honestly as off_target.
+    _, support = geometry.supports(scene, goal[None, :2], exclude=target)
+    lowest = float(geometry.rest_z(obj, support)[0])
+    release = goal.copy()
+    if release[2] < lowest - REST_SLACK:
+        release[2] = lowest
+    place = release + grip + np.array([0.0, 0.0, RELEASE_CLEARANCE])
     others_top = max((geometry.top_z(o) for o in scene.objects if o.name != target), default=0.0)
     carry_z = max(
         pick[2] + world.config.approach_height,
@@ -70,14 +85,37 @@ def _follow(driver: arm.ArmDriver, qs: list[np.ndarray]) -> None:
     driver.move_to(qs[-1])
 
 
+def _unreachable(world: PybulletWorld, target: str, goal: np.ndarray) -> ExecutionResult:
+    return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - world.observe().position(target))))
+
+
+def _grasp_poses_reachable(world: PybulletWorld, points: dict[str, np.ndarray]) -> bool:
+    """The pick and the place, and the approach poses above them, on the reachability map.
+
+    The same test the feasibility check applies to candidates (`FeasibilityChecker._reachable`),
+    now also at the PICK: an object within ~0.27 m of the base cannot be grasped top-down. The
+    IK chain below is seeded by the previous waypoint (its redundant joints drift along the
+    way), so the map, not the chain, is what makes execution agree with the planner's check.
+    """
+    reach = world.checker.reach
+    assert reach is not None
+    up = np.array([0.0, 0.0, world.config.approach_height])
+    place = points["place"] - np.array([0.0, 0.0, RELEASE_CLEARANCE])  # the grasp point at rest, as checked
+    poses = np.array([points["pick"], points["pick"] + up, place, place + up])
+    base = np.asarray(world.observe().robot_base, float)
+    return bool(np.all(reach.reachable(base, poses)))
+
+
 def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> ExecutionResult:
-    """Plan every waypoint first (nothing moves if one is out of reach), then execute and check."""
+    """Check reachability and plan every waypoint first (nothing moves if one is out of reach), then execute and check."""
     c = world.c
     solver = world.checker.solver
     driver = world.driver
     assert c is not None and solver is not None and driver is not None
     solver.move_base(world.observe().robot_base)
     points = _waypoints(world, target, goal)
+    if not _grasp_poses_reachable(world, points):
+        return _unreachable(world, target, goal)
     plan: dict[str, list[np.ndarray]] = {}
     seed: list[float] | None = None
     previous: np.ndarray | None = None
@@ -89,7 +127,7 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
         for waypoint in steps:
             q, err = solver.solve(waypoint, seed=seed)
             if err > world.config.reach_tolerance:
-                return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - world.observe().position(target))))
+                return _unreachable(world, target, goal)
             plan[name].append(q)
             seed = list(q)
         previous = point
@@ -98,6 +136,11 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
     driver.gripper(0.04)
     _follow(driver, plan["above_pick"])
     _follow(driver, plan["pick"])
+    if np.linalg.norm(np.asarray(driver.ee_pose()[0]) - points["pick"]) > PICK_TOLERANCE:
+        # The hand is not at the object: a grasp made here would hold it off-centre (or drag it).
+        # The arm touches nothing, so nothing has moved yet; go home and say so.
+        driver.move_to(np.asarray(arm.REST))
+        return _unreachable(world, target, goal)
     driver.gripper(0.0, settle=10)
     ee_pos, ee_orn = driver.ee_pose()
     obj_pos, obj_orn = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
