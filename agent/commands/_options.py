@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import shutil
+import sys
+from pathlib import Path
 
 from agent.session import SessionOptions
 
@@ -29,3 +32,15 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
     }
     values.update(overrides)
     return SessionOptions(**values)  # type: ignore[arg-type]
+
+
+def program(name: str) -> str:
+    """How to call one of this environment's programs (e.g. rerun) from the current shell.
+
+    The README's install puts `rerun` in .venv/bin, which is on PATH only if the venv is
+    activated; then the printed command says the full path, so it can be copied as it is.
+    """
+    if shutil.which(name):
+        return name
+    beside = Path(sys.executable).parent / name
+    return str(beside) if beside.exists() else name

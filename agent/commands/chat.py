@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import Iterator
 
-from agent.commands._options import add_session_arguments, session_options
+from agent.commands._options import add_session_arguments, program, session_options
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         if interactive:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
-                print(render("chat_recording", path=session.recording_path), file=sys.stderr)
+                print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
         for line in _lines(interactive):
             text = line.strip()
             if not text:
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         session.close()
     if session.recording_path is not None:
-        print(render("chat_recording", path=session.recording_path), file=sys.stderr)
+        print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
     return 0
 
 

@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.commands._options import session_options
+    from agent.commands._options import program, session_options
     from agent.compose import open_session
     from agent.session import default_recording_path, rounded_mm, world_action
     from agent.speech import render
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     print(file=sys.stderr)
     if session.recording_path is not None:
         print(render("demo_recording"))
-        print(f"rerun {session.recording_path}")
+        print(f"{program('rerun')} {session.recording_path}")
     if not args.memory:
-        print(render("demo_memory", path=Path(memory)), file=sys.stderr)
+        print(render("demo_memory", path=Path(memory), program=program("spatial-teach")), file=sys.stderr)
     return 0

@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.commands._options import session_options
+    from agent.commands._options import program, session_options
     from agent.script import read_script, run_script
     from agent.compose import SessionDriver
     from agent.speech import render
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             driver.close()
     if recording is not None:
-        print(render("chat_recording", path=recording), file=sys.stderr)
+        print(render("chat_recording", path=recording, rerun=program("rerun")), file=sys.stderr)
     if not result.ok:
         print(result.failure, file=sys.stderr, end="")
         return 1

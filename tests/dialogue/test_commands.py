@@ -72,5 +72,7 @@ def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) ->
     assert "robot: I am sorry, I don't know what 'right' means yet, can you show me what to do?" in lines
     assert "robot: Thanks, I think I now know the meaning of 'between' a bit better." in lines
     assert lines.count("robot: Done.") == 2  # "right of" and "between", each in a new arrangement
-    assert all(line.startswith(("person: ", "robot: ", "(", "The session is recorded", "rerun ")) for line in lines)
-    assert lines[-1] == f"rerun {rrd}" and rrd.stat().st_size > 0
+    *dialogue, opener = lines
+    assert all(line.startswith(("person: ", "robot: ", "(", "The session is recorded")) for line in dialogue)
+    viewer, path = opener.split(" ")
+    assert Path(viewer).name == "rerun" and path == str(rrd) and rrd.stat().st_size > 0
