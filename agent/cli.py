@@ -29,7 +29,11 @@ SUBCOMMANDS: dict[str, str] = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="spatial-teach", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="spatial-teach",
+        description="A robot you talk to that learns spatial relations from a few demonstrations. "
+        "Start with `spatial-teach demo`, then `spatial-teach chat`.",
+    )
     parser.add_argument("--version", action="version", version=f"spatial-teach {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="developer logging to stderr")
     sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")

@@ -16,11 +16,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--memory", metavar="PATH", type=Path, default=None,
                         help="the memory file (default: $SPATIAL_TEACH_MEMORY, else the user's data directory)")
     sub = parser.add_subparsers(dest="action", required=True, metavar="ACTION")
-    sub.add_parser("show", help="what the robot has learned, relation by relation")
+    show = sub.add_parser("show", help="what the robot has learned, relation by relation")
     export = sub.add_parser("export", help="write every demonstration as JSON Lines (formats.md)")
     export.add_argument("file", metavar="FILE", type=Path)
     reset = sub.add_parser("reset", help="forget everything learned")
     reset.add_argument("--yes", action="store_true", help="do not ask for confirmation")
+    for action in (show, export, reset):
+        # Accept --memory after the action too ("memory show --memory PATH"), as people type it.
+        action.add_argument("--memory", metavar="PATH", type=Path, default=argparse.SUPPRESS,
+                            help="long-term memory file (as before the action)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -70,3 +70,10 @@ def test_export_to_an_unwritable_place_is_a_sentence_not_a_traceback(taught, tmp
     assert main(["memory", "--memory", str(taught), "export", str(tmp_path / "no" / "such" / "dir.jsonl")]) == 1
     err = capsys.readouterr().err
     assert err.startswith("spatial-teach: cannot write") and "Traceback" not in err
+
+
+def test_memory_may_also_be_named_after_the_action(taught, capsys):
+    assert main(["memory", "show", "--memory", str(taught)]) == 0
+    before = capsys.readouterr().out
+    assert main(["memory", "--memory", str(taught), "show"]) == 0
+    assert capsys.readouterr().out == before and str(taught) in before
