@@ -115,7 +115,9 @@ class SessionDriver:
 
     def demonstrations(self, relation: str) -> int:
         entry = self.session.dialogue.memory.entry(relation)
-        return entry.n_demonstrations if entry else 0
+        if entry is None:
+            raise KeyError(relation)  # a misspelt id must not pass as "0 demonstrations"
+        return entry.n_demonstrations
 
     def grounded(self) -> tuple[str, str | None]:
         return self.session.dialogue.last_grounding()

@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 import numpy as np
 from transitions import EventData, Machine
 
-from agent.meta import MetaRequest, describe, parse_meta, resolve_relation
+from agent.catalogue import lookup
+from agent.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
 from agent.outcomes import Cue, GroundedCommand, NluError, Outcome
 from agent.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
 from agent.relations import DEFAULT_RELATIONS, RelationSpec, slug
@@ -62,6 +63,8 @@ class State(str, Enum):
 
 LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE})
 _PRIOR_IDS = frozenset(s.id for s in DEFAULT_RELATIONS)
+MAX_RELATION_NAME = 40
+"""Characters in a relation name taught at run time ("on the other side of" has 20)."""
 
 # The whole control flow. Transitions sharing a trigger are tried in order; the first whose
 # conditions hold is taken. Every state except the two listening ones fires its next trigger
@@ -508,6 +511,11 @@ class DialogueManager:
 
     def _answer_new_relation(self, phrase: str, references: int) -> None:
         """Add a relation under a new name to prior knowledge (persisted); the NLU shares the registry."""
+        phrase = " ".join(phrase.split())
+        refusal = self._relation_name_refusal(phrase)
+        if refusal is not None:
+            self._say(refusal, phrase=phrase)
+            return
         known = resolve_relation(phrase, self.memory.relations)
         rid = slug(phrase)
         if known is not None or rid in self.memory.relations:
@@ -516,6 +524,22 @@ class DialogueManager:
         self.memory.add_relation(RelationSpec(rid, " ".join(phrase.split()), references, references))
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))
+
+    def _relation_name_refusal(self, phrase: str) -> str | None:
+        """The reply key refusing `phrase` as a new relation's name, or None if it can be one.
+
+        A name without letters, or an object's name (which the NLU would then read as the
+        relation, so that object could never be commanded again), would be stored for good.
+        """
+        if not any(ch.isalpha() for ch in phrase):
+            return "relation_name_empty"
+        if len(phrase) > MAX_RELATION_NAME:
+            return "relation_name_too_long"
+        if phrase.lower() in {n.lower() for n in self.world.observe().names} or lookup(phrase) is not None:
+            return "relation_name_is_object"
+        if unfit_relation_name(phrase):
+            return "relation_name_unfit"
+        return None
 
     def _answer_forget(self, phrase: str | None) -> None:
         spec = self._relation_or_say(phrase)

@@ -177,3 +177,25 @@ def describe(spec: RelationSpec, demos: Sequence[Demonstration], mu_phi: float |
         if kappa >= 0.5:
             text += render("summary_direction_spread", angle=max(1, round(angular_spread_degrees(kappa))))
     return text + render("summary_end")
+
+
+def unfit_relation_name(phrase: str, path: Path | None = None) -> bool:
+    """True if `phrase` cannot name a new relation: it has a placing verb or only function words.
+
+    Such a name would be stored for good and change how the NLU reads ordinary commands.
+    """
+    words = _normalise(phrase).split()
+    verbs, function_words = _name_words(path or templates_dir() / "meta.toml")
+    return any(w in verbs for w in words) or all(w in function_words for w in words)
+
+
+@lru_cache(maxsize=4)
+def _name_words(path: Path) -> tuple[frozenset[str], frozenset[str]]:
+    with open(path, "rb") as f:
+        data = tomllib.load(f).get("new_relation", {})
+
+    def words_of(name: str) -> set[str]:
+        lines = (path.parent / name).read_text(encoding="utf-8").splitlines()
+        return {w for line in lines if line.strip() and not line.startswith("#") for w in line.lower().split()}
+
+    return frozenset(words_of("verbs.txt")), frozenset(data.get("function_words", [])) | words_of("fillers.txt")

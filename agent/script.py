@@ -66,7 +66,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             value = value.strip()
             if name == "scene" and value:
                 scene = value
-            elif name == "seed" and re.fullmatch(r"-?\d+", value):
+            elif name == "seed" and re.fullmatch(r"\d+", value):
                 seed = int(value)
             else:
                 raise FormatError(f"unknown directive {line!r} (expected @scene NAME or @seed N)", path, i, "directive")
@@ -78,6 +78,9 @@ def parse_script(text: str, path: str | None = None) -> Script:
         elif line.startswith("/"):
             if line.split()[0] not in ACTIONS:
                 raise FormatError(f"unknown action {line.split()[0]!r} (expected one of {', '.join(ACTIONS)})", path, i, "action")
+            args = line.split()[1:]
+            if line.split()[0] == "/move" and (len(args) < 3 or not all(_is_number(w) for w in args[-2:])):
+                raise FormatError("expected '/move OBJECT X Y'", path, i, "action")
             steps.append(Step(i, "action", line))
         elif line.startswith("?"):
             body = line[1:].strip()
@@ -137,7 +140,9 @@ class ScriptSession(Protocol):
     def act(self, line: str) -> list[str]: ...
     def state(self) -> str: ...
     def position(self, name: str) -> np.ndarray: ...
-    def demonstrations(self, relation: str) -> int: ...
+    def demonstrations(self, relation: str) -> int:
+        """How many demonstrations the memory holds; KeyError for a relation it does not know."""
+        ...
     def grounded(self) -> tuple[str, str | None]:
         """The last utterance's (kind, relation or error code); ("meta", intent) for meta questions."""
         ...
@@ -211,7 +216,10 @@ def _expect(body: str, session: ScriptSession, replies: list[str]) -> str | None
             return None
         return f"- {name} within {tol} m of ({x}, {y})\n+ {name} at ({p[0]:.3f}, {p[1]:.3f}), {d:.3f} m away\n"
     if kind == "demonstrations":
-        n = session.demonstrations(words[0])
+        try:
+            n = session.demonstrations(words[0])
+        except KeyError:
+            return f"- {words[1]} demonstrations of {words[0]}\n+ there is no relation called '{words[0]}'\n"
         return None if n == int(words[1]) else f"- {words[1]} demonstrations of {words[0]}\n+ {n} demonstrations of {words[0]}\n"
     if kind == "grounded":
         got_kind, detail = session.grounded()

@@ -8,6 +8,7 @@ image are logged. It talks to its parts through the ports only; `agent.compose` 
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -188,6 +189,9 @@ def _world_action(session: Session, line: str) -> list[str]:
             x, y = float(args[-2]), float(args[-1])
         except ValueError:
             return [render("chat_usage_move")]
+        sx, sy = session.world.observe().table_size
+        if not (math.isfinite(x) and math.isfinite(y) and abs(x) <= sx / 2 and abs(y) <= sy / 2):
+            return [render("chat_move_off_table", x=args[-2], y=args[-1], half_x=sx / 2, half_y=sy / 2)]
         try:
             scene = session.move(name, x, y)
         except KeyError:

@@ -20,8 +20,21 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     rec.add_argument("--record", metavar="PATH", default=None, help="rerun recording file (default: logs/<timestamp>.rrd)")
     rec.add_argument("--no-record", action="store_true", help="do not record the session")
     parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of every random choice (default: 0)")
-    parser.add_argument("--candidates", type=int, default=50, metavar="N", help="placing candidates per plan (default: 50)")
+    parser.add_argument("--seed", type=at_least(0), default=None, help="seed of every random choice (default: 0)")
+    parser.add_argument("--candidates", type=at_least(1), default=50, metavar="N", help="placing candidates per plan (default: 50)")
+
+
+def at_least(minimum: int):  # type: ignore[no-untyped-def]
+    """An argparse type: an integer >= minimum, so a bad value is a usage error, not a traceback."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+    return parse
 
 
 def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:

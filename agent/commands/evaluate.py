@@ -108,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
     for name in ("repetitions", "candidates", "workers"):
         if getattr(args, name) < 1:
             raise FormatError(f"--{name} must be at least 1")
+    if args.seed < 0:
+        raise FormatError("--seed must be zero or positive")
     demos = read_demonstrations(args.demos)
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from agent.cli import main
 from agent.commands.diagram import embed
 from agent.dialogue import mermaid
@@ -76,3 +78,14 @@ def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) ->
     assert all(line.startswith(("person: ", "robot: ", "(", "The session is recorded")) for line in dialogue)
     viewer, path = opener.split(" ")
     assert Path(viewer).name == "rerun" and path == str(rrd) and rrd.stat().st_size > 0
+
+
+@pytest.mark.parametrize("command, option", [
+    (["chat", "--seed", "-1"], "--seed"), (["demo", "--seed", "-1"], "--seed"),
+    (["run", "x.txt", "--seed", "-5"], "--seed"), (["demo", "--candidates", "0"], "--candidates"),
+])
+def test_a_negative_seed_or_no_candidates_is_a_usage_error_not_a_traceback(command, option, capsys) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit) as e:
+        main(command)
+    assert e.value.code == 2
+    assert f"argument {option}: must be at least" in capsys.readouterr().err

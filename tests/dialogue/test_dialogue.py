@@ -264,3 +264,27 @@ def test_the_dialogue_imports_no_adapter_library() -> None:
 def test_every_trigger_is_declared_on_the_manager() -> None:
     for t in TRANSITIONS:
         assert callable(getattr(DialogueManager, t["trigger"]))
+
+
+@pytest.mark.parametrize("utterance, reply", [
+    ("'' is a new relation", render("relation_name_empty")),
+    ("'???' is a new relation", render("relation_name_empty")),
+    ("'cup' is a new relation", render("relation_name_is_object", phrase="cup")),
+    ("'milk carton' is a new relation", render("relation_name_is_object", phrase="milk carton")),
+    (f"'{'x' * 300}' is a new relation", render("relation_name_too_long")),
+    ("'put' is a new relation", render("relation_name_unfit", phrase="put")),
+    ("'move over' is a new relation", render("relation_name_unfit", phrase="move over")),
+    ("'the' is a new relation", render("relation_name_unfit", phrase="the")),
+    ("'uh of' is a new relation", render("relation_name_unfit", phrase="uh of")),
+])
+def test_a_new_relation_name_that_is_empty_an_object_a_verb_or_too_long_is_refused_and_not_stored(
+        dialogue, memory, utterance: str, reply: str) -> None:
+    before = list(memory.relations.ids)
+    assert dialogue.respond(utterance) == [reply]
+    assert list(memory.relations.ids) == before
+    assert dialogue.state == State.IDLE.value
+
+
+def test_a_relation_name_with_a_preposition_and_a_content_word_is_accepted(dialogue, memory) -> None:
+    assert dialogue.respond("'in' is a new relation")[0].startswith("OK, 'in' is new to me.")
+    assert "in" in memory.relations

@@ -25,10 +25,13 @@ def test_every_kind_of_line_is_parsed() -> None:
     ("> a\n? demonstrations right_of many\n", 2, "demonstrations"),
     ("> a\n? grounded maybe\n", 2, "grounded"),
     ("/fly away\n", 1, "action"),
+    ("/move cup\n", 1, "action"),
+    ("/move cup left 0.1\n", 1, "action"),
     ("hello\n", 1, "line"),
     (">\n", 1, "utterance"),
     ("> a\n@scene simple\n", 2, "directive"),
     ("@colour red\n", 1, "directive"),
+    ("@seed -1\n", 1, "directive"),
 ])
 def test_a_malformed_line_is_named(text: str, line: int, fieldname: str) -> None:
     with pytest.raises(FormatError) as e:
@@ -58,6 +61,8 @@ class Canned:
         return np.array([*self.where[name], 0.05])
 
     def demonstrations(self, relation: str) -> int:
+        if relation not in ("right_of", "left_of"):
+            raise KeyError(relation)
         return 2 if relation == "right_of" else 0
 
     def grounded(self) -> tuple[str, str | None]:
@@ -84,6 +89,7 @@ def test_expectations_that_hold_pass(body: str) -> None:
     ("? near cup 0.0 0.1 0.02", "- cup within 0.02 m of (0.0, 0.1)\n+ cup at (0.300, 0.100), 0.300 m away\n"),
     ("? near plate 0 0 0.1", "- plate near (0.0, 0.0)\n+ there is no object called 'plate'\n"),
     ("? demonstrations left_of 1", "- 1 demonstrations of left_of\n+ 0 demonstrations of left_of\n"),
+    ("? demonstrations rigth_of 0", "- 0 demonstrations of rigth_of\n+ there is no relation called 'rigth_of'\n"),
     ("? grounded error unknown_object", "- grounded error unknown_object\n+ grounded command right_of\n"),
 ])
 def test_a_failed_expectation_reads_as_a_diff(body: str, diff: str) -> None:

@@ -41,6 +41,15 @@ def test_bad_world_actions_are_answered_not_raised(session: Session, line: str, 
     assert world_action(session, line) == [reply]
 
 
+@pytest.mark.parametrize("x, y", [("nan", "0"), ("inf", "0.1"), ("0.1", "-inf"), ("5", "5"), ("0.1", "0.4")])
+def test_move_off_the_table_or_to_a_non_number_is_refused_and_nothing_moves(session: Session, x: str, y: str) -> None:
+    before = session.world.observe()
+    sx, sy = before.table_size
+    assert world_action(session, f"/move cup {x} {y}") == [
+        render("chat_move_off_table", x=x, y=y, half_x=sx / 2, half_y=sy / 2)]
+    assert list(session.world.observe().position("cup")) == list(before.position("cup"))
+
+
 def test_scene_and_models_list_what_is_there(session: Session) -> None:
     assert world_action(session, "/scene")[0] == "plate (cylinder) at x=0.000 y=0.050 z=0.010"
     assert world_action(session, "/models") == [render("knows_nothing")]

@@ -83,6 +83,14 @@ def test_asking_for_a_relation_the_file_lacks_is_a_clear_error(tmp_path, capsys)
     assert "no demonstrations of between" in capsys.readouterr().err
 
 
+def test_a_negative_seed_is_a_clear_error_about_the_seed_not_the_file(tmp_path, capsys):
+    code = main(["evaluate", "--demos", str(UNCATALOGUED), "--seed", "-1", "--workers", "1", "--out", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--seed" in err and "uncatalogued" not in err
+    assert not (tmp_path / "report.json").exists()
+
+
 def test_a_relation_learned_under_a_new_name_evaluates_without_a_baseline(tmp_path):
     renamed = tmp_path / "next_to.jsonl"
     renamed.write_text(UNCATALOGUED.read_text().replace('"right_of"', '"next_to"'))
