@@ -353,8 +353,14 @@ class DialogueManager:
                 self._say("nothing_moved", target=c.target)
             self.rejected()
             return
-        demo = self._sample(self.working.scene_at(self.pending.t_command), now)
-        self.memory.add_demonstration(demo)
+        try:
+            self.memory.add_demonstration(self._sample(self.working.scene_at(self.pending.t_command), now))
+        except Exception as e:  # a full disk, a locked or vanished file: the update is one transaction
+            logger.exception("could not store the demonstration of %s", c.relation)
+            self.pending.awaiting = True
+            self._say("store_failed", reason=str(e) or type(e).__name__)
+            self.rejected()
+            return
         self._log_model(c.relation)
         self.learned()
 

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     with LongTermMemory(path) as memory:
         if args.action == "show":
-            print(f"memory: {path} ({len(memory)} demonstrations)")
+            print(f"memory: {path} ({len(memory)} demonstration{'' if len(memory) == 1 else 's'})")
             for line in describe(memory):
                 print(line)
         elif args.action == "export":

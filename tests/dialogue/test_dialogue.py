@@ -100,6 +100,15 @@ def test_a_cue_when_nothing_moved_asks_again(dialogue, memory) -> None:
     assert dialogue.current is State.WAIT_FOR_CUE and len(memory) == 0
 
 
+def test_a_demonstration_that_cannot_be_stored_is_answered_and_the_robot_keeps_waiting(dialogue, world, memory) -> None:
+    dialogue.respond(COMMAND)
+    world.move("cup", 0.25, 0.05)
+    memory.close()  # the memory file is gone from under the robot
+    (reply,) = dialogue.respond("put it here")
+    assert reply.startswith("Sorry, I could not remember that demonstration")
+    assert dialogue.current is State.WAIT_FOR_CUE
+
+
 def test_a_demonstration_with_the_wrong_object_is_not_learned(dialogue, world, memory) -> None:
     dialogue.respond(COMMAND)
     world.move("milk", 0.2, -0.2)
