@@ -356,7 +356,8 @@ class DialogueManager:
         try:
             self.memory.add_demonstration(self._sample(self.working.scene_at(self.pending.t_command), now))
         except Exception as e:  # a full disk, a locked or vanished file: the update is one transaction
-            logger.exception("could not store the demonstration of %s", c.relation)
+            logger.warning("could not store the demonstration of %s: %s", c.relation, e)
+            logger.debug("store failure", exc_info=True)
             self.pending.awaiting = True
             self._say("store_failed", reason=str(e) or type(e).__name__)
             self.rejected()
