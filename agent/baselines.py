@@ -22,7 +22,7 @@ import numpy as np
 from agent.ports import PlacementModel
 from agent.world import Task, references_aabb
 
-EX, EY, EZ = np.eye(3)
+EX = np.array([1.0, 0.0, 0.0])
 
 
 def horizontal_direction(v: np.ndarray) -> np.ndarray:

@@ -92,7 +92,6 @@ class SessionDriver:
 
     def __init__(self, options: SessionOptions, *, understander: Understander | None = None) -> None:
         self.options = options
-        self.understander = understander
         self.session = open_session(options, understander=understander)
         self.understander = self.session.dialogue.understander
 

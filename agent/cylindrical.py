@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 from scipy import optimize, special
 
+from agent.frame import wrap_angle
+
 KAPPA_MAX = 1e6
 """Default cap on kappa: one sample (or identical angles) gives r_bar = 1, i.e. kappa = inf."""
 
@@ -156,8 +158,7 @@ class CylindricalDistribution:
         """(n, 3) samples of (r, phi, h); phi in [-pi, pi). r may be negative (the Gaussian is not truncated)."""
         chol = self._cholesky()
         rh = self.mean + rng.standard_normal((n, 2)) @ chol.T
-        phi = rng.vonmises(self.mu_phi, self.kappa, n)
-        phi = (phi + math.pi) % (2 * math.pi) - math.pi
+        phi = wrap_angle(rng.vonmises(self.mu_phi, self.kappa, n))
         return np.stack([rh[:, 0], phi, rh[:, 1]], axis=1)
 
     # --- persistence and reporting ----------------------------------------------------------

@@ -244,8 +244,7 @@ class DialogueManager:
         """The task a demonstration is awaited for, in the scene at command time."""
         if self.pending is None or not self.pending.awaiting:
             return None
-        c = self.pending.command
-        return Task(self.working.scene_at(self.pending.t_command), c.relation, c.target, c.references)
+        return self._task_of(self.pending)
 
     # --- triggers: stubs the machine replaces (model_override), so readers and type checkers see them
 
@@ -309,7 +308,7 @@ class DialogueManager:
     def on_enter_plan(self, event: EventData) -> None:
         assert self.pending is not None
         c = self.pending.command
-        task = Task(self.working.scene_at(self.pending.t_command), c.relation, c.target, c.references)
+        task = self._task_of(self.pending)
         model = self.memory.model(c.relation)
         plan = self.planner(task, model, self.world, self.config.candidates, self.rng)
         self.recorder.log_plan(task, plan, model)
@@ -416,6 +415,11 @@ class DialogueManager:
         if self.on_say is not None:
             self.on_say(text)
 
+    def _task_of(self, pending: PendingTask) -> Task:
+        """The pending command as a task, in the scene at command time."""
+        c = pending.command
+        return Task(self.working.scene_at(pending.t_command), c.relation, c.target, c.references)
+
     def _spec(self, relation: str) -> RelationSpec:
         return self.memory.relations[relation]
 
@@ -453,15 +457,15 @@ class DialogueManager:
 
     def _next_demo_id(self, relation: str) -> str:
         """<relation>-<NNN>: deterministic, and unique among the stored demonstrations."""
-        taken = {d.id for d in self.memory.demonstrations()}
-        k = len(self.memory.demonstrations(relation)) + 1
+        demos = self.memory.demonstrations()
+        taken = {d.id for d in demos}
+        k = sum(d.relation == relation for d in demos) + 1
         while f"{relation}-{k:03d}" in taken:
             k += 1
         return f"{relation}-{k:03d}"
 
     def _log_model(self, relation: str) -> None:
-        entry = self.memory.entry(relation)
-        params: dict[str, float] = {"demonstrations": float(entry.n_demonstrations if entry else 0)}
+        params: dict[str, float] = {"demonstrations": float(self._n_demos(relation))}
         dist = self.memory.distribution(relation)
         if dist is not None and dist.n > 0:
             params |= dist.summary()
@@ -528,7 +532,7 @@ class DialogueManager:
         if known is not None or rid in self.memory.relations:
             self._say("relation_known", phrase=known.phrase if known else phrase)
             return
-        self.memory.add_relation(RelationSpec(rid, " ".join(phrase.split()), references, references))
+        self.memory.add_relation(RelationSpec(rid, phrase, references, references))
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))
 

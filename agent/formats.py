@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from agent.catalogue import lookup
 from agent.errors import FormatError
+from agent.relations import RELATION_ID
 from agent.world import (
     DEFAULT_ROBOT_BASE,
     DEFAULT_TABLE_SIZE,
@@ -25,7 +25,7 @@ from agent.world import (
 )
 
 
-class _Where:
+class Where:
     """Where we are in a file, so that errors can name path, line and field."""
 
     def __init__(self, path: str | None = None, line: int | None = None, text: str | None = None) -> None:
@@ -43,7 +43,7 @@ def _line_of(text: str, needle: str) -> int | None:
     return None if idx < 0 else text.count("\n", 0, idx) + 1
 
 
-def _numbers(value: Any, n: int, field: str, where: _Where, hint: str | None = None) -> tuple[float, ...]:
+def _numbers(value: Any, n: int, field: str, where: Where, hint: str | None = None) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)) or len(value) != n:
         raise where.error(field, f"expected a list of {n} numbers, got {json.dumps(value)}", hint)
     out = []
@@ -54,7 +54,7 @@ def _numbers(value: Any, n: int, field: str, where: _Where, hint: str | None = N
     return tuple(out)
 
 
-def _require(d: Any, key: str, field: str, where: _Where, hint: str | None = None) -> Any:
+def _require(d: Any, key: str, field: str, where: Where, hint: str | None = None) -> Any:
     if not isinstance(d, dict) or key not in d:
         raise where.error(field, "is missing", hint)
     return d[key]
@@ -63,9 +63,9 @@ def _require(d: Any, key: str, field: str, where: _Where, hint: str | None = Non
 # --- Scene -------------------------------------------------------------------------------
 
 
-def parse_scene(d: Any, where: _Where | None = None, field: str = "") -> Scene:
+def parse_scene(d: Any, where: Where | None = None, field: str = "") -> Scene:
     """A Scene from its formats.md dict; catalogue objects may omit shape, size and colour."""
-    w = where or _Where()
+    w = where or Where()
     pre = f"{field}." if field else ""
     if not isinstance(d, dict):
         raise w.error(field or "scene", "expected a JSON object")
@@ -150,7 +150,7 @@ def read_scene(path: str | Path) -> Scene:
         d = json.loads(text)
     except json.JSONDecodeError as e:
         raise FormatError(f"not valid JSON: {e.msg}", str(path), e.lineno, None) from None
-    return parse_scene(d, _Where(str(path), None, text))
+    return parse_scene(d, Where(str(path), None, text))
 
 
 def write_scene(path: str | Path, scene: Scene) -> None:
@@ -160,16 +160,16 @@ def write_scene(path: str | Path, scene: Scene) -> None:
 # --- Demonstration -------------------------------------------------------------------------
 
 
-def parse_demonstration(d: Any, where: _Where | None = None, known_relation: Any = None) -> Demonstration:
+def parse_demonstration(d: Any, where: Where | None = None, known_relation: Any = None) -> Demonstration:
     """One demonstration line. `known_relation(id) -> bool` may restrict relation ids."""
-    w = where or _Where()
+    w = where or Where()
     if not isinstance(d, dict):
         raise w.error("demonstration", "expected a JSON object")
     did = _require(d, "id", "id", w)
     if not isinstance(did, str) or not did:
         raise w.error("id", "expected a non-empty string")
     relation = _require(d, "relation", "relation", w)
-    if not isinstance(relation, str) or not re.match(r"^[a-z][a-z0-9_]*$", relation):
+    if not isinstance(relation, str) or not RELATION_ID.match(relation):
         raise w.error("relation", f"expected a relation id, got {json.dumps(relation)}")
     if known_relation is not None and not known_relation(relation):
         raise w.error("relation", f"unknown relation '{relation}'")
@@ -239,7 +239,7 @@ def read_demonstrations(path: str | Path, known_relation: Any = None) -> list[De
     demos: list[Demonstration] = []
     ids: set[str] = set()
     for lineno, d in iter_jsonl(path):
-        w = _Where(str(path), lineno)
+        w = Where(str(path), lineno)
         demo = parse_demonstration(d, w, known_relation)
         if demo.id in ids:
             raise w.error("id", f"duplicate id '{demo.id}'")
@@ -257,9 +257,9 @@ def write_demonstrations(path: str | Path, demos: Iterable[Demonstration]) -> No
 # --- Grounded command batch input ------------------------------------------------------------
 
 
-def parse_command_request(d: Any, where: _Where | None = None) -> tuple[str, str, list[str], str | None]:
+def parse_command_request(d: Any, where: Where | None = None) -> tuple[str, str, list[str], str | None]:
     """(id, text, objects, context_target) of one batch-input line."""
-    w = where or _Where()
+    w = where or Where()
     if not isinstance(d, dict):
         raise w.error("line", "expected a JSON object")
     cid = _require(d, "id", "id", w)
@@ -276,7 +276,3 @@ def parse_command_request(d: Any, where: _Where | None = None) -> tuple[str, str
         raise w.error("context_target", "expected an object name")
     return cid, text, objects, ctx
 
-
-def read_command_requests(path: str | Path) -> Iterator[tuple[str, str, list[str], str | None]]:
-    for lineno, d in iter_jsonl(path):
-        yield parse_command_request(d, _Where(str(path), lineno))

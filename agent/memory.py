@@ -232,8 +232,10 @@ class LongTermMemory:
     def model(self, relation_id: str) -> LearnedModel | None:
         """The current model of a relation as a PlacementModel; None if it has none (or is unknown)."""
         spec = self.relations.get(relation_id)
-        dist = self.distribution(relation_id) if spec else None
-        return None if dist is None or spec is None else LearnedModel(dist, spec, self.config)
+        if spec is None:
+            return None
+        dist = self.distribution(relation_id)
+        return None if dist is None else LearnedModel(dist, spec, self.config)
 
     def entry(self, relation_id: str) -> RelationEntry | None:
         """Prior knowledge plus the learned state of a relation; None for an unknown relation."""

@@ -89,12 +89,6 @@ class Scene:
         objs = tuple(o.moved(position, orientation) if o.name == name else o for o in self.objects)
         return replace(self, objects=objs)
 
-    def with_poses(self, poses: Mapping[str, tuple[Vec3, Quat | None]]) -> Scene:
-        scene = self
-        for name, (pos, orn) in poses.items():
-            scene = scene.with_pose(name, pos, orn)
-        return scene
-
     def with_object(self, obj: SceneObject) -> Scene:
         return replace(self, objects=tuple(o for o in self.objects if o.name != obj.name) + (obj,))
 
@@ -137,10 +131,6 @@ class Demonstration:
     @property
     def task(self) -> Task:
         return Task(self.scene, self.relation, self.target, self.references)
-
-    @property
-    def final_scene(self) -> Scene:
-        return self.scene.with_poses(self.final)
 
     @property
     def target_final_position(self) -> np.ndarray:

@@ -32,8 +32,8 @@ def tasks_in_cluttered_scenes(n_scenes: int, rng: np.random.Generator) -> list[T
     tasks = []
     while len(tasks) < n_scenes:
         scene = random_scene(rng, (10, 10))
-        names = [o.name for o in scene.objects if o.active] or scene.names
-        names = names if len(names) >= 4 else scene.names
+        active = [o.name for o in scene.objects if o.active]
+        names = active if len(active) >= 4 else scene.names
         rid = RELATIONS[len(tasks) % len(RELATIONS)]
         k = registry[rid].min_references
         pick = [names[i] for i in rng.permutation(len(names))[: k + 1]]

@@ -94,9 +94,8 @@ def is_stale(model_dir: Path = DEFAULT_MODEL_DIR, templates_dir: Path | None = N
     record = read_record(model_dir)
     if record is None:
         return True
-    d = templates_dir
     return (
-        record.get("templates_sha256") != templates_hash(d)
+        record.get("templates_sha256") != templates_hash(templates_dir)
         or record.get("config_sha256") != _sha256(CONFIG_PATH)
         or record.get("synthesis_version") != SYNTHESIS_VERSION
     )

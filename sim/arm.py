@@ -96,12 +96,11 @@ class IkSolver:
     It lives in the feasibility client, so solving never teleports the arm the world shows.
     """
 
-    def __init__(self, c: object, base: tuple[float, float, float], tolerance: float = 0.01) -> None:
+    def __init__(self, c: object, base: tuple[float, float, float]) -> None:
         self.c = c
         self.base = np.asarray(base, float)
         self.robot = load_panda(c, base)
         self.down = down_quaternion(c)
-        self.tolerance = tolerance
         self.lower, self.upper = joint_limits(c, self.robot)
 
     def move_base(self, base: tuple[float, float, float]) -> None:
@@ -133,9 +132,6 @@ class IkSolver:
             if err < 1e-3:
                 break
         return q, err
-
-    def reachable(self, goal: np.ndarray | list[float]) -> bool:
-        return self.solve(goal)[1] <= self.tolerance
 
 
 @dataclass(frozen=True)
@@ -174,7 +170,7 @@ def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max
     """Compute the map once per process with real IK (about a second), in a private client."""
     c, _ = sim_client.connect(gui=False)
     try:
-        solver = IkSolver(c, (0.0, 0.0, 0.0), tolerance)
+        solver = IkSolver(c, (0.0, 0.0, 0.0))
         rs = np.round(np.arange(0.0, r_max + 1e-9, dr), 6)
         zs = np.round(np.arange(z_min, z_max + 1e-9, dz), 6)
         ok = np.zeros((len(rs), len(zs)), bool)

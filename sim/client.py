@@ -90,7 +90,3 @@ def disconnect(client: bc.BulletClient | None) -> None:
         client.disconnect()
     except p.error:  # already disconnected
         pass
-
-
-def data_path() -> str:
-    return pybullet_data.getDataPath()

@@ -15,6 +15,7 @@ import numpy as np
 import pybullet as p
 
 from agent.ports import ExecutionResult
+from agent.world import Scene
 from sim import arm, geometry
 
 if TYPE_CHECKING:
@@ -35,9 +36,8 @@ CARTESIAN_STEP = 0.03
 """Longest straight-line step between IK waypoints, metres."""
 
 
-def _waypoints(world: PybulletWorld, target: str, goal: np.ndarray) -> dict[str, np.ndarray]:
+def _waypoints(world: PybulletWorld, scene: Scene, target: str, goal: np.ndarray) -> dict[str, np.ndarray]:
     """Grasp-point positions of each phase, in order; the hand keeps its offset to the object's centre."""
-    scene = world.observe()
     obj = scene.get(target)
     ext = geometry.shape_half_extents(obj)
     depth = min(world.config.grasp_depth, float(ext[2]))
@@ -89,7 +89,7 @@ def _unreachable(world: PybulletWorld, target: str, goal: np.ndarray) -> Executi
     return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - world.observe().position(target))))
 
 
-def _grasp_poses_reachable(world: PybulletWorld, points: dict[str, np.ndarray]) -> bool:
+def _grasp_poses_reachable(world: PybulletWorld, scene: Scene, points: dict[str, np.ndarray]) -> bool:
     """The pick and the place, and the approach poses above them, on the reachability map.
 
     The same test the feasibility check applies to candidates (`FeasibilityChecker._reachable`),
@@ -102,7 +102,7 @@ def _grasp_poses_reachable(world: PybulletWorld, points: dict[str, np.ndarray]) 
     up = np.array([0.0, 0.0, world.config.approach_height])
     place = points["place"] - np.array([0.0, 0.0, RELEASE_CLEARANCE])  # the grasp point at rest, as checked
     poses = np.array([points["pick"], points["pick"] + up, place, place + up])
-    base = np.asarray(world.observe().robot_base, float)
+    base = np.asarray(scene.robot_base, float)
     return bool(np.all(reach.reachable(base, poses)))
 
 
@@ -112,9 +112,10 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
     solver = world.checker.solver
     driver = world.driver
     assert c is not None and solver is not None and driver is not None
-    solver.move_base(world.observe().robot_base)
-    points = _waypoints(world, target, goal)
-    if not _grasp_poses_reachable(world, points):
+    scene = world.observe()
+    solver.move_base(scene.robot_base)
+    points = _waypoints(world, scene, target, goal)
+    if not _grasp_poses_reachable(world, scene, points):
         return _unreachable(world, target, goal)
     plan: dict[str, list[np.ndarray]] = {}
     seed: list[float] | None = None

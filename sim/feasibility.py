@@ -49,7 +49,6 @@ class _Prepared:
 
     scene: Scene
     target: SceneObject
-    others: list[SceneObject]
     other_names: list[str]
     lo: np.ndarray  # (M, 3) AABBs of the other objects
     hi: np.ndarray
@@ -77,7 +76,7 @@ class FeasibilityChecker:
         if self.c is not None:
             return
         self.c, _ = sim_client.connect(gui=False)
-        self.solver = arm.IkSolver(self.c, DEFAULT_ROBOT_BASE, self.config.reach_tolerance)
+        self.solver = arm.IkSolver(self.c, DEFAULT_ROBOT_BASE)
         self.reach = arm.reach_map(self.config.reach_tolerance)
 
     def shutdown(self) -> None:
@@ -201,7 +200,6 @@ class FeasibilityChecker:
         return _Prepared(
             scene=scene,
             target=target,
-            others=others,
             other_names=[o.name for o in others],
             lo=lo,
             hi=hi,

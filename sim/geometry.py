@@ -132,12 +132,6 @@ def box_gap_xy(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.nd
     return np.sqrt(np.sum(d * d, axis=-1))
 
 
-def box_gap(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray) -> np.ndarray:
-    """3-D distance between axis-aligned boxes (broadcasting); 0 if they overlap."""
-    d = np.maximum(0.0, np.maximum(lo_a - hi_b, lo_b - hi_a))
-    return np.sqrt(np.sum(d * d, axis=-1))
-
-
 # --- exact distances of upright prisms (box / cylinder footprints extruded vertically) -----------
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
@@ -91,10 +91,6 @@ class SimulatedPerson:
             "farther": self._farther,
             "other_side": self._other_side,
         }
-
-    @property
-    def relations(self) -> list[str]:
-        return list(self._judges)
 
     def knows(self, relation: str) -> bool:
         return relation in self._judges
@@ -250,9 +246,9 @@ class SimulatedPerson:
             return False
         if np.max(np.abs(np.subtract(target.orientation, start.get(task.target).orientation))) > 0.02:
             return False  # it tipped over
-        others = replace(start, objects=tuple(o for o in start.objects if o.name != task.target))
         return all(
-            _distance3(o.position, seen.get(o.name).position) <= self.config.settle_tolerance for o in others
+            _distance3(o.position, seen.get(o.name).position) <= self.config.settle_tolerance
+            for o in start.without(task.target)
         )
 
     def _free(self, task: Task, scene: Scene, p: np.ndarray) -> bool:

@@ -9,7 +9,7 @@ import numpy as np
 
 from agent.catalogue import CATALOGUE
 from agent.errors import FormatError
-from agent.formats import parse_scene
+from agent.formats import Where, parse_scene
 from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
 from sim import geometry
 
@@ -35,9 +35,7 @@ def load_scene(name_or_path: str | Path) -> Scene:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise FormatError(f"not valid JSON: {e.msg}", str(path), e.lineno, None) from None
-    from agent.formats import _Where  # the same line finder the format readers use
-
-    scene = parse_scene(data, _Where(str(path), None, text))
+    scene = parse_scene(data, Where(str(path), None, text))
     validate_scene(scene, str(path), text)
     return scene
 
@@ -45,13 +43,10 @@ def load_scene(name_or_path: str | Path) -> Scene:
 def validate_scene(scene: Scene, path: str | None = None, text: str | None = None) -> None:
     """Reject objects off the table, below its top, or sunk into each other, naming line and field."""
     sx, sy = scene.table_size
+    where = Where(path, None, text)  # the line finder the format readers use: the object's name in the file
 
     def fail(i: int, field: str, message: str) -> FormatError:
-        line = None
-        if text is not None:
-            idx = text.find(f'"{scene.objects[i].name}"')
-            line = None if idx < 0 else text.count("\n", 0, idx) + 1
-        return FormatError(message, path, line, f"objects[{i}].{field}")
+        return where.error(f"objects[{i}].{field}", message, f'"{scene.objects[i].name}"')
 
     for i, obj in enumerate(scene.objects):
         x, y, _ = obj.position

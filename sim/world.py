@@ -16,7 +16,7 @@ import numpy as np
 import pybullet as p
 
 from agent.ports import CandidateCheck, ExecutionResult, LinkPose
-from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, Task
+from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task
 from sim import arm, bodies, geometry
 from sim import client as sim_client
 from sim.config import SimConfig
@@ -127,10 +127,6 @@ class PybulletWorld:
             objs.append(replace(obj, position=pos, orientation=orn))
         return replace(self._scene, objects=tuple(objs))
 
-    @property
-    def object_names(self) -> list[str]:
-        return self._scene.names
-
     def step(self, n: int = 1) -> None:
         self.setup()
         assert self.driver is not None
@@ -206,6 +202,3 @@ class PybulletWorld:
 
     def body(self, name: str) -> int:
         return self._bodies[name]
-
-    def scene_object(self, name: str) -> SceneObject:
-        return self._scene.get(name)

@@ -75,11 +75,12 @@ def run(args: argparse.Namespace) -> int:
                 person(rest[0])
                 session.say(rest[0])
                 for _ in range(MAX_DEMONSTRATIONS):
-                    if session.dialogue.pending_task() is None:
+                    task = session.dialogue.pending_task()
+                    if task is None:
                         break
                     shown = session.demonstrate()
                     if shown is None:
-                        print(render("chat_demo_failed", name=session.dialogue.pending.command.target), flush=True)  # type: ignore[union-attr]
+                        print(render("chat_demo_failed", name=task.target), flush=True)
                         break
                     name, (x, y, _) = shown
                     print(render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y)), flush=True)

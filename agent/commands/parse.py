@@ -51,16 +51,19 @@ def run(args: argparse.Namespace) -> int:
         outcome = understander.understand(args.text, objects, args.context_target)
         out.write(json.dumps(outcome_to_dict(outcome)) + "\n")
         return 0
-    if args.jsonl == "-":
-        requests = _requests(sys.stdin, "<stdin>")
-        for cid, text, objects, ctx in requests:
+
+    def answer(lines: Iterable[str], path: str, flush: bool) -> None:
+        for cid, text, objects, ctx in _requests(lines, path):
             out.write(json.dumps(outcome_to_dict(understander.understand(text, objects, ctx), cid)) + "\n")
-            out.flush()
+            if flush:  # a live pipe gets each answer as soon as it is made
+                out.flush()
+
+    if args.jsonl == "-":
+        answer(sys.stdin, "<stdin>", flush=True)
         return 0
     try:
         with open(args.jsonl, encoding="utf-8") as fh:
-            for cid, text, objects, ctx in _requests(fh, args.jsonl):
-                out.write(json.dumps(outcome_to_dict(understander.understand(text, objects, ctx), cid)) + "\n")
+            answer(fh, args.jsonl, flush=False)
     except OSError as e:
         raise FormatError(f"cannot read: {e.strerror}", args.jsonl) from None
     return 0
