@@ -3,9 +3,9 @@
 This package stays light: it re-exports value types only, so `nlu` and `sim` can import it.
 """
 
-from agent.outcomes import Cue, GroundedCommand, NluError, Outcome
-from agent.relations import FrameMode, RelationRegistry, RelationSpec
-from agent.world import Demonstration, Scene, SceneObject, Task
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.core.world import Demonstration, Scene, SceneObject, Task
 
 __version__ = "0.1.0"
 

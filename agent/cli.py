@@ -13,7 +13,7 @@ import logging
 import sys
 
 from agent import __version__
-from agent.errors import RobotError
+from agent.core.errors import RobotError
 
 SUBCOMMANDS: dict[str, str] = {
     "demo": "a short self-running teaching session (the main job)",

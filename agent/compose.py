@@ -15,9 +15,9 @@ from typing import Callable
 import numpy as np
 
 from agent import __version__
-from agent.dialogue import DialogueConfig, DialogueManager
-from agent.ports import NullRecorder, Person, Recorder, Understander
-from agent.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
+from agent.dialogue.manager import DialogueConfig, DialogueManager
+from agent.core.ports import NullRecorder, Person, Recorder, Understander
+from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
 
 logger = logging.getLogger(__name__)
 
@@ -29,8 +29,8 @@ def open_session(
     understander: Understander | None = None,
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
-    from agent.memory import LongTermMemory
-    from agent.paths import default_memory_path
+    from agent.memory.long_term import LongTermMemory
+    from agent.core.paths import default_memory_path
     from sim import PybulletWorld, SimConfig, load_scene
 
     scene = load_scene(options.scene)
@@ -88,7 +88,7 @@ def _simulated_person() -> Person | None:
 
 
 class SessionDriver:
-    """Runs scripts on real sessions (agent.script.ScriptSession), and can restart on the same memory."""
+    """Runs scripts on real sessions (agent.dialogue.script.ScriptSession), and can restart on the same memory."""
 
     def __init__(self, options: SessionOptions, *, understander: Understander | None = None) -> None:
         self.options = options

@@ -33,9 +33,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from agent import __version__
-from agent.outcomes import NluError, Outcome, outcome_to_dict
-from agent.ports import LinkPose, Reason
-from agent.world import Scene, SceneObject, Task, references_aabb
+from agent.core.outcomes import NluError, Outcome, outcome_to_dict
+from agent.core.ports import LinkPose, Reason
+from agent.core.world import Scene, SceneObject, Task, references_aabb
 
 APPLICATION_ID = "spatial-teach"
 
@@ -100,7 +100,7 @@ def blueprint() -> rrb.Blueprint:
 
 
 class RerunRecorder:
-    """A Recorder (agent.ports) writing one .rrd file through its own RecordingStream.
+    """A Recorder (agent.core.ports) writing one .rrd file through its own RecordingStream.
 
     The file is opened on construction (there is nothing to configure later) and closed,
     with its footer, by `close()`; a session should always close it.

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
-from agent.evaluation import EvaluationConfig, Parts, evaluate, results_part
-from agent.formats import read_demonstrations
+from agent.evaluation.scenarios import EvaluationConfig, Parts, evaluate, results_part
+from agent.core.formats import read_demonstrations
 
 SPENT: dict[str, list[float]] = defaultdict(list)
 
@@ -61,10 +61,10 @@ def profiled_parts() -> Parts:
 
 
 def ablation(demos: list[Any], config: EvaluationConfig, radius_scale: str) -> None:
-    from agent.frame import FrameConfig
-    from agent.learning import ModelConfig
-    from agent.memory import LongTermMemory
-    from agent.report import comparison_rows
+    from agent.model.frame import FrameConfig
+    from agent.model.learning import ModelConfig
+    from agent.memory.long_term import LongTermMemory
+    from agent.evaluation.report import comparison_rows
 
     model_config = ModelConfig(frame=FrameConfig(radius_scale=radius_scale))
 

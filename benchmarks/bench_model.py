@@ -23,11 +23,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from agent.cylindrical import CylindricalDistribution  # noqa: E402
-from agent.formats import dump_demonstration, parse_demonstration  # noqa: E402
-from agent.learning import demonstration_coords  # noqa: E402
-from agent.memory import LongTermMemory  # noqa: E402
-from agent.relations import RelationRegistry  # noqa: E402
+from agent.model.cylindrical import CylindricalDistribution  # noqa: E402
+from agent.core.formats import dump_demonstration, parse_demonstration  # noqa: E402
+from agent.model.learning import demonstration_coords  # noqa: E402
+from agent.memory.long_term import LongTermMemory  # noqa: E402
+from agent.core.relations import RelationRegistry  # noqa: E402
 from tests.agent.helpers import demo  # noqa: E402
 
 SPEC = RelationRegistry()["right_of"]

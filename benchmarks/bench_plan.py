@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from agent.formats import read_demonstrations
-from agent.learning import LearnedModel, fit_demonstrations
-from agent.placement import plan
-from agent.relations import RelationRegistry
-from agent.world import Task
+from agent.core.formats import read_demonstrations
+from agent.model.learning import LearnedModel, fit_demonstrations
+from agent.model.placement import plan
+from agent.core.relations import RelationRegistry
+from agent.core.world import Task
 from sim import PybulletWorld, SimConfig, random_scene
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "demos.jsonl"

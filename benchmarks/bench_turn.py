@@ -21,9 +21,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from agent.ports import ExecutionResult
+from agent.core.ports import ExecutionResult
 from agent.compose import open_session
-from agent.session import SessionOptions
+from agent.dialogue.session import SessionOptions
 
 COMMAND = "put the cup to the right of the plate"
 

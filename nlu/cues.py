@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from agent.outcomes import Cue
+from agent.core.outcomes import Cue
 
 _PUNCT = re.compile(r"[^\w\s']+")
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Sequence
 
-from agent.outcomes import GroundedCommand, NluError, Outcome
-from agent.relations import RelationRegistry, RelationSpec
+from agent.core.outcomes import GroundedCommand, NluError, Outcome
+from agent.core.relations import RelationRegistry, RelationSpec
 from nlu.mentions import Parsed
 from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, SceneNames, find_objects, is_word, word_distance,
                        words_of)

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from agent.outcomes import outcome_to_dict
-from agent.ports import Understander
+from agent.core.outcomes import outcome_to_dict
+from agent.core.ports import Understander
 
 
 @dataclass(frozen=True)

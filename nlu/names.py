@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Iterable, Sequence
 
-from agent.catalogue import CATALOGUE, lookup
+from agent.core.catalogue import CATALOGUE, lookup
 
 PRONOUNS = frozenset({"it", "this", "that", "them"})
 DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "some", "both",

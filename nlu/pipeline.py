@@ -12,7 +12,7 @@ import logging
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from agent.errors import RobotError
+from agent.core.errors import RobotError
 from nlu.train import DEFAULT_MODEL_DIR
 
 logger = logging.getLogger(__name__)

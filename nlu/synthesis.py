@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.catalogue import CATALOGUE
+from agent.core.catalogue import CATALOGUE
 from nlu.templates import Templates
 
 TARGET, RELATION, REFERENCE = "TARGET", "RELATION", "REFERENCE"

@@ -13,7 +13,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from agent.paths import templates_dir
+from agent.core.paths import templates_dir
 
 TRAINING_FILES: tuple[str, ...] = (
     "frames.txt",

@@ -65,7 +65,7 @@ def training_record(templates_dir: Path | None, settings: TrainingSettings) -> d
     """What a model is trained from; compared against later to detect a stale model."""
     import spacy
 
-    from agent.paths import templates_dir as default_templates_dir
+    from agent.core.paths import templates_dir as default_templates_dir
 
     d = Path(templates_dir) if templates_dir is not None else default_templates_dir()
     return {

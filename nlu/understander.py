@@ -1,7 +1,7 @@
 """SpacyUnderstander: utterance + scene object names -> GroundedCommand | Cue | NluError.
 
 Construction only stores configuration; `setup()` loads the pipeline (about 0.5 s), so the
-object can be built and passed around freely (see agent.ports). `understand` never raises for
+object can be built and passed around freely (see agent.core.ports). `understand` never raises for
 anything a person can say: every failure is an NluError with the sentence the robot says.
 """
 
@@ -12,8 +12,8 @@ import re
 from pathlib import Path
 from typing import Any, Sequence
 
-from agent.outcomes import GroundedCommand, NluError, Outcome
-from agent.relations import RelationRegistry
+from agent.core.outcomes import GroundedCommand, NluError, Outcome
+from agent.core.relations import RelationRegistry
 from nlu import pipeline
 from nlu.cues import CueSpotter
 from nlu.grounding import Lexicon, example_command, ground, says_relation

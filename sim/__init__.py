@@ -1,7 +1,7 @@
 """The simulated world: pybullet physics, the Panda, feasibility, scenes and the simulated person.
 
 pybullet stays inside this package (architecture.md); the rest of the project sees the
-`Simulator` and `Person` ports of agent.ports.
+`Simulator` and `Person` ports of agent.core.ports.
 """
 
 from sim import client as _client  # first: it imports pybullet quietly

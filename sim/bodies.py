@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 
-from agent.world import SceneObject
+from agent.core.world import SceneObject
 
 TABLE_THICKNESS = 0.04
 TABLE_HEIGHT = 0.72

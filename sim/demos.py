@@ -14,10 +14,10 @@ from typing import Iterable
 
 import numpy as np
 
-from agent.formats import dump_demonstration, parse_demonstration
-from agent.ports import Reason
-from agent.relations import DEFAULT_RELATIONS, RelationSpec
-from agent.world import Demonstration, Scene, Task
+from agent.core.formats import dump_demonstration, parse_demonstration
+from agent.core.ports import Reason
+from agent.core.relations import DEFAULT_RELATIONS, RelationSpec
+from agent.core.world import Demonstration, Scene, Task
 from sim import geometry
 from sim.config import SimConfig
 from sim.feasibility import FeasibilityChecker

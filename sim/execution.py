@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 
-from agent.ports import ExecutionResult
-from agent.world import Scene
+from agent.core.ports import ExecutionResult
+from agent.core.world import Scene
 from sim import arm, geometry
 
 if TYPE_CHECKING:

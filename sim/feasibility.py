@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.ports import CandidateCheck, Reason
-from agent.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
+from agent.core.ports import CandidateCheck, Reason
+from agent.core.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
 from sim import arm, bodies, geometry
 from sim import client as sim_client
 from sim.config import SimConfig

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agent.world import Scene, SceneObject, quat_to_matrix
+from agent.core.world import Scene, SceneObject, quat_to_matrix
 
 UPRIGHT_TOLERANCE = 1e-3
 """|R[2,2]| above 1 - this counts as upright (the object's z axis is vertical)."""

@@ -19,8 +19,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from agent.ports import Simulator
-from agent.world import Scene, SceneObject, Task
+from agent.core.ports import Simulator
+from agent.core.world import Scene, SceneObject, Task
 from sim import geometry
 
 logger = logging.getLogger(__name__)

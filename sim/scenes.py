@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from agent.catalogue import CATALOGUE
-from agent.errors import FormatError
-from agent.formats import Where, parse_scene
-from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
+from agent.core.catalogue import CATALOGUE
+from agent.core.errors import FormatError
+from agent.core.formats import Where, parse_scene
+from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
 from sim import geometry
 
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"

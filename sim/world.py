@@ -15,8 +15,8 @@ from typing import Iterator, Sequence
 import numpy as np
 import pybullet as p
 
-from agent.ports import CandidateCheck, ExecutionResult, LinkPose
-from agent.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task
+from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose
+from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task
 from sim import arm, bodies, geometry
 from sim import client as sim_client
 from sim.config import SimConfig

@@ -10,8 +10,8 @@ import math
 import numpy as np
 from hypothesis import strategies as st
 
-from agent.relations import DEFAULT_RELATIONS, RelationSpec
-from agent.world import Demonstration, Scene, SceneObject, Task, yaw_quat
+from agent.core.relations import DEFAULT_RELATIONS, RelationSpec
+from agent.core.world import Demonstration, Scene, SceneObject, Task, yaw_quat
 
 finite = dict(allow_nan=False, allow_infinity=False)
 

@@ -37,8 +37,8 @@ HOMES = {
     "pybullet_data": ("sim/",),
     "pybullet_utils": ("sim/",),
     "rerun": ("agent/recording.py",),
-    "transitions": ("agent/dialogue.py",),
-    "matplotlib": ("agent/plots.py",),
+    "transitions": ("agent/dialogue/manager.py",),
+    "matplotlib": ("agent/evaluation/plots.py",),
 }
 
 
@@ -50,11 +50,40 @@ def test_each_third_party_library_is_used_in_one_place(library):
     assert not strays, f"{library} imported outside {HOMES[library]}: {strays}"
 
 
+def agent_packages(path: Path) -> set[str]:
+    """The agent sub-packages a file imports ("core", "model", ...; "" for agent itself)."""
+    found = set()
+    for m in imported_roots(path):
+        if m == "agent":
+            found.add("")
+        elif m.startswith("agent."):
+            found.add(m.split(".")[1])
+    return found
+
+
+# Which agent sub-packages each may import (besides itself and the package root's value re-exports).
+MAY_IMPORT = {
+    "core": {""},
+    "model": {"", "core"},
+    "memory": {"", "core", "model"},
+    "dialogue": {"", "core", "model", "memory"},
+    "evaluation": {"", "core", "model", "memory"},
+}
+
+
+@pytest.mark.parametrize("package", sorted(MAY_IMPORT))
+def test_each_agent_package_imports_only_the_layers_below_it(package):
+    strays = [(rel(p), sorted(agent_packages(p) - MAY_IMPORT[package] - {package}))
+              for p in (ROOT / "agent" / package).rglob("*.py")
+              if agent_packages(p) - MAY_IMPORT[package] - {package}]
+    assert not strays, f"agent/{package} may import only {sorted(MAY_IMPORT[package])}: {strays}"
+
+
 COMPOSITION_ROOT = ("agent/cli.py", "agent/commands/", "agent/compose.py")
 ADAPTERS = ("nlu", "sim", "agent.recording")
 
 
-def test_only_the_composition_root_imports_the_adapters():
+def test_only_commands_and_compose_import_the_adapters():
     strays = []
     for p in sources():
         r = rel(p)
@@ -67,9 +96,14 @@ def test_only_the_composition_root_imports_the_adapters():
 
 
 @pytest.mark.parametrize("package", ["nlu", "sim"])
-def test_adapters_import_only_leaf_modules_of_agent(package):
-    allowed = {"agent", "agent.world", "agent.catalogue", "agent.relations", "agent.outcomes", "agent.formats",
-               "agent.errors", "agent.ports", "agent.paths"}
+def test_adapters_import_only_agent_core(package):
     strays = [(rel(p), m) for p in (ROOT / package).rglob("*.py") for m in imported_roots(p)
-              if m.startswith("agent") and m not in allowed]
+              if m.startswith("agent") and m != "agent" and not m.startswith("agent.core")]
+    assert not strays
+
+
+@pytest.mark.parametrize("package, other", [("nlu", "sim"), ("sim", "nlu")])
+def test_nlu_and_sim_never_import_each_other(package, other):
+    strays = [rel(p) for p in (ROOT / package).rglob("*.py")
+              if any(m == other or m.startswith(other + ".") for m in imported_roots(p))]
     assert not strays

@@ -7,7 +7,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from agent.session import SessionOptions
+from agent.dialogue.session import SessionOptions
 
 
 def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True, memory_help: str | None = None) -> None:

@@ -21,8 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agent import __version__
     from agent.compose import open_session
-    from agent.session import world_action
-    from agent.speech import render
+    from agent.dialogue.session import world_action
+    from agent.dialogue.replies import render
 
     interactive = sys.stdin.isatty()
 

@@ -46,8 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from agent.commands._options import program, session_options
     from agent.compose import open_session
-    from agent.session import default_recording_path, rounded_mm, world_action
-    from agent.speech import render
+    from agent.dialogue.session import default_recording_path, rounded_mm, world_action
+    from agent.dialogue.replies import render
 
     stamp_path = default_recording_path("demo-")
     memory = args.memory or str(stamp_path.with_suffix(".sqlite"))

@@ -18,8 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _relations(ids: list[str] | None) -> list:
-    from agent.errors import RobotError
-    from agent.relations import RelationRegistry
+    from agent.core.errors import RobotError
+    from agent.core.relations import RelationRegistry
 
     registry = RelationRegistry()
     if not ids:
@@ -41,8 +41,8 @@ def _generate(args: argparse.Namespace) -> int:
     from collections import Counter
     from pathlib import Path
 
-    from agent.errors import RobotError
-    from agent.formats import write_demonstrations
+    from agent.core.errors import RobotError
+    from agent.core.formats import write_demonstrations
     from sim.demos import generate
 
     if args.per_relation < 1:
@@ -70,8 +70,8 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from agent.errors import RobotError
-    from agent.formats import read_demonstrations
+    from agent.core.errors import RobotError
+    from agent.core.formats import read_demonstrations
     from sim.demos import DemoValidator
     from sim.person import SimulatedPerson
 

@@ -1,4 +1,4 @@
-"""`spatial-teach diagram`: write the dialogue state machine (agent.dialogue.TRANSITIONS) as mermaid.
+"""`spatial-teach diagram`: write the dialogue state machine (agent.dialogue.manager.TRANSITIONS) as mermaid.
 
 Writes docs/dialogue.mmd and refreshes the copy embedded in docs/dialogue.md (between the
 `<!-- diagram:begin -->` and `<!-- diagram:end -->` markers), so the docs never drift from the table.
@@ -27,7 +27,7 @@ def embed(markdown: str, diagram: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.dialogue import mermaid
+    from agent.dialogue.manager import mermaid
 
     text = mermaid().rstrip("\n") + "\n"
     if args.out == "-":

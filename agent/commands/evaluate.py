@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agent.paths import ROOT
+from agent.core.paths import ROOT
 
 DEFAULT_DEMOS = ROOT / "data" / "demos.jsonl"
 
@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def make_sim_parts() -> Any:
     """The worker's parts: its own pybullet world (feasibility) and the simulated person's judge."""
-    from agent.evaluation import Parts
+    from agent.evaluation.scenarios import Parts
     from sim import PybulletWorld
     from sim.person import SimulatedPerson
 
@@ -84,24 +84,24 @@ def file_sha256(path: Path) -> str:
 
 
 def write_outputs(report: dict[str, Any], out: Path, plots: bool = True) -> list[Path]:
-    from agent.report import markdown_summary
+    from agent.evaluation.report import markdown_summary
 
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "summary.md"]
     paths[0].write_text(json.dumps(report, separators=(",", ":")) + "\n", encoding="utf-8")
     paths[1].write_text(markdown_summary(report), encoding="utf-8")
     if plots:
-        from agent.plots import plot_summary
+        from agent.evaluation.plots import plot_summary
 
         paths += plot_summary(report["summary"], out)
     return paths
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.errors import FormatError
-    from agent.evaluation import EvaluationConfig, evaluate
-    from agent.formats import read_demonstrations
-    from agent.report import comparison_rows
+    from agent.core.errors import FormatError
+    from agent.evaluation.scenarios import EvaluationConfig, evaluate
+    from agent.core.formats import read_demonstrations
+    from agent.evaluation.report import comparison_rows
 
     if not args.demos.exists():
         raise FormatError("no such demonstration file (make one with `spatial-teach demos generate`)", str(args.demos))

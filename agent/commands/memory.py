@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Iterator
 
 if TYPE_CHECKING:
-    from agent.memory import LongTermMemory, RelationEntry
+    from agent.memory.long_term import LongTermMemory, RelationEntry
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,8 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.memory import LongTermMemory
-    from agent.paths import default_memory_path
+    from agent.memory.long_term import LongTermMemory
+    from agent.core.paths import default_memory_path
 
     path: Path = args.memory or default_memory_path()
     if not path.exists():
@@ -57,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _export(file: Path, demos: list) -> None:
     """Write the JSON Lines export; a path that cannot be written is the user's error, not a traceback."""
-    from agent.errors import RobotError
-    from agent.formats import write_demonstrations
+    from agent.core.errors import RobotError
+    from agent.core.formats import write_demonstrations
 
     try:
         write_demonstrations(file, demos)
@@ -86,7 +86,7 @@ def describe(memory: LongTermMemory) -> Iterator[str]:
 
 
 def _describe_entry(e: RelationEntry) -> Iterator[str]:
-    from agent.relations import FrameMode
+    from agent.core.relations import FrameMode
 
     d = e.params
     assert d is not None

@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         from nlu.heldout import evaluate, format_report, read_labelled
         from nlu.understander import SpacyUnderstander
 
-        from agent.paths import ROOT
+        from agent.core.paths import ROOT
 
         understander = SpacyUnderstander(model_path=args.model)
         understander.setup()

@@ -20,8 +20,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _requests(lines: Iterable[str], path: str) -> Iterator[tuple[str, str, list[str], str | None]]:
     """Batch requests from lines, streaming (stdin can be a live pipe); errors name the line."""
-    from agent.errors import FormatError
-    from agent.formats import parse_command_request
+    from agent.core.errors import FormatError
+    from agent.core.formats import parse_command_request
 
     for lineno, line in enumerate(lines, 1):
         if not line.strip():
@@ -37,8 +37,8 @@ def _requests(lines: Iterable[str], path: str) -> Iterator[tuple[str, str, list[
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.errors import FormatError
-    from agent.outcomes import outcome_to_dict
+    from agent.core.errors import FormatError
+    from agent.core.outcomes import outcome_to_dict
     from nlu.understander import SpacyUnderstander
 
     if (args.text is None) == (args.jsonl is None):

@@ -1,4 +1,4 @@
-"""`spatial-teach run SCRIPT`: play a scripted conversation and check its expectations (agent.script).
+"""`spatial-teach run SCRIPT`: play a scripted conversation and check its expectations (agent.dialogue.script).
 
 Unless --memory is given, the robot starts from a fresh, empty memory in a temporary
 directory, so a script always means the same thing. Exits 1 with a diff at the first
@@ -23,9 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from agent.commands._options import program, session_options
-    from agent.script import read_script, run_script
+    from agent.dialogue.script import read_script, run_script
     from agent.compose import SessionDriver
-    from agent.speech import render
+    from agent.dialogue.replies import render
 
     script = read_script(args.script)
     with tempfile.TemporaryDirectory(prefix="spatial-teach-run-") as tmp:

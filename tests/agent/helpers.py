@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.world import Demonstration, Scene, SceneObject, Task
+from agent.core.world import Demonstration, Scene, SceneObject, Task
 
 
 def box(name: str, x: float, y: float, size: tuple[float, float, float] = (0.08, 0.08, 0.10)) -> SceneObject:

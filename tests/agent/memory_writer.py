@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
-from agent import memory
+from agent.memory import long_term as memory
 from tests.agent.helpers import demo
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from agent.baselines import BASELINES, FixedOffset, ScaledOffset, TowardTarget, baseline_model, horizontal_direction
-from agent.relations import DEFAULT_RELATIONS
+from agent.model.baselines import BASELINES, FixedOffset, ScaledOffset, TowardTarget, baseline_model, horizontal_direction
+from agent.core.relations import DEFAULT_RELATIONS
 from tests.agent.helpers import table_scene, task
 
 # Helpers' scene: cup (target) at (0.10, -0.10, 0.05), plate at (-0.15, 0.10, 0.01), milk at (0.30, 0.20, 0.10).

@@ -9,7 +9,7 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scipy import special, stats
 
-from agent.cylindrical import KAPPA_MAX, CylindricalDistribution, mean_resultant_kappa
+from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution, mean_resultant_kappa
 from tests.strategies import streams
 
 

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from agent.errors import FormatError
-from agent.formats import (
+from agent.core.errors import FormatError
+from agent.core.formats import (
     dump_demonstration,
     dump_scene,
     parse_scene,
@@ -13,7 +13,7 @@ from agent.formats import (
     read_scene,
     write_demonstrations,
 )
-from agent.world import Demonstration
+from agent.core.world import Demonstration
 
 SCENE = {
     "table": {"size": [1.0, 0.7]},

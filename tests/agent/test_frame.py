@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agent.frame import FrameConfig, frame_for, wrap_angle
-from agent.relations import DEFAULT_RELATIONS, FrameMode, RelationRegistry
-from agent.world import Scene, Task
+from agent.model.frame import FrameConfig, frame_for, wrap_angle
+from agent.core.relations import DEFAULT_RELATIONS, FrameMode, RelationRegistry
+from agent.core.world import Scene, Task
 from tests.agent.helpers import box, table_scene, task
 from tests.strategies import finite, tasks
 

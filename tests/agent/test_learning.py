@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agent.frame import frame_for
-from agent.learning import (
+from agent.model.frame import frame_for
+from agent.model.learning import (
     LearnedModel,
     ModelConfig,
     augmented_copies,
@@ -18,7 +18,7 @@ from agent.learning import (
     sample_stream,
     update_with_demonstration,
 )
-from agent.relations import DEFAULT_RELATIONS, RelationRegistry
+from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry
 from tests.agent.helpers import demo, table_scene, task
 from tests.strategies import demonstrations
 
@@ -133,7 +133,7 @@ def test_proposals_are_determined_by_the_generator():
 
 
 def test_a_model_needs_at_least_one_sample():
-    from agent.cylindrical import CylindricalDistribution
+    from agent.model.cylindrical import CylindricalDistribution
 
     with pytest.raises(ValueError):
         LearnedModel(CylindricalDistribution.empty(), REL["right_of"])

@@ -7,11 +7,12 @@ from datetime import datetime, timezone
 import numpy as np
 import pytest
 
-from agent.errors import MemoryFileError
-from agent.learning import LearnedModel, ModelConfig, fit_demonstrations
-from agent.memory import LongTermMemory, WorkingMemory
-from agent.outcomes import GroundedCommand
-from agent.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.core.errors import MemoryFileError
+from agent.model.learning import LearnedModel, ModelConfig, fit_demonstrations
+from agent.memory.long_term import LongTermMemory
+from agent.memory.working import WorkingMemory
+from agent.core.outcomes import GroundedCommand
+from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
 from tests.agent.helpers import demo, table_scene
 
 REL = RelationRegistry()
@@ -205,7 +206,7 @@ def test_a_changed_model_configuration_refits_the_stored_models(path):
 
 
 def test_the_default_file_lives_under_the_users_data_directory(monkeypatch, tmp_path):
-    from agent.paths import default_memory_path
+    from agent.core.paths import default_memory_path
 
     monkeypatch.delenv("SPATIAL_TEACH_MEMORY", raising=False)
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))

@@ -3,8 +3,8 @@
 import pytest
 
 from agent.cli import main
-from agent.formats import read_demonstrations
-from agent.memory import LongTermMemory
+from agent.core.formats import read_demonstrations
+from agent.memory.long_term import LongTermMemory
 from tests.agent.helpers import demo
 
 

@@ -7,10 +7,10 @@ import time
 import numpy as np
 import pytest
 
-from agent.learning import fit_demonstrations
-from agent.memory import LongTermMemory
-from agent.paths import ROOT
-from agent.relations import RelationRegistry
+from agent.model.learning import fit_demonstrations
+from agent.memory.long_term import LongTermMemory
+from agent.core.paths import ROOT
+from agent.core.relations import RelationRegistry
 
 SPEC = RelationRegistry()["right_of"]
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from agent.placement import Plan, plan
-from agent.ports import CandidateCheck, Reason
-from agent.world import Scene, SceneObject, Task
+from agent.model.placement import Plan, plan
+from agent.core.ports import CandidateCheck, Reason
+from agent.core.world import Scene, SceneObject, Task
 
 PLATE = SceneObject("plate", "cylinder", (0.24, 0.24, 0.02), (0.0, -0.05, 0.01))
 CUP = SceneObject("cup", "cylinder", (0.08, 0.08, 0.10), (-0.3, -0.2, 0.05))
@@ -113,9 +113,9 @@ def test_plan_is_a_frozen_value():
 def test_with_the_learned_model_plans_are_feasible_reproducible_and_mostly_right(world):
     from pathlib import Path
 
-    from agent.formats import read_demonstrations
-    from agent.learning import LearnedModel, fit_demonstrations
-    from agent.relations import RelationRegistry
+    from agent.core.formats import read_demonstrations
+    from agent.model.learning import LearnedModel, fit_demonstrations
+    from agent.core.relations import RelationRegistry
     from sim.person import SimulatedPerson
 
     spec = RelationRegistry()["right_of"]

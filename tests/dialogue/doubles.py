@@ -12,10 +12,10 @@ from typing import Sequence
 
 import numpy as np
 
-from agent.outcomes import Cue, GroundedCommand, NluError, Outcome
-from agent.ports import CandidateCheck, ExecutionResult, LinkPose, Reason
-from agent.relations import RelationRegistry
-from agent.world import Scene, SceneObject, Task
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose, Reason
+from agent.core.relations import RelationRegistry
+from agent.core.world import Scene, SceneObject, Task
 
 PHRASES = {"right of": "right_of", "left of": "left_of", "between": "between", "behind": "behind"}
 COMMAND = re.compile(r"^(?:put|move) (?:the (?P<target>\w+)|(?P<it>it)) (?P<rel>right of|left of|between|behind) "

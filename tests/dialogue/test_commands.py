@@ -10,8 +10,8 @@ import pytest
 
 from agent.cli import main
 from agent.commands.diagram import embed
-from agent.dialogue import mermaid
-from agent.paths import ROOT
+from agent.dialogue.manager import mermaid
+from agent.core.paths import ROOT
 from tests.dialogue.conftest import SCRIPTS
 
 TRANSCRIPTS = Path(__file__).parent / "transcripts"

@@ -13,9 +13,9 @@ from pathlib import Path
 import pytest
 
 from agent.commands.run import resolve_scene
-from agent.script import read_script, run_script
+from agent.dialogue.script import read_script, run_script
 from agent.compose import SessionDriver
-from agent.session import SessionOptions
+from agent.dialogue.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 
 ALL = sorted(SCRIPTS.glob("*.txt"))

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agent.dialogue import LISTENING, TRANSITIONS, DialogueManager, State, mermaid
-from agent.memory import LongTermMemory
-from agent.speech import render
+from agent.dialogue.manager import LISTENING, TRANSITIONS, DialogueManager, State, mermaid
+from agent.memory.long_term import LongTermMemory
+from agent.dialogue.replies import render
 from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld
 
 COMMAND = "put the cup right of the plate"
@@ -264,7 +264,7 @@ def test_the_dialogue_imports_no_adapter_library() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, agent.dialogue; "
+    code = ("import sys, agent.dialogue.manager; "
             "print([m for m in ('nlu', 'sim', 'spacy', 'pybullet', 'rerun') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

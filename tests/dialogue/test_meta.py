@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from agent.meta import MetaRequest, angular_spread_degrees, describe, direction_words, parse_meta, resolve_relation
-from agent.relations import FrameMode, RelationRegistry
-from agent.world import Demonstration, Scene, SceneObject
+from agent.dialogue.meta import MetaRequest, angular_spread_degrees, describe, direction_words, parse_meta, resolve_relation
+from agent.core.relations import FrameMode, RelationRegistry
+from agent.core.world import Demonstration, Scene, SceneObject
 
 
 @pytest.mark.parametrize("text, expected", [

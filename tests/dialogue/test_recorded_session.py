@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 import rerun as rr
 
-from agent.script import read_script, run_script
+from agent.dialogue.script import read_script, run_script
 from agent.compose import SessionDriver
-from agent.session import SessionOptions
+from agent.dialogue.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 from tests.dialogue.rrd import columns, scalars, texts
 

@@ -14,11 +14,11 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from agent import __version__
-from agent.outcomes import GroundedCommand, NluError
-from agent.placement import Plan
-from agent.ports import LinkPose, Reason
+from agent.core.outcomes import GroundedCommand, NluError
+from agent.model.placement import Plan
+from agent.core.ports import LinkPose, Reason
 from agent.recording import RerunRecorder, density_colors, entity_name
-from agent.world import Scene, SceneObject, Task
+from agent.core.world import Scene, SceneObject, Task
 from tests.dialogue.rrd import columns, scalars, texts
 
 SCENE = Scene((

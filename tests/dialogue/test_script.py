@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from agent.errors import FormatError
-from agent.script import Step, parse_script, run_script
+from agent.core.errors import FormatError
+from agent.dialogue.script import Step, parse_script, run_script
 
 
 def test_every_kind_of_line_is_parsed() -> None:

@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from agent.dialogue import DialogueManager
-from agent.memory import LongTermMemory
-from agent.session import Session, rounded_mm, stream_execution, world_action
-from agent.speech import render
-from agent.world import SceneObject
+from agent.dialogue.manager import DialogueManager
+from agent.memory.long_term import LongTermMemory
+from agent.dialogue.session import Session, rounded_mm, stream_execution, world_action
+from agent.dialogue.replies import render
+from agent.core.world import SceneObject
 from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld
 
 

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.evaluation import Parts
-from agent.ports import CandidateCheck, Reason
-from agent.relations import RelationRegistry, RelationSpec
-from agent.world import Demonstration, Scene, SceneObject, Task
+from agent.evaluation.scenarios import Parts
+from agent.core.ports import CandidateCheck, Reason
+from agent.core.relations import RelationRegistry, RelationSpec
+from agent.core.world import Demonstration, Scene, SceneObject, Task
 
 
 def demo(i: int, relation: str = "right_of", dx: float = 0.2, ref_x: float = 0.0) -> Demonstration:

@@ -9,9 +9,9 @@ import pytest
 
 from agent.cli import main
 from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
-from agent.evaluation import EvaluationConfig, evaluate, results_part
-from agent.formats import read_demonstrations
-from agent.report import validate_report
+from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part
+from agent.core.formats import read_demonstrations
+from agent.evaluation.report import validate_report
 
 UNCATALOGUED = Path(__file__).parent / "data" / "uncatalogued.jsonl"
 """Hand-made: a stapler put to the right of a teapot; neither is in the object catalogue."""

@@ -1,6 +1,6 @@
 """The figures are written as PNG files."""
 
-from agent.plots import plot_summary
+from agent.evaluation.plots import plot_summary
 
 from .test_report import hand_made_report
 

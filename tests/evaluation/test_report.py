@@ -6,7 +6,7 @@ import copy
 
 import pytest
 
-from agent.report import comparison_rows, markdown_summary, mean_std, summarize, validate_report
+from agent.evaluation.report import comparison_rows, markdown_summary, mean_std, summarize, validate_report
 
 NO = {"solved": False, "position": None, "correct": None}
 YES = {"solved": True, "position": [0.2, 0.0, 0.05], "correct": True}
@@ -109,7 +109,7 @@ def test_a_malformed_report_is_rejected_naming_the_field(break_it, field):
 def test_a_summary_that_does_not_match_the_outcomes_is_rejected():
     report = hand_made_report()
     report["summary"]["relations"]["right_of"]["all"]["mean"][1] = 0.9
-    assert validate_report(report) == ["summary: does not match the per-task outcomes (recompute with agent.report.summarize)"]
+    assert validate_report(report) == ["summary: does not match the per-task outcomes (recompute with agent.evaluation.report.summarize)"]
 
 
 def test_the_markdown_summary_has_a_row_per_interaction_and_per_relation():

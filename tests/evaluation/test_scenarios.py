@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from agent.evaluation import (
+from agent.evaluation.scenarios import (
     EvaluationConfig,
     evaluate,
     group_by_relation,
@@ -13,7 +13,7 @@ from agent.evaluation import (
     stable_key,
     task_order,
 )
-from agent.report import validate_report
+from agent.evaluation.report import validate_report
 
 from .doubles import demo, make_double_parts
 

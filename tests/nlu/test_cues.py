@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import pytest
 
-from agent.outcomes import Cue
+from agent.core.outcomes import Cue
 from nlu.cues import CueSpotter, normalise
 from nlu.templates import Templates
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from agent.outcomes import GroundedCommand, NluError
-from agent.relations import RelationRegistry, RelationSpec
+from agent.core.outcomes import GroundedCommand, NluError
+from agent.core.relations import RelationRegistry, RelationSpec
 from nlu.grounding import Lexicon, ground, match_relation
 from nlu.names import SceneNames, edit_distance, find_objects, singulars, word_distance, words_of
 from nlu.mentions import Mention, Parsed

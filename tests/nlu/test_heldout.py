@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from agent.paths import ROOT
+from agent.core.paths import ROOT
 from nlu.heldout import evaluate, read_labelled
 
 HELDOUT = ROOT / "tests" / "data" / "nlu_heldout.jsonl"

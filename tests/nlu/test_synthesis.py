@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import spacy
 
-from agent.paths import ROOT
+from agent.core.paths import ROOT
 from nlu.synthesis import LABELS, REFERENCE, RELATION, TARGET, pluralise, synthesise, typo
 from nlu.templates import Templates
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from agent.relations import DEFAULT_RELATIONS
+from agent.core.relations import DEFAULT_RELATIONS
 from nlu.templates import Templates, templates_hash
 from nlu.train import DEFAULT_MODEL_DIR, is_stale, read_record
 
@@ -35,7 +35,7 @@ def test_novel_relation_phrases_are_not_phrasings_of_known_relations():
 
 
 def test_every_error_code_has_a_sentence():
-    from agent.outcomes import ERROR_CODES
+    from agent.core.outcomes import ERROR_CODES
 
     messages = Templates.load().messages
     assert set(ERROR_CODES) <= set(messages)
@@ -49,7 +49,7 @@ def test_the_shipped_model_was_trained_from_the_current_templates():
 
 
 def test_editing_a_template_changes_the_hash(tmp_path: Path):
-    from agent.paths import templates_dir
+    from agent.core.paths import templates_dir
 
     copy = tmp_path / "templates"
     shutil.copytree(templates_dir(), copy)

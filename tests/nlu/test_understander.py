@@ -6,9 +6,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from agent.outcomes import Cue, GroundedCommand, NluError
-from agent.ports import Understander
-from agent.relations import RelationRegistry, RelationSpec
+from agent.core.outcomes import Cue, GroundedCommand, NluError
+from agent.core.ports import Understander
+from agent.core.relations import RelationRegistry, RelationSpec
 from nlu.templates import Templates
 from nlu.understander import SpacyUnderstander
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from agent.cli import main
-from agent.formats import read_demonstrations
-from agent.relations import RelationRegistry
+from agent.core.formats import read_demonstrations
+from agent.core.relations import RelationRegistry
 from sim.demos import DemoValidator, command_text, generate
 from sim.person import SimulatedPerson
 

@@ -8,7 +8,7 @@ that can be picked must be set down within the 1 cm place tolerance.
 import numpy as np
 import pytest
 
-from agent.world import Task
+from agent.core.world import Task
 from sim import arm, load_scene
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from agent.ports import Reason
-from agent.world import Scene, SceneObject, Task, yaw_quat
+from agent.core.ports import Reason
+from agent.core.world import Scene, SceneObject, Task, yaw_quat
 from sim import SimConfig, random_scene
 from sim.feasibility import FeasibilityChecker
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agent.world import SceneObject, yaw_quat
+from agent.core.world import SceneObject, yaw_quat
 from sim import bodies, geometry
 from sim import client as sim_client
 
@@ -71,7 +71,7 @@ def test_prism_distance_matches_pybullet_within_its_gjk_tolerance(client):
 
 
 def test_supports_find_the_highest_top_under_a_point():
-    from agent.world import Scene
+    from agent.core.world import Scene
 
     plate = SceneObject("plate", "cylinder", (0.24, 0.24, 0.02), (0.0, 0.0, 0.01))
     book = SceneObject("book", "box", (0.15, 0.21, 0.03), (0.0, 0.0, 0.035), yaw_quat(np.pi / 2))

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from agent.relations import DEFAULT_RELATIONS
-from agent.world import Scene, SceneObject, Task
+from agent.core.relations import DEFAULT_RELATIONS
+from agent.core.world import Scene, SceneObject, Task
 from sim import geometry, random_scene
 from sim.demos import make_task
 from sim.person import PersonConfig, SimulatedPerson

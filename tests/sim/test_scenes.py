@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from agent.errors import FormatError
-from agent.formats import dump_scene, parse_scene, write_scene
+from agent.core.errors import FormatError
+from agent.core.formats import dump_scene, parse_scene, write_scene
 from sim import SCENE_NAMES, load_scene, random_scene
 from sim import geometry
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agent.world import Scene, SceneObject, Task, yaw_quat
+from agent.core.world import Scene, SceneObject, Task, yaw_quat
 from sim import PybulletWorld, SimConfig, load_scene
 
 BOOK = SceneObject("book", "box", (0.15, 0.21, 0.03), (-0.2, -0.1, 0.015), yaw_quat(0.4))

@@ -18,10 +18,10 @@ from typing import Sequence
 
 import numpy as np
 
-from agent.cylindrical import KAPPA_MAX, CylindricalDistribution
-from agent.frame import FrameConfig, frame_for, wrap_angle
-from agent.relations import RelationSpec
-from agent.world import Demonstration, Task
+from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
+from agent.model.frame import FrameConfig, frame_for, wrap_angle
+from agent.core.relations import RelationSpec
+from agent.core.world import Demonstration, Task
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ the (r, h) mean, Welford's sum of squared deviations M2, and the resultant vecto
 (sum cos phi, sum sin phi) — so a model can be updated from ONE new sample without the old
 ones, and the result equals the batch fit over the whole stream (up to rounding).
 
-Coordinates are (N, 3) float arrays of (r, phi, h) in the frame of agent.frame.
+Coordinates are (N, 3) float arrays of (r, phi, h) in the frame of agent.model.frame.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from scipy import optimize, special
 
-from agent.frame import wrap_angle
+from agent.model.frame import wrap_angle
 
 KAPPA_MAX = 1e6
 """Default cap on kappa: one sample (or identical angles) gives r_bar = 1, i.e. kappa = inf."""

@@ -1,8 +1,4 @@
-"""The robot's memory (paper §3.2, §4.2): working memory and a persistent long-term memory.
-
-Working memory (in process): the object-instance segment — scene snapshots by time, so the
-scene at command time can be recalled when the cue comes — and the relational-command
-segment (the latest command).
+"""The robot's long-term memory (paper §3.2, §4.2), persistent in SQLite.
 
 Long-term memory (SQLite): the sample segment (every demonstration, stored as its formats.md
 JSON plus its cylindrical sample) and the spatial-relation segment (per relation: prior
@@ -24,13 +20,13 @@ from typing import Any, Callable
 
 import numpy as np
 
-from agent.cylindrical import CylindricalDistribution
-from agent.errors import FormatError, MemoryFileError
-from agent.formats import dump_demonstration, parse_demonstration
-from agent.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
-from agent.outcomes import GroundedCommand
-from agent.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
-from agent.world import Demonstration, Scene
+from agent.model.cylindrical import CylindricalDistribution
+from agent.core.errors import FormatError, MemoryFileError
+from agent.core.formats import dump_demonstration, parse_demonstration
+from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
+from agent.core.outcomes import GroundedCommand
+from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
+from agent.core.world import Demonstration, Scene
 
 logger = logging.getLogger(__name__)
 
@@ -60,45 +56,6 @@ CREATE TABLE models (
 );
 """
 
-
-# --- working memory ------------------------------------------------------------------------------
-
-
-class WorkingMemory:
-    """Scene snapshots by time index, and the latest relational command with its scene's time."""
-
-    def __init__(self) -> None:
-        self._scenes: list[Scene] = []
-        self._command: tuple[GroundedCommand, int] | None = None
-
-    def observe(self, scene: Scene) -> int:
-        """Store a snapshot (scenes are immutable); returns its time index."""
-        self._scenes.append(scene)
-        return len(self._scenes) - 1
-
-    def scene_at(self, t: int) -> Scene:
-        if not 0 <= t < len(self._scenes):
-            raise KeyError(f"no scene snapshot at time {t} (have 0..{len(self._scenes) - 1})")
-        return self._scenes[t]
-
-    @property
-    def latest_scene(self) -> Scene | None:
-        return self._scenes[-1] if self._scenes else None
-
-    def set_command(self, command: GroundedCommand, t: int) -> None:
-        """Remember `command`, given when the scene snapshot `t` was current."""
-        self.scene_at(t)
-        self._command = (command, t)
-
-    @property
-    def latest_command(self) -> tuple[GroundedCommand, int] | None:
-        return self._command
-
-    def clear_command(self) -> None:
-        self._command = None
-
-
-# --- long-term memory ----------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)

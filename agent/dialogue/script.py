@@ -27,7 +27,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from agent.errors import FormatError
+from agent.core.errors import FormatError
 
 EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
 ACTIONS = ("/move", "/demo", "/scene", "/models", "/restart", "/help")
@@ -134,7 +134,7 @@ def _is_number(word: str) -> bool:
 
 
 class ScriptSession(Protocol):
-    """What the runner needs of a session (agent.session.Session, driven by agent.compose.SessionDriver)."""
+    """What the runner needs of a session (agent.dialogue.session.Session, driven by agent.compose.SessionDriver)."""
 
     def say(self, text: str) -> list[str]: ...
     def act(self, line: str) -> list[str]: ...

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.ports import PlacementModel
-from agent.world import Task, references_aabb
+from agent.core.ports import PlacementModel
+from agent.core.world import Task, references_aabb
 
 EX = np.array([1.0, 0.0, 0.0])
 

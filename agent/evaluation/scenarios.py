@@ -6,7 +6,7 @@ with its current model and is given demonstration D_k only when it fails; after 
 shuffle of the task order. The baselines (Table 1) are evaluated once on all tasks.
 
 The robot learns exactly as in the dialogue: through the real long-term memory
-(`memory.add_demonstration`), planning with `agent.placement.plan` and the simulator's
+(`memory.add_demonstration`), planning with `agent.model.placement.plan` and the simulator's
 feasibility check. This module never imports `sim` or `nlu`: the feasibility checker and the
 person's judge arrive as ports (`Parts`), built by the command module, once per worker process.
 
@@ -25,9 +25,9 @@ from typing import Any, Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
-from agent.ports import FeasibilityChecker, PlacementModel
-from agent.relations import FrameMode, RelationRegistry, RelationSpec
-from agent.world import Demonstration, Task
+from agent.core.ports import FeasibilityChecker, PlacementModel
+from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.core.world import Demonstration, Task
 
 POSITION_DECIMALS = 6
 """Positions are rounded to 1e-6 m in the report, so that batch and incremental learning, whose
@@ -47,7 +47,7 @@ class PlanLike(Protocol):
 
 
 class Learner(Protocol):
-    """What a scenario needs of the long-term memory (agent.memory.LongTermMemory)."""
+    """What a scenario needs of the long-term memory (agent.memory.long_term.LongTermMemory)."""
 
     relations: RelationRegistry
 
@@ -62,20 +62,20 @@ Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.r
 
 
 def _real_memory(mode: str) -> Learner:
-    from agent.memory import LongTermMemory
+    from agent.memory.long_term import LongTermMemory
 
     return LongTermMemory(":memory:", mode=mode)  # type: ignore[return-value]
 
 
 def _real_plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
                rng: np.random.Generator) -> PlanLike:
-    from agent.placement import plan
+    from agent.model.placement import plan
 
     return plan(task, model, checker, n, rng)
 
 
 def _real_baseline(relation_id: str) -> PlacementModel | None:
-    from agent.baselines import baseline_model
+    from agent.model.baselines import baseline_model
 
     return baseline_model(relation_id)
 
@@ -320,7 +320,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     same config and data.
     """
     from agent import __version__
-    from agent.report import summarize
+    from agent.evaluation.report import summarize
 
     if config.mode not in ("incremental", "batch"):
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")

@@ -11,10 +11,10 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from agent.catalogue import lookup
-from agent.errors import FormatError
-from agent.relations import RELATION_ID
-from agent.world import (
+from agent.core.catalogue import lookup
+from agent.core.errors import FormatError
+from agent.core.relations import RELATION_ID
+from agent.core.world import (
     DEFAULT_ROBOT_BASE,
     DEFAULT_TABLE_SIZE,
     IDENTITY,

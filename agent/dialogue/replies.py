@@ -12,7 +12,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
-from agent.paths import templates_dir
+from agent.core.paths import templates_dir
 
 
 @lru_cache(maxsize=4)

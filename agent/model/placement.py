@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.ports import FeasibilityChecker, PlacementModel, Reason
-from agent.world import Task
+from agent.core.ports import FeasibilityChecker, PlacementModel, Reason
+from agent.core.world import Task
 
 OK, NO_MODEL, INSUFFICIENT_MODEL = "ok", "no_model", "insufficient_model"
 

@@ -7,7 +7,7 @@ frame scales with the references, one model generalises across object sizes and 
 references ("between", "among").
 
 Some relations only mean something relative to where the target started; their
-`FrameMode` (prior knowledge in agent.relations) turns the azimuth so that 0 points from
+`FrameMode` (prior knowledge in agent.core.relations) turns the azimuth so that 0 points from
 the origin towards the target's initial position, and for RELATIVE relations ("closer")
 also measures the radius in units of the target's initial distance.
 
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.relations import FrameMode, RelationSpec
-from agent.world import Task, references_aabb
+from agent.core.relations import FrameMode, RelationSpec
+from agent.core.world import Task, references_aabb
 
 RADIUS_SCALES = ("half_diagonal", "max_half_extent", "none")
 HEIGHT_SCALES = ("height", "none")

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from agent.paths import ROOT
-from agent.speech import fields_of, objects_phrase, plural, render, responses
+from agent.core.paths import ROOT
+from agent.dialogue.replies import fields_of, objects_phrase, plural, render, responses
 
-CODE = [ROOT / "agent" / "dialogue.py", ROOT / "agent" / "meta.py", ROOT / "agent" / "session.py"]
+CODE = sorted((ROOT / "agent" / "dialogue").glob("*.py"))
 
 
 def keys_used_in_code() -> set[str]:
@@ -67,7 +67,7 @@ def test_plural_follows_the_count() -> None:
 
 
 def test_no_reply_sentence_is_written_in_the_dialogue_code() -> None:
-    src = Path(ROOT / "agent" / "dialogue.py").read_text()
+    src = Path(ROOT / "agent" / "dialogue" / "manager.py").read_text()
     # A reply would be a string literal with a space and a capital letter or sentence punctuation,
     # passed to the speaker; docstrings and log messages do not go through _say_text.
     assert not re.search(r"_say_text\(\s*f?[\"']", src)

@@ -6,9 +6,9 @@ executed, otherwise the robot asks to be shown; the cue after a demonstration tu
 (scene at command time, relation, scene now) into a sample that updates the model.
 
 The machine is data: `State` and `TRANSITIONS` below are the whole control flow, and
-`spatial-teach diagram` draws them. Callbacks only talk to ports (agent.ports) and the
+`spatial-teach diagram` draws them. Callbacks only talk to ports (agent.core.ports) and the
 memory; this module never imports nlu, sim, spacy, pybullet or rerun. Every sentence
-comes from templates/ through agent.speech.
+comes from templates/ through agent.dialogue.replies.
 """
 
 from __future__ import annotations
@@ -22,16 +22,17 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 import numpy as np
 from transitions import EventData, Machine
 
-from agent.catalogue import lookup
-from agent.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
-from agent.outcomes import Cue, GroundedCommand, NluError, Outcome
-from agent.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
-from agent.relations import DEFAULT_RELATIONS, RelationSpec, slug
-from agent.speech import objects_phrase, plural, render
-from agent.world import Demonstration, Scene, Task
+from agent.core.catalogue import lookup
+from agent.dialogue.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.core.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
+from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, slug
+from agent.dialogue.replies import objects_phrase, plural, render
+from agent.core.world import Demonstration, Scene, Task
 
 if TYPE_CHECKING:
-    from agent.memory import LongTermMemory, WorkingMemory
+    from agent.memory.long_term import LongTermMemory
+    from agent.memory.working import WorkingMemory
 
 logger = logging.getLogger(__name__)
 
@@ -90,7 +91,7 @@ TRANSITIONS: list[dict[str, Any]] = [
 
 
 class PlanLike(Protocol):
-    """What the dialogue reads of agent.placement.Plan."""
+    """What the dialogue reads of agent.model.placement.Plan."""
 
     status: str
     position: np.ndarray | None
@@ -156,7 +157,7 @@ def _unbound() -> RuntimeError:
 
 
 def _default_planner() -> Planner:
-    from agent.placement import plan
+    from agent.model.placement import plan
 
     return plan  # type: ignore[return-value]
 
@@ -178,7 +179,7 @@ class DialogueManager:
         on_say: Callable[[str], None] | None = None,
     ) -> None:
         if working is None:
-            from agent.memory import WorkingMemory
+            from agent.memory.working import WorkingMemory
 
             working = WorkingMemory()
         self.understander = understander

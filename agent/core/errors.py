@@ -1,7 +1,7 @@
 """Exceptions for bugs, bad configuration and malformed files; rendered only by the CLI.
 
 Errors a person can cause in conversation (unknown words, infeasible tasks) are values,
-not exceptions (see agent.outcomes and the planner's results).
+not exceptions (see agent.core.outcomes and the planner's results).
 """
 
 from __future__ import annotations

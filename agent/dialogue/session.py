@@ -16,10 +16,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from agent.dialogue import DialogueManager
-from agent.ports import NullRecorder, Person, Recorder, Simulator
-from agent.speech import render
-from agent.world import Scene
+from agent.dialogue.manager import DialogueManager
+from agent.core.ports import NullRecorder, Person, Recorder, Simulator
+from agent.dialogue.replies import render
+from agent.core.world import Scene
 
 logger = logging.getLogger(__name__)
 
@@ -31,7 +31,7 @@ class SessionOptions:
     scene: str = "breakfast"
     """A named scene (sim.SCENE_NAMES) or a scene file (formats.md)."""
     memory: str | None = None
-    """The long-term memory file; None: the user's default (agent.paths.default_memory_path)."""
+    """The long-term memory file; None: the user's default (agent.core.paths.default_memory_path)."""
     record: str | None = None
     """The .rrd file; None: logs/<timestamp>.rrd."""
     no_record: bool = False
@@ -50,7 +50,7 @@ def rounded_mm(v: float) -> float:
 
 
 def default_recording_path(prefix: str = "") -> Path:
-    from agent.paths import logs_dir
+    from agent.core.paths import logs_dir
 
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path, k = logs_dir() / f"{prefix}{stamp}.rrd", 1

@@ -233,7 +233,7 @@ def validate_report(report: Any) -> list[str]:
                 _check_tasks(base.get("tasks"), orders[0] if orders else set(base.get("tasks") or {}),
                              f"{where}.baseline.tasks", problems)
     if not problems and report["summary"] != summarize(report):
-        problems.append("summary: does not match the per-task outcomes (recompute with agent.report.summarize)")
+        problems.append("summary: does not match the per-task outcomes (recompute with agent.evaluation.report.summarize)")
     return problems
 
 

@@ -14,8 +14,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from agent.outcomes import Outcome
-from agent.world import Quat, Scene, Task, Vec3
+from agent.core.outcomes import Outcome
+from agent.core.world import Quat, Scene, Task, Vec3
 
 
 class Reason(str, Enum):

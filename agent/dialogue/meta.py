@@ -19,10 +19,10 @@ from typing import Sequence
 import numpy as np
 from scipy import special
 
-from agent.paths import templates_dir
-from agent.relations import FrameMode, RelationRegistry, RelationSpec, slug
-from agent.speech import render
-from agent.world import Demonstration, references_aabb
+from agent.core.paths import templates_dir
+from agent.core.relations import FrameMode, RelationRegistry, RelationSpec, slug
+from agent.dialogue.replies import render
+from agent.core.world import Demonstration, references_aabb
 
 INTENTS = ("new_relation", "undo", "forget", "what_does_mean", "what_do_you_know")
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from agent.world import Vec3
+from agent.core.world import Vec3
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""The paper's evaluation: learning scenarios, the report, its summary and figures."""

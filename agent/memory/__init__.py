@@ -1,0 +1,1 @@
+"""The robot's memory: working memory of the session and long-term memory in SQLite."""
