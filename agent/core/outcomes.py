@@ -39,7 +39,31 @@ class NluError:
     kind = "error"
 
 
-Outcome = Union[GroundedCommand, Cue, NluError]
+REQUESTS = (
+    "greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "what_means", "holds",
+    "where_is", "undo", "forget", "new_relation",
+)
+"""formats.md's requests: what a person may ask the robot that is not a placing command."""
+
+
+@dataclass(frozen=True)
+class Request:
+    """Anything the person says that is not a command or a cue (formats.md, kind "request").
+
+    Arguments are filled as the request needs them: `relation` for what_means, holds and forget
+    (None = the last demonstration); `target` and `references` for holds and where_is; `phrase`
+    for new_relation (the words to be learned as a relation's name).
+    """
+
+    request: str
+    relation: str | None = None
+    target: str | None = None
+    references: tuple[str, ...] = ()
+    phrase: str | None = None
+    kind = "request"
+
+
+Outcome = Union[GroundedCommand, Cue, Request, NluError]
 
 
 def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object]:
@@ -49,6 +73,17 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
             return head | {"kind": "command", "target": t, "relation": r, "references": list(refs)}
         case Cue(correction=c):
             return head | {"kind": "cue", "correction": c}
+        case Request(request=q, relation=r, target=t, references=refs, phrase=ph):
+            out: dict[str, object] = head | {"kind": "request", "request": q}
+            if r is not None:
+                out["relation"] = r
+            if t is not None:
+                out["target"] = t
+            if refs:
+                out["references"] = list(refs)
+            if ph is not None:
+                out["phrase"] = ph
+            return out
         case NluError(error=e, message=m):
             return head | {"kind": "error", "error": e, "message": m}
     raise TypeError(f"not an outcome: {outcome!r}")
