@@ -2,7 +2,8 @@
 
 The same files serve training (nlu.synthesis makes NER sentences from them) and understanding
 (grounding matches recognised phrases against them), so a phrasing added to
-templates/commands/<relation>.txt is learned *and* grounded. Only plain files are read here;
+templates/commands/<relation>.txt is learned *and* grounded. The relations are those of
+templates/relations.toml. Only plain files are read here;
 nothing imports spaCy.
 """
 
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from agent.core.paths import templates_dir
+from agent.core.relations import load_definitions
 
 TRAINING_FILES: tuple[str, ...] = (
     "frames.txt",
@@ -74,7 +76,7 @@ class Templates:
     def load(cls, directory: Path | None = None) -> Templates:
         d = Path(directory) if directory is not None else templates_dir()
         relations: dict[str, RelationPhrases] = {}
-        for f in sorted((d / "commands").glob("*.txt")):
+        for f in command_files(d):
             lines = _lines(f)
             keywords = tuple(w for line in _tagged(lines, "keywords") for w in line.split())
             phrases = tuple(line.lower() for line in lines if not line.startswith("keywords:"))
@@ -102,10 +104,15 @@ class Templates:
         )
 
 
+def command_files(directory: Path) -> list[Path]:
+    """commands/<id>.txt of every relation relations.toml defines, sorted by id."""
+    return sorted(directory / "commands" / f"{r.id}.txt" for r in load_definitions(directory))
+
+
 def training_files(directory: Path | None = None) -> list[Path]:
     """Every template file the NER's training sentences are made from, in a fixed order."""
     d = Path(directory) if directory is not None else templates_dir()
-    return sorted((d / "commands").glob("*.txt")) + [d / name for name in TRAINING_FILES]
+    return command_files(d) + [d / name for name in TRAINING_FILES]
 
 
 def templates_hash(directory: Path | None = None) -> str:

@@ -16,7 +16,7 @@ import numpy as np
 
 from agent.core.formats import dump_demonstration, parse_demonstration
 from agent.core.ports import Reason
-from agent.core.relations import DEFAULT_RELATIONS, RelationSpec
+from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, definition
 from agent.core.world import Demonstration, Scene, Task
 from sim import geometry
 from sim.config import SimConfig
@@ -27,15 +27,12 @@ from sim.world import PybulletWorld
 
 logger = logging.getLogger(__name__)
 
-PHRASES = {"right_of": "to the right of", "left_of": "to the left of"}
-"""Command phrases where the relation's own phrase does not read as English after "put the X"."""
-
-
 def command_text(spec: RelationSpec, target: str, references: Iterable[str]) -> str:
     """ "Put the cup to the right of the plate." / "... between the milk and the bowl." """
     refs = [f"the {r}" for r in references]
     names = refs[0] if len(refs) == 1 else ", ".join(refs[:-1]) + " and " + refs[-1]
-    return f"Put the {target} {PHRASES.get(spec.id, spec.phrase)} {names}."
+    record = definition(spec.id)
+    return f"Put the {target} {record.command if record else spec.phrase} {names}."
 
 
 def _distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:

@@ -4,7 +4,8 @@ It *judges* placements (the evaluation's semantic check) and *demonstrates* task
 person would: it picks a gap and a direction from human-like distributions, keeps a small
 human margin to other objects (smaller than the robot's 25 mm, which is why the robot cannot
 always reproduce a demonstration, as in the paper), and moves the target through the same
-`move` a person at the keyboard uses. The ground truth is in docs/simulation.md.
+`move` a person at the keyboard uses. The ground truth is in docs/simulation.md; which test
+judges a relation, and its thresholds, are in the relation's record in templates/relations.toml.
 
 All geometry is horizontal unless said otherwise: "distance" is between bounding-box centres
 projected on the table, "gap" is the exact distance between the objects' footprints.
@@ -20,40 +21,67 @@ from typing import Callable, Sequence
 import numpy as np
 
 from agent.core.ports import Simulator
+from agent.core.relations import RelationDefinition, load_definitions
 from agent.core.world import Scene, SceneObject, Task
 from sim import geometry
 
 logger = logging.getLogger(__name__)
 
-DIRECTIONS = {"right_of": 0.0, "behind": math.pi / 2, "left_of": math.pi, "in_front_of": -math.pi / 2}
+DEFINITIONS = load_definitions()
+RULES = {d.id: str(d.judge["rule"]) for d in DEFINITIONS}
+"""Which of the person's tests judges each relation."""
+DIRECTIONS = {d.id: math.radians(d.judge["azimuth_deg"]) for d in DEFINITIONS if d.judge["rule"] == "directional"}
 """Azimuth of each directional relation in the world frame (formats.md: +x right, +y behind)."""
+
+
+def judge_thresholds(definitions: tuple[RelationDefinition, ...]) -> dict[str, object]:
+    """PersonConfig's thresholds from the records' judge tables (degrees -> radians, lists -> tuples).
+
+    A threshold several relations share (the directional ones) must have one value.
+    """
+    out: dict[str, object] = {}
+    for d in definitions:
+        for key, value in d.judge.items():
+            if key in ("rule", "azimuth_deg"):
+                continue
+            name, v = (key[:-4], math.radians(value)) if key.endswith("_deg") else (key, value)
+            v = tuple(float(x) for x in v) if isinstance(v, list) else float(v)
+            if out.get(name, v) != v:
+                raise ValueError(f"relation {d.id!r}: judge threshold {key} disagrees with another relation's")
+            out[name] = v
+    return out
+
+
+_T = judge_thresholds(DEFINITIONS)
 
 
 @dataclass(frozen=True)
 class PersonConfig:
-    """The person's sense of each relation (judge) and habits (demonstrate). Metres and radians."""
+    """The person's sense of each relation (judge) and habits (demonstrate). Metres and radians.
 
-    direction_tolerance: float = math.pi / 4
+    The judge's thresholds default to the relation records (templates/relations.toml)."""
+
+    direction_tolerance: float = _T["direction_tolerance"]  # type: ignore[assignment]
     """Directional relations: the target lies within this angle of the direction, seen from the reference."""
-    max_gap: float = 0.20
+    max_gap: float = _T["max_gap"]  # type: ignore[assignment]
     """Directional relations: the footprints are at most this far apart."""
-    close_gap: float = 0.10
+    close_gap: float = _T["close_gap"]  # type: ignore[assignment]
     """close_to: the footprints are at most this far apart."""
-    far_distance: float = 0.35
-    far_gap: float = 0.20
+    far_distance: float = _T["far_distance"]  # type: ignore[assignment]
+    far_gap: float = _T["far_gap"]  # type: ignore[assignment]
     """far_from: centre distance at least far_distance and footprint gap at least far_gap."""
-    between_t: tuple[float, float] = (0.25, 0.75)
+    between_t: tuple[float, float] = _T["between_t"]  # type: ignore[assignment]
     """between: the projection onto the segment joining the references lies in this range..."""
-    between_lateral: float = 0.25
-    between_lateral_max: float = 0.10
+    between_lateral: float = _T["between_lateral"]  # type: ignore[assignment]
+    between_lateral_max: float = _T["between_lateral_max"]  # type: ignore[assignment]
     """...and the offset from it is at most min(between_lateral × segment length, between_lateral_max)."""
-    among_fraction: float = 0.5
+    among_fraction: float = _T["among_fraction"]  # type: ignore[assignment]
     """among: within this fraction of the references' mean distance from their centroid."""
-    closer_factor: float = 0.75
-    farther_factor: float = 1.3
+    closer_factor: float = _T["closer_factor"]  # type: ignore[assignment]
+    farther_factor: float = _T["farther_factor"]  # type: ignore[assignment]
     """closer / farther: the distance to the reference shrinks below / grows above this × the initial one."""
-    other_side_tolerance: float = math.pi / 4
-    other_side_range: tuple[float, float] = (0.5, 2.0)
+    other_side_tolerance: float = _T["other_side_tolerance"]  # type: ignore[assignment]
+    other_side_range: tuple[float, float] = _T["other_side_range"]  # type: ignore[assignment]
     """other_side: direction flipped (within tolerance) and distance within this range × the initial one."""
     height_tolerance: float = 0.02
     """How far above its resting height the target may be and still count as placed there."""
@@ -77,11 +105,8 @@ class SimulatedPerson:
 
     def __init__(self, config: PersonConfig | None = None) -> None:
         self.config = config or PersonConfig()
-        self._judges: dict[str, Callable[[Task, np.ndarray], bool]] = {
-            "right_of": self._directional,
-            "left_of": self._directional,
-            "behind": self._directional,
-            "in_front_of": self._directional,
+        tests: dict[str, Callable[[Task, np.ndarray], bool]] = {
+            "directional": self._directional,
             "on_top_of": self._on_top_of,
             "close_to": self._close_to,
             "far_from": self._far_from,
@@ -91,6 +116,7 @@ class SimulatedPerson:
             "farther": self._farther,
             "other_side": self._other_side,
         }
+        self._judges = {rid: tests[rule] for rid, rule in RULES.items()}
 
     def knows(self, relation: str) -> bool:
         return relation in self._judges
@@ -107,7 +133,7 @@ class SimulatedPerson:
         if judge is None:
             return False
         p = np.asarray(position, float)
-        if task.relation != "on_top_of" and not self._on_table(task, p):
+        if RULES[task.relation] != "on_top_of" and not self._on_table(task, p):
             return False
         return bool(judge(task, p))
 
@@ -270,7 +296,7 @@ class SimulatedPerson:
 
     def _propose(self, task: Task, rng: np.random.Generator) -> np.ndarray | None:
         """One human-like guess (centre x, y, resting z) for the target; the checks come after."""
-        scene, rel = task.scene, task.relation
+        scene, rel = task.scene, RULES.get(task.relation)
         target = scene.get(task.target)
         rest = float(geometry.shape_half_extents(target)[2])
         start = np.asarray(target.position[:2])
@@ -279,8 +305,8 @@ class SimulatedPerson:
         toward = start - c
         az0 = math.atan2(toward[1], toward[0]) if np.linalg.norm(toward) > 1e-9 else float(rng.uniform(-math.pi, math.pi))
         d0 = float(np.linalg.norm(toward))
-        if rel in DIRECTIONS:
-            az = DIRECTIONS[rel] + float(np.clip(rng.normal(0.0, math.radians(15)), -math.radians(40), math.radians(40)))
+        if rel == "directional":
+            az = DIRECTIONS[task.relation] + float(np.clip(rng.normal(0.0, math.radians(15)), -math.radians(40), math.radians(40)))
             gap = float(np.clip(0.03 + rng.gamma(2.0, 0.025), 0.01, 0.18))
             xy = c + _offset_for_gap(ref, target, az, gap)
         elif rel == "close_to":

@@ -4,14 +4,23 @@ The robot knows the *names* of relations a priori (paper §3.2), never their geo
 Each entry also says how its cylindrical frame is anchored (`FrameMode`), because some
 relations ("closer", "on the other side of") only mean something relative to where the
 target started.
+
+The twelve relations of formats.md are defined once, in templates/relations.toml: one record
+per relation that this registry, the NLU's templates, the Table 1 baselines and the simulated
+person's judge all read (`RelationDefinition`).
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+import tomllib
+from dataclasses import dataclass, field
 from enum import Enum
-from typing import Iterator
+from functools import cache
+from pathlib import Path
+from typing import Any, Iterator
+
+from agent.core.paths import templates_dir
 
 
 class FrameMode(str, Enum):
@@ -21,6 +30,10 @@ class FrameMode(str, Enum):
     """Azimuth 0 along reference centre -> target's initial position; radius scaled by the box."""
     RELATIVE = "relative"
     """As TOWARD_TARGET, and radius divided by the target's initial horizontal distance."""
+
+
+FUNCTION_WORDS = frozenset({"of", "to", "from", "on", "the", "in", "a", "an"})
+"""Words of a relation phrase that do not say which relation it is ("to the right of" -> right)."""
 
 
 @dataclass(frozen=True)
@@ -40,7 +53,7 @@ class RelationSpec:
     @property
     def word(self) -> str:
         """The short word the robot uses when it talks about the relation ("right", "between")."""
-        words = [w for w in self.phrase.split() if w not in {"of", "to", "from", "on", "the", "in"}]
+        words = [w for w in self.phrase.split() if w not in FUNCTION_WORDS]
         return " ".join(words) or self.phrase
 
     def to_dict(self) -> dict[str, object]:
@@ -63,24 +76,67 @@ class RelationSpec:
         )
 
 
-_A, _T, _R = FrameMode.ABSOLUTE, FrameMode.TOWARD_TARGET, FrameMode.RELATIVE
-
-DEFAULT_RELATIONS: tuple[RelationSpec, ...] = (
-    RelationSpec("right_of", "right of", 1, 1, _A),
-    RelationSpec("left_of", "left of", 1, 1, _A),
-    RelationSpec("behind", "behind", 1, 1, _A),
-    RelationSpec("in_front_of", "in front of", 1, 1, _A),
-    RelationSpec("on_top_of", "on top of", 1, 1, _A),
-    RelationSpec("close_to", "close to", 1, 1, _T),
-    RelationSpec("far_from", "far from", 1, 1, _T),
-    RelationSpec("between", "between", 2, 2, _A),
-    RelationSpec("among", "among", 2, None, _T),
-    RelationSpec("closer", "closer to", 1, 1, _R),
-    RelationSpec("farther", "farther from", 1, 1, _R),
-    RelationSpec("other_side", "on the other side of", 1, 1, _R),
-)
-
 RELATION_ID = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+DEFINITIONS_FILE = "relations.toml"
+
+
+@dataclass(frozen=True)
+class RelationDefinition:
+    """One record of templates/relations.toml: everything the parts know of a relation a priori."""
+
+    spec: RelationSpec
+    command: str
+    """How a command says it after "put the X" ("to the right of"); the phrase unless it reads badly."""
+    baseline: dict[str, Any] = field(default_factory=dict)
+    """Table 1's fixed-offset model: {"rule": offset|toward_target|scaled|midpoint, parameters...}."""
+    judge: dict[str, Any] = field(default_factory=dict)
+    """The simulated person's ground truth: {"rule": test name, PersonConfig thresholds...}."""
+
+    @property
+    def id(self) -> str:
+        return self.spec.id
+
+
+def parse_definitions(data: dict[str, Any], source: str = DEFINITIONS_FILE) -> tuple[RelationDefinition, ...]:
+    """The records of a parsed relations.toml, in file order; ValueError names the record and key."""
+    out = []
+    for rid, rec in data.items():
+        try:
+            refs = list(rec["references"])
+            if not 1 <= len(refs) <= 2:
+                raise ValueError("references must be [min] or [min, max]")
+            spec = RelationSpec(rid, str(rec["phrase"]), int(refs[0]), int(refs[1]) if len(refs) == 2 else None,
+                                FrameMode(rec["frame"]))
+            baseline, judge = dict(rec.get("baseline", {})), dict(rec["judge"])
+            if "rule" not in judge or (baseline and "rule" not in baseline):
+                raise ValueError("judge and baseline need a rule")
+        except KeyError as e:
+            raise ValueError(f"{source}: relation {rid!r}: missing key {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{source}: relation {rid!r}: {e}") from None
+        if not RELATION_ID.match(rid):
+            raise ValueError(f"{source}: relation id must be lower_snake_case: {rid!r}")
+        out.append(RelationDefinition(spec, str(rec.get("command", spec.phrase)), baseline, judge))
+    return tuple(out)
+
+
+@cache
+def load_definitions(directory: Path | None = None) -> tuple[RelationDefinition, ...]:
+    """The relation records of `directory`/relations.toml (default: the templates directory)."""
+    path = Path(directory or templates_dir()) / DEFINITIONS_FILE
+    with open(path, "rb") as fh:
+        return parse_definitions(tomllib.load(fh), str(path))
+
+
+def definition(relation_id: str) -> RelationDefinition | None:
+    """The record of one of the twelve relations, or None for one taught at run time."""
+    return next((d for d in load_definitions() if d.id == relation_id), None)
+
+
+DEFAULT_RELATIONS: tuple[RelationSpec, ...] = tuple(d.spec for d in load_definitions())
+"""The twelve relations of formats.md, as templates/relations.toml defines them."""
 
 
 class RelationRegistry:

@@ -11,15 +11,19 @@ use the formulas, which define p_trg, and keep every distance a constructor para
   target standing higher or lower than the reference does not tilt the offset into the table.
 - z is whatever the formula gives; the simulator resolves the resting height.
 - log_density is 0 everywhere: a baseline has no preference among the positions it proposes.
+
+The offsets of each relation are in its record of templates/relations.toml.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from agent.core.ports import PlacementModel
+from agent.core.relations import load_definitions
 from agent.core.world import Task, references_aabb
 
 EX = np.array([1.0, 0.0, 0.0])
@@ -107,24 +111,22 @@ class MidPoint(_Baseline):
         return reference_mean(task)
 
 
+def baseline_from(relation: str, record: dict[str, Any]) -> _Baseline:
+    """The baseline a relation record's `baseline` table describes (templates/relations.toml)."""
+    rule = record["rule"]
+    if rule == "offset":
+        return FixedOffset(relation, tuple(float(a) for a in record["axis"]), float(record["distance"]))  # type: ignore[arg-type]
+    if rule == "toward_target":
+        return TowardTarget(relation, float(record["distance"]), use_mean=record.get("centre", "box") == "mean")
+    if rule == "scaled":
+        return ScaledOffset(relation, float(record["factor"]))
+    if rule == "midpoint":
+        return MidPoint(relation)
+    raise ValueError(f"relation {relation!r}: unknown baseline rule {rule!r}")
+
+
 def _table1() -> dict[str, _Baseline]:
-    return {
-        b.relation: b
-        for b in (
-            FixedOffset("right_of", (1.0, 0.0, 0.0), 0.20),
-            FixedOffset("left_of", (-1.0, 0.0, 0.0), 0.20),
-            FixedOffset("behind", (0.0, 1.0, 0.0), 0.20),
-            FixedOffset("in_front_of", (0.0, -1.0, 0.0), 0.20),
-            FixedOffset("on_top_of", (0.0, 0.0, 1.0), 0.10),
-            TowardTarget("close_to", 0.10),
-            TowardTarget("far_from", 0.50),
-            MidPoint("between"),
-            TowardTarget("among", 0.10, use_mean=True),
-            ScaledOffset("closer", 0.5),
-            ScaledOffset("farther", 2.0),
-            ScaledOffset("other_side", -1.0),
-        )
-    }
+    return {d.id: baseline_from(d.id, d.baseline) for d in load_definitions() if d.baseline}
 
 
 BASELINES: dict[str, _Baseline] = _table1()
