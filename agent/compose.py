@@ -49,9 +49,9 @@ def open_session(
 
             understander = SpacyUnderstander(relations=memory.relations)
             understander.setup()
-        elif hasattr(understander, "relations"):
+        else:
             # A shared pipeline must know this memory's relations, including those taught at run time.
-            understander.relations = memory.relations
+            understander.set_relations(memory.relations)
         recorder: Recorder = NullRecorder()
         path: Path | None = None
         if not options.no_record:

@@ -10,10 +10,10 @@ from __future__ import annotations
 import logging
 import re
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 from agent.core.outcomes import GroundedCommand, NluError, Outcome
-from agent.core.relations import RelationRegistry
+from agent.core.relations import RelationRegistry, RelationSpec
 from nlu import pipeline
 from nlu.cues import CueSpotter
 from nlu.grounding import Lexicon, example_command, ground, says_relation
@@ -31,12 +31,12 @@ class SpacyUnderstander:
 
     def __init__(self, relations: RelationRegistry | None = None, model_path: Path | None = None,
                  templates_dir: Path | None = None) -> None:
-        self.relations = relations if relations is not None else RelationRegistry()
+        self.relations = RelationRegistry(list(relations)) if relations is not None else RelationRegistry()
+        """A copy: the understander learns of changes through set_relations, not by sharing."""
         self.model_path = model_path
         self.templates_dir = templates_dir
         self._nlp: Any = None
         self._templates: Templates | None = None
-        self._signature: tuple[tuple[str, str], ...] = ()
         self._lexicon: Lexicon | None = None
         self._scenes: dict[tuple[str, ...], SceneNames] = {}
         self._cues: CueSpotter | None = None
@@ -49,17 +49,20 @@ class SpacyUnderstander:
         self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
                                               self._templates.homophones)
         self._nlp = pipeline.load(self.model_path)
-        self._sync_relations()
+        self._build_lexicon()
 
-    def _sync_relations(self) -> Lexicon:
-        """Rebuild the ruler and lexicon when the registry changed (relations taught at run time)."""
-        signature = tuple((s.id, s.phrase) for s in self.relations)
-        if self._lexicon is None or signature != self._signature:
-            assert self._templates is not None
-            self._lexicon = Lexicon.build(self._templates, self.relations)
-            pipeline.set_relation_phrases(
-                self._nlp, {rid: [" ".join(p) for p in ps] for rid, ps in self._lexicon.phrases.items()})
-            self._signature = signature
+    def set_relations(self, relations: Iterable[RelationSpec]) -> None:
+        """The relations the robot knows now (the memory's, incl. those taught at run time)."""
+        self.relations = RelationRegistry(list(relations))
+        if self._nlp is not None:
+            self._build_lexicon()
+
+    def _build_lexicon(self) -> Lexicon:
+        """The ruler and lexicon for the current relations (once per change, not per utterance)."""
+        assert self._templates is not None
+        self._lexicon = Lexicon.build(self._templates, self.relations)
+        pipeline.set_relation_phrases(
+            self._nlp, {rid: [" ".join(p) for p in ps] for rid, ps in self._lexicon.phrases.items()})
         return self._lexicon
 
     def _scene(self, objects: Sequence[str]) -> SceneNames:
@@ -74,12 +77,12 @@ class SpacyUnderstander:
     def parse(self, text: str) -> Parsed:
         """The mentions the pipeline recognises (for debugging and tests)."""
         self.setup()
-        self._sync_relations()
         return from_doc(self._nlp(text))
 
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.setup()
-        lexicon = self._sync_relations()
+        lexicon = self._lexicon
+        assert lexicon is not None
         scene = self._scene(objects)
         if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))

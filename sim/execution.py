@@ -9,7 +9,8 @@ left the hand or fell off the table), "off_target" (it came to rest too far from
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import pybullet as p
@@ -17,9 +18,24 @@ import pybullet as p
 from agent.core.ports import ExecutionResult
 from agent.core.world import Scene
 from sim import arm, geometry
+from sim.config import SimConfig
 
-if TYPE_CHECKING:
-    from sim.world import PybulletWorld
+
+@dataclass(frozen=True)
+class ArmContext:
+    """What a pick-and-place needs of the world, handed over by `PybulletWorld.pick_and_place`."""
+
+    client: Any
+    """The world's physics client (a pybullet BulletClient)."""
+    robot: int
+    driver: arm.ArmDriver
+    solver: arm.IkSolver
+    """IK on the feasibility checker's private copy of the arm."""
+    reach: arm.ReachMap
+    config: SimConfig
+    observe: Callable[[], Scene]
+    body: Callable[[str], int]
+    """An object's pybullet body id by name."""
 
 RELEASE_CLEARANCE = 0.003
 """The object is let go this far above its resting height, so it never starts inside the support."""
@@ -36,11 +52,11 @@ CARTESIAN_STEP = 0.03
 """Longest straight-line step between IK waypoints, metres."""
 
 
-def _waypoints(world: PybulletWorld, scene: Scene, target: str, goal: np.ndarray) -> dict[str, np.ndarray]:
+def _waypoints(ctx: ArmContext, scene: Scene, target: str, goal: np.ndarray) -> dict[str, np.ndarray]:
     """Grasp-point positions of each phase, in order; the hand keeps its offset to the object's centre."""
     obj = scene.get(target)
     ext = geometry.shape_half_extents(obj)
-    depth = min(world.config.grasp_depth, float(ext[2]))
+    depth = min(ctx.config.grasp_depth, float(ext[2]))
     start = np.asarray(obj.position, float)
     grip = np.array([0.0, 0.0, ext[2] - depth])  # grasp point relative to the object's centre
     pick = start + grip
@@ -56,8 +72,8 @@ def _waypoints(world: PybulletWorld, scene: Scene, target: str, goal: np.ndarray
     place = release + grip + np.array([0.0, 0.0, RELEASE_CLEARANCE])
     others_top = max((geometry.top_z(o) for o in scene.objects if o.name != target), default=0.0)
     carry_z = max(
-        pick[2] + world.config.approach_height,
-        place[2] + world.config.approach_height,
+        pick[2] + ctx.config.approach_height,
+        place[2] + ctx.config.approach_height,
         others_top + CARRY_CLEARANCE + (2 * ext[2] - depth),
     )
     return {
@@ -85,11 +101,11 @@ def _follow(driver: arm.ArmDriver, qs: list[np.ndarray]) -> None:
     driver.move_to(qs[-1])
 
 
-def _unreachable(world: PybulletWorld, target: str, goal: np.ndarray) -> ExecutionResult:
-    return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - world.observe().position(target))))
+def _unreachable(ctx: ArmContext, target: str, goal: np.ndarray) -> ExecutionResult:
+    return ExecutionResult(False, "unreachable", error=float(np.linalg.norm(goal - ctx.observe().position(target))))
 
 
-def _grasp_poses_reachable(world: PybulletWorld, scene: Scene, points: dict[str, np.ndarray]) -> bool:
+def _grasp_poses_reachable(ctx: ArmContext, scene: Scene, points: dict[str, np.ndarray]) -> bool:
     """The pick and the place, and the approach poses above them, on the reachability map.
 
     The same test the feasibility check applies to candidates (`FeasibilityChecker._reachable`),
@@ -97,26 +113,22 @@ def _grasp_poses_reachable(world: PybulletWorld, scene: Scene, points: dict[str,
     IK chain below is seeded by the previous waypoint (its redundant joints drift along the
     way), so the map, not the chain, is what makes execution agree with the planner's check.
     """
-    reach = world.checker.reach
-    assert reach is not None
-    up = np.array([0.0, 0.0, world.config.approach_height])
+    reach = ctx.reach
+    up = np.array([0.0, 0.0, ctx.config.approach_height])
     place = points["place"] - np.array([0.0, 0.0, RELEASE_CLEARANCE])  # the grasp point at rest, as checked
     poses = np.array([points["pick"], points["pick"] + up, place, place + up])
     base = np.asarray(scene.robot_base, float)
     return bool(np.all(reach.reachable(base, poses)))
 
 
-def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> ExecutionResult:
+def pick_and_place(ctx: ArmContext, target: str, goal: np.ndarray) -> ExecutionResult:
     """Check reachability and plan every waypoint first (nothing moves if one is out of reach), then execute and check."""
-    c = world.c
-    solver = world.checker.solver
-    driver = world.driver
-    assert c is not None and solver is not None and driver is not None
-    scene = world.observe()
+    c, solver, driver = ctx.client, ctx.solver, ctx.driver
+    scene = ctx.observe()
     solver.move_base(scene.robot_base)
-    points = _waypoints(world, scene, target, goal)
-    if not _grasp_poses_reachable(world, scene, points):
-        return _unreachable(world, target, goal)
+    points = _waypoints(ctx, scene, target, goal)
+    if not _grasp_poses_reachable(ctx, scene, points):
+        return _unreachable(ctx, target, goal)
     plan: dict[str, list[np.ndarray]] = {}
     seed: list[float] | None = None
     previous: np.ndarray | None = None
@@ -127,13 +139,13 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
         plan[name] = []
         for waypoint in steps:
             q, err = solver.solve(waypoint, seed=seed)
-            if err > world.config.reach_tolerance:
-                return _unreachable(world, target, goal)
+            if err > ctx.config.reach_tolerance:
+                return _unreachable(ctx, target, goal)
             plan[name].append(q)
             seed = list(q)
         previous = point
 
-    body = world.body(target)
+    body = ctx.body(target)
     driver.gripper(0.04)
     _follow(driver, plan["above_pick"])
     _follow(driver, plan["pick"])
@@ -141,14 +153,14 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
         # The hand is not at the object: a grasp made here would hold it off-centre (or drag it).
         # The arm touches nothing, so nothing has moved yet; go home and say so.
         driver.move_to(np.asarray(arm.REST))
-        return _unreachable(world, target, goal)
+        return _unreachable(ctx, target, goal)
     driver.gripper(0.0, settle=10)
     ee_pos, ee_orn = driver.ee_pose()
     obj_pos, obj_orn = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
     inv_pos, inv_orn = c.invertTransform(ee_pos, ee_orn)  # type: ignore[attr-defined]
     rel_pos, rel_orn = c.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)  # type: ignore[attr-defined]
     grasp = c.createConstraint(  # type: ignore[attr-defined]
-        world.robot, arm.EE_LINK, body, -1, p.JOINT_FIXED, [0, 0, 0],
+        ctx.robot, arm.EE_LINK, body, -1, p.JOINT_FIXED, [0, 0, 0],
         parentFramePosition=rel_pos, childFramePosition=[0, 0, 0], parentFrameOrientation=rel_orn,
     )
     c.changeConstraint(grasp, maxForce=500)  # type: ignore[attr-defined]
@@ -164,7 +176,7 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
                 break
     finally:
         c.removeConstraint(grasp)  # type: ignore[attr-defined]
-    driver.gripper(0.04, settle=world.config.settle_steps)
+    driver.gripper(0.04, settle=ctx.config.settle_steps)
     _follow(driver, plan["retreat"])
     driver.move_to(np.asarray(arm.REST))
     final = np.asarray(c.getBasePositionAndOrientation(body)[0], float)  # type: ignore[attr-defined]
@@ -172,6 +184,6 @@ def pick_and_place(world: PybulletWorld, target: str, goal: np.ndarray) -> Execu
     position = tuple(float(v) for v in final)
     if not held or final[2] < -0.05:
         return ExecutionResult(False, "dropped", position, error)  # type: ignore[arg-type]
-    if error > world.config.place_tolerance:
+    if error > ctx.config.place_tolerance:
         return ExecutionResult(False, "off_target", position, error)  # type: ignore[arg-type]
     return ExecutionResult(True, "ok", position, error)  # type: ignore[arg-type]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import logging
 from dataclasses import replace
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 import pybullet as p
@@ -20,6 +20,7 @@ from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task
 from sim import arm, bodies, geometry
 from sim import client as sim_client
 from sim.config import SimConfig
+from sim.execution import ArmContext, pick_and_place
 from sim.feasibility import FeasibilityChecker
 
 logger = logging.getLogger(__name__)
@@ -43,6 +44,7 @@ class PybulletWorld:
         self.robot: int = -1
         self.driver: arm.ArmDriver | None = None
         self.sim_time = 0.0
+        self._step_listeners: list[Callable[[], None]] = []
 
     # --- lifecycle ---------------------------------------------------------------------------
 
@@ -94,6 +96,12 @@ class PybulletWorld:
 
     def _tick(self) -> None:
         self.sim_time += self.config.time_step
+        for listener in self._step_listeners:
+            listener()
+
+    def add_step_listener(self, listener: Callable[[], None]) -> None:
+        """Call `listener` after every physics step this world makes (e.g. to record an execution)."""
+        self._step_listeners.append(listener)
 
     def _build_table(self, size: tuple[float, float]) -> None:
         for body in self._table:
@@ -165,13 +173,14 @@ class PybulletWorld:
 
     def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult:
         """Pick `target` top-down and place it with its orientation kept, its centre at `position`."""
-        from sim.execution import pick_and_place
-
         self.setup()
         if target not in self._bodies:
             return ExecutionResult(False, "unknown_object")
+        assert self.driver is not None and self.checker.solver is not None and self.checker.reach is not None
+        context = ArmContext(self.c, self.robot, self.driver, self.checker.solver, self.checker.reach, self.config,
+                             self.observe, self._bodies.__getitem__)
         with self._stepping():
-            return pick_and_place(self, target, np.asarray(position, float))
+            return pick_and_place(context, target, np.asarray(position, float))
 
     def arm_links(self) -> list[LinkPose]:
         """World poses of the Panda's base and links (URDF link frames), for the recorder."""
@@ -197,8 +206,3 @@ class PybulletWorld:
         proj = c.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0)  # type: ignore[attr-defined]
         w, h, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)  # type: ignore[attr-defined]
         return np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[:, :, :3].copy()
-
-    # --- internals for sim.execution -----------------------------------------------------------
-
-    def body(self, name: str) -> int:
-        return self._bodies[name]

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Protocol, Sequence
+from typing import Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
 from agent.core.outcomes import Outcome
+from agent.core.relations import RelationSpec
 from agent.core.world import Quat, Scene, Task, Vec3
 
 
@@ -44,6 +45,16 @@ class CandidateCheck:
         return np.array([r is Reason.OK for r in self.reasons], bool)
 
 
+class PlanLike(Protocol):
+    """What the dialogue and the evaluation read of a plan (agent.model.placement.Plan)."""
+
+    status: str
+    position: np.ndarray | None
+
+    @property
+    def ok(self) -> bool: ...
+
+
 class FeasibilityChecker(Protocol):
     def check(self, task: Task, positions: np.ndarray) -> CandidateCheck:
         """Judge (N, 3) world positions for `task.target`, in the scene `task.scene`."""
@@ -60,6 +71,10 @@ class PlacementModel(Protocol):
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         """(N,) ranking scores of world positions; higher is better."""
         ...
+
+
+Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
+"""agent.model.placement.plan, or a stand-in for it."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +98,9 @@ class LinkPose:
 class Simulator(Protocol):
     """The world the robot acts in and the person demonstrates in."""
 
+    sim_time: float
+    """Simulated seconds since setup (the recording's "sim_time" timeline)."""
+
     def setup(self) -> None: ...
     def shutdown(self) -> None: ...
     def reset(self, scene: Scene) -> None: ...
@@ -94,6 +112,9 @@ class Simulator(Protocol):
     def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult: ...
     def arm_links(self) -> list[LinkPose]: ...
     def camera_image(self, width: int = 320, height: int = 240) -> np.ndarray | None: ...
+    def add_step_listener(self, listener: Callable[[], None]) -> None:
+        """Call `listener` after every physics step (a world without physics never calls it)."""
+        ...
 
 
 class Person(Protocol):
@@ -110,6 +131,9 @@ class Person(Protocol):
 
 class Understander(Protocol):
     def setup(self) -> None: ...
+    def set_relations(self, relations: Iterable[RelationSpec]) -> None:
+        """The relations the robot knows now; called when the set changes (a relation taught at run time)."""
+        ...
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome: ...
 
 

@@ -17,7 +17,7 @@ import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
 import numpy as np
 from transitions import EventData, Machine
@@ -25,14 +25,16 @@ from transitions import EventData, Machine
 from agent.core.catalogue import lookup
 from agent.dialogue.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
-from agent.core.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
+from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
 from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, slug
 from agent.dialogue.replies import objects_phrase, plural, render
 from agent.core.world import Demonstration, Scene, Task
 
+from agent.memory.working import WorkingMemory
+from agent.model import placement
+
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
-    from agent.memory.working import WorkingMemory
 
 logger = logging.getLogger(__name__)
 
@@ -90,19 +92,6 @@ TRANSITIONS: list[dict[str, Any]] = [
 ]
 
 
-class PlanLike(Protocol):
-    """What the dialogue reads of agent.model.placement.Plan."""
-
-    status: str
-    position: np.ndarray | None
-
-    @property
-    def ok(self) -> bool: ...
-
-
-Planner = Callable[[Task, PlacementModel | None, Any, int, np.random.Generator], PlanLike]
-
-
 @dataclass(frozen=True)
 class DialogueConfig:
     candidates: int = 50
@@ -156,12 +145,6 @@ def _unbound() -> RuntimeError:
     return RuntimeError("a trigger stub: the state machine binds it when the DialogueManager is built")
 
 
-def _default_planner() -> Planner:
-    from agent.model.placement import plan
-
-    return plan  # type: ignore[return-value]
-
-
 class DialogueManager:
     """One robot's side of the conversation; `respond(text)` runs one turn and returns the replies."""
 
@@ -179,8 +162,6 @@ class DialogueManager:
         on_say: Callable[[str], None] | None = None,
     ) -> None:
         if working is None:
-            from agent.memory.working import WorkingMemory
-
             working = WorkingMemory()
         self.understander = understander
         self.world = world
@@ -189,7 +170,7 @@ class DialogueManager:
         self.recorder: Recorder = recorder or NullRecorder()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.config = config
-        self.planner = planner or _default_planner()
+        self.planner: Planner = planner or placement.plan  # type: ignore[assignment]
         self.on_say = on_say
         self.pending: PendingTask | None = None
         self.last_target: str | None = None
@@ -444,7 +425,7 @@ class DialogueManager:
 
     def _observe_and_log(self) -> Scene:
         scene = self.world.observe()
-        self.recorder.log_scene(scene, self.world.arm_links(), getattr(self.world, "sim_time", None))
+        self.recorder.log_scene(scene, self.world.arm_links(), self.world.sim_time)
         return scene
 
     def _sample(self, initial: Scene, now: Scene) -> Demonstration:
@@ -534,6 +515,7 @@ class DialogueManager:
             self._say("relation_known", phrase=known.phrase if known else phrase)
             return
         self.memory.add_relation(RelationSpec(rid, phrase, references, references))
+        self.understander.set_relations(self.memory.relations)
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))
 

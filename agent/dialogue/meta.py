@@ -20,13 +20,13 @@ import numpy as np
 from scipy import special
 
 from agent.core.paths import templates_dir
-from agent.core.relations import FrameMode, RelationRegistry, RelationSpec, slug
+from agent.core.relations import FUNCTION_WORDS, FrameMode, RelationRegistry, RelationSpec, slug
 from agent.dialogue.replies import render
 from agent.core.world import Demonstration, references_aabb
 
 INTENTS = ("new_relation", "undo", "forget", "what_does_mean", "what_do_you_know")
 
-_STOP = {"of", "to", "from", "on", "the", "in", "side", "a", "an"}
+_STOP = FUNCTION_WORDS | {"side"}
 
 
 @dataclass(frozen=True)

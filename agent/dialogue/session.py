@@ -12,7 +12,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
@@ -156,7 +156,7 @@ class Session:
         if isinstance(self.recorder, NullRecorder):
             return
         scene, arm = self.world.observe(), self.world.arm_links()
-        self.recorder.log_scene(scene, arm, getattr(self.world, "sim_time", None))
+        self.recorder.log_scene(scene, arm, self.world.sim_time)
         if self.image_size:
             key = tuple(round(v, 4) for o in scene for v in (*o.position, *o.orientation)) + tuple(
                 round(v, 4) for link in arm for v in link.position)
@@ -216,24 +216,19 @@ def _world_action(session: Session, line: str) -> list[str]:
     return [render("chat_bad_action", action=word)]
 
 
-def stream_execution(world: Any, recorder: Recorder, every: float) -> None:
+def stream_execution(world: Simulator, recorder: Recorder, every: float) -> None:
     """Log the arm and objects every `every` sim seconds while physics runs (e.g. during a pick-and-place).
 
-    Chains onto the world's per-step hook when it has one (sim.PybulletWorld's arm driver);
-    worlds without it are recorded before and after each step only.
+    A world without physics steps never calls back: it is recorded before and after each dialogue step only.
     """
-    driver = getattr(world, "driver", None)
-    if every <= 0 or driver is None or not hasattr(driver, "on_step"):
+    if every <= 0:
         return
-    previous = driver.on_step
-    last = [getattr(world, "sim_time", 0.0)]
+    last = [world.sim_time]
 
     def on_step() -> None:
-        if previous is not None:
-            previous()
-        now = getattr(world, "sim_time", 0.0)
+        now = world.sim_time
         if now - last[0] >= every:
             last[0] = now
             recorder.log_scene(world.observe(), world.arm_links(), now)
 
-    driver.on_step = on_step
+    world.add_step_listener(on_step)

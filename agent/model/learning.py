@@ -12,7 +12,6 @@ them when that demonstration arrived) see the very same stream:
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -21,6 +20,7 @@ import numpy as np
 from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
 from agent.model.frame import FrameConfig, frame_for, wrap_angle
 from agent.core.relations import RelationSpec
+from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
 
@@ -49,14 +49,9 @@ def demonstration_coords(demo: Demonstration, spec: RelationSpec, config: ModelC
     return frame.to_cylindrical(demo.target_final_position[None, :])[0]
 
 
-def demo_seed(demo_id: str) -> int:
-    """A seed that is stable across processes and Python versions (unlike hash())."""
-    return int.from_bytes(hashlib.sha256(demo_id.encode("utf-8")).digest()[:8], "little")
-
-
 def augmented_copies(x: np.ndarray, demo_id: str, config: ModelConfig = ModelConfig()) -> np.ndarray:
     """(augment_copies, 3) noisy copies of the first sample x, reproducible from the demonstration id."""
-    rng = np.random.default_rng(demo_seed(demo_id))
+    rng = np.random.default_rng(stable_key(demo_id))
     copies = np.asarray(x, float) + rng.normal(0.0, config.augment_sigma, (config.augment_copies, 3))
     copies[:, 1] = wrap_angle(copies[:, 1])
     return copies

@@ -12,13 +12,13 @@ from agent.model.learning import (
     LearnedModel,
     ModelConfig,
     augmented_copies,
-    demo_seed,
     demonstration_coords,
     fit_demonstrations,
     sample_stream,
     update_with_demonstration,
 )
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry
+from agent.core.seeds import stable_key
 from tests.agent.helpers import demo, table_scene, task
 from tests.strategies import demonstrations
 
@@ -59,7 +59,7 @@ def test_copies_are_reproducible_from_the_demonstration_id():
 
 def test_the_seed_is_stable_across_processes():
     # sha256, not hash(): PYTHONHASHSEED must not change what the robot learned.
-    assert demo_seed("abc") == int.from_bytes(bytes.fromhex("ba7816bf8f01cfea"), "little")
+    assert stable_key("abc") == int.from_bytes(bytes.fromhex("ba7816bf8f01cfea"), "little")
 
 
 def test_augmentation_can_be_switched_off_and_scaled():

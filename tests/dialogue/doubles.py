@@ -31,6 +31,9 @@ class RegexUnderstander:
     def setup(self) -> None:
         pass
 
+    def set_relations(self, relations: object) -> None:
+        pass
+
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.calls.append((text, tuple(objects), context_target))
         t = text.lower().strip(" .!?")
@@ -69,8 +72,11 @@ class TableWorld:
     """An ExecutionResult.reason to fail the next pick-and-place with."""
     executions: list[tuple[str, tuple[float, ...]]] = field(default_factory=list)
 
+    sim_time: float = 0.0
+
     def setup(self) -> None: pass
     def shutdown(self) -> None: pass
+    def add_step_listener(self, listener: object) -> None: pass
 
     def reset(self, scene: Scene) -> None:
         self.scene = scene

@@ -73,26 +73,24 @@ def test_coordinates_are_shown_to_the_millimetre_without_negative_zero() -> None
 
 
 @dataclass
-class Driver:
-    on_step: object = None
-
-
-@dataclass
 class SteppingWorld(TableWorld):
-    driver: Driver = field(default_factory=Driver)
-    sim_time: float = 0.0
-    ticks: int = 0
+    """Physics stepped by hand: each tick advances the clock and calls the step listeners."""
+
+    listeners: list = field(default_factory=list)
+
+    def add_step_listener(self, listener) -> None:
+        self.listeners.append(listener)
 
     def tick(self) -> None:
         self.sim_time += 0.01
-        self.ticks += 1
+        for listener in self.listeners:
+            listener()
 
 
-def test_execution_is_streamed_at_the_given_sim_interval_and_the_old_hook_still_runs() -> None:
+def test_execution_is_streamed_at_the_given_sim_interval() -> None:
     world, recorder = SteppingWorld(), ListRecorder()
-    world.driver.on_step = world.tick
     stream_execution(world, recorder, every=0.1)
     for _ in range(100):
-        world.driver.on_step()  # type: ignore[operator]
-    assert world.ticks == 100 and 9 <= recorder.scenes <= 10
+        world.tick()
+    assert 9 <= recorder.scenes <= 10
     assert np.isclose(world.sim_time, 1.0)

@@ -136,10 +136,19 @@ def test_relations_taught_at_run_time_are_recognised_without_retraining():
     u = SpacyUnderstander(relations=registry)
     assert u.understand("put the cup next to the plate", SCENE).error == "unknown_relation"
     registry.add(RelationSpec("next_to", "next to"))
+    u.set_relations(registry)
     assert u.understand("put the cup next to the plate", SCENE) == GroundedCommand("cup", "next_to", ("plate",))
     registry.add(RelationSpec("kitty_corner", "kitty corner from"))
+    u.set_relations(registry)
     assert u.understand("place the bowl kitty corner from the milk", SCENE) == \
         GroundedCommand("bowl", "kitty_corner", ("milk",))
+
+
+def test_the_understander_hears_of_relations_only_through_set_relations():
+    registry = RelationRegistry()
+    u = SpacyUnderstander(relations=registry)
+    registry.add(RelationSpec("next_to", "next to"))
+    assert u.understand("put the cup next to the plate", SCENE).error == "unknown_relation"
 
 
 def test_only_objects_in_the_scene_are_grounded(understander):
