@@ -73,7 +73,7 @@ def ablation(demos: list[Any], config: EvaluationConfig, radius_scale: str) -> N
         p.new_memory = lambda mode: LongTermMemory(":memory:", mode=mode, config=model_config)
         return p
 
-    report = evaluate(demos, config, parts)
+    report = evaluate(demos, config, parts).to_dict()
     print(f"radius_scale={radius_scale}: {report['run']['total_seconds']:.1f} s")
     for figure, paper, here, correct in comparison_rows(report["summary"]):
         print(f"  {figure:40s} paper {paper:16s} here {here:16s} correct {correct}")
@@ -101,7 +101,7 @@ def main() -> None:
         return
     if args.profile:
         start = time.perf_counter()
-        report = evaluate(demos, EvaluationConfig(**base, workers=1), profiled_parts)
+        report = evaluate(demos, EvaluationConfig(**base, workers=1), profiled_parts).to_dict()
         total = time.perf_counter() - start
         print(f"profile, 1 worker: {total:.2f} s total")
         for name, times in sorted(SPENT.items(), key=lambda kv: -sum(kv[1])):
@@ -111,7 +111,7 @@ def main() -> None:
         return
     reports = []
     for workers in args.workers:
-        report = evaluate(demos, EvaluationConfig(**base, workers=workers), make_sim_parts)
+        report = evaluate(demos, EvaluationConfig(**base, workers=workers), make_sim_parts).to_dict()
         run = report["run"]
         print(f"workers {workers}: {run['total_seconds']:.2f} s total, {run['plans']['count']} plans, "
               f"plan median {run['plans']['median_ms']} ms, p95 {run['plans']['p95_ms']} ms")

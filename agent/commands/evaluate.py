@@ -15,9 +15,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agent.core.paths import ROOT
+from agent.core.paths import ROOT, data_dir
 
-DEFAULT_DEMOS = ROOT / "data" / "demos.jsonl"
+DEFAULT_DEMOS = data_dir() / "demos.jsonl"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,51 +49,62 @@ def make_sim_parts() -> Any:
 
 
 class ProgressBar:
-    """A plain-text progress bar on stderr: redrawn with \\r on a terminal, a line per 10 % otherwise."""
+    """tqdm's bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise (logs, CI)."""
 
-    def __init__(self, stream: Any = None, width: int = 30) -> None:
+    def __init__(self, stream: Any = None) -> None:
         self.stream = stream or sys.stderr
-        self.width = width
-        self.start = time.perf_counter()
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.bar: Any = None
+        self.start = time.perf_counter()
         self.last_decile = -1
 
     def __call__(self, done: int, total: int) -> None:
-        fraction = done / total if total else 1.0
-        elapsed = time.perf_counter() - self.start
-        filled = int(round(self.width * fraction))
-        line = f"evaluating [{'#' * filled}{'.' * (self.width - filled)}] {done}/{total} runs  {elapsed:5.1f} s"
+        from tqdm import tqdm
+
         if self.tty:
-            self.stream.write("\r" + line + ("\n" if done == total else ""))
-        elif int(fraction * 10) > self.last_decile:
-            self.last_decile = int(fraction * 10)
-            self.stream.write(line + "\n")
-        self.stream.flush()
+            if self.bar is None:
+                self.bar = tqdm(total=total, desc="evaluating", unit="run", file=self.stream, mininterval=0.1)
+            self.bar.update(done - self.bar.n)
+            if done >= total:
+                self.bar.close()
+            return
+        decile = int(10 * done / total) if total else 10
+        if decile > self.last_decile:  # tqdm redraws with \r, which a log file would keep: one line per tenth
+            self.last_decile = decile
+            elapsed = time.perf_counter() - self.start
+            meter = tqdm.format_meter(done, total, elapsed, ncols=80, prefix="evaluating", ascii=True, unit="run")
+            self.stream.write(meter + "\n")
+            self.stream.flush()
 
 
 def display_path(path: Path) -> str:
-    """The file's path relative to the project when inside it, so reports do not depend on the cwd."""
-    try:
-        return str(path.resolve().relative_to(ROOT))
-    except ValueError:
-        return str(path)
+    """The file's path relative to the project when inside it, so reports do not depend on the cwd
+    (nor on whether the package is installed: the shipped data is "data/..." either way)."""
+    resolved = path.resolve()
+    for base in (data_dir().parent, ROOT):
+        try:
+            return resolved.relative_to(base).as_posix()
+        except ValueError:
+            continue
+    return str(path)
 
 
 def file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def write_outputs(report: dict[str, Any], out: Path, plots: bool = True) -> list[Path]:
+def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
+    """report.json (formats.md, from the typed records), summary.md and the figures."""
     from agent.evaluation.report import markdown_summary
 
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "summary.md"]
-    paths[0].write_text(json.dumps(report, separators=(",", ":")) + "\n", encoding="utf-8")
+    paths[0].write_text(json.dumps(report.to_dict(), separators=(",", ":")) + "\n", encoding="utf-8")
     paths[1].write_text(markdown_summary(report), encoding="utf-8")
     if plots:
         from agent.evaluation.plots import plot_summary
 
-        paths += plot_summary(report["summary"], out)
+        paths += plot_summary(report.summary, out)
     return paths
 
 
@@ -120,11 +131,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:  # e.g. a relation the file has no demonstrations of
         raise FormatError(str(e), str(args.demos)) from None
     paths = write_outputs(report, args.out, plots=not args.no_plots)
-    run_info = report["run"]
+    run_info = report.run
     print(f"wrote {', '.join(str(p) for p in paths)}")
-    print(f"{report['summary']['overall']['scenarios']} learning scenarios in {run_info['total_seconds']:.1f} s "
+    print(f"{report.summary['overall']['scenarios']} learning scenarios in {run_info['total_seconds']:.1f} s "
           f"with {run_info['workers']} worker(s); {run_info['plans']['count']} plans, "
           f"median {run_info['plans']['median_ms']} ms, 95th percentile {run_info['plans']['p95_ms']} ms")
-    for figure, paper, here, correct in comparison_rows(report["summary"]):
+    for figure, paper, here, correct in comparison_rows(report.summary):
         print(f"  {figure:40s} paper {paper:16s} here {here:16s} correct {correct}")
     return 0

@@ -1,7 +1,8 @@
-"""The evaluation report's summary, its validation against formats.md, and its Markdown table.
+"""The evaluation report: its typed records, their summary, reading (and validating) them, the Markdown table.
 
-Pure: dicts in, dicts and strings out. The summary is recomputed from the per-task outcomes, so a
-report can be re-judged or re-summarised by anyone, and `validate_report` checks that it was.
+Pure: records in, dicts and strings out. The records are written as formats.md JSON (`to_dict`)
+and validated once, when read (`Report.from_dict`); the summary is recomputed from the per-task
+outcomes, so a report can be re-judged or re-summarised by anyone, and reading checks that it was.
 
 Ratios are fractions in [0, 1]. "seen" is undefined before the first interaction and "unseen"
 after the last: those entries are null, never 0.
@@ -9,7 +10,10 @@ after the last: those entries are null, never 0.
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -24,32 +28,31 @@ DECIMALS = 6
 # --- per scenario ---------------------------------------------------------------------------------
 
 
-def _ratio(outcomes: Sequence[dict[str, Any]], correct: bool) -> float | None:
+def _ratio(outcomes: Sequence[TaskOutcome], correct: bool) -> float | None:
     if not outcomes:
         return None
-    key = "correct" if correct else "solved"
-    return sum(1 for o in outcomes if o[key] is True) / len(outcomes)
+    return sum(1 for o in outcomes if (o.correct if correct else o.solved) is True) / len(outcomes)
 
 
-def scenario_curves(repetition: dict[str, Any]) -> dict[str, list[float | None]]:
+def scenario_curves(repetition: Repetition) -> dict[str, list[float | None]]:
     """Per interaction k = 0..n: the success ratios and the number of demonstrations so far."""
-    order = repetition["order"]
+    order = repetition.order
     curves: dict[str, list[float | None]] = {m: [] for m in (*METRICS, "demonstrations")}
-    for it in repetition["interactions"]:
-        k, tasks = it["after"], it["tasks"]
+    for it in repetition.interactions:
+        k, tasks = it.after, it.tasks
         groups = {"seen": order[:k], "unseen": order[k:], "all": order}
         for name, ids in groups.items():
             outcomes = [tasks[i] for i in ids]
             curves[name].append(_ratio(outcomes, False))
             curves[f"{name}_correct"].append(_ratio(outcomes, True))
-        curves["demonstrations"].append(float(it["demonstrations"]))
+        curves["demonstrations"].append(float(it.demonstrations))
     return curves
 
 
-def baseline_ratios(baseline: dict[str, Any] | None) -> dict[str, float | None]:
+def baseline_ratios(baseline: Tasks | None) -> dict[str, float | None]:
     if baseline is None:
         return {"all": None, "all_correct": None}
-    outcomes = list(baseline["tasks"].values())
+    outcomes = list(baseline.values())
     return {"all": _ratio(outcomes, False), "all_correct": _ratio(outcomes, True)}
 
 
@@ -82,7 +85,7 @@ def _series(curves: Sequence[dict[str, list[float | None]]], n_interactions: int
     return out
 
 
-def summarize(report: dict[str, Any]) -> dict[str, Any]:
+def summarize(relations: dict[str, RelationResults]) -> dict[str, Any]:
     """Means and standard deviations per interaction, per relation and over all relations.
 
     Per relation: over its repetitions. Overall: "mean" and "std" pool every (relation, repetition)
@@ -96,12 +99,12 @@ def summarize(report: dict[str, Any]) -> dict[str, Any]:
     relation_means: list[dict[str, list[float | None]]] = []
     baselines: list[dict[str, float | None]] = []
     longest = 0
-    for rel, entry in report["relations"].items():
-        curves = [scenario_curves(rep) for rep in entry["repetitions"]]
+    for rel, entry in relations.items():
+        curves = [scenario_curves(rep) for rep in entry.repetitions]
         n_int = max((len(c["all"]) for c in curves), default=0)
         longest = max(longest, n_int)
         series = _series(curves, n_int)
-        base = baseline_ratios(entry.get("baseline"))
+        base = baseline_ratios(entry.baseline)
         per_relation[rel] = {
             "tasks": n_int - 1 if n_int else 0,
             "scenarios": len(curves),
@@ -124,21 +127,134 @@ def summarize(report: dict[str, Any]) -> dict[str, Any]:
     return {"interactions": list(range(longest)), "overall": overall, "relations": per_relation}
 
 
-# --- validation -----------------------------------------------------------------------------------
+# --- records ---------------------------------------------------------------------------------------
+
+
+class ReportError(ValueError):
+    """A report that departs from formats.md "Evaluation report"; `problems` name each field."""
+
+    def __init__(self, problems: list[str]) -> None:
+        super().__init__("; ".join(problems))
+        self.problems = problems
+
+
+@dataclass(frozen=True)
+class TaskOutcome:
+    """One task planned with one model: solved (a feasible position found) and, if so, judged correct."""
+
+    solved: bool
+    position: tuple[float, float, float] | None = None
+    correct: bool | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"solved": self.solved, "position": None if self.position is None else list(self.position),
+                "correct": self.correct}
+
+
+Tasks = dict[str, TaskOutcome]
+
+
+def _tasks_dict(tasks: Tasks) -> dict[str, Any]:
+    return {tid: o.to_dict() for tid, o in tasks.items()}
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """The evaluation on all tasks after `after` interactions (0: before the first)."""
+
+    after: int
+    demonstrations: int
+    tasks: Tasks
+    task: str | None = None
+    """The task attempted in this interaction (None before the first)."""
+    demonstrated: bool | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        attempt = {} if self.task is None else {"task": self.task, "demonstrated": self.demonstrated}
+        return {"after": self.after, **attempt, "demonstrations": self.demonstrations, "tasks": _tasks_dict(self.tasks)}
+
+
+@dataclass(frozen=True)
+class Repetition:
+    """One learning scenario: the shuffled task order and the evaluation after each interaction."""
+
+    order: tuple[str, ...]
+    interactions: tuple[Interaction, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"order": list(self.order), "interactions": [it.to_dict() for it in self.interactions]}
+
+
+@dataclass(frozen=True)
+class RelationResults:
+    baseline: Tasks | None
+    """The Table 1 baseline on every task; None for a relation Table 1 does not define."""
+    repetitions: tuple[Repetition, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"baseline": None if self.baseline is None else {"tasks": _tasks_dict(self.baseline)},
+                "repetitions": [r.to_dict() for r in self.repetitions]}
+
+
+@dataclass(frozen=True)
+class Report:
+    """formats.md "Evaluation report": the config, every task's outcome, the summary and the run."""
+
+    config: dict[str, Any]
+    relations: dict[str, RelationResults]
+    summary: dict[str, Any]
+    run: dict[str, Any] | None = None
+    """Timing and how the work was split: the only part that may differ between identical runs."""
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {"config": self.config, "relations": {r: e.to_dict() for r, e in self.relations.items()},
+               "summary": self.summary}
+        return out if self.run is None else out | {"run": self.run}
+
+    @classmethod
+    def from_dict(cls, data: Any, *, summarize: bool = False) -> Report:
+        """The report a formats.md JSON object holds; ReportError names every field that is wrong.
+
+        The summary must match the outcomes, unless `summarize` asks to compute it (a report made by hand).
+        """
+        problems: list[str] = []
+        report = _parse_report(data, problems, with_summary=not summarize)
+        if problems or report is None:
+            raise ReportError(problems or ["report: expected a JSON object"])
+        return report
+
+
+def read_report(path: str | Path) -> Report:
+    """Read and validate report.json (once, here: the records are trusted from then on)."""
+    with open(path, encoding="utf-8") as fh:
+        return Report.from_dict(json.load(fh))
+
+
+def validate_report(report: Any) -> list[str]:
+    """Every way `report` (a formats.md JSON object) departs from "Evaluation report" (empty: valid)."""
+    try:
+        Report.from_dict(report)
+    except ReportError as e:
+        return e.problems
+    return []
+
+
+# --- reading: the formats.md rules -----------------------------------------------------------------
 
 
 def _is_int(x: Any) -> bool:
     return isinstance(x, int) and not isinstance(x, bool)
 
 
-def _check_outcome(o: Any, where: str, problems: list[str]) -> None:
+def _parse_outcome(o: Any, where: str, problems: list[str]) -> TaskOutcome | None:
     if not isinstance(o, dict):
         problems.append(f"{where}: expected an object")
-        return
+        return None
     solved, pos, correct = o.get("solved"), o.get("position", "missing"), o.get("correct", "missing")
     if not isinstance(solved, bool):
         problems.append(f"{where}.solved: expected true or false")
-        return
+        return None
+    n = len(problems)
     if solved:
         if not (isinstance(pos, list) and len(pos) == 3
                 and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pos)):
@@ -150,91 +266,110 @@ def _check_outcome(o: Any, where: str, problems: list[str]) -> None:
             problems.append(f"{where}.position: must be null for an unsolved task")
         if correct is not None:
             problems.append(f"{where}.correct: must be null for an unsolved task")
+    if len(problems) > n:
+        return None
+    return TaskOutcome(solved, tuple(pos) if solved else None, correct if solved else None)  # type: ignore[arg-type]
 
 
-def _check_tasks(tasks: Any, ids: set[str], where: str, problems: list[str]) -> None:
+def _parse_tasks(tasks: Any, ids: set[str], where: str, problems: list[str]) -> Tasks:
     if not isinstance(tasks, dict):
         problems.append(f"{where}: expected an object of outcomes by task id")
-        return
+        return {}
     if set(tasks) != ids:
         problems.append(f"{where}: task ids {sorted(tasks)} differ from the order's {sorted(ids)}")
-    for tid, o in tasks.items():
-        _check_outcome(o, f"{where}.{tid}", problems)
+    parsed = {tid: _parse_outcome(o, f"{where}.{tid}", problems) for tid, o in tasks.items()}
+    return {tid: o for tid, o in parsed.items() if o is not None}
 
 
-def _check_repetition(rep: Any, where: str, problems: list[str]) -> None:
+def _parse_interaction(it: Any, k: int, order: list[str], previous: int, where: str,
+                       problems: list[str]) -> Interaction | None:
+    if not isinstance(it, dict):
+        problems.append(f"{where}: expected an object")
+        return None
+    if it.get("after") != k:
+        problems.append(f"{where}.after: expected {k}")
+    n = it.get("demonstrations")
+    if not _is_int(n) or not previous <= n <= previous + (1 if k else 0):
+        problems.append(f"{where}.demonstrations: expected {previous} or, after a demonstration, one more")
+        n = previous
+    elif k and "demonstrated" in it and it["demonstrated"] != (n == previous + 1):
+        problems.append(f"{where}.demonstrated: disagrees with the number of demonstrations")
+    task = None
+    if k and k <= len(order):
+        task = it.get("task", order[k - 1])
+        if task != order[k - 1]:
+            problems.append(f"{where}.task: expected the order's task {order[k - 1]}")
+    tasks = _parse_tasks(it.get("tasks"), set(order), f"{where}.tasks", problems)
+    return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None)
+
+
+def _parse_repetition(rep: Any, where: str, problems: list[str]) -> Repetition | None:
     if not isinstance(rep, dict) or not isinstance(rep.get("order"), list) or not isinstance(rep.get("interactions"), list):
         problems.append(f"{where}: expected an object with an order and interactions")
-        return
-    order, interactions = rep["order"], rep["interactions"]
-    ids = set(order)
-    if len(ids) != len(order) or not all(isinstance(i, str) for i in order):
+        return None
+    order, raw = rep["order"], rep["interactions"]
+    if len(set(order)) != len(order) or not all(isinstance(i, str) for i in order):
         problems.append(f"{where}.order: expected distinct task ids")
-    if len(interactions) != len(order) + 1:
-        problems.append(f"{where}.interactions: expected {len(order) + 1} (k = 0..{len(order)}), got {len(interactions)}")
-    previous = 0
-    for k, it in enumerate(interactions):
-        w = f"{where}.interactions[{k}]"
-        if not isinstance(it, dict):
-            problems.append(f"{w}: expected an object")
-            continue
-        if it.get("after") != k:
-            problems.append(f"{w}.after: expected {k}")
-        n = it.get("demonstrations")
-        if not _is_int(n) or not previous <= n <= previous + (1 if k else 0):
-            problems.append(f"{w}.demonstrations: expected {previous} or, after a demonstration, one more")
-        elif k and "demonstrated" in it and it["demonstrated"] != (n == previous + 1):
-            problems.append(f"{w}.demonstrated: disagrees with the number of demonstrations")
-        if k and k <= len(order) and it.get("task", order[k - 1]) != order[k - 1]:
-            problems.append(f"{w}.task: expected the order's task {order[k - 1]}")
-        previous = n if _is_int(n) else previous
-        _check_tasks(it.get("tasks"), ids, f"{w}.tasks", problems)
-    if interactions and isinstance(interactions[0], dict) and interactions[0].get("demonstrations") != 0:
+    if len(raw) != len(order) + 1:
+        problems.append(f"{where}.interactions: expected {len(order) + 1} (k = 0..{len(order)}), got {len(raw)}")
+    interactions, previous = [], 0
+    for k, it in enumerate(raw):
+        parsed = _parse_interaction(it, k, order, previous, f"{where}.interactions[{k}]", problems)
+        if parsed is not None:
+            interactions.append(parsed)
+            previous = parsed.demonstrations
+    if raw and isinstance(raw[0], dict) and raw[0].get("demonstrations") != 0:
         problems.append(f"{where}.interactions[0].demonstrations: the robot starts with none")
+    return Repetition(tuple(order), tuple(interactions))
 
 
-def validate_report(report: Any) -> list[str]:
-    """Every way `report` departs from formats.md's "Evaluation report" (empty: valid)."""
-    problems: list[str] = []
-    if not isinstance(report, dict):
-        return ["report: expected a JSON object"]
-    for key in ("config", "relations", "summary"):
-        if key not in report:
+def _parse_relation(entry: Any, repetitions: Any, where: str, problems: list[str]) -> RelationResults | None:
+    if not isinstance(entry, dict) or not isinstance(entry.get("repetitions"), list):
+        problems.append(f"{where}: expected an object with baseline and repetitions")
+        return None
+    if _is_int(repetitions) and len(entry["repetitions"]) != repetitions:
+        problems.append(f"{where}.repetitions: expected {repetitions}, got {len(entry['repetitions'])}")
+    reps = [_parse_repetition(rep, f"{where}.repetitions[{i}]", problems) for i, rep in enumerate(entry["repetitions"])]
+    orders = [set(r.order) for r in reps if r is not None]
+    if any(o != orders[0] for o in orders):
+        problems.append(f"{where}.repetitions: the repetitions order different task sets")
+    base = entry.get("baseline", "missing")
+    baseline: Tasks | None = None
+    if base == "missing":
+        problems.append(f"{where}.baseline: is missing (null when the relation has none)")
+    elif base is not None:
+        if not isinstance(base, dict):
+            problems.append(f"{where}.baseline: expected an object or null")
+        else:
+            baseline = _parse_tasks(base.get("tasks"), orders[0] if orders else set(base.get("tasks") or {}),
+                                    f"{where}.baseline.tasks", problems)
+    return RelationResults(baseline, tuple(r for r in reps if r is not None))
+
+
+def _parse_report(data: Any, problems: list[str], with_summary: bool = True) -> Report | None:
+    if not isinstance(data, dict):
+        return None
+    for key in ("config", "relations", "summary") if with_summary else ("config", "relations"):
+        if key not in data:
             problems.append(f"{key}: is missing")
     if problems:
-        return problems
-    config = report["config"]
+        return None
+    config = data["config"]
     for key in ("seed", "repetitions", "candidates"):
         if not _is_int(config.get(key)):
             problems.append(f"config.{key}: expected an integer")
-    if not isinstance(report["relations"], dict):
-        return problems + ["relations: expected an object keyed by relation id"]
-    for rel, entry in report["relations"].items():
-        where = f"relations.{rel}"
-        if not isinstance(entry, dict) or not isinstance(entry.get("repetitions"), list):
-            problems.append(f"{where}: expected an object with baseline and repetitions")
-            continue
-        if _is_int(config.get("repetitions")) and len(entry["repetitions"]) != config["repetitions"]:
-            problems.append(f"{where}.repetitions: expected {config['repetitions']}, got {len(entry['repetitions'])}")
-        orders = []
-        for i, rep in enumerate(entry["repetitions"]):
-            _check_repetition(rep, f"{where}.repetitions[{i}]", problems)
-            if isinstance(rep, dict) and isinstance(rep.get("order"), list):
-                orders.append(set(rep["order"]))
-        if any(o != orders[0] for o in orders):
-            problems.append(f"{where}.repetitions: the repetitions order different task sets")
-        base = entry.get("baseline", "missing")
-        if base == "missing":
-            problems.append(f"{where}.baseline: is missing (null when the relation has none)")
-        elif base is not None:
-            if not isinstance(base, dict):
-                problems.append(f"{where}.baseline: expected an object or null")
-            else:
-                _check_tasks(base.get("tasks"), orders[0] if orders else set(base.get("tasks") or {}),
-                             f"{where}.baseline.tasks", problems)
-    if not problems and report["summary"] != summarize(report):
+    if not isinstance(data["relations"], dict):
+        problems.append("relations: expected an object keyed by relation id")
+        return None
+    parsed = {rel: _parse_relation(entry, config.get("repetitions"), f"relations.{rel}", problems)
+              for rel, entry in data["relations"].items()}
+    relations = {rel: r for rel, r in parsed.items() if r is not None}
+    if problems:
+        return None
+    summary = summarize(relations)
+    if with_summary and data["summary"] != summary:
         problems.append("summary: does not match the per-task outcomes (recompute with agent.evaluation.report.summarize)")
-    return problems
+    return Report(config, relations, summary, data.get("run"))
 
 
 # --- Markdown -------------------------------------------------------------------------------------
@@ -324,9 +459,9 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     return lines + ["| " + " | ".join(row) + " |" for row in rows]
 
 
-def markdown_summary(report: dict[str, Any]) -> str:
+def markdown_summary(report: Report) -> str:
     """summary.md: the aggregate curves as a table, the paper comparison, one line per relation."""
-    s, cfg, run = report["summary"], report["config"], report.get("run", {})
+    s, cfg, run = report.summary, report.config, report.run or {}
     o = s["overall"]
     out = ["# Evaluation summary", ""]
     demos = cfg.get("demonstrations", {})

@@ -16,7 +16,6 @@ task) with stable hashes, so the report is the same however the work is split ac
 
 from __future__ import annotations
 
-import hashlib
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -25,9 +24,14 @@ from typing import Any, Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
-from agent.core.ports import FeasibilityChecker, PlacementModel
+from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Planner
 from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
+from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
+from agent.evaluation.report import Interaction, RelationResults, Repetition, Report, Tasks, TaskOutcome, summarize
+from agent.memory.long_term import LongTermMemory
+from agent.model.baselines import baseline_model
+from agent.model import placement
 
 POSITION_DECIMALS = 6
 """Positions are rounded to 1e-6 m in the report, so that batch and incremental learning, whose
@@ -38,12 +42,6 @@ _LEARNED, _BASELINE, _ORDER = 0, 1, 2
 
 
 # --- the parts the scenarios run on -------------------------------------------------------------
-
-
-class PlanLike(Protocol):
-    @property
-    def ok(self) -> bool: ...
-    position: np.ndarray | None
 
 
 class Learner(Protocol):
@@ -58,26 +56,10 @@ class Learner(Protocol):
 
 
 Judge = Callable[[Task, Sequence[float]], bool]
-Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
 
 
 def _real_memory(mode: str) -> Learner:
-    from agent.memory.long_term import LongTermMemory
-
     return LongTermMemory(":memory:", mode=mode)  # type: ignore[return-value]
-
-
-def _real_plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
-               rng: np.random.Generator) -> PlanLike:
-    from agent.model.placement import plan
-
-    return plan(task, model, checker, n, rng)
-
-
-def _real_baseline(relation_id: str) -> PlacementModel | None:
-    from agent.model.baselines import baseline_model
-
-    return baseline_model(relation_id)
 
 
 @dataclass
@@ -87,8 +69,8 @@ class Parts:
     checker: FeasibilityChecker
     judge: Judge
     new_memory: Callable[[str], Learner] = _real_memory
-    plan: Planner = _real_plan
-    baseline: Callable[[str], PlacementModel | None] = _real_baseline
+    plan: Planner = placement.plan  # type: ignore[assignment]
+    baseline: Callable[[str], PlacementModel | None] = baseline_model
     close: Callable[[], None] = lambda: None
 
 
@@ -110,11 +92,6 @@ class EvaluationConfig:
 
 
 # --- seeds ----------------------------------------------------------------------------------------
-
-
-def stable_key(text: str) -> int:
-    """A 64-bit integer from a string that, unlike hash(), is the same in every process."""
-    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:8], "little")
 
 
 def plan_rng(seed: int, relation: str, repetition: int, n_demonstrations: int, task_id: str) -> np.random.Generator:
@@ -157,7 +134,8 @@ class Unit:
 class UnitResult:
     relation: str
     repetition: int | None
-    payload: dict[str, Any] | None
+    payload: Repetition | Tasks | None
+    """The scenario's Repetition, or the baseline's outcomes (None: the relation has no baseline)."""
     plan_seconds: list[float] = field(default_factory=list)
 
 
@@ -171,11 +149,11 @@ def relation_spec(relation: str, demos: Sequence[Demonstration]) -> RelationSpec
     return RelationSpec(relation, relation.replace("_", " "), min(counts), max(counts), FrameMode.ABSOLUTE)
 
 
-def _outcome(task: Task, plan: PlanLike, judge: Judge) -> dict[str, Any]:
+def _outcome(task: Task, plan: PlanLike, judge: Judge) -> TaskOutcome:
     if not plan.ok or plan.position is None:
-        return {"solved": False, "position": None, "correct": None}
-    position = [round(float(v), POSITION_DECIMALS) + 0.0 for v in plan.position]  # +0.0: no "-0.0"
-    return {"solved": True, "position": position, "correct": bool(judge(task, position))}
+        return TaskOutcome(False)
+    x, y, z = (round(float(v), POSITION_DECIMALS) + 0.0 for v in plan.position)  # +0.0: no "-0.0"
+    return TaskOutcome(True, (x, y, z), bool(judge(task, [x, y, z])))
 
 
 def _timed_plan(parts: Parts, task: Task, model: PlacementModel | None, n: int, rng: np.random.Generator,
@@ -199,7 +177,7 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
         if rel not in memory.relations:
             memory.add_relation(relation_spec(rel, unit.demos))
 
-        def evaluate_model(model: PlacementModel | None, n_demos: int) -> dict[str, dict[str, Any]]:
+        def evaluate_model(model: PlacementModel | None, n_demos: int) -> Tasks:
             out = {}
             for d in unit.demos:
                 rng = plan_rng(unit.seed, rel, rep, n_demos, d.id)
@@ -208,19 +186,18 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
 
         n_demos = 0
         tasks = evaluate_model(None, 0)
-        interactions: list[dict[str, Any]] = [{"after": 0, "demonstrations": 0, "tasks": tasks}]
+        interactions = [Interaction(0, 0, tasks)]
         for k, task_id in enumerate(order, 1):
             # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
-            demonstrated = not tasks[task_id]["solved"]
+            demonstrated = not tasks[task_id].solved
             if demonstrated:
                 memory.add_demonstration(demos[task_id])
                 n_demos += 1
                 tasks = evaluate_model(memory.model(rel), n_demos)
-            interactions.append({"after": k, "task": task_id, "demonstrated": demonstrated,
-                                 "demonstrations": n_demos, "tasks": tasks})
+            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated))
     finally:
         memory.close()
-    return UnitResult(rel, rep, {"order": order, "interactions": interactions}, times)
+    return UnitResult(rel, rep, Repetition(tuple(order), tuple(interactions)), times)
 
 
 def run_baseline(unit: Unit, parts: Parts) -> UnitResult:
@@ -234,7 +211,7 @@ def run_baseline(unit: Unit, parts: Parts) -> UnitResult:
     for d in unit.demos:
         rng = baseline_rng(unit.seed, unit.relation, d.id)
         tasks[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
-    return UnitResult(unit.relation, None, {"tasks": tasks}, times)
+    return UnitResult(unit.relation, None, tasks, times)
 
 
 def run_unit(unit: Unit, parts: Parts) -> UnitResult:
@@ -312,7 +289,7 @@ def plan_time_stats(seconds: Sequence[float]) -> dict[str, Any]:
 
 def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_parts: PartsFactory,
              progress: Callable[[int, int], None] | None = None,
-             source: dict[str, Any] | None = None) -> dict[str, Any]:
+             source: dict[str, Any] | None = None) -> Report:
     """The evaluation report: every task's outcome per interaction, the baselines, the summary.
 
     `source` describes the demonstration file (path, sha256) for the report's config. The report's
@@ -320,7 +297,6 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     same config and data.
     """
     from agent import __version__
-    from agent.evaluation.report import summarize
 
     if config.mode not in ("incremental", "batch"):
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
@@ -332,37 +308,34 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
             units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode))
     results = _execute(units, make_parts, config.workers, progress)
 
-    relations: dict[str, dict[str, Any]] = {rel: {"baseline": None, "repetitions": []} for rel in groups}
+    baselines: dict[str, Tasks | None] = {rel: None for rel in groups}
+    repetitions: dict[str, list[Repetition]] = {rel: [] for rel in groups}
     plan_seconds: list[float] = []
     for r in results:
         plan_seconds += r.plan_seconds
         if r.repetition is None:
-            relations[r.relation]["baseline"] = r.payload
+            baselines[r.relation] = r.payload  # type: ignore[assignment]
         else:
-            relations[r.relation]["repetitions"].append(r.payload)
-
-    report: dict[str, Any] = {
-        "config": {
-            "version": __version__,
-            "seed": config.seed,
-            "repetitions": config.repetitions,
-            "candidates": config.candidates,
-            "relations": list(groups),
-            "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
-            "position_decimals": POSITION_DECIMALS,
-        },
-        "relations": relations,
+            repetitions[r.relation].append(r.payload)  # type: ignore[arg-type]
+    relations = {rel: RelationResults(baselines[rel], tuple(repetitions[rel])) for rel in groups}
+    report_config = {
+        "version": __version__,
+        "seed": config.seed,
+        "repetitions": config.repetitions,
+        "candidates": config.candidates,
+        "relations": list(groups),
+        "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
+        "position_decimals": POSITION_DECIMALS,
     }
-    report["summary"] = summarize(report)
-    report["run"] = {
+    run = {
         "mode": config.mode,
         "workers": config.workers,
         "total_seconds": round(time.perf_counter() - start, 3),
         "plans": plan_time_stats(plan_seconds),
     }
-    return report
+    return Report(report_config, relations, summarize(relations), run)
 
 
 def results_part(report: dict[str, Any]) -> dict[str, Any]:
-    """The report without its "run" section: what must be identical across modes and workers."""
+    """A report's JSON (`Report.to_dict()`) without its "run" section: what must be identical across modes and workers."""
     return {k: v for k, v in report.items() if k != "run"}

@@ -26,7 +26,7 @@ def demos():
 
 @pytest.fixture(scope="module")
 def report(demos):
-    return evaluate(demos, EvaluationConfig(**SMALL, workers=1), make_sim_parts)
+    return evaluate(demos, EvaluationConfig(**SMALL, workers=1), make_sim_parts).to_dict()
 
 
 def test_a_small_scenario_gives_a_valid_report(report):
@@ -48,13 +48,13 @@ def test_the_baselines_are_checked_for_feasibility_too(report):
 
 
 def test_batch_learning_gives_the_identical_report(demos, report):
-    batch = evaluate(demos, EvaluationConfig(**SMALL, mode="batch", workers=1), make_sim_parts)
+    batch = evaluate(demos, EvaluationConfig(**SMALL, mode="batch", workers=1), make_sim_parts).to_dict()
     assert batch["run"]["mode"] == "batch"
     assert results_part(batch) == results_part(report)
 
 
 def test_the_same_seed_reproduces_the_report_in_two_processes(demos, report):
-    again = evaluate(demos, EvaluationConfig(**SMALL, workers=2), make_sim_parts)
+    again = evaluate(demos, EvaluationConfig(**SMALL, workers=2), make_sim_parts).to_dict()
     assert again["run"]["workers"] == 2
     assert results_part(again) == results_part(report)
 
@@ -94,7 +94,7 @@ def test_a_negative_seed_is_a_clear_error_about_the_seed_not_the_file(tmp_path, 
 def test_a_relation_learned_under_a_new_name_evaluates_without_a_baseline(tmp_path):
     renamed = tmp_path / "next_to.jsonl"
     renamed.write_text(UNCATALOGUED.read_text().replace('"right_of"', '"next_to"'))
-    report = evaluate(read_demonstrations(renamed), EvaluationConfig(repetitions=1, candidates=30), make_sim_parts)
+    report = evaluate(read_demonstrations(renamed), EvaluationConfig(repetitions=1, candidates=30), make_sim_parts).to_dict()
     assert validate_report(report) == []
     entry = report["relations"]["next_to"]
     assert entry["baseline"] is None

@@ -1,4 +1,4 @@
-"""The progress bar of `spatial-teach evaluate`."""
+"""The progress bar of `spatial-teach evaluate` (tqdm)."""
 
 import io
 
@@ -12,18 +12,19 @@ class Tty(io.StringIO):
 
 def test_on_a_terminal_the_bar_is_redrawn_in_place_and_ends_the_line():
     out = Tty()
-    bar = ProgressBar(out, width=10)
+    bar = ProgressBar(out)
     for done in range(5):
         bar(done, 4)
     text = out.getvalue()
-    assert text.count("\r") == 5 and text.endswith("\n")
-    assert "[##########] 4/4 runs" in text
+    assert text.startswith("\r") and text.endswith("\n") and text.count("\n") == 1
+    assert "4/4" in text.split("\r")[-1]
 
 
 def test_into_a_file_it_writes_a_line_per_tenth():
     out = io.StringIO()
-    bar = ProgressBar(out, width=10)
+    bar = ProgressBar(out)
     for done in range(101):
         bar(done, 100)
     lines = out.getvalue().splitlines()
-    assert len(lines) == 11 and lines[-1].startswith("evaluating [##########] 100/100")
+    assert len(lines) == 11 and "\r" not in out.getvalue()
+    assert lines[-1].startswith("evaluating: 100%") and "100/100" in lines[-1]

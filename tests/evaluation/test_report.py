@@ -6,7 +6,7 @@ import copy
 
 import pytest
 
-from agent.evaluation.report import comparison_rows, markdown_summary, mean_std, summarize, validate_report
+from agent.evaluation.report import Report, comparison_rows, markdown_summary, mean_std, validate_report
 
 NO = {"solved": False, "position": None, "correct": None}
 YES = {"solved": True, "position": [0.2, 0.0, 0.05], "correct": True}
@@ -27,8 +27,7 @@ def hand_made_report() -> dict:
     ]}
     report = {"config": {"seed": 0, "repetitions": 2, "candidates": 50},
               "relations": {"right_of": {"baseline": {"tasks": {"a": YES, "b": NO}}, "repetitions": [rep0, rep1]}}}
-    report["summary"] = summarize(report)
-    return report
+    return Report.from_dict(report, summarize=True).to_dict()
 
 
 def rel_summary(report=None):
@@ -70,7 +69,7 @@ def test_overall_pools_scenarios_and_also_gives_the_spread_between_relations():
         for it in rep["interactions"][1:]:
             it["tasks"] = {"a": YES, "b": YES}
     report["relations"]["left_of"] = other
-    o = summarize(report)["overall"]
+    o = Report.from_dict(report, summarize=True).summary["overall"]
     assert o["scenarios"] == 4 and o["relations"] == 2
     # after 1 interaction: all = 0.5, 1 (right_of) and 1, 1 (left_of)
     assert o["all"]["mean"][1] == 0.875
@@ -113,7 +112,7 @@ def test_a_summary_that_does_not_match_the_outcomes_is_rejected():
 
 
 def test_the_markdown_summary_has_a_row_per_interaction_and_per_relation():
-    md = markdown_summary(hand_made_report())
+    md = markdown_summary(Report.from_dict(hand_made_report()))
     assert "| 1 | 1.00 ± 0.00 | 100.0 ± 0.0 % | 50.0 ± 50.0 % | 75.0 ± 25.0 % |" in md
     assert "| `right_of` | 2 |" in md
 

@@ -27,7 +27,7 @@ def demos(relation: str = "right_of", dx: float = 0.2):
 
 def run(ds=None, **kw):
     config = EvaluationConfig(**({"repetitions": 3, "candidates": 8} | kw))
-    return evaluate(demos() if ds is None else ds, config, make_double_parts)
+    return evaluate(demos() if ds is None else ds, config, make_double_parts).to_dict()
 
 
 def repetitions(report, relation="right_of"):

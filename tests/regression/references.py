@@ -55,7 +55,7 @@ def pinned_part(report: dict[str, Any]) -> dict[str, Any]:
 
 
 def small_report(learner: str) -> dict[str, Any]:
-    return pinned_part(evaluate(read_demonstrations(DEFAULT_DEMOS), small_config(learner), make_sim_parts))
+    return pinned_part(evaluate(read_demonstrations(DEFAULT_DEMOS), small_config(learner), make_sim_parts).to_dict())
 
 
 def main(argv: list[str]) -> int:
