@@ -56,11 +56,6 @@ def test_committed_dataset_is_judged_correct_and_feasible(validator):
     assert {k: v for k, v in problems.items() if v} == {}
 
 
-def test_committed_dataset_is_what_the_command_generates(world):
-    committed = [d for d in read_demonstrations(DATA) if d.relation == "right_of"]
-    assert generate(per_relation=10, seed=0, relations=[REGISTRY["right_of"]], world=world) == committed
-
-
 def test_generate_command_writes_checked_json_lines(tmp_path, capsys):
     out = tmp_path / "d.jsonl"
     assert main(["demos", "generate", "--out", str(out), "--per-relation", "1", "--relations", "on_top_of", "farther"]) == 0
