@@ -15,6 +15,8 @@ from typing import Callable
 import numpy as np
 
 from agent import __version__
+from agent.core.paths import default_memory_path
+from agent.memory.long_term import LongTermMemory
 from agent.dialogue.manager import DialogueConfig, DialogueManager
 from agent.core.ports import NullRecorder, Person, Recorder, Understander
 from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
@@ -29,8 +31,6 @@ def open_session(
     understander: Understander | None = None,
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
-    from agent.memory.long_term import LongTermMemory
-    from agent.core.paths import default_memory_path
     from sim import PybulletWorld, SimConfig, load_scene
 
     scene = load_scene(options.scene)

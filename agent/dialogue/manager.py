@@ -17,7 +17,7 @@ import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 from transitions import EventData, Machine
@@ -29,12 +29,9 @@ from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, R
 from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, slug
 from agent.dialogue.replies import objects_phrase, plural, render
 from agent.core.world import Demonstration, Scene, Task
-
+from agent.memory.long_term import LongTermMemory
 from agent.memory.working import WorkingMemory
 from agent.model import placement
-
-if TYPE_CHECKING:
-    from agent.memory.long_term import LongTermMemory
 
 logger = logging.getLogger(__name__)
 

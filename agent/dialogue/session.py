@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from agent.dialogue.manager import DialogueManager
+from agent.core.paths import logs_dir
 from agent.core.ports import NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.replies import render
 from agent.core.world import Scene
@@ -50,8 +51,6 @@ def rounded_mm(v: float) -> float:
 
 
 def default_recording_path(prefix: str = "") -> Path:
-    from agent.core.paths import logs_dir
-
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path, k = logs_dir() / f"{prefix}{stamp}.rrd", 1
     while path.exists() or path.with_suffix(".sqlite").exists():  # two sessions in one second
