@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 
 from agent import __version__
@@ -45,9 +46,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that every `finally` runs (memory, recording, workers)."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+def tolerant_streams() -> None:
+    """Text that the terminal's encoding cannot show is escaped, not fatal (PYTHONIOENCODING=ascii);
+    bytes on stdin that are not text become U+FFFD, so every line still gets an answer."""
+    for stream, errors in ((sys.stdout, "backslashreplace"), (sys.stderr, "backslashreplace"), (sys.stdin, "replace")):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors=errors)
+
+
 def main(argv: list[str] | None = None) -> int:
+    tolerant_streams()
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args._run(args) or 0)
     except RobotError as e:
@@ -60,5 +80,10 @@ def main(argv: list[str] | None = None) -> int:
         where = f" '{e.filename}'" if getattr(e, "filename", None) else ""
         print(f"spatial-teach: cannot use{where}: {e.strerror or e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        return 130
+    except KeyboardInterrupt as e:
+        terminated = isinstance(e, Terminated)
+        print(f"spatial-teach: {'terminated' if terminated else 'interrupted'}; what was learned so far is kept",
+              file=sys.stderr)
+        return 143 if terminated else 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)

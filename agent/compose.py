@@ -35,8 +35,8 @@ def open_session(
 
     scene = load_scene(options.scene)
     memory_path = Path(options.memory) if options.memory else default_memory_path()
-    if str(memory_path) != ":memory:":
-        memory_path.parent.mkdir(parents=True, exist_ok=True)
+    if not options.memory:
+        memory_path.parent.mkdir(parents=True, exist_ok=True)  # the default folder; a given one must exist
     memory = LongTermMemory(memory_path)
     closers: list[Callable[[], None]] = [memory.close]
     try:

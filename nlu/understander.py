@@ -24,6 +24,28 @@ from nlu.templates import Templates
 logger = logging.getLogger(__name__)
 
 _HYPHEN = re.compile(r"(?<=[^\W\d_])-(?=[^\W\d_])")
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+MAX_UTTERANCE_CHARS = 500
+"""Longer input is refused with a sentence (parsing cost grows with length; no command is this long)."""
+MAX_OBJECTS = 64
+"""As agent.core.formats.MAX_SCENE_OBJECTS: grounding cost grows with the number of names."""
+
+
+def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
+    """The text entry point's guard: (text, names) the pipeline can take, or (error code, fields).
+
+    Lone surrogates (text decoded with errors="surrogateescape", or "\\ud800" in JSON) become
+    U+FFFD, as invalid bytes do, so they are understood as an unknown word, not a crash.
+    """
+    if not isinstance(text, str):
+        text = ""
+    if len(text) > MAX_UTTERANCE_CHARS:
+        return "too_long", {"n": len(text), "limit": MAX_UTTERANCE_CHARS}
+    if len(objects) > MAX_OBJECTS:
+        return "too_many_objects", {"n": len(objects), "limit": MAX_OBJECTS}
+    names = [_SURROGATE.sub("\ufffd", o) for o in objects if isinstance(o, str)]
+    return _SURROGATE.sub("\ufffd", text), names
 
 
 class SpacyUnderstander:
@@ -80,11 +102,17 @@ class SpacyUnderstander:
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.setup()
         lexicon = self._sync_relations()
-        scene = self._scene(objects)
-        if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
+        checked = screened(text, objects)
+        if isinstance(checked[1], dict):
+            return NluError(checked[0], lexicon.say(checked[0], **checked[1]))
+        text, names = checked
+        scene = self._scene(names)
+        if isinstance(context_target, str):
+            context_target = _SURROGATE.sub("\ufffd", context_target)
+        if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
-        # A runaway transcript must not stall the turn; "right-hand" is said and matched as "right hand".
-        text = _HYPHEN.sub(" ", text[:2000])
+        # "right-hand" is said and matched as "right hand".
+        text = _HYPHEN.sub(" ", text)
         parsed = from_doc(self._nlp(text))
         outcome = ground(parsed, scene, lexicon, context_target)
         assert self._cues is not None

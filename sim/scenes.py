@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from agent.core.catalogue import CATALOGUE
 from agent.core.errors import FormatError
-from agent.core.formats import Where, parse_scene
+from agent.core.formats import Where, parse_scene, read_json
 from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
 from sim import geometry
 
@@ -27,16 +26,9 @@ def load_scene(name_or_path: str | Path) -> Scene:
         path = SCENES_DIR / f"{name_or_path}.json"
     elif not path.exists():
         raise FormatError(f"no such scene file, and not a named scene ({', '.join(SCENE_NAMES)})", str(name_or_path))
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:  # a directory, unreadable, or not text
-        raise FormatError(f"cannot read the scene file ({getattr(e, 'strerror', None) or e})", str(path)) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(f"not valid JSON: {e.msg}", str(path), e.lineno, None) from None
-    scene = parse_scene(data, Where(str(path), None, text))
-    validate_scene(scene, str(path), text)
+    data, where = read_json(path)  # the formats' guarded entry point: bad bytes, bad JSON, hostile sizes
+    scene = parse_scene(data, where)
+    validate_scene(scene, str(path), where.text)
     return scene
 
 

@@ -39,6 +39,8 @@ HOMES = {
     "rerun": ("agent/recording.py",),
     "transitions": ("agent/dialogue/manager.py",),
     "matplotlib": ("agent/evaluation/plots.py",),
+    "jsonschema": ("agent/core/formats.py",),
+    "referencing": ("agent/core/formats.py",),
 }
 
 

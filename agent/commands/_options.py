@@ -21,11 +21,18 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     rec.add_argument("--no-record", action="store_true", help="do not record the session")
     parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
     parser.add_argument("--seed", type=at_least(0), default=None, help="seed of every random choice (default: 0)")
-    parser.add_argument("--candidates", type=at_least(1), default=50, metavar="N", help="placing candidates per plan (default: 50)")
+    parser.add_argument("--candidates", type=at_least(1, MAX_CANDIDATES), default=50, metavar="N",
+                        help=f"placing candidates per plan (default: 50, at most {MAX_CANDIDATES})")
 
 
-def at_least(minimum: int):  # type: ignore[no-untyped-def]
-    """An argparse type: an integer >= minimum, so a bad value is a usage error, not a traceback."""
+MAX_CANDIDATES = 1000
+"""Placing candidates per plan: each costs a feasibility check, so the first reply waits on them."""
+MIN_FREE_BYTES = 20_000_000
+"""A recording needs room: below this much free space `--record` is refused before the session starts."""
+
+
+def at_least(minimum: int, maximum: int | None = None):  # type: ignore[no-untyped-def]
+    """An argparse type: an integer >= minimum (and <= maximum), so a bad value is a usage error, not a traceback."""
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -33,8 +40,25 @@ def at_least(minimum: int):  # type: ignore[no-untyped-def]
             raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
         return value
     return parse
+
+
+def check_recording(record: str | None, memory: str | None) -> None:
+    """Refuse a --record path before the session starts: never the memory file, a directory, a
+    file that is not a recording, or a disk without room."""
+    from agent.core.outputs import OutputError, check_output
+    from agent.core.paths import default_memory_path
+
+    if record is None:
+        return
+    path = check_output(record, "rrd", protect=[memory or default_memory_path()])
+    free = shutil.disk_usage(path.parent).free
+    if free < MIN_FREE_BYTES:
+        raise OutputError(f"cannot record to {path}: only {free // 1_000_000} MB free on its disk "
+                          f"(a session needs {MIN_FREE_BYTES // 1_000_000} MB); free some space or use --no-record")
 
 
 def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:
@@ -44,6 +68,8 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": args.candidates,
     }
     values.update(overrides)
+    if not values["no_record"]:
+        check_recording(values["record"], values["memory"])  # type: ignore[arg-type]
     return SessionOptions(**values)  # type: ignore[arg-type]
 
 

@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from agent.dialogue.replies import render
 
     stamp_path = default_recording_path("demo-")
+    stamp_path.parent.mkdir(parents=True, exist_ok=True)  # logs/: the default home of both files
     memory = args.memory or str(stamp_path.with_suffix(".sqlite"))
     record = None if args.no_record else (args.record or str(stamp_path))
     options = session_options(args, scene="breakfast", memory=memory, record=record)

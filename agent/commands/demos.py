@@ -39,10 +39,10 @@ def run(args: argparse.Namespace) -> int:
 def _generate(args: argparse.Namespace) -> int:
     import time
     from collections import Counter
-    from pathlib import Path
 
-    from agent.core.errors import RobotError
     from agent.core.formats import write_demonstrations
+    from agent.core.outputs import check_output
+    from agent.core.paths import default_memory_path
     from sim.demos import generate
 
     if args.per_relation < 1:
@@ -51,16 +51,11 @@ def _generate(args: argparse.Namespace) -> int:
     if args.seed < 0:
         print("spatial-teach demos: --seed must be a non-negative integer", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    # Say so before generating for a while, not after.
-    if out.is_dir() or not out.parent.is_dir():
-        raise RobotError(f"cannot write {out}: {'it is a directory' if out.is_dir() else 'no such directory'}")
+    # Say so before generating for a while, not after; never over the robot's memory.
+    out = check_output(args.out, "jsonl", protect=[default_memory_path()])
     start = time.perf_counter()
     demos = generate(per_relation=args.per_relation, seed=args.seed, relations=_relations(args.relations))
-    try:
-        write_demonstrations(args.out, demos)
-    except OSError as e:
-        raise RobotError(f"cannot write {args.out}: {e.strerror or e}") from None
+    write_demonstrations(out, demos)
     counts = Counter(d.relation for d in demos)
     print(
         f"wrote {len(demos)} demonstration{'' if len(demos) == 1 else 's'} ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
@@ -70,15 +65,14 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from agent.core.errors import RobotError
+    from agent.core.errors import FormatError
     from agent.core.formats import read_demonstrations
     from sim.demos import DemoValidator
     from sim.person import SimulatedPerson
 
-    try:
-        demos = read_demonstrations(args.file)
-    except OSError as e:
-        raise RobotError(f"cannot read {args.file}: {e.strerror or e}") from None
+    demos = read_demonstrations(args.file)
+    if not demos:
+        raise FormatError("contains no demonstrations", args.file)
     validator = DemoValidator.create(SimulatedPerson())
     bad = 0
     try:

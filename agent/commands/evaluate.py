@@ -18,6 +18,8 @@ from typing import Any
 from agent.core.paths import ROOT
 
 DEFAULT_DEMOS = ROOT / "data" / "demos.jsonl"
+MAX_CANDIDATES = 1000
+"""Placing candidates per plan: planning time grows linearly with them (docs/reliability.md)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,10 +88,12 @@ def file_sha256(path: Path) -> str:
 def write_outputs(report: dict[str, Any], out: Path, plots: bool = True) -> list[Path]:
     from agent.evaluation.report import markdown_summary
 
-    out.mkdir(parents=True, exist_ok=True)
+    from agent.core.outputs import write_atomically
+
+    out.mkdir(exist_ok=True)
     paths = [out / "report.json", out / "summary.md"]
-    paths[0].write_text(json.dumps(report, separators=(",", ":")) + "\n", encoding="utf-8")
-    paths[1].write_text(markdown_summary(report), encoding="utf-8")
+    write_atomically(paths[0], lambda fh: fh.write(json.dumps(report, separators=(",", ":")) + "\n"))
+    write_atomically(paths[1], lambda fh: fh.write(markdown_summary(report)))
     if plots:
         from agent.evaluation.plots import plot_summary
 
@@ -99,6 +103,7 @@ def write_outputs(report: dict[str, Any], out: Path, plots: bool = True) -> list
 
 def run(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
+    from agent.core.outputs import check_output, check_output_dir
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.core.formats import read_demonstrations
     from agent.evaluation.report import comparison_rows
@@ -108,9 +113,17 @@ def run(args: argparse.Namespace) -> int:
     for name in ("repetitions", "candidates", "workers"):
         if getattr(args, name) < 1:
             raise FormatError(f"--{name} must be at least 1")
+    if args.candidates > MAX_CANDIDATES:
+        raise FormatError(f"--candidates must be at most {MAX_CANDIDATES}")
     if args.seed < 0:
         raise FormatError("--seed must be zero or positive")
+    # The outputs are checked before the evaluation runs for minutes, not after.
+    check_output_dir(args.out)
+    for name in ("report.json", "summary.md"):
+        check_output(args.out / name, "json" if name.endswith(".json") else "text")
     demos = read_demonstrations(args.demos)
+    if not demos:
+        raise FormatError("contains no demonstrations", str(args.demos))
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
                               workers=args.workers)

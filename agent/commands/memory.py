@@ -28,17 +28,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.memory.long_term import LongTermMemory
+    from agent.core.outputs import check_output
     from agent.core.paths import default_memory_path
+    from agent.memory.long_term import LongTermMemory
 
     path: Path = args.memory or default_memory_path()
+    if args.action == "export":
+        check_output(args.file, "jsonl", protect=[path])  # before anything is read
     if not path.exists():
         # Inspecting must not create a memory as a side effect.
         print(f"no memory at {path} yet: the robot has learned nothing")
         if args.action == "export":
             _export(args.file, [])
         return 0
-    with LongTermMemory(path) as memory:
+    with LongTermMemory(path, read_only=args.action != "reset") as memory:
         if args.action == "show":
             print(f"memory: {path} ({len(memory)} demonstration{'' if len(memory) == 1 else 's'})")
             for line in describe(memory):
@@ -56,14 +59,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _export(file: Path, demos: list) -> None:
-    """Write the JSON Lines export; a path that cannot be written is the user's error, not a traceback."""
-    from agent.core.errors import RobotError
+    """Write the JSON Lines export atomically: a failed write leaves the old file as it was."""
     from agent.core.formats import write_demonstrations
 
-    try:
-        write_demonstrations(file, demos)
-    except OSError as e:
-        raise RobotError(f"cannot write {file}: {e.strerror or e}") from None
+    write_demonstrations(file, demos)
     print(f"wrote {len(demos)} demonstrations to {file}")
 
 

@@ -1,4 +1,9 @@
-"""`spatial-teach parse`: ground one utterance, or a JSON Lines batch (formats.md "Grounded command")."""
+"""`spatial-teach parse`: ground one utterance, or a JSON Lines batch (formats.md "Grounded command").
+
+In a batch every input line gets exactly one output line, in order: a malformed line (not
+UTF-8, not JSON, not a request of formats.md) is answered with an error line naming its line
+and field, and the batch goes on; the exit status is 2 if any line was malformed.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, BinaryIO
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,31 +23,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, default=None, help="trained pipeline directory (default: packaged)")
 
 
-def _requests(lines: Iterable[str], path: str) -> Iterator[tuple[str, str, list[str], str | None]]:
-    """Batch requests from lines, streaming (stdin can be a live pipe); errors name the line."""
-    from agent.core.errors import FormatError
-    from agent.core.formats import parse_command_request
-
-    for lineno, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            d: Any = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise FormatError(f"not valid JSON: {e.msg} (column {e.colno})", path, lineno, None) from None
-        try:
-            yield parse_command_request(d)
-        except FormatError as e:
-            raise FormatError(e.reason, path, lineno, e.field) from None
+def malformed_line(error: Any, request_id: Any = None) -> dict[str, Any]:
+    """The output line answering an input line that is not a request (formats.md kind "error")."""
+    return {"id": request_id if isinstance(request_id, str) else None, "kind": "error", "error": "bad_request",
+            "message": str(error)}
 
 
 def run(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
+    from agent.core.formats import Where, iter_json_lines, parse_command_request
     from agent.core.outcomes import outcome_to_dict
     from nlu.understander import SpacyUnderstander
 
     if (args.text is None) == (args.jsonl is None):
         raise FormatError("give either TEXT or --jsonl FILE")
+    source: BinaryIO | None = None
+    if args.jsonl is not None and args.jsonl != "-":
+        try:
+            source = open(args.jsonl, "rb")  # opened before the pipeline loads: a wrong path fails at once
+        except OSError as e:
+            raise FormatError(f"cannot read: {e.strerror}", args.jsonl) from None
     understander = SpacyUnderstander(model_path=args.model)
     understander.setup()
     out = sys.stdout
@@ -52,18 +52,28 @@ def run(args: argparse.Namespace) -> int:
         out.write(json.dumps(outcome_to_dict(outcome)) + "\n")
         return 0
 
-    def answer(lines: Iterable[str], path: str, flush: bool) -> None:
-        for cid, text, objects, ctx in _requests(lines, path):
-            out.write(json.dumps(outcome_to_dict(understander.understand(text, objects, ctx), cid)) + "\n")
-            if flush:  # a live pipe gets each answer as soon as it is made
-                out.flush()
-
-    if args.jsonl == "-":
-        answer(sys.stdin, "<stdin>", flush=True)
-        return 0
+    path = "<stdin>" if source is None else args.jsonl
+    lines = source if source is not None else sys.stdin.buffer
+    flush = source is None  # a live pipe gets each answer as soon as it is made
+    bad = 0
     try:
-        with open(args.jsonl, encoding="utf-8") as fh:
-            answer(fh, args.jsonl, flush=False)
-    except OSError as e:
-        raise FormatError(f"cannot read: {e.strerror}", args.jsonl) from None
+        for lineno, value in iter_json_lines(lines, path):
+            try:
+                if isinstance(value, FormatError):
+                    raise value
+                cid, text, objects, ctx = parse_command_request(value, Where(path, lineno))
+                answer = outcome_to_dict(understander.understand(text, objects, ctx), cid)
+            except FormatError as e:
+                bad += 1
+                answer = malformed_line(e, value.get("id") if isinstance(value, dict) else None)
+            out.write(json.dumps(answer) + "\n")
+            if flush:
+                out.flush()
+    finally:
+        if source is not None:
+            source.close()
+    if bad:
+        print(f"spatial-teach: {bad} malformed line{'s' if bad != 1 else ''} in {path} answered with an error line",
+              file=sys.stderr)
+        return 2
     return 0

@@ -13,6 +13,8 @@ ERROR_CODES = (
     "missing_reference",
     "target_is_reference",
     "not_understood",
+    "too_long",
+    "too_many_objects",
 )
 
 

@@ -8,7 +8,9 @@ target started.
 
 from __future__ import annotations
 
+import hashlib
 import re
+import unicodedata
 from dataclasses import dataclass
 from enum import Enum
 from typing import Iterator
@@ -97,6 +99,11 @@ class RelationRegistry:
         self._specs[spec.id] = spec
         return spec
 
+    def reset(self, specs: tuple[RelationSpec, ...] | list[RelationSpec]) -> None:
+        """Replace every spec in place (whoever shares this registry sees the change)."""
+        checked = RelationRegistry(specs)
+        self._specs = checked._specs
+
     def __contains__(self, rid: object) -> bool:
         return rid in self._specs
 
@@ -125,6 +132,14 @@ class RelationRegistry:
 
 
 def slug(phrase: str) -> str:
-    """A relation id for a phrase taught at run time: "next to" -> "next_to"."""
-    s = re.sub(r"[^a-z0-9]+", "_", phrase.lower()).strip("_")
+    """A relation id for a phrase taught at run time: "next to" -> "next_to", "près de" -> "pres_de".
+
+    Letters without an ASCII spelling ("旁边") cannot make an id, so the id then ends in a
+    digest of the phrase: different phrases never share an id.
+    """
+    ascii_text = unicodedata.normalize("NFKD", phrase.lower()).encode("ascii", "ignore").decode("ascii")
+    s = re.sub(r"[^a-z0-9]+", "_", ascii_text).strip("_")
+    if sum(ch.isalnum() for ch in phrase) > sum(ch.isalnum() for ch in ascii_text):
+        digest = hashlib.sha256(" ".join(phrase.lower().split()).encode("utf-8", "surrogatepass")).hexdigest()[:8]
+        s = f"{s}_{digest}" if s else digest
     return s if s and s[0].isalpha() else f"r_{s}"

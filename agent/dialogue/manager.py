@@ -354,7 +354,7 @@ class DialogueManager:
             self.rejected()
             return
         try:
-            self.memory.add_demonstration(self._sample(self.working.scene_at(self.pending.t_command), now))
+            self.memory.add_taught(self._sample(self.working.scene_at(self.pending.t_command), now))
         except Exception as e:  # a full disk, a locked or vanished file: the update is one transaction
             logger.warning("could not store the demonstration of %s: %s", c.relation, e)
             logger.debug("store failure", exc_info=True)
@@ -453,17 +453,9 @@ class DialogueManager:
         c = self.pending.command
         moved = initial.moved_objects(now, self.config.move_tolerance)
         final = {n: (now.get(n).position, now.get(n).orientation) for n in dict.fromkeys([c.target, *moved])}
-        return Demonstration(id=self._next_demo_id(c.relation), relation=c.relation, target=c.target,
+        # The memory gives the id (<relation>-<NNN>) in the transaction that stores it (add_taught).
+        return Demonstration(id=f"{c.relation}-new", relation=c.relation, target=c.target,
                              references=tuple(c.references), scene=initial, final=final, command=self.pending.text)
-
-    def _next_demo_id(self, relation: str) -> str:
-        """<relation>-<NNN>: deterministic, and unique among the stored demonstrations."""
-        demos = self.memory.demonstrations()
-        taken = {d.id for d in demos}
-        k = sum(d.relation == relation for d in demos) + 1
-        while f"{relation}-{k:03d}" in taken:
-            k += 1
-        return f"{relation}-{k:03d}"
 
     def _log_model(self, relation: str) -> None:
         params: dict[str, float] = {"demonstrations": float(self._n_demos(relation))}

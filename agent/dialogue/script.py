@@ -28,6 +28,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from agent.core.errors import FormatError
+from agent.core.formats import Where, decode_text, read_bytes
 
 EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
 ACTIONS = ("/move", "/demo", "/scene", "/models", "/restart", "/help")
@@ -92,7 +93,8 @@ def parse_script(text: str, path: str | None = None) -> Script:
 
 
 def read_script(path: str | Path) -> Script:
-    return parse_script(Path(path).read_text(encoding="utf-8"), str(path))
+    """A script file; unreadable or non-UTF-8 files are FormatErrors naming the line."""
+    return parse_script(decode_text(read_bytes(path), Where(str(path))), str(path))
 
 
 def _check_expectation(body: str, path: str | None, line: int) -> None:
@@ -113,7 +115,7 @@ def _check_expectation(body: str, path: str | None, line: int) -> None:
         if len(words) < 4 or not all(_is_number(w) for w in words[-3:]):
             raise FormatError("expected '? near OBJECT X Y TOLERANCE'", path, line, "near")
     elif kind == "demonstrations":
-        if len(words) != 2 or not words[1].isdigit():
+        if len(words) != 2 or not re.fullmatch(r"[0-9]+", words[1]):  # not isdigit(): "²" is a digit
             raise FormatError("expected '? demonstrations RELATION N'", path, line, "demonstrations")
     elif kind == "grounded":
         if not 1 <= len(words) <= 2 or words[0] not in ("command", "cue", "error", "meta"):

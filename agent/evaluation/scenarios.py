@@ -17,10 +17,11 @@ task) with stable hashes, so the report is the same however the work is split ac
 from __future__ import annotations
 
 import hashlib
+import signal
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
+from multiprocessing import active_children, get_context
 from typing import Any, Callable, Iterable, Protocol, Sequence
 
 import numpy as np
@@ -248,6 +249,8 @@ _WORKER_PARTS: Parts | None = None
 
 def _init_worker(make_parts: PartsFactory) -> None:
     global _WORKER_PARTS
+    # Ctrl-C reaches the whole process group: only the parent answers it (and ends the workers).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER_PARTS = make_parts()
 
 
@@ -275,14 +278,22 @@ def _execute(units: list[Unit], make_parts: PartsFactory, workers: int,
             parts.close()
     else:
         # spawn: each worker builds its own physics client from scratch (pybullet is per process).
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
-                                 initargs=(make_parts,)) as pool:
+        pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
+                                   initargs=(make_parts,))
+        try:
             futures = {pool.submit(_run_in_worker, unit): i for i, unit in enumerate(units)}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 done += 1
                 if progress:
                     progress(done, len(units))
+        except BaseException:
+            # Interrupted (Ctrl-C, SIGTERM) or failed: end the workers now, not after the queue.
+            pool.shutdown(wait=False, cancel_futures=True)
+            for child in active_children():
+                child.terminate()
+            raise
+        pool.shutdown()
     return [r for r in results if r is not None]
 
 

@@ -12,17 +12,19 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import sqlite3
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable
+from urllib.parse import quote
 
 import numpy as np
 
 from agent.model.cylindrical import CylindricalDistribution
 from agent.core.errors import FormatError, MemoryFileError
-from agent.core.formats import dump_demonstration, parse_demonstration
+from agent.core.formats import dump_demonstration, load_json, parse_demonstration
 from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
 from agent.core.outcomes import GroundedCommand
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
@@ -72,6 +74,18 @@ class RelationEntry:
     """The demonstration that update learned from (or, after an undo, the newest one remaining)."""
 
 
+@dataclass(frozen=True)
+class Forgotten:
+    """What `forget` deleted, exactly as it was stored, so that `restore` can put it back."""
+
+    relation: str
+    demonstrations: tuple[Demonstration, ...]
+    rows: tuple[tuple[Any, ...], ...]
+    """The sample rows (seq, id, relation, demonstration, r, phi, h, added_at)."""
+    model: tuple[Any, ...] | None
+    """The model row (relation, params, n_demonstrations, updated_at, last_demo_id), if there was one."""
+
+
 def _utc_now() -> datetime:
     return datetime.now(timezone.utc)
 
@@ -84,23 +98,48 @@ class LongTermMemory:
     """
 
     def __init__(self, path: str | Path, *, mode: str = "incremental", config: ModelConfig = ModelConfig(),
-                 clock: Callable[[], datetime] = _utc_now) -> None:
+                 clock: Callable[[], datetime] = _utc_now, read_only: bool = False) -> None:
+        """Open (or create) a memory; `read_only` opens an existing file for inspection and never writes.
+
+        A read-only memory of an empty (0-byte) file reads as a memory that learned nothing.
+        """
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         self.path = str(path)
         self.mode = mode
         self.config = config
+        self.read_only = False  # until opened: an empty read-only file gets an empty in-memory schema
         self._clock = clock
-        self._conn = _connect(self.path)
+        self._conn = _connect(self.path, read_only)
+        self.relations = RelationRegistry(DEFAULT_RELATIONS)
+        self._data_version: int | None = None
         try:
+            if read_only and self._header() == (0, set()):
+                self._conn.close()  # nothing stored yet: read an empty schema, leave the file as it is
+                self._conn = _connect(":memory:", False)
             self._check_or_create()
-            self.relations = RelationRegistry(DEFAULT_RELATIONS)
-            for (spec_json,) in self._query("SELECT spec FROM relations ORDER BY rowid").fetchall():
-                self.relations.add(self._parse_spec(spec_json))
-            self._adopt_config()
+            self._sync()
+            if not read_only:
+                self._adopt_config()
+            self.read_only = read_only
         except Exception:
             self._conn.close()
             raise
+
+    def _sync(self) -> None:
+        """Notice changes committed by another process (PRAGMA data_version) and reload the relations.
+
+        The registry object is updated in place: the NLU shares it (agent.compose).
+        """
+        version = int(self._query("PRAGMA data_version").fetchone()[0])
+        if version == self._data_version:
+            return
+        specs = [*DEFAULT_RELATIONS]
+        for (spec_json,) in self._query("SELECT spec FROM relations ORDER BY rowid").fetchall():
+            specs.append(self._parse_spec(spec_json))
+        if list(self.relations) != specs:
+            self.relations.reset(specs)
+        self._data_version = version
 
     # --- opening ------------------------------------------------------------------------------
 
@@ -170,24 +209,26 @@ class LongTermMemory:
 
     def add_relation(self, spec: RelationSpec) -> None:
         """Learn a new relation name at run time (persisted); re-adding the same spec is a no-op."""
-        known = self.relations.get(spec.id)
-        if known is not None:
-            if known != spec:
-                raise ValueError(f"relation '{spec.id}' already exists with a different definition")
-            return
         RelationRegistry([spec])  # validates the id before anything is written
         with self._transaction():
+            known = self.relations.get(spec.id)
+            if known is not None:
+                if known != spec:
+                    raise ValueError(f"relation '{spec.id}' already exists with a different definition")
+                return
             self._conn.execute("INSERT INTO relations VALUES (?, ?)", (spec.id, json.dumps(spec.to_dict())))
         self.relations.add(spec)
 
     # --- reading ----------------------------------------------------------------------------------
 
     def distribution(self, relation_id: str) -> CylindricalDistribution | None:
+        self._sync()
         row = self._query("SELECT params FROM models WHERE relation = ?", (relation_id,)).fetchone()
         return None if row is None else self._parse_params(row[0])
 
     def model(self, relation_id: str) -> LearnedModel | None:
         """The current model of a relation as a PlacementModel; None if it has none (or is unknown)."""
+        self._sync()
         spec = self.relations.get(relation_id)
         if spec is None:
             return None
@@ -196,6 +237,7 @@ class LongTermMemory:
 
     def entry(self, relation_id: str) -> RelationEntry | None:
         """Prior knowledge plus the learned state of a relation; None for an unknown relation."""
+        self._sync()
         spec = self.relations.get(relation_id)
         if spec is None:
             return None
@@ -210,6 +252,7 @@ class LongTermMemory:
 
     def demonstrations(self, relation_id: str | None = None) -> list[Demonstration]:
         """The sample segment in the order the demonstrations were given."""
+        self._sync()
         if relation_id is None:
             rows = self._query("SELECT demonstration FROM samples ORDER BY seq")
         else:
@@ -226,17 +269,45 @@ class LongTermMemory:
     # --- learning -----------------------------------------------------------------------------------
 
     def add_demonstration(self, demo: Demonstration) -> RelationEntry:
-        """Store a demonstration and update its relation's model, in one transaction."""
-        spec = self.relations.get(demo.relation)
-        if spec is None:
-            raise ValueError(f"unknown relation '{demo.relation}': add it with add_relation first")
-        # Learn from the demonstration exactly as stored (formats.md rounding), so that a later
-        # batch refit from the stored samples reproduces this update.
-        stored = dump_demonstration(demo)
-        demo = parse_demonstration(stored)
-        x = demonstration_coords(demo, spec, self.config)
+        """Store a demonstration under its own id and update its relation's model, in one transaction."""
+        return self._store(demo, allocate=False)[1]
+
+    def add_taught(self, demo: Demonstration) -> tuple[Demonstration, RelationEntry]:
+        """Store a demonstration taught in conversation under the next free id `<relation>-<NNN>`.
+
+        The id is allocated in the same transaction as the insert (whatever `demo.id` says), so
+        two processes teaching at once never collide; the cost does not grow with the memory.
+        """
+        return self._store(demo, allocate=True)
+
+    def _next_id(self, relation: str) -> str:
+        """<relation>-<NNN> after the newest of the relation (inside a transaction; index lookups only)."""
+        row = self._query("SELECT id FROM samples WHERE relation = ? ORDER BY seq DESC LIMIT 1", (relation,)).fetchone()
+        m = re.fullmatch(rf"{re.escape(relation)}-(\d{{1,9}})", row[0]) if row else None
+        if m:
+            k = int(m.group(1)) + 1
+        else:
+            k = int(self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (relation,)).fetchone()[0]) + 1
+        while self._query("SELECT 1 FROM samples WHERE id = ?", (f"{relation}-{k:03d}",)).fetchone():
+            k += 1
+        return f"{relation}-{k:03d}"
+
+    def _store(self, demo: Demonstration, allocate: bool) -> tuple[Demonstration, RelationEntry]:
+        if self.read_only:
+            raise self._error("opened read-only; nothing can be stored")
         now = self._clock().isoformat(timespec="seconds")
         with self._transaction():
+            spec = self.relations.get(demo.relation)
+            if spec is None:
+                raise ValueError(f"unknown relation '{demo.relation}' (another session may have reset the memory): "
+                                 "add it with add_relation first")
+            if allocate:
+                demo = replace(demo, id=self._next_id(demo.relation))
+            # Learn from the demonstration exactly as stored (formats.md rounding), so that a later
+            # batch refit from the stored samples reproduces this update.
+            stored = dump_demonstration(demo)
+            demo = parse_demonstration(stored, relations=self.relations)
+            x = demonstration_coords(demo, spec, self.config)
             try:
                 self._conn.execute(
                     "INSERT INTO samples (id, relation, demonstration, r, phi, h, added_at) VALUES (?, ?, ?, ?, ?, ?, ?)",
@@ -253,7 +324,7 @@ class LongTermMemory:
                 self._store_model(demo.relation, dist, (row[1] if row else 0) + 1, now, demo.id)
         entry = self.entry(demo.relation)
         assert entry is not None
-        return entry
+        return demo, entry
 
     def _refit(self, relation_id: str, now: str | None = None) -> None:
         """Batch update from the stored samples (inside a transaction); no samples -> no model."""
@@ -283,19 +354,59 @@ class LongTermMemory:
             self._refit(row[1])
         return self._parse_demo(row[2])
 
+    def remove(self, demo_id: str) -> Demonstration | None:
+        """Remove one demonstration by id and refit its relation exactly; None if it is not stored
+        (another session may have removed it)."""
+        with self._transaction():
+            row = self._query("SELECT seq, relation, demonstration FROM samples WHERE id = ?", (demo_id,)).fetchone()
+            if row is None:
+                return None
+            self._conn.execute("DELETE FROM samples WHERE seq = ?", (row[0],))
+            self._refit(row[1])
+        return self._parse_demo(row[2])
+
     def forget(self, relation_id: str) -> int:
         """Drop a relation's samples and model (its prior knowledge stays); the number of demonstrations dropped."""
+        return len(self.forget_returning(relation_id).demonstrations)
+
+    def forget_returning(self, relation_id: str) -> Forgotten:
+        """As `forget`, and return what was deleted, so that an undo can `restore` it."""
         with self._transaction():
-            n = self._conn.execute("DELETE FROM samples WHERE relation = ?", (relation_id,)).rowcount
+            rows = tuple(self._query("SELECT seq, id, relation, demonstration, r, phi, h, added_at FROM samples "
+                                     "WHERE relation = ? ORDER BY seq", (relation_id,)).fetchall())
+            model = self._query("SELECT relation, params, n_demonstrations, updated_at, last_demo_id FROM models "
+                                "WHERE relation = ?", (relation_id,)).fetchone()
+            self._conn.execute("DELETE FROM samples WHERE relation = ?", (relation_id,))
             self._conn.execute("DELETE FROM models WHERE relation = ?", (relation_id,))
-        return int(n)
+        return Forgotten(relation_id, tuple(self._parse_demo(r[3]) for r in rows), rows,
+                         None if model is None else tuple(model))
+
+    def restore(self, forgotten: Forgotten) -> None:
+        """Put back exactly what `forget_returning` deleted, in one transaction.
+
+        Refused (ValueError, nothing changed) if the relation is unknown now or was taught again
+        since, so a restore never mixes two histories.
+        """
+        with self._transaction():
+            if forgotten.relation not in self.relations:
+                raise ValueError(f"cannot restore '{forgotten.relation}': the relation is no longer known")
+            taught = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (forgotten.relation,)).fetchone()[0]
+            if taught:
+                raise ValueError(f"cannot restore '{forgotten.relation}': it was taught again since it was forgotten")
+            try:
+                self._conn.executemany("INSERT INTO samples (seq, id, relation, demonstration, r, phi, h, added_at) "
+                                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", forgotten.rows)
+            except sqlite3.IntegrityError:
+                raise ValueError(f"cannot restore '{forgotten.relation}': one of its ids is in use again") from None
+            if forgotten.model is not None:
+                self._conn.execute("INSERT INTO models VALUES (?, ?, ?, ?, ?)", forgotten.model)
 
     def reset(self) -> None:
         """Forget everything learned: samples, models and relations taught at run time."""
         with self._transaction():
             for table in ("samples", "models", "relations"):
                 self._conn.execute(f"DELETE FROM {table}")
-        self.relations = RelationRegistry(DEFAULT_RELATIONS)
+        self.relations.reset(DEFAULT_RELATIONS)
 
     # --- plumbing ------------------------------------------------------------------------------------
 
@@ -334,7 +445,7 @@ class LongTermMemory:
 
     def _parse_demo(self, text: str) -> Demonstration:
         try:
-            return parse_demonstration(json.loads(text))
+            return parse_demonstration(load_json(text), relations=self.relations)
         except (ValueError, FormatError) as e:
             raise self._error(f"a stored demonstration is corrupt ({e})") from None
 
@@ -347,10 +458,19 @@ class _Transaction:
         self.conn = memory._conn
 
     def __enter__(self) -> None:
+        if self.memory.read_only:
+            raise self.memory._error("opened read-only; nothing can be changed")
         try:
             self.conn.execute("BEGIN IMMEDIATE")
         except sqlite3.DatabaseError as e:
             raise self.memory._error(f"cannot write the memory ({e})") from None
+        if self.memory._data_version is None:
+            return  # still opening: nothing to notice yet
+        try:
+            self.memory._sync()  # what another process committed before we took the lock
+        except BaseException:
+            self.conn.execute("ROLLBACK")
+            raise
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: object) -> None:
         if exc_type is not None:
@@ -367,19 +487,27 @@ class _Transaction:
             raise self.memory._error(f"cannot write the memory ({e})") from None
 
 
-def _connect(path: str) -> sqlite3.Connection:
-    """An autocommit connection (we issue BEGIN/COMMIT ourselves) with a durable rollback journal."""
+def _connect(path: str, read_only: bool) -> sqlite3.Connection:
+    """An autocommit connection (we issue BEGIN/COMMIT ourselves) with a durable rollback journal.
+
+    Never creates folders: a memory path in a folder that does not exist is a typo far more
+    often than a wish (agent.compose creates the default folder).
+    """
+    target = path
     if path != ":memory:":
         p = Path(path)
         if p.is_dir():
             raise MemoryFileError(f"{path}: is a directory, not a memory file")
-        try:
-            p.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise MemoryFileError(f"{path}: cannot create its folder ({e.strerror or e})") from None
+        if not p.parent.is_dir():
+            raise MemoryFileError(f"{path}: its folder {p.parent} does not exist; create it or choose another path")
+        if read_only:
+            if not p.exists():
+                raise MemoryFileError(f"{path}: no such memory file")
+            target = f"file:{quote(str(p.resolve()))}?mode=ro"
     try:
-        conn = sqlite3.connect(path, isolation_level=None, timeout=10.0)
-        conn.execute("PRAGMA synchronous = FULL")
+        conn = sqlite3.connect(target, isolation_level=None, timeout=10.0, uri=target.startswith("file:"))
+        if not read_only:
+            conn.execute("PRAGMA synchronous = FULL")
     except sqlite3.DatabaseError as e:
         raise MemoryFileError(f"{path}: not a spatial-teach memory, or unreadable ({e})") from None
     return conn

@@ -215,10 +215,10 @@ def test_the_default_file_lives_under_the_users_data_directory(monkeypatch, tmp_
     assert default_memory_path() == tmp_path / "elsewhere.sqlite"
 
 
-def test_missing_parent_directories_are_created(tmp_path):
-    with LongTermMemory(tmp_path / "a" / "b" / "memory.sqlite") as m:
-        m.add_demonstration(RIGHT[0])
-    assert (tmp_path / "a" / "b" / "memory.sqlite").exists()
+def test_a_missing_parent_folder_is_an_error_not_created(tmp_path):
+    with pytest.raises(MemoryFileError, match="does not exist; create it or choose another path"):
+        LongTermMemory(tmp_path / "a" / "b" / "memory.sqlite")
+    assert not (tmp_path / "a").exists()
 
 
 # --- foreign and corrupt files ------------------------------------------------------------------------

@@ -1,0 +1,160 @@
+"""Class 2 and 6: pathological JSON and untrustworthy records are refused with line and field."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from agent.core.errors import FormatError
+from agent.core.formats import (
+    Where,
+    load_json,
+    parse_command_request,
+    parse_demonstration,
+    parse_scene,
+    read_demonstrations,
+    read_scene,
+)
+from tests.reliability.conftest import BOUNDED, assert_one_readable_line, spatial_teach
+
+SCENE = {"objects": [{"name": "cup", "position": [0.1, 0.0, 0.05]}, {"name": "plate", "position": [-0.15, 0.1, 0.01]},
+                     {"name": "bowl", "position": [-0.3, 0.1, 0.03]}]}
+DEMO = {"id": "d1", "relation": "right_of", "target": "cup", "references": ["plate"], "scene": SCENE,
+        "final": {"cup": {"position": [0.3, 0.1, 0.05], "orientation": [0, 0, 0, 1]}}}
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False, allow_infinity=False)
+    | st.text(st.characters(max_codepoint=0x10FFFF), max_size=10),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.sampled_from(
+        ["id", "relation", "target", "references", "scene", "final", "objects", "name", "position", "text",
+         "orientation", "size", "shape"]), children, max_size=5),
+    max_leaves=20)
+
+
+def mutated(path: list, value) -> dict:
+    d = copy.deepcopy(DEMO)
+    node = d
+    for p in path[:-1]:
+        node = node[p]
+    node[path[-1]] = value
+    return d
+
+
+@BOUNDED
+@given(value=JSON)
+def test_any_json_value_is_a_record_or_a_format_error(value):
+    for parse in (parse_scene, parse_demonstration, parse_command_request):
+        try:
+            parse(value, Where("f.jsonl", 3))
+        except FormatError as e:
+            assert e.line == 3 and str(e).startswith("f.jsonl:3")
+
+
+@BOUNDED
+@given(path=st.sampled_from([["id"], ["relation"], ["target"], ["references"], ["scene"], ["scene", "objects"],
+                             ["final"], ["final", "cup"], ["final", "cup", "position"], ["final", "cup", "orientation"]]),
+       value=JSON)
+def test_a_demonstration_with_any_field_replaced_parses_or_names_a_field(path, value):
+    try:
+        parse_demonstration(mutated(path, value), Where("d.jsonl", 7))
+    except FormatError as e:
+        assert e.line == 7 and e.field, e
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[" * 5000 + "]" * 5000, "nested deeper"),
+    ("[" * 40 + "]" * 40, "nested deeper"),
+    ('{"n": ' + "9" * 5000 + "}", "digits"),
+    ('{"n": 1e999}', "out of range"),
+    ('{"n": NaN}', "not a number"),
+    ('{"s": "\\ud800"}', "surrogate"),
+])
+def test_pathological_json_is_refused_naming_the_line(text, words):
+    with pytest.raises(FormatError, match=words) as err:
+        load_json(text, Where("x.jsonl", 4))
+    assert err.value.line == 4
+
+
+def test_invalid_utf8_bytes_name_line_and_column():
+    with pytest.raises(FormatError, match="not UTF-8") as err:
+        load_json(b'{"a":\n "\xff"}', Where("x.json"))
+    assert err.value.line == 2
+
+
+@pytest.mark.parametrize("path, value, field", [
+    (["relation"], "between", "references"),            # between takes two references
+    (["references"], ["plate", "bowl"], "references"),  # right_of takes one
+    (["final", "cup", "orientation"], [0, 0, 0, 0], "final.cup.orientation"),
+    (["final", "cup", "orientation"], [0, 0, 0, 2], "final.cup.orientation"),
+    (["final", "cup", "position"], [0, 0], "final.cup.position"),
+    (["references"], ["cup"], "references"),
+    (["final"], {"plate": {"position": [0, 0, 0]}}, "final.cup"),
+])
+def test_demonstrations_are_checked_as_strictly_as_scenes(path, value, field):
+    with pytest.raises(FormatError) as err:
+        parse_demonstration(mutated(path, value), Where("d.jsonl", 1))
+    assert err.value.field == field
+
+
+def test_reference_counts_come_from_the_registry_given():
+    from agent.core.relations import RelationRegistry, RelationSpec
+
+    registry = RelationRegistry([RelationSpec("next_to", "next to", 2, 2)])
+    with pytest.raises(FormatError, match="takes 2"):
+        parse_demonstration(mutated(["relation"], "next_to"), relations=registry)
+
+
+def test_a_scene_of_too_many_objects_is_refused_at_once(tmp_path):
+    objs = [{"name": f"block {i}", "shape": "box", "size": [0.01, 0.01, 0.01], "position": [0, 0, 0.005]}
+            for i in range(800)]
+    path = tmp_path / "big.json"
+    path.write_text(json.dumps({"objects": objs}, indent=1))
+    with pytest.raises(FormatError, match="limit of 64") as err:
+        read_scene(path)
+    assert err.value.field == "objects"
+
+
+@pytest.mark.parametrize("command", [["demos", "check"], ["evaluate", "--no-plots", "--out", "ev", "--demos"],
+                                     ["run"]])
+def test_a_non_utf8_file_is_refused_in_one_line(tmp_path, command):
+    bad = tmp_path / "bad.jsonl"
+    bad.write_bytes(b'{"id": "\xff"}\n')
+    run = spatial_teach(tmp_path, *command, str(bad))
+    assert run.returncode != 0
+    line = assert_one_readable_line(run.stderr)
+    assert "bad.jsonl:1" in line and "UTF-8" in line
+
+
+def test_demos_check_refuses_between_with_one_reference_naming_the_line(tmp_path):
+    path = tmp_path / "d.jsonl"
+    path.write_text(json.dumps(DEMO) + "\n" + json.dumps(mutated(["relation"], "between") | {"id": "d2"}) + "\n")
+    run = spatial_teach(tmp_path, "demos", "check", str(path))
+    assert run.returncode == 2
+    assert "d.jsonl:2, field 'references'" in assert_one_readable_line(run.stderr)
+
+
+def test_a_script_count_that_is_not_ascii_digits_is_refused(tmp_path):
+    script = tmp_path / "s.txt"
+    script.write_text("> hello\n? demonstrations right_of ²\n", encoding="utf-8")
+    run = spatial_teach(tmp_path, "run", str(script))
+    assert run.returncode == 2
+    assert "s.txt:2" in assert_one_readable_line(run.stderr)
+
+
+def test_the_published_schemas_are_valid_draft_2020_12():
+    from jsonschema import Draft202012Validator
+
+    from agent.core.formats import SCHEMA_DIR, SCHEMAS
+
+    for name in SCHEMAS:
+        Draft202012Validator.check_schema(json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text()))
+
+
+def test_read_demonstrations_accepts_the_committed_data():
+    from agent.core.paths import ROOT
+
+    assert len(read_demonstrations(ROOT / "data" / "demos.jsonl")) > 100
