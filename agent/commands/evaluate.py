@@ -118,9 +118,9 @@ def run(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise FormatError("--seed must be zero or positive")
     # The outputs are checked before the evaluation runs for minutes, not after.
-    check_output_dir(args.out)
-    for name in ("report.json", "summary.md"):
-        check_output(args.out / name, "json" if name.endswith(".json") else "text")
+    if check_output_dir(args.out).exists():
+        for name in ("report.json", "summary.md"):
+            check_output(args.out / name, "json" if name.endswith(".json") else "text")
     demos = read_demonstrations(args.demos)
     if not demos:
         raise FormatError("contains no demonstrations", str(args.demos))

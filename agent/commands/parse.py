@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -23,10 +24,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, default=None, help="trained pipeline directory (default: packaged)")
 
 
-def malformed_line(error: Any, request_id: Any = None) -> dict[str, Any]:
-    """The output line answering an input line that is not a request (formats.md kind "error")."""
-    return {"id": request_id if isinstance(request_id, str) else None, "kind": "error", "error": "bad_request",
-            "message": str(error)}
+_ID = re.compile(rb'"id"\s*:\s*"([A-Za-z0-9_.:-]{1,200})"')
+
+
+def malformed_line(error: Any, value: Any, raw: bytes) -> dict[str, Any]:
+    """The output line answering an input line that is not a request (formats.md kind "error").
+
+    It carries the line's id when one can be seen, even in a line that is not valid JSON.
+    """
+    rid = value.get("id") if isinstance(value, dict) else None
+    if not isinstance(rid, str):
+        m = _ID.search(raw[:10_000])
+        rid = m.group(1).decode("ascii") if m else None
+    return {"id": rid, "kind": "error", "error": "bad_request", "message": str(error)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,8 +66,15 @@ def run(args: argparse.Namespace) -> int:
     lines = source if source is not None else sys.stdin.buffer
     flush = source is None  # a live pipe gets each answer as soon as it is made
     bad = 0
+    seen: list[bytes] = []
+
+    def remembered(source: Any) -> Any:  # the raw line, to find the id of a line that is not JSON
+        for raw in source:
+            seen[:] = [raw]
+            yield raw
+
     try:
-        for lineno, value in iter_json_lines(lines, path):
+        for lineno, value in iter_json_lines(remembered(lines), path):
             try:
                 if isinstance(value, FormatError):
                     raise value
@@ -65,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
                 answer = outcome_to_dict(understander.understand(text, objects, ctx), cid)
             except FormatError as e:
                 bad += 1
-                answer = malformed_line(e, value.get("id") if isinstance(value, dict) else None)
+                answer = malformed_line(e, value, seen[0] if seen else b"")
             out.write(json.dumps(answer) + "\n")
             if flush:
                 out.flush()

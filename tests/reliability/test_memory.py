@@ -87,15 +87,20 @@ def test_a_reset_by_another_process_refuses_a_sample_of_a_relation_no_longer_the
         assert len(mine) == 0 and "next_to" not in mine.relations
 
 
+def _state(m: LongTermMemory) -> tuple:
+    e = m.entry("right_of")
+    return e.params.to_dict(), e.n_demonstrations, e.updated_at, e.last_demo_id, [d.id for d in m.demonstrations()]
+
+
 def test_forget_then_restore_gives_back_exactly_what_was_stored(tmp_path):
     with LongTermMemory(tmp_path / "m.sqlite") as m:
         for i in range(3):
             m.add_taught(demo("right_of", (0.25 + 0.01 * i, 0.1), "x"))
-        before = (m.entry("right_of"), [d.id for d in m.demonstrations()])
+        before = _state(m)
         forgotten = m.forget_returning("right_of")
-        assert [d.id for d in forgotten.demonstrations] == before[1] and len(m) == 0
+        assert [d.id for d in forgotten.demonstrations] == before[-1] and len(m) == 0
         m.restore(forgotten)
-        assert (m.entry("right_of"), [d.id for d in m.demonstrations()]) == before
+        assert _state(m) == before
 
 
 def test_restore_refuses_to_mix_histories(tmp_path):

@@ -63,9 +63,9 @@ def test_a_failed_write_leaves_the_old_file_as_it_was(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["out.jsonl"]
 
 
-def _limit_file_size():  # runs in the child: a "full disk" after 4 kB written to any one file
+def _limit_file_size():  # runs in the child: a "full disk" after 512 bytes written to any one file
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (512, 512))
 
 
 def test_export_on_a_full_disk_keeps_the_old_export_and_says_so(tmp_path, memory_file):

@@ -72,8 +72,8 @@ def test_parse_jsonl_answers_every_line_in_order_whatever_it_holds(tmp_path):
     run = spatial_teach(tmp_path, "parse", "--jsonl", str(src))
     out = [json.loads(ln) for ln in run.stdout.decode().splitlines()]
     assert len(out) == len(lines)
-    assert [o["id"] for o in out] == ["ok", "sur", None, None, None, None, None, "type", "last"]
-    assert out[0]["kind"] == "command" and out[-1]["kind"] == "command" and out[1]["kind"] in ("command", "error")
+    assert [o["id"] for o in out] == ["ok", "sur", "bytes", None, None, "big", "inf", "type", "last"]
+    assert out[0]["kind"] == "command" and out[-1]["kind"] == "command"
     assert all("line " in o["message"] or ":" in o["message"] for o in out[2:-1])
     assert run.returncode == 2
     assert_one_readable_line(run.stderr)
