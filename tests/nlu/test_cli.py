@@ -38,8 +38,9 @@ def test_parse_jsonl_names_the_line_and_field_of_a_malformed_request(tmp_path: P
     path.write_text('{"id": "c1", "text": "put it here", "objects": []}\n{"id": "c2", "text": 3, "objects": []}\n')
     assert main(["parse", "--jsonl", str(path)]) == 2
     captured = capsys.readouterr()
-    assert len(captured.out.splitlines()) == 1
-    assert ":2" in captured.err and "text" in captured.err
+    first, second = (json.loads(line) for line in captured.out.splitlines())  # the batch goes on (issue 11)
+    assert first["kind"] == "cue" and second["id"] == "c2" and second["kind"] == "error"
+    assert "in.jsonl:2, field 'text'" in second["message"] and "1 malformed line" in captured.err
 
 
 def test_nlu_info_reports_the_shipped_model_up_to_date(capsys):
