@@ -40,7 +40,6 @@ HOMES = {
     "transitions": ("agent/dialogue/manager.py",),
     "matplotlib": ("agent/evaluation/plots.py",),
     "jsonschema": ("agent/core/formats.py",),
-    "referencing": ("agent/core/formats.py",),
 }
 
 

@@ -23,7 +23,6 @@ from typing import Any, Iterable, Iterator
 
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
-from referencing import Registry, Resource
 
 from agent.core.catalogue import lookup
 from agent.core.errors import FormatError
@@ -167,19 +166,35 @@ SCHEMAS = ("scene", "demonstration", "command-request", "report")
 
 
 @cache
-def _registry() -> Registry:
-    resources = []
-    for name in SCHEMAS:
-        contents = json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text(encoding="utf-8"))
-        resources.append((contents["$id"], Resource.from_contents(contents)))
-    return Registry().with_resources(resources)
+def published(name: str) -> dict[str, Any]:
+    """A published schema as its file says (docs/schemas/<name>.schema.json)."""
+    return json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text(encoding="utf-8"))  # type: ignore[no-any-return]
+
+
+def _inlined(node: Any, doc: str) -> Any:
+    """The schema with every "$ref" (to its own $defs or a sibling file) replaced by its target.
+
+    The published files keep their references; validating the inlined copy is about twice as
+    fast, because jsonschema then resolves nothing per instance. The schemas are not recursive.
+    """
+    if isinstance(node, list):
+        return [_inlined(v, doc) for v in node]
+    if not isinstance(node, dict):
+        return node
+    if "$ref" in node:
+        file, _, pointer = node["$ref"].partition("#")
+        target_doc = file.removesuffix(".schema.json") if file else doc
+        target: Any = published(target_doc)
+        for part in filter(None, pointer.split("/")):
+            target = target[part]
+        return _inlined(target, target_doc)
+    return {k: _inlined(v, doc) for k, v in node.items() if k not in ("$defs", "$id")}
 
 
 @cache
 def validator(name: str) -> Draft202012Validator:
-    """The jsonschema validator of one published schema (docs/schemas/<name>.schema.json)."""
-    schema = json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text(encoding="utf-8"))
-    return Draft202012Validator(schema, registry=_registry())
+    """The jsonschema validator of one published schema."""
+    return Draft202012Validator(_inlined(published(name), name))
 
 
 def check_schema(name: str, value: Any, where: Where | None = None, prefix: str = "") -> None:
@@ -394,15 +409,17 @@ def write_scene(path: str | Path, scene: Scene) -> None:
 
 
 def parse_demonstration(d: Any, where: Where | None = None, relations: RelationRegistry | None = None,
-                        known_only: bool = False) -> Demonstration:
+                        known_only: bool = False, trusted: bool = False) -> Demonstration:
     """One demonstration line, checked against the schema and the relation registry.
 
     A relation in `relations` (default: the twelve of formats.md) must get as many references
     as its spec accepts; a relation not in it is accepted as one learned elsewhere under a new
-    name, unless `known_only`.
+    name, unless `known_only`. `trusted` skips the schema (the slow part, ~15x the rest) for
+    records this program wrote itself, e.g. the memory's rows; the other checks still run.
     """
     w = where or Where()
-    check_schema("demonstration", d, w)
+    if not trusted:
+        check_schema("demonstration", d, w)
     registry = relations if relations is not None else _DEFAULT_RELATIONS
     relation, target, refs = d["relation"], d["target"], d["references"]
     spec = registry.get(relation)

@@ -306,7 +306,7 @@ class LongTermMemory:
             # Learn from the demonstration exactly as stored (formats.md rounding), so that a later
             # batch refit from the stored samples reproduces this update.
             stored = dump_demonstration(demo)
-            demo = parse_demonstration(stored, relations=self.relations)
+            demo = parse_demonstration(stored, relations=self.relations, trusted=True)
             x = demonstration_coords(demo, spec, self.config)
             try:
                 self._conn.execute(
@@ -445,8 +445,10 @@ class LongTermMemory:
 
     def _parse_demo(self, text: str) -> Demonstration:
         try:
-            return parse_demonstration(load_json(text), relations=self.relations)
-        except (ValueError, FormatError) as e:
+            # Rows were checked when stored: the schema is skipped, the type errors of a row
+            # changed behind our back are caught here.
+            return parse_demonstration(load_json(text), relations=self.relations, trusted=True)
+        except (ValueError, FormatError, KeyError, TypeError, AttributeError) as e:
             raise self._error(f"a stored demonstration is corrupt ({e})") from None
 
 
