@@ -33,6 +33,9 @@ def open_session(
     from agent.core.paths import default_memory_path
     from sim import PybulletWorld, SimConfig, load_scene
 
+    from agent.dialogue.replies import responses
+
+    responses()  # the robot's sentences are checked before anything can be stored
     scene = load_scene(options.scene)
     memory_path = Path(options.memory) if options.memory else default_memory_path()
     if not options.memory:

@@ -12,16 +12,26 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
+from agent.core.errors import FormatError
 from agent.core.paths import templates_dir
 
 
 @lru_cache(maxsize=4)
 def _load(path: Path) -> dict[str, str]:
-    with open(path, "rb") as f:
-        data = tomllib.load(f)
+    """The file's templates, every one checked, so that a broken file fails at start, not mid-chat."""
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise FormatError(f"cannot read the response templates ({e})", str(path)) from None
     bad = [k for k, v in data.items() if not isinstance(v, str)]
     if bad:
-        raise ValueError(f"{path}: every response must be a string, not: {bad}")
+        raise FormatError(f"every response must be a string, not: {bad}", str(path))
+    for key, template in data.items():
+        try:
+            fields_of(template)
+        except ValueError as e:
+            raise FormatError(f"{key}: not a valid template ({e})", str(path), None, key) from None
     return data
 
 
