@@ -30,3 +30,15 @@ def demo(relation: str, final_xy: tuple[float, float], id: str = "d1", scene: Sc
     scene = scene or table_scene()
     z = scene.get(target).size[2] / 2
     return Demonstration(id, relation, target, references, scene, {target: ((final_xy[0], final_xy[1], z), (0.0, 0.0, 0.0, 1.0))})
+
+
+def taught_memory(path, demos: list[Demonstration] | None = None):  # type: ignore[no-untyped-def]
+    """A memory file at `path` holding `demos` (default: two right_of and one behind)."""
+    from agent.memory.long_term import LongTermMemory
+
+    with LongTermMemory(path) as m:
+        for d in demos if demos is not None else [demo("right_of", (0.05, 0.10), "right_of-001"),
+                                                  demo("right_of", (0.07, 0.12), "right_of-002"),
+                                                  demo("behind", (-0.15, 0.30), "behind-001")]:
+            m.add_demonstration(d)
+    return path

@@ -5,17 +5,12 @@ import pytest
 from agent.cli import main
 from agent.core.formats import read_demonstrations
 from agent.memory.long_term import LongTermMemory
-from tests.agent.helpers import demo
+from tests.agent.helpers import taught_memory
 
 
 @pytest.fixture
 def taught(tmp_path):
-    path = tmp_path / "memory.sqlite"
-    with LongTermMemory(path) as m:
-        m.add_demonstration(demo("right_of", (0.05, 0.10), "right_of-001"))
-        m.add_demonstration(demo("right_of", (0.07, 0.12), "right_of-002"))
-        m.add_demonstration(demo("behind", (-0.15, 0.30), "behind-001"))
-    return path
+    return taught_memory(tmp_path / "memory.sqlite")
 
 
 def test_show_describes_each_learned_relation_in_plain_words(taught, capsys):

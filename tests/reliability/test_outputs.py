@@ -14,18 +14,13 @@ import time
 import pytest
 
 from agent.core.outputs import OutputError, check_output, write_atomically
-from agent.memory.long_term import LongTermMemory
-from tests.agent.helpers import demo
+from tests.agent.helpers import taught_memory
 from tests.reliability.conftest import ROOT, assert_one_readable_line, cli_env, spatial_teach
 
 
 @pytest.fixture
 def memory_file(tmp_path):
-    path = tmp_path / "memory.sqlite"
-    with LongTermMemory(path) as m:
-        m.add_demonstration(demo("right_of", (0.3, 0.1), "right_of-001"))
-        m.add_demonstration(demo("right_of", (0.32, 0.12), "right_of-002"))
-    return path
+    return taught_memory(tmp_path / "memory.sqlite")
 
 
 @pytest.mark.parametrize("kind", ["jsonl", "rrd", "json", "text"])
