@@ -12,6 +12,7 @@ setup(
     packages=find_packages(include=["agent*", "nlu*", "sim*"]) + list(RESOURCES),
     package_dir=RESOURCES,
     package_data={
+        "agent.core": ["schemas/*.json"],
         "nlu": ["model/**/*", "config.cfg"],
         "sim": ["scenes/*.json"],
         "agent.templates": ["*.txt", "*.toml"],

@@ -33,10 +33,13 @@ def open_session(
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
     from sim import PybulletWorld, SimConfig, load_scene
 
+    from agent.dialogue.replies import responses
+
+    responses()  # the robot's sentences are checked before anything can be stored
     scene = load_scene(options.scene)
     memory_path = Path(options.memory) if options.memory else default_memory_path()
-    if str(memory_path) != ":memory:":
-        memory_path.parent.mkdir(parents=True, exist_ok=True)
+    if not options.memory:
+        memory_path.parent.mkdir(parents=True, exist_ok=True)  # the default folder; a given one must exist
     memory = LongTermMemory(memory_path)
     closers: list[Callable[[], None]] = [memory.close]
     try:
