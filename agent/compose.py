@@ -30,6 +30,7 @@ def open_session(
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
     from agent.memory.long_term import LongTermMemory
+    from agent.model.learning import learner_config
     from agent.core.paths import default_memory_path
     from sim import PybulletWorld, SimConfig, load_scene
 
@@ -37,7 +38,7 @@ def open_session(
     memory_path = Path(options.memory) if options.memory else default_memory_path()
     if str(memory_path) != ":memory:":
         memory_path.parent.mkdir(parents=True, exist_ok=True)
-    memory = LongTermMemory(memory_path)
+    memory = LongTermMemory(memory_path, config=learner_config(options.learner))
     closers: list[Callable[[], None]] = [memory.close]
     try:
         world = PybulletWorld(SimConfig(gui=options.gui))

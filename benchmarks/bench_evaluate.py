@@ -3,10 +3,13 @@
     .venv/bin/python benchmarks/bench_evaluate.py                      # full: 12 relations x 10 repetitions, 1 and 2 workers
     .venv/bin/python benchmarks/bench_evaluate.py --repetitions 2 --workers 2
     .venv/bin/python benchmarks/bench_evaluate.py --profile            # in-process breakdown: feasibility, model, memory, judge
-    .venv/bin/python benchmarks/bench_evaluate.py --radius-scale none  # ablation: the frame's radius in metres
+    .venv/bin/python benchmarks/bench_evaluate.py --radius-scale none  # ablation: the paper frame's radius in metres
+    .venv/bin/python benchmarks/bench_evaluate.py --ablate no_gate     # ablation: the default learner less one mechanism
+    .venv/bin/python benchmarks/bench_evaluate.py --ceiling            # grid ceiling of "feasible and correct"
 
 Prints the total wall time per worker count, the number of plans and the median and 95th
-percentile time of one plan; with --profile, the time spent in each part.
+percentile time of one plan; with --profile, the time spent in each part. --learner picks the
+learner (default: the default one). Add --demos FILE for another data set.
 """
 
 from __future__ import annotations
@@ -56,7 +59,8 @@ def profiled_parts() -> Parts:
     parts = make_sim_parts()
     new_memory = parts.new_memory
     return Parts(checker=_TimedChecker(parts.checker), judge=_timed("judge", parts.judge),
-                 new_memory=lambda mode: _TimedMemory(new_memory(mode)), plan=_timed("plan (all)", parts.plan),
+                 new_memory=lambda mode, learner: _TimedMemory(new_memory(mode, learner)),
+                 plan=_timed("plan (all)", parts.plan),
                  baseline=parts.baseline, close=parts.close)
 
 
@@ -70,11 +74,73 @@ def ablation(demos: list[Any], config: EvaluationConfig, radius_scale: str) -> N
 
     def parts() -> Parts:
         p = make_sim_parts()
-        p.new_memory = lambda mode: LongTermMemory(":memory:", mode=mode, config=model_config)
+        p.new_memory = lambda mode, learner: LongTermMemory(":memory:", mode=mode, config=model_config)
         return p
 
     report = evaluate(demos, config, parts)
     print(f"radius_scale={radius_scale}: {report['run']['total_seconds']:.1f} s")
+    print_figures(report)
+
+
+def ablations() -> dict[str, Any]:
+    """The default learner less one mechanism each (docs/model.md, ablation table)."""
+    from dataclasses import replace
+
+    from agent.model.frame import FrameConfig
+    from agent.model.learning import LEARNERS
+    from agent.model.predictive import PriorConfig
+
+    full = LEARNERS["default"]
+    assert full.planning is not None
+    return {
+        "full": full,
+        "no_size_aware": replace(full, frame=FrameConfig()),
+        "no_prior": replace(full, prior=PriorConfig(weight=0.0), augment_copies=2),
+        "no_retry": replace(full, planning=replace(full.planning, retries=0)),
+        "no_gate": replace(full, planning=replace(full.planning, gate=None)),
+        "candidates_50": replace(full, planning=replace(full.planning, candidates=50)),
+    }
+
+
+def ablate(demos: list[Any], config: EvaluationConfig, name: str) -> None:
+    """One in-process run of an ablation (registered as a learner of this process only)."""
+    from dataclasses import replace
+
+    from agent.model.learning import LEARNERS, default_candidates
+
+    model_config = ablations()[name]
+    LEARNERS[f"ablation:{name}"] = model_config
+    config = replace(config, learner=f"ablation:{name}", candidates=default_candidates(model_config))
+    report = evaluate(demos, config, make_sim_parts)
+    print(f"ablation {name}: {report['run']['total_seconds']:.1f} s")
+    print_figures(report)
+
+
+def ceiling(demos: list[Any], step: float) -> None:
+    from agent.evaluation.ceiling import grid_ceiling
+
+    parts = make_sim_parts()
+    try:
+        start = time.perf_counter()
+        per_relation = grid_ceiling(demos, parts.checker, parts.judge, step)
+    finally:
+        parts.close()
+    good = sum(g for g, _ in per_relation.values())
+    total = sum(t for _, t in per_relation.values())
+    print(f"grid ceiling ({step * 100:g} cm): {good}/{total} tasks = {100 * good / total:.1f} % "
+          f"({time.perf_counter() - start:.1f} s)")
+    for rel, (g, t) in per_relation.items():
+        print(f"  {rel:12s} {g}/{t}")
+
+
+def print_figures(report: dict[str, Any]) -> None:
+    from agent.evaluation.report import comparison_rows
+
+    s = report["summary"]
+    o = s["overall"]
+    print(f"  headline: seen/unseen after 1 {100 * o['seen']['mean'][1]:.1f} / {100 * o['unseen']['mean'][1]:.1f} %, "
+          f"all after 10 {100 * o['all']['mean'][-1]:.1f} %, demonstrations after 10 {o['demonstrations']['mean'][-1]:.2f}, "
+          f"feasible and correct {100 * o['all_correct']['mean'][-1]:.1f} %")
     for figure, paper, here, correct in comparison_rows(report["summary"]):
         print(f"  {figure:40s} paper {paper:16s} here {here:16s} correct {correct}")
     for rel, r in report["summary"]["relations"].items():
@@ -87,16 +153,30 @@ def main() -> None:
     ap.add_argument("--demos", type=Path, default=DEFAULT_DEMOS)
     ap.add_argument("--relations", nargs="+")
     ap.add_argument("--repetitions", type=int, default=10)
-    ap.add_argument("--candidates", type=int, default=50)
+    ap.add_argument("--candidates", type=int, default=None, help="default: the learner's")
+    ap.add_argument("--learner", default="default", help="a preset of agent.model.learning.LEARNERS")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--profile", action="store_true", help="one in-process run with a breakdown per part")
     ap.add_argument("--radius-scale", choices=("half_diagonal", "max_half_extent", "none"),
                     help="ablation: one in-process run with this FrameConfig.radius_scale; prints the comparison")
+    ap.add_argument("--ablate", choices=tuple(ablations()), help="ablation of the default learner, in-process")
+    ap.add_argument("--ceiling", action="store_true", help="the grid ceiling of feasible and correct")
+    ap.add_argument("--step", type=float, default=0.01, help="grid step of --ceiling, metres")
     args = ap.parse_args()
     demos = read_demonstrations(args.demos)
-    base = dict(repetitions=args.repetitions, candidates=args.candidates,
+    from agent.model.learning import default_candidates, learner_config
+
+    candidates = args.candidates or default_candidates(learner_config(args.learner))
+    base = dict(repetitions=args.repetitions, candidates=candidates, learner=args.learner,
                 relations=tuple(args.relations) if args.relations else None)
+    if args.ceiling:
+        ceiling(demos, args.step)
+        return
+    if args.ablate:
+        ablate(demos, EvaluationConfig(**base, workers=1), args.ablate)
+        return
     if args.radius_scale:
+        base |= {"learner": "paper", "candidates": args.candidates or 50}
         ablation(demos, EvaluationConfig(**base, workers=1), args.radius_scale)
         return
     if args.profile:
@@ -115,6 +195,7 @@ def main() -> None:
         run = report["run"]
         print(f"workers {workers}: {run['total_seconds']:.2f} s total, {run['plans']['count']} plans, "
               f"plan median {run['plans']['median_ms']} ms, p95 {run['plans']['p95_ms']} ms")
+        print_figures(report)
         reports.append(results_part(report))
     if len(reports) > 1:
         print("identical reports across worker counts:", all(r == reports[0] for r in reports))

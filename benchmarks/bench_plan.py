@@ -1,10 +1,12 @@
 """How long one plan and one feasibility check take (paper §4.4 step 2 at evaluation scale).
 
-A plan = 50 candidates from a learned model (fitted to the committed demonstrations), checked
-at 8 rotations against a 10-object cluttered scene, then ranked. Tasks cycle through scenes,
-so scene switching (the evaluation's pattern) is included. Target: median plan <= 10 ms.
+A plan = the learner's candidates from a learned model (fitted to the committed
+demonstrations), checked at 8 rotations against a 10-object cluttered scene, then ranked. Tasks
+cycle through scenes, so scene switching (the evaluation's pattern) is included. The default
+learner draws 200 candidates but checks them in density order and stops at the first
+acceptable one (targets: median <= 2 ms, p95 <= 6 ms); the paper learner checks its 50 at once.
 
-    .venv/bin/python benchmarks/bench_plan.py [--plans 600] [--candidates 50] [--exact]
+    .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--exact]
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from agent.core.formats import read_demonstrations
-from agent.model.learning import LearnedModel, fit_demonstrations
+from agent.model.learning import LearnedModel, default_candidates, fit_demonstrations, learner_config
 from agent.model.placement import plan
 from agent.core.relations import RelationRegistry
 from agent.core.world import Task
@@ -49,15 +51,19 @@ def percentiles(ts: list[float]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plans", type=int, default=600)
-    ap.add_argument("--candidates", type=int, default=50)
+    ap.add_argument("--candidates", type=int, default=None, help="default: the learner's (200 or the paper's 50)")
+    ap.add_argument("--learner", choices=("default", "paper"), default="default")
     ap.add_argument("--scenes", type=int, default=60)
     ap.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
     args = ap.parse_args()
+    config = learner_config(args.learner)
+    args.candidates = args.candidates or default_candidates(config)
 
     registry = RelationRegistry()
     demos = read_demonstrations(DATA)
     models = {
-        rid: LearnedModel(fit_demonstrations([d for d in demos if d.relation == rid], registry[rid]), registry[rid])
+        rid: LearnedModel(fit_demonstrations([d for d in demos if d.relation == rid], registry[rid], config),
+                          registry[rid], config)
         for rid in RELATIONS
     }
     rng = np.random.default_rng(0)
@@ -93,7 +99,7 @@ def main() -> None:
         single.append(time.perf_counter() - t)
 
     mode = "exact (pybullet for every pair)" if args.exact else "broad phase + pybullet"
-    print(f"mode: {mode}; {args.candidates} candidates x 8 rotations; 10-object scenes; {len(tasks)} scenes cycled")
+    print(f"learner {args.learner}; mode: {mode}; {args.candidates} candidates x 8 rotations; 10-object scenes; {len(tasks)} scenes cycled")
     print(f"one plan:                      {percentiles(plan_times)}")
     print(f"one check of {args.candidates} candidates:     {percentiles(check_times)}")
     print(f"one check of a single candidate: {percentiles(single)}")

@@ -21,7 +21,10 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     rec.add_argument("--no-record", action="store_true", help="do not record the session")
     parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
     parser.add_argument("--seed", type=at_least(0), default=None, help="seed of every random choice (default: 0)")
-    parser.add_argument("--candidates", type=at_least(1), default=50, metavar="N", help="placing candidates per plan (default: 50)")
+    parser.add_argument("--candidates", type=at_least(1), default=None, metavar="N",
+                        help="placing candidates per plan (default: the learner's, 200; the paper's 50)")
+    parser.add_argument("--learner", choices=("default", "paper"), default="default",
+                        help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
 
 
 def at_least(minimum: int):  # type: ignore[no-untyped-def]
@@ -38,10 +41,15 @@ def at_least(minimum: int):  # type: ignore[no-untyped-def]
 
 
 def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:
+    from agent.model.learning import default_candidates, learner_config
+
+    learner = getattr(args, "learner", "default")
+    candidates = args.candidates if args.candidates is not None else default_candidates(learner_config(learner))
     values: dict[str, object] = {
         "scene": getattr(args, "scene", None) or "breakfast",
         "memory": args.memory, "record": args.record, "no_record": args.no_record,
-        "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": args.candidates,
+        "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
+        "learner": learner,
     }
     values.update(overrides)
     return SessionOptions(**values)  # type: ignore[arg-type]

@@ -26,7 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--relations", nargs="+", metavar="ID", help="relation ids to evaluate (default: all in the file)")
     parser.add_argument("--repetitions", type=int, default=10, help="shuffled repetitions per relation (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    parser.add_argument("--candidates", type=int, default=50, help="placing candidates sampled per plan (default 50)")
+    parser.add_argument("--learner", choices=("default", "paper"), default="default",
+                        help="default: size-aware frame, prior, widen-and-retry, typicality gate (docs/model.md); "
+                             "paper: Kartmann & Asfour 2023 as published")
+    parser.add_argument("--candidates", type=int, default=None,
+                        help="placing candidates sampled per plan (default: the learner's, 200 or the paper's 50)")
     parser.add_argument("--mode", choices=("incremental", "batch"), default="incremental",
                         help="how the memory updates a model (both give the same report)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
@@ -102,7 +106,10 @@ def run(args: argparse.Namespace) -> int:
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.core.formats import read_demonstrations
     from agent.evaluation.report import comparison_rows
+    from agent.model.learning import default_candidates, learner_config
 
+    if args.candidates is None:
+        args.candidates = default_candidates(learner_config(args.learner))
     if not args.demos.exists():
         raise FormatError("no such demonstration file (make one with `spatial-teach demos generate`)", str(args.demos))
     for name in ("repetitions", "candidates", "workers"):
@@ -113,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     demos = read_demonstrations(args.demos)
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
-                              workers=args.workers)
+                              workers=args.workers, learner=args.learner)
     source = {"path": display_path(args.demos), "sha256": file_sha256(args.demos)}
     try:
         report = evaluate(demos, config, make_sim_parts, progress=ProgressBar(), source=source)

@@ -38,6 +38,7 @@ class SessionOptions:
     gui: bool = False
     seed: int = 0
     candidates: int = 50
+    learner: str = "paper"
     image_size: tuple[int, int] = (160, 120)
     """Width and height of the camera image logged at each step (small: it is rendered on the CPU)."""
     execution_frames: float = 0.1

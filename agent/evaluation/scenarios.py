@@ -61,10 +61,11 @@ Judge = Callable[[Task, Sequence[float]], bool]
 Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
 
 
-def _real_memory(mode: str) -> Learner:
+def _real_memory(mode: str, learner: str = "paper") -> Learner:
     from agent.memory.long_term import LongTermMemory
+    from agent.model.learning import learner_config
 
-    return LongTermMemory(":memory:", mode=mode)  # type: ignore[return-value]
+    return LongTermMemory(":memory:", mode=mode, config=learner_config(learner))  # type: ignore[return-value]
 
 
 def _real_plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
@@ -86,7 +87,8 @@ class Parts:
 
     checker: FeasibilityChecker
     judge: Judge
-    new_memory: Callable[[str], Learner] = _real_memory
+    new_memory: Callable[[str, str], Learner] = _real_memory
+    """(mode, learner name) -> a fresh memory."""
     plan: Planner = _real_plan
     baseline: Callable[[str], PlacementModel | None] = _real_baseline
     close: Callable[[], None] = lambda: None
@@ -107,6 +109,8 @@ class EvaluationConfig:
     """Relation ids to evaluate, in this order; None: every relation of the file, in file order."""
     mode: str = "incremental"
     workers: int = 1
+    learner: str = "paper"
+    """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
 
 
 # --- seeds ----------------------------------------------------------------------------------------
@@ -151,6 +155,7 @@ class Unit:
     seed: int
     candidates: int
     mode: str
+    learner: str = "paper"
 
 
 @dataclass
@@ -194,7 +199,7 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
     demos = {d.id: d for d in unit.demos}
     order = task_order(unit.seed, rel, rep, [d.id for d in unit.demos])
     times: list[float] = []
-    memory = parts.new_memory(unit.mode)
+    memory = parts.new_memory(unit.mode, unit.learner)
     try:
         if rel not in memory.relations:
             memory.add_relation(relation_spec(rel, unit.demos))
@@ -322,14 +327,17 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     from agent import __version__
     from agent.evaluation.report import summarize
 
+    from agent.model.learning import learner_config
+
     if config.mode not in ("incremental", "batch"):
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
+    learner_config(config.learner)  # an unknown learner fails here, not in every worker
     start = time.perf_counter()
     groups = group_by_relation(demos, config.relations)
     units = []
     for rel, group in groups.items():
         for rep in [None, *range(config.repetitions)]:
-            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode))
+            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner))
     results = _execute(units, make_parts, config.workers, progress)
 
     relations: dict[str, dict[str, Any]] = {rel: {"baseline": None, "repetitions": []} for rel in groups}
@@ -350,6 +358,8 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
             "relations": list(groups),
             "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
             "position_decimals": POSITION_DECIMALS,
+            # The paper learner's reports keep the format they had before learners were named.
+            **({} if config.learner == "paper" else {"learner": config.learner}),
         },
         "relations": relations,
     }

@@ -23,9 +23,11 @@ import numpy as np
 
 from agent.core.relations import FrameMode, RelationSpec
 from agent.core.world import Task, references_aabb
+from agent.model.footprint import ContactDistance
 
 RADIUS_SCALES = ("half_diagonal", "max_half_extent", "none")
 HEIGHT_SCALES = ("height", "none")
+KINDS = ("paper", "size_aware")
 
 
 @dataclass(frozen=True)
@@ -39,8 +41,15 @@ class FrameConfig:
     """"height": the box's height; "none": metres."""
     min_scale: float = 0.01
     """Metres; floors every scale so tiny objects or a target starting on the origin cannot divide by ~0."""
+    kind: str = "paper"
+    """"paper": the frame above (§4.1); "size_aware": gap radius in metres, height at the
+    target's bottom, centroid origin for several references (`size_aware_frame`)."""
+    stacking: tuple[str, ...] = ("on_top_of",)
+    """Relations whose target rests on its reference: the size-aware frame keeps their box radius."""
 
     def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
         if self.radius_scale not in RADIUS_SCALES:
             raise ValueError(f"radius_scale must be one of {RADIUS_SCALES}, got {self.radius_scale!r}")
         if self.height_scale not in HEIGHT_SCALES:
@@ -66,25 +75,38 @@ class CylindricalFrame:
     height_scale: float
     azimuth_offset: float
     """World azimuth (radians from +x) of phi = 0."""
+    contact: ContactDistance | None = None
+    """Size-aware gap frames: r is the centre distance minus the contact distance s(azimuth)."""
+    lift: float = 0.0
+    """Size-aware frames: the target's half height, so that h measures its bottom."""
 
     def to_cylindrical(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world positions -> (N, 3) (r, phi, h); phi of a point on the axis is 0."""
         p = np.atleast_2d(np.asarray(points, float)) - self.origin
         r = np.hypot(p[:, 0], p[:, 1])
-        phi = wrap_angle(np.arctan2(p[:, 1], p[:, 0]) - self.azimuth_offset)
+        world_phi = np.arctan2(p[:, 1], p[:, 0])
+        phi = wrap_angle(world_phi - self.azimuth_offset)
         phi = np.where(r > 0.0, phi, 0.0)
-        return np.stack([r / self.radius_scale, phi, p[:, 2] / self.height_scale], axis=1)
+        if self.contact is not None:
+            r = r - self.contact(np.where(r > 0.0, world_phi, self.azimuth_offset))
+        z = p[:, 2] - self.lift if self.lift else p[:, 2]
+        return np.stack([r / self.radius_scale, phi, z / self.height_scale], axis=1)
 
     def to_world(self, coords: np.ndarray) -> np.ndarray:
         """(N, 3) (r, phi, h) -> (N, 3) world positions; the inverse of `to_cylindrical`."""
         c = np.atleast_2d(np.asarray(coords, float))
         rho = c[:, 0] * self.radius_scale
         a = c[:, 1] + self.azimuth_offset
-        return self.origin + np.stack([rho * np.cos(a), rho * np.sin(a), c[:, 2] * self.height_scale], axis=1)
+        if self.contact is not None:  # a gap beyond the overlap would cross the centre: stop there
+            rho = np.maximum(rho + self.contact(a), 0.0)
+        z = c[:, 2] * self.height_scale + self.lift if self.lift else c[:, 2] * self.height_scale
+        return self.origin + np.stack([rho * np.cos(a), rho * np.sin(a), z], axis=1)
 
 
 def frame_for(task: Task, spec: RelationSpec, config: FrameConfig = FrameConfig()) -> CylindricalFrame:
     """The frame of `task` for a relation with `spec.frame_mode` (scales: docs/model.md)."""
+    if config.kind == "size_aware":
+        return size_aware_frame(task, spec, config)
     lo, hi = references_aabb(task.scene, task.references)
     origin = np.array([(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, lo[2]])
     extent = hi - lo
@@ -108,3 +130,59 @@ def frame_for(task: Task, spec: RelationSpec, config: FrameConfig = FrameConfig(
         if spec.frame_mode is FrameMode.RELATIVE:
             radius_scale = max(dist, floor)
     return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset)
+
+
+FRAME_CASES = ("gap", "several", "relative", "stacked")
+
+
+def frame_case(spec: RelationSpec, config: FrameConfig, n_references: int | None = None) -> str:
+    """Which size-aware frame a relation gets: its radius units decide the prior's spread.
+
+    "gap": one reference, metres of gap beyond contact; "several": centroid origin, units of
+    the references' mean distance from it; "relative": units of the target's initial
+    distance; "stacked": the paper's box radius (the target rests on the reference).
+    """
+    n = spec.min_references if n_references is None else n_references
+    if spec.id in config.stacking:
+        return "stacked"
+    if n >= 2:
+        return "several"
+    if spec.frame_mode is FrameMode.RELATIVE:
+        return "relative"
+    return "gap"
+
+
+def size_aware_frame(task: Task, spec: RelationSpec, config: FrameConfig) -> CylindricalFrame:
+    """The size-aware frame: what a person means by the distance, in the units they mean it.
+
+    Height is the target's bottom above the references' bottom, in units of their height
+    (0 on the table, 1 on top). One reference: origin at its bottom-projected box centre;
+    several: at the mean of their centres, radius in units of their mean distance from it.
+    """
+    floor = config.min_scale
+    lo, hi = references_aabb(task.scene, task.references)
+    target = task.scene.get(task.target)
+    t_lo, t_hi = target.aabb()
+    lift = float(t_hi[2] - t_lo[2]) / 2.0
+    height_scale = max(float(hi[2] - lo[2]), floor)
+    case = frame_case(spec, config, len(task.references))
+    contact = None
+    if case == "several":
+        centres = np.array([task.scene.position(r)[:2] for r in task.references])
+        centre = centres.mean(axis=0)
+        radius_scale = max(float(np.linalg.norm(centres - centre, axis=1).mean()), floor)
+    else:
+        centre = (lo[:2] + hi[:2]) / 2.0
+        radius_scale = max(0.5 * float(np.hypot(*(hi[:2] - lo[:2]))), floor) if case == "stacked" else 1.0
+        if case == "gap":
+            contact = ContactDistance(task.scene.get(task.references[0]), target)
+    origin = np.array([centre[0], centre[1], lo[2]])
+    azimuth_offset = 0.0
+    if spec.frame_mode is not FrameMode.ABSOLUTE:
+        d = task.scene.position(task.target) - origin
+        dist = float(np.hypot(d[0], d[1]))
+        if dist >= floor:
+            azimuth_offset = float(np.arctan2(d[1], d[0]))
+        if case == "relative":
+            radius_scale = max(dist, floor)
+    return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset, contact, lift)

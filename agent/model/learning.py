@@ -19,14 +19,43 @@ from typing import Sequence
 import numpy as np
 
 from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
-from agent.model.frame import FrameConfig, frame_for, wrap_angle
+from agent.model.frame import CylindricalFrame, FrameConfig, frame_case, frame_for, wrap_angle
+from agent.model.predictive import Predictive, PriorConfig
 from agent.core.relations import RelationSpec
 from agent.core.world import Demonstration, Task
 
 
 @dataclass(frozen=True)
+class PlanningConfig:
+    """How a learner's planner searches (agent.model.placement); None in ModelConfig: the paper's."""
+
+    candidates: int = 200
+    """Candidates drawn per round (the CLI's default --candidates for this learner)."""
+    retries: int = 3
+    """Rounds redrawn, spread x growth**k, while no candidate is feasible."""
+    growth: float = 1.25
+    gate: float | None = 0.99
+    """Accept only feasible candidates inside this region of the (un-widened) predictive;
+    None: always place the best feasible one."""
+    first_chunk: int = 16
+    """Candidates checked first, in density order; the rest are checked together if none passes."""
+
+    def __post_init__(self) -> None:
+        if self.candidates < 1 or self.retries < 0 or self.first_chunk < 1:
+            raise ValueError("candidates and first_chunk must be >= 1, retries >= 0")
+        if not self.growth >= 1.0:
+            raise ValueError(f"growth must be >= 1, got {self.growth!r}")
+        if self.gate is not None and not 0.0 < self.gate < 1.0:
+            raise ValueError(f"gate must be in (0, 1) or None, got {self.gate!r}")
+
+
+@dataclass(frozen=True)
 class ModelConfig:
-    """Hyper-parameters of learning; the defaults are the paper's (n = 2, sigma = 1e-3)."""
+    """Hyper-parameters of learning; the defaults are the paper's (n = 2, sigma = 1e-3).
+
+    `LEARNERS` names the presets: "paper" (these defaults) and "default" (size-aware frame,
+    prior at prediction time, widen-and-retry planner with a typicality gate).
+    """
 
     frame: FrameConfig = field(default_factory=FrameConfig)
     augment_copies: int = 2
@@ -35,12 +64,40 @@ class ModelConfig:
     """Standard deviation of the copies' noise, in (r, phi, h) units (scaled radius, radians, scaled height)."""
     kappa_max: float = KAPPA_MAX
     """Cap on the von Mises concentration (a single direction would give kappa = inf)."""
+    prior: PriorConfig | None = None
+    """A pseudo-observation applied at prediction time (agent.model.predictive); None: the paper's MLE."""
+    planning: PlanningConfig | None = None
+    """The planner's search (agent.model.placement); None: the paper's one round of candidates."""
 
     def __post_init__(self) -> None:
         if self.augment_copies < 0:
             raise ValueError(f"augment_copies must be >= 0, got {self.augment_copies}")
         if not self.augment_sigma >= 0:
             raise ValueError(f"augment_sigma must be >= 0, got {self.augment_sigma}")
+
+
+LEARNERS: dict[str, ModelConfig] = {
+    "paper": ModelConfig(),
+    "default": ModelConfig(frame=FrameConfig(kind="size_aware"), augment_copies=0, prior=PriorConfig(),
+                           planning=PlanningConfig()),
+}
+"""The learners a user can choose (`--learner`); "default" is the command line's default."""
+
+DEFAULT_LEARNER = "default"
+PAPER_CANDIDATES = 50
+"""The paper's candidates per plan (§4.4), for learners without a PlanningConfig."""
+
+
+def learner_config(name: str) -> ModelConfig:
+    """The ModelConfig of a named learner; ValueError naming the choices otherwise."""
+    try:
+        return LEARNERS[name]
+    except KeyError:
+        raise ValueError(f"unknown learner {name!r}; choose one of {', '.join(LEARNERS)}") from None
+
+
+def default_candidates(config: ModelConfig) -> int:
+    return config.planning.candidates if config.planning is not None else PAPER_CANDIDATES
 
 
 def demonstration_coords(demo: Demonstration, spec: RelationSpec, config: ModelConfig = ModelConfig()) -> np.ndarray:
@@ -110,16 +167,53 @@ class LearnedModel:
         self.distribution = distribution
         self.spec = spec
         self.config = config
+        self.planning = config.planning
+        self._predictive: dict[str, Predictive] = {}
+        self._last: tuple[Task, CylindricalFrame] | None = None
 
-    def propose(self, task: Task, n: int, rng: np.random.Generator) -> np.ndarray:
-        """(n, 3) world positions sampled from the distribution; negative radii are clipped to 0."""
-        coords = self.distribution.sample(n, rng)
-        coords[:, 0] = np.maximum(coords[:, 0], 0.0)
-        return frame_for(task, self.spec, self.config.frame).to_world(coords)
+    def frame(self, task: Task) -> CylindricalFrame:
+        """The task's frame; the last one is kept, as a plan asks for it several times."""
+        if self._last is None or self._last[0] is not task:
+            self._last = (task, frame_for(task, self.spec, self.config.frame))
+        return self._last[1]
+
+    def predictive(self, task: Task) -> Predictive | None:
+        """The prior-widened predictive for this task's frame case; None for the paper's MLE."""
+        if self.config.prior is None:
+            return None
+        case = frame_case(self.spec, self.config.frame, len(task.references)) if self.config.frame.kind != "paper" \
+            else "stacked"
+        if case not in self._predictive:
+            self._predictive[case] = Predictive.of(self.distribution, self.config.prior, case)
+        return self._predictive[case]
+
+    def propose(self, task: Task, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
+        """(n, 3) world positions sampled from the distribution; negative radii are clipped to 0.
+
+        `spread` scales the predictive's standard deviations (the planner's widen-and-retry).
+        """
+        frame = self.frame(task)
+        predictive = self.predictive(task)
+        if predictive is None:
+            coords = self.distribution.sample(n, rng)
+        else:
+            coords = predictive.sample(n, rng, spread)
+        if frame.contact is None:  # a gap radius may be negative (overlap); a plain radius may not
+            coords[:, 0] = np.maximum(coords[:, 0], 0.0)
+        return frame.to_world(coords)
 
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         """(N,) log p(r, phi, h) of world positions (e.g. resting positions from the simulator)."""
-        return self.distribution.logpdf(frame_for(task, self.spec, self.config.frame).to_cylindrical(positions))
+        coords = self.frame(task).to_cylindrical(positions)
+        predictive = self.predictive(task)
+        return self.distribution.logpdf(coords) if predictive is None else predictive.logpdf(coords)
+
+    def typical(self, task: Task, positions: np.ndarray, level: float) -> np.ndarray:
+        """(N,) bool: world positions inside the `level` region of the un-widened predictive."""
+        predictive = self.predictive(task)
+        if predictive is None:
+            return np.ones(len(np.atleast_2d(positions)), bool)
+        return predictive.typical(self.frame(task).to_cylindrical(positions), level)
 
     def __repr__(self) -> str:
         return f"LearnedModel({self.spec.id}, {self.distribution!r})"

@@ -7,13 +7,14 @@ says which candidates are feasible and where they would rest. Nothing here knows
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from agent.core.ports import FeasibilityChecker, PlacementModel, Reason
 from agent.core.world import Task
 
-OK, NO_MODEL, INSUFFICIENT_MODEL = "ok", "no_model", "insufficient_model"
+OK, NO_MODEL, INSUFFICIENT_MODEL, UNTYPICAL = "ok", "no_model", "insufficient_model", "untypical"
 
 
 @dataclass(frozen=True)
@@ -21,7 +22,8 @@ class Plan:
     """The outcome of planning one task, with every candidate so the dialogue and recorder can show them."""
 
     status: str
-    """"ok" | "no_model" | "insufficient_model"."""
+    """"ok" | "no_model" | "insufficient_model" (nothing feasible after retries) | "untypical"
+    (feasible candidates exist, but none inside the model's typical region)."""
     position: np.ndarray | None
     """The chosen resting position (3,), or None."""
     candidates: np.ndarray
@@ -53,11 +55,16 @@ def plan(
 
     Densities are evaluated at the *resting* positions the checker returns, because that is
     where the object would really be; a model proposing floating points is not rewarded for it.
+    A model with a `planning` configuration (agent.model.learning.PlanningConfig) is planned
+    by `_search` instead: density order, early stop, widen-and-retry, typicality gate.
     """
     if model is None:
         return Plan(NO_MODEL, None, np.zeros((0, 3)), np.zeros(0), [], None)
     if rng is None:
         raise ValueError("plan() needs an explicit numpy Generator for reproducible sampling")
+    planning = getattr(model, "planning", None)
+    if planning is not None:
+        return _search(task, model, checker, n, rng, planning)
     proposed = np.asarray(model.propose(task, n, rng), float).reshape(-1, 3)
     if len(proposed) == 0:
         return Plan(INSUFFICIENT_MODEL, None, proposed, np.zeros(0), [], None)
@@ -72,3 +79,48 @@ def plan(
     ranked = np.where(np.isnan(scores[feasible_idx]), -np.inf, scores[feasible_idx])
     best = int(feasible_idx[int(np.argmax(ranked))])
     return Plan(OK, candidates[best].copy(), candidates, scores, list(verdict.reasons), best)
+
+
+def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: int, rng: np.random.Generator,
+            planning: Any) -> Plan:
+    """Check candidates in order of density and stop at the first chunk that has an acceptable one
+    (feasible and, unless the gate is off, typical); in that chunk take the densest at its
+    resting position. Two chunks: the `first_chunk` densest, then the rest, because each call of
+    the checker has a fixed cost that dwarfs a candidate's. With nothing feasible, redraw with
+    the spread x growth**k.
+    """
+    checked: list[np.ndarray] = []
+    reasons: list[Reason] = []
+    feasible_seen = False
+    for k in range(planning.retries + 1):
+        proposed = np.asarray(model.propose(task, n, rng, planning.growth**k), float).reshape(-1, 3)  # type: ignore[call-arg]
+        order = np.argsort(-np.nan_to_num(model.log_density(task, proposed), nan=-np.inf), kind="stable")
+        for chunk in (order[:planning.first_chunk], order[planning.first_chunk:]):
+            if len(chunk) == 0:
+                continue
+            verdict = checker.check(task, proposed[chunk])
+            rest = np.asarray(verdict.positions, float).reshape(-1, 3)
+            offset = sum(len(c) for c in checked)
+            checked.append(rest)
+            reasons += list(verdict.reasons)
+            feasible = np.asarray(verdict.feasible, bool)
+            if not feasible.any():
+                continue
+            feasible_seen = True
+            ok = feasible if planning.gate is None else feasible & model.typical(task, rest, planning.gate)  # type: ignore[attr-defined]
+            if ok.any():
+                scores = np.asarray(model.log_density(task, rest), float)
+                idx = np.flatnonzero(ok)
+                best = int(idx[int(np.argmax(np.where(np.isnan(scores[idx]), -np.inf, scores[idx])))])
+                return _finish(OK, model, task, checked, reasons, offset + best)
+        if feasible_seen:
+            break
+    return _finish(UNTYPICAL if feasible_seen else INSUFFICIENT_MODEL, model, task, checked, reasons, None)
+
+
+def _finish(status: str, model: PlacementModel, task: Task, checked: list[np.ndarray], reasons: list[Reason],
+            best: int | None) -> Plan:
+    candidates = np.vstack(checked) if checked else np.zeros((0, 3))
+    scores = np.asarray(model.log_density(task, candidates), float).reshape(-1) if len(candidates) else np.zeros(0)
+    position = None if best is None else candidates[best].copy()
+    return Plan(status, position, candidates, scores, reasons, best)

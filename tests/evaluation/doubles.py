@@ -44,7 +44,7 @@ class OffsetModel:
 class OffsetMemory:
     """Remembers demonstrations; its model is their mean offset (the same in both modes)."""
 
-    def __init__(self, mode: str) -> None:
+    def __init__(self, mode: str, learner: str = "paper") -> None:
         self.relations = RelationRegistry()
         self.demos: list[Demonstration] = []
         self.closed = False

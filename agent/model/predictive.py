@@ -1,0 +1,111 @@
+"""The posterior predictive of a cylindrical distribution under a conjugate pseudo-observation.
+
+The paper gives its first sample variance by adding two noisy copies (σ = 1e-3), so a
+one-demonstration model proposes one point. Here the stored statistics stay the plain MLE of
+the samples and a prior is applied at prediction time instead: one pseudo-observation
+(`PriorConfig.weight`) of spread `sd_rh` for (r, h) and `sd_phi` for the azimuth, pooled with
+the samples' scatter, then widened by the posterior-predictive factor (1 + 1/n) for the
+uncertainty of the mean. With many samples the data win; with one the prior sets the spread.
+
+    cov  = (M2 + w diag(sd_rh²)) / (n + w) · (1 + 1/n)
+    1/κ  = (n/κ_mle + w sd_phi²) / (n + w) · (1 + 1/n)
+
+Pure maths; takes its generator as an argument.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy import special, stats
+
+from agent.model.cylindrical import CylindricalDistribution
+from agent.model.frame import wrap_angle
+
+
+@lru_cache(maxsize=8)
+def _chi2_3(level: float) -> float:
+    """The `level` quantile of chi-squared with 3 degrees of freedom ((r, h) and phi)."""
+    return float(stats.chi2.ppf(level, 3))
+
+
+@dataclass(frozen=True)
+class PriorConfig:
+    """One pseudo-observation per relation, in the units of its frame (agent.model.frame.frame_case)."""
+
+    weight: float = 1.0
+    """How many observations the prior counts for (0: the MLE alone, still widened)."""
+    gap_sd: float = 0.02
+    """Metres of gap: one reference (right of, close to, far from, ...)."""
+    several_sd: float = 0.15
+    """Units of the references' mean distance from their centroid (between, among)."""
+    relative_sd: float = 0.1
+    """Units of the target's initial distance (closer, farther, other side)."""
+    stacked_sd: float = 0.15
+    """Units of half the reference's diagonal (on top of)."""
+    height_sd: float = 0.05
+    """Units of the references' height."""
+    azimuth_sd: float = 0.25
+    """Radians."""
+
+    def __post_init__(self) -> None:
+        for name in ("weight", "gap_sd", "several_sd", "relative_sd", "stacked_sd", "height_sd", "azimuth_sd"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+
+    def radius_sd(self, case: str) -> float:
+        return {"gap": self.gap_sd, "several": self.several_sd, "relative": self.relative_sd,
+                "stacked": self.stacked_sd}[case]
+
+
+@dataclass(frozen=True, eq=False)
+class Predictive:
+    """N((r, h); mean, cov) x VonMises(phi; mu_phi, kappa): what the planner samples and ranks by."""
+
+    mean: np.ndarray
+    cov: np.ndarray
+    mu_phi: float
+    kappa: float
+
+    @classmethod
+    def of(cls, dist: CylindricalDistribution, prior: PriorConfig, case: str) -> Predictive:
+        """The predictive of `dist` (n >= 1) under one pseudo-observation of `prior` (see module doc)."""
+        if dist.n == 0:
+            raise ValueError("an empty distribution has no predictive; add a sample first")
+        n, w = float(dist.n), prior.weight
+        widen = 1.0 + 1.0 / n
+        prior_cov = np.diag([prior.radius_sd(case) ** 2, prior.height_sd**2])
+        cov = (np.asarray(dist.m2) + w * prior_cov) / (n + w) * widen + 1e-12 * np.eye(2)
+        phi_var = (n / max(dist.kappa, 1e-12) + w * prior.azimuth_sd**2) / (n + w) * widen
+        return cls(np.asarray(dist.mean, float), cov, dist.mu_phi, 1.0 / max(phi_var, 1.0 / dist.kappa_max))
+
+    def squared_distance(self, coords: np.ndarray) -> np.ndarray:
+        """(N,) Mahalanobis distance² of (r, h) plus 2κ(1 − cos Δφ): ~χ²(3) under the predictive."""
+        c = np.atleast_2d(np.asarray(coords, float))
+        d = c[:, [0, 2]] - self.mean
+        z2 = np.sum(d * np.linalg.solve(self.cov, d.T).T, axis=1)
+        return z2 + 2.0 * self.kappa * (1.0 - np.cos(c[:, 1] - self.mu_phi))
+
+    def typical(self, coords: np.ndarray, level: float) -> np.ndarray:
+        """(N,) bool: inside the `level` (e.g. 0.99) region of the predictive."""
+        return self.squared_distance(coords) <= _chi2_3(level)
+
+    def logpdf(self, coords: np.ndarray) -> np.ndarray:
+        c = np.atleast_2d(np.asarray(coords, float))
+        d = c[:, [0, 2]] - self.mean
+        chol = np.linalg.cholesky(self.cov)
+        z = np.linalg.solve(chol, d.T)
+        log_gauss = -0.5 * np.sum(z * z, axis=0) - np.log(np.diag(chol)).sum() - math.log(2 * math.pi)
+        k = self.kappa
+        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - math.log(2 * math.pi * float(special.i0e(k)))
+        return log_gauss + log_vm
+
+    def sample(self, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
+        """(n, 3) samples of (r, phi, h), every standard deviation times `spread`."""
+        chol = np.linalg.cholesky(self.cov) * spread
+        rh = self.mean + rng.standard_normal((n, 2)) @ chol.T
+        phi = wrap_angle(rng.vonmises(self.mu_phi, self.kappa / spread**2, n))
+        return np.stack([rh[:, 0], phi, rh[:, 1]], axis=1)

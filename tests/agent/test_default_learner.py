@@ -1,0 +1,112 @@
+"""The default learner: size-aware frame, prior at prediction time, presets, and its memory."""
+
+import math
+
+import numpy as np
+import pytest
+
+from agent.core.relations import RelationRegistry
+from agent.memory.long_term import LongTermMemory
+from agent.model.cylindrical import CylindricalDistribution
+from agent.model.frame import FrameConfig, frame_case, frame_for
+from agent.model.learning import LEARNERS, LearnedModel, demonstration_coords, learner_config
+from agent.model.predictive import Predictive, PriorConfig
+from tests.agent.helpers import box, demo, table_scene, task
+
+REL = RelationRegistry()
+DEFAULT = LEARNERS["default"]
+SIZE_AWARE = FrameConfig(kind="size_aware")
+
+
+def test_the_paper_preset_is_the_plain_model_config():
+    assert learner_config("paper") == type(DEFAULT)()
+
+
+def test_an_unknown_learner_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match="paper, default"):
+        learner_config("clever")
+
+
+def test_each_relation_gets_the_frame_of_the_units_a_person_means():
+    cases = {r: frame_case(REL[r], SIZE_AWARE) for r in ("right_of", "close_to", "far_from", "between", "among",
+                                                         "closer", "on_top_of")}
+    assert cases == {"right_of": "gap", "close_to": "gap", "far_from": "gap", "between": "several",
+                     "among": "several", "closer": "relative", "on_top_of": "stacked"}
+
+
+def test_the_gap_radius_is_metres_between_the_footprints():
+    # the cup (8 cm box) 6 cm right of the plate's (24 cm box) edge: centre 0.16 + 0.06 away
+    x = demonstration_coords(demo("right_of", (-0.15 + 0.22, 0.10)), REL["right_of"], DEFAULT)
+    assert x == pytest.approx((0.06, 0.0, 0.0), abs=1e-9)
+
+
+def test_the_same_gap_transfers_to_a_reference_of_another_size():
+    small = table_scene().with_object(box("plate", -0.15, 0.10, size=(0.06, 0.06, 0.02)))
+    frame = frame_for(task("right_of", small), REL["right_of"], SIZE_AWARE)
+    world = frame.to_world(np.array([[0.06, 0.0, 0.0]]))[0]
+    assert world[0] == pytest.approx(-0.15 + 0.03 + 0.04 + 0.06)
+
+
+def test_height_is_the_targets_bottom_zero_on_the_table_one_on_top():
+    frame = frame_for(task("on_top_of"), REL["on_top_of"], SIZE_AWARE)
+    on_table, on_plate = frame.to_cylindrical(np.array([[0.4, 0.0, 0.05], [-0.15, 0.10, 0.07]]))[:, 2]
+    assert (on_table, on_plate) == pytest.approx((0.0, 1.0))
+
+
+def test_several_references_measure_from_the_mean_of_their_centres():
+    frame = frame_for(task("among", references=("plate", "milk")), REL["among"], SIZE_AWARE)
+    np.testing.assert_allclose(frame.origin[:2], [0.075, 0.15])
+    assert frame.radius_scale == pytest.approx(math.hypot(0.225, 0.05))
+
+
+def test_size_aware_frames_round_trip():
+    rng = np.random.default_rng(0)
+    points = np.column_stack([rng.uniform(-0.5, 0.5, 50), rng.uniform(-0.35, 0.35, 50), rng.uniform(0, 0.2, 50)])
+    for relation in ("right_of", "far_from", "between", "closer", "on_top_of"):
+        refs = ("plate", "milk") if REL[relation].min_references == 2 else ("plate",)
+        frame = frame_for(task(relation, references=refs), REL[relation], SIZE_AWARE)
+        np.testing.assert_allclose(frame.to_world(frame.to_cylindrical(points)), points, atol=1e-12)
+
+
+def one_sample(x=(0.06, 0.0, 0.0)) -> CylindricalDistribution:
+    return CylindricalDistribution.fit(np.array([x]))
+
+
+def test_one_demonstration_predicts_the_priors_spread():
+    p = Predictive.of(one_sample(), PriorConfig(), "gap")
+    assert math.sqrt(p.cov[0, 0]) == pytest.approx(0.02, rel=1e-6)
+    assert 1 / math.sqrt(p.kappa) == pytest.approx(0.25, rel=1e-3)
+
+
+def test_the_prior_fades_as_demonstrations_agree():
+    xs = np.tile([0.06, 0.0, 0.0], (20, 1))
+    assert Predictive.of(CylindricalDistribution.fit(xs), PriorConfig(), "gap").cov[0, 0] < 0.02**2 / 15
+
+
+def test_the_typical_region_holds_99_percent_of_the_predictives_samples():
+    p = Predictive.of(one_sample(), PriorConfig(), "gap")
+    inside = p.typical(p.sample(20000, np.random.default_rng(1)), 0.99)
+    assert inside.mean() == pytest.approx(0.99, abs=0.005)
+
+
+def test_one_demonstration_proposes_around_it_not_on_it():
+    d = demo("right_of", (0.07, 0.10))
+    model = LearnedModel(one_sample(demonstration_coords(d, REL["right_of"], DEFAULT)), REL["right_of"], DEFAULT)
+    xy = model.propose(d.task, 500, np.random.default_rng(2))[:, :2]
+    assert np.std(xy[:, 0]) == pytest.approx(0.02, rel=0.15)
+    assert np.abs(np.median(xy, axis=0) - [0.07, 0.10]).max() < 0.01
+
+
+def test_a_memory_written_by_one_learner_opens_with_the_other(tmp_path):
+    path = tmp_path / "memory.sqlite"
+    demos = [demo("right_of", (0.07, 0.10), "a"), demo("right_of", (0.09, 0.12), "b")]
+    with LongTermMemory(path, config=learner_config("paper")) as paper:
+        for d in demos:
+            paper.add_demonstration(d)
+        written = paper.distribution("right_of").to_dict()
+    with LongTermMemory(path, config=learner_config("default")) as default:
+        expected = CylindricalDistribution.fit(np.array([demonstration_coords(d, REL["right_of"], DEFAULT) for d in demos]))
+        np.testing.assert_allclose(default.distribution("right_of").mean, expected.mean, atol=1e-9)
+        assert default.entry("right_of").n_demonstrations == 2
+    with LongTermMemory(path, config=learner_config("paper")) as again:
+        np.testing.assert_allclose(again.distribution("right_of").to_dict()["mean"], written["mean"], atol=1e-12)

@@ -1,0 +1,75 @@
+"""The default learner's planner: density order with early stop, widen-and-retry, typicality gate."""
+
+import numpy as np
+
+from agent.core.ports import CandidateCheck, Reason
+from agent.model.learning import PlanningConfig
+from agent.model.placement import INSUFFICIENT_MODEL, OK, UNTYPICAL, plan
+from tests.agent.test_placement import TASK
+
+
+class LineModel:
+    """Proposes points along x, denser near 0; typical within |x| <= limit; records spreads asked for."""
+
+    def __init__(self, planning, limit=1.0):
+        self.planning, self.limit, self.spreads = planning, limit, []
+
+    def propose(self, task, n, rng, spread=1.0):
+        self.spreads.append(spread)
+        x = np.linspace(-1, 1, n) * spread
+        return np.column_stack([x, np.zeros(n), np.zeros(n)])
+
+    def log_density(self, task, positions):
+        return -np.abs(np.asarray(positions)[:, 0])
+
+    def typical(self, task, positions, level):
+        return np.abs(np.asarray(positions)[:, 0]) <= self.limit
+
+
+class XChecker:
+    """Feasible where x >= x_min; counts how many candidates it was asked about."""
+
+    def __init__(self, x_min):
+        self.x_min, self.checked = x_min, 0
+
+    def check(self, task, positions):
+        self.checked += len(positions)
+        reasons = [Reason.OK if p[0] >= self.x_min else Reason.COLLISION for p in positions]
+        return CandidateCheck(np.array(positions, float), reasons)
+
+
+def run(model, checker, n=200):
+    return plan(TASK, model, checker, n, np.random.default_rng(0))
+
+
+def test_the_densest_feasible_candidate_is_chosen_and_the_rest_are_not_checked():
+    checker = XChecker(0.0)
+    result = run(LineModel(PlanningConfig()), checker)
+    assert result.status == OK and abs(result.position[0]) < 0.01
+    assert checker.checked == 16 and len(result.candidates) == 16 == len(result.reasons)
+
+
+def test_when_nothing_is_feasible_it_widens_and_retries():
+    model = LineModel(PlanningConfig(retries=3, growth=1.25), limit=2.0)
+    result = run(model, XChecker(1.2))
+    assert result.status == OK and result.position[0] >= 1.2
+    assert model.spreads == [1.0, 1.25]
+
+
+def test_nothing_feasible_after_every_retry_is_an_insufficient_model_with_every_reason():
+    model = LineModel(PlanningConfig(retries=3))
+    result = run(model, XChecker(5.0), n=20)
+    assert result.status == INSUFFICIENT_MODEL and len(model.spreads) == 4
+    assert len(result.reasons) == 80 and set(result.reasons) == {Reason.COLLISION}
+
+
+def test_feasible_but_untypical_candidates_make_the_robot_ask():
+    model = LineModel(PlanningConfig(), limit=0.5)
+    result = run(model, XChecker(0.6))
+    assert result.status == UNTYPICAL and result.position is None and Reason.OK in result.reasons
+    assert model.spreads == [1.0]  # widening cannot make a candidate typical
+
+
+def test_always_place_skips_the_gate():
+    result = run(LineModel(PlanningConfig(gate=None), limit=0.5), XChecker(0.6))
+    assert result.status == OK and result.position[0] >= 0.6
