@@ -133,6 +133,8 @@ def frame_for(task: Task, spec: RelationSpec, config: FrameConfig = FrameConfig(
 
 
 FRAME_CASES = ("gap", "several", "relative", "stacked")
+HEIGHT_FLOOR = 1e-3
+"""Metres; the size-aware frame's floor on the references' height."""
 
 
 def frame_case(spec: RelationSpec, config: FrameConfig, n_references: int | None = None) -> str:
@@ -164,7 +166,8 @@ def size_aware_frame(task: Task, spec: RelationSpec, config: FrameConfig) -> Cyl
     target = task.scene.get(task.target)
     t_lo, t_hi = target.aabb()
     lift = float(t_hi[2] - t_lo[2]) / 2.0
-    height_scale = max(float(hi[2] - lo[2]), floor)
+    # Not floored at min_scale: a 5 mm placemat must still put its top at h = 1.
+    height_scale = max(float(hi[2] - lo[2]), HEIGHT_FLOOR)
     case = frame_case(spec, config, len(task.references))
     contact = None
     if case == "several":
