@@ -120,16 +120,24 @@ def frame_for(task: Task, spec: RelationSpec, config: FrameConfig = FrameConfig(
         radius_scale = 1.0
     height_scale = max(float(extent[2]), floor) if config.height_scale == "height" else 1.0
 
-    azimuth_offset = 0.0
-    if spec.frame_mode is not FrameMode.ABSOLUTE:
-        d = task.scene.position(task.target) - origin
-        dist = float(np.hypot(d[0], d[1]))
-        # A target starting on the axis has no direction: fall back to +x (phi measured as ABSOLUTE).
-        if dist >= floor:
-            azimuth_offset = float(np.arctan2(d[1], d[0]))
-        if spec.frame_mode is FrameMode.RELATIVE:
-            radius_scale = max(dist, floor)
+    azimuth_offset, dist = toward_target(task, spec, origin, floor)
+    if spec.frame_mode is FrameMode.RELATIVE:
+        radius_scale = max(dist, floor)
     return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset)
+
+
+def toward_target(task: Task, spec: RelationSpec, origin: np.ndarray, floor: float) -> tuple[float, float]:
+    """(azimuth of phi = 0, the target's initial horizontal distance from the origin).
+
+    ABSOLUTE relations measure phi from +x. The others measure it from the direction towards
+    the target's initial position; a target starting on the axis (closer than `floor`) has no
+    direction, and falls back to +x.
+    """
+    d = task.scene.position(task.target) - origin
+    dist = float(np.hypot(d[0], d[1]))
+    if spec.frame_mode is FrameMode.ABSOLUTE or dist < floor:
+        return 0.0, dist
+    return float(np.arctan2(d[1], d[0])), dist
 
 
 FRAME_CASES = ("gap", "several", "relative", "stacked")
@@ -180,12 +188,7 @@ def size_aware_frame(task: Task, spec: RelationSpec, config: FrameConfig) -> Cyl
         if case == "gap":
             contact = ContactDistance(task.scene.get(task.references[0]), target)
     origin = np.array([centre[0], centre[1], lo[2]])
-    azimuth_offset = 0.0
-    if spec.frame_mode is not FrameMode.ABSOLUTE:
-        d = task.scene.position(task.target) - origin
-        dist = float(np.hypot(d[0], d[1]))
-        if dist >= floor:
-            azimuth_offset = float(np.arctan2(d[1], d[0]))
-        if case == "relative":
-            radius_scale = max(dist, floor)
+    azimuth_offset, dist = toward_target(task, spec, origin, floor)
+    if case == "relative":
+        radius_scale = max(dist, floor)
     return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset, contact, lift)
