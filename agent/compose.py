@@ -31,6 +31,7 @@ def open_session(
     understander: Understander | None = None,
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
+    from agent.model.learning import learner_config
     from sim import PybulletWorld, SimConfig, load_scene
 
     from agent.dialogue.replies import responses
@@ -40,7 +41,7 @@ def open_session(
     memory_path = Path(options.memory) if options.memory else default_memory_path()
     if not options.memory:
         memory_path.parent.mkdir(parents=True, exist_ok=True)  # the default folder; a given one must exist
-    memory = LongTermMemory(memory_path)
+    memory = LongTermMemory(memory_path, config=learner_config(options.learner))
     closers: list[Callable[[], None]] = [memory.close]
     try:
         world = PybulletWorld(SimConfig(gui=options.gui))

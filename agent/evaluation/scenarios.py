@@ -60,8 +60,10 @@ class Learner(Protocol):
 Judge = Callable[[Task, Sequence[float]], bool]
 
 
-def _real_memory(mode: str) -> Learner:
-    return LongTermMemory(":memory:", mode=mode)  # type: ignore[return-value]
+def _real_memory(mode: str, learner: str = "paper") -> Learner:
+    from agent.model.learning import learner_config
+
+    return LongTermMemory(":memory:", mode=mode, config=learner_config(learner))  # type: ignore[return-value]
 
 
 @dataclass
@@ -70,7 +72,8 @@ class Parts:
 
     checker: FeasibilityChecker
     judge: Judge
-    new_memory: Callable[[str], Learner] = _real_memory
+    new_memory: Callable[[str, str], Learner] = _real_memory
+    """(mode, learner name) -> a fresh memory."""
     plan: Planner = placement.plan  # type: ignore[assignment]
     baseline: Callable[[str], PlacementModel | None] = baseline_model
     close: Callable[[], None] = lambda: None
@@ -91,6 +94,8 @@ class EvaluationConfig:
     """Relation ids to evaluate, in this order; None: every relation of the file, in file order."""
     mode: str = "incremental"
     workers: int = 1
+    learner: str = "paper"
+    """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
 
 
 # --- seeds ----------------------------------------------------------------------------------------
@@ -130,6 +135,7 @@ class Unit:
     seed: int
     candidates: int
     mode: str
+    learner: str = "paper"
 
 
 @dataclass
@@ -174,7 +180,7 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
     demos = {d.id: d for d in unit.demos}
     order = task_order(unit.seed, rel, rep, [d.id for d in unit.demos])
     times: list[float] = []
-    memory = parts.new_memory(unit.mode)
+    memory = parts.new_memory(unit.mode, unit.learner)
     try:
         if rel not in memory.relations:
             memory.add_relation(relation_spec(rel, unit.demos))
@@ -310,14 +316,17 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     """
     from agent import __version__
 
+    from agent.model.learning import learner_config
+
     if config.mode not in ("incremental", "batch"):
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
+    learner_config(config.learner)  # an unknown learner fails here, not in every worker
     start = time.perf_counter()
     groups = group_by_relation(demos, config.relations)
     units = []
     for rel, group in groups.items():
         for rep in [None, *range(config.repetitions)]:
-            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode))
+            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner))
     results = _execute(units, make_parts, config.workers, progress)
 
     baselines: dict[str, Tasks | None] = {rel: None for rel in groups}
@@ -338,6 +347,8 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         "relations": list(groups),
         "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
         "position_decimals": POSITION_DECIMALS,
+        # The paper learner's reports keep the format they had before learners were named.
+        **({} if config.learner == "paper" else {"learner": config.learner}),
     }
     run = {
         "mode": config.mode,
