@@ -10,7 +10,6 @@ same commit as that change.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -19,20 +18,16 @@ from typing import Any
 from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.core.formats import read_demonstrations
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part
+from agent.model.learning import LEARNERS, default_candidates, learner_config
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-SMALL = dict(relations=("close_to", "between"), repetitions=2, candidates=50, seed=0)
+SMALL = dict(relations=("close_to", "between"), repetitions=2, seed=0)
 """2 relations x 2 repetitions: close_to (a judge threshold) and between (two references)."""
 
 
 def learners() -> tuple[str, ...]:
-    """The learner presets to pin: "paper" always; every other preset the evaluation offers."""
-    names = dataclasses.fields(EvaluationConfig)
-    if "learner" not in {f.name for f in names}:
-        return ("paper",)
-    from agent.model import learning
-
-    return tuple(getattr(learning, "LEARNERS", ("paper", "default")))
+    """The learner presets to pin: every one a user can choose."""
+    return tuple(LEARNERS)
 
 
 def reference_path(learner: str) -> Path:
@@ -40,11 +35,9 @@ def reference_path(learner: str) -> Path:
 
 
 def small_config(learner: str) -> EvaluationConfig:
-    if "learner" in {f.name for f in dataclasses.fields(EvaluationConfig)}:
-        return EvaluationConfig(**SMALL, workers=1, learner=learner)  # type: ignore[call-arg]
-    if learner != "paper":
-        raise ValueError(f"this evaluation has only the paper learner, not {learner!r}")
-    return EvaluationConfig(**SMALL, workers=1)
+    """The small evaluation with the learner's own number of candidates, as a user would run it."""
+    return EvaluationConfig(**SMALL, workers=1, learner=learner,  # type: ignore[arg-type]
+                            candidates=default_candidates(learner_config(learner)))
 
 
 def pinned_part(report: dict[str, Any]) -> dict[str, Any]:
