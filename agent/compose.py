@@ -8,6 +8,7 @@ dialogue and the session stay adapter-free and `spatial-teach --help` stays fast
 from __future__ import annotations
 
 import logging
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Callable
@@ -15,7 +16,6 @@ from typing import Callable
 import numpy as np
 
 from agent import __version__
-from agent.dialogue.manager import DialogueConfig, DialogueManager
 from agent.core.ports import NullRecorder, Person, Recorder, Understander
 from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
 
@@ -29,28 +29,32 @@ def open_session(
     understander: Understander | None = None,
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
-    from agent.memory.long_term import LongTermMemory
-    from agent.core.paths import default_memory_path
-    from sim import PybulletWorld, SimConfig, load_scene
-
-    scene = load_scene(options.scene)
-    memory_path = Path(options.memory) if options.memory else default_memory_path()
-    if str(memory_path) != ":memory:":
-        memory_path.parent.mkdir(parents=True, exist_ok=True)
-    memory = LongTermMemory(memory_path)
-    closers: list[Callable[[], None]] = [memory.close]
+    # The NLU pipeline (the slowest part of start-up) loads in a thread while the memory, the
+    # dialogue and the world are built; it is given the memory's relations once they are read.
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nlu-load")
+    loading: Future[Understander] | None = pool.submit(_load_understander) if understander is None else None
+    closers: list[Callable[[], None]] = []
     try:
+        from agent.core.paths import default_memory_path
+        from agent.dialogue.manager import DialogueConfig, DialogueManager
+        from agent.memory.long_term import LongTermMemory
+        from sim import PybulletWorld, SimConfig, load_scene
+
+        scene = load_scene(options.scene)
+        memory_path = Path(options.memory) if options.memory else default_memory_path()
+        if str(memory_path) != ":memory:":
+            memory_path.parent.mkdir(parents=True, exist_ok=True)
+        memory = LongTermMemory(memory_path)
+        closers.append(memory.close)
         world = PybulletWorld(SimConfig(gui=options.gui))
         world.setup()
         closers.append(world.shutdown)
         world.reset(scene)
-        if understander is None:
-            from nlu import SpacyUnderstander
-
-            understander = SpacyUnderstander(relations=memory.relations)
-            understander.setup()
-        elif hasattr(understander, "relations"):
-            # A shared pipeline must know this memory's relations, including those taught at run time.
+        if loading is not None:
+            understander = loading.result()
+        assert understander is not None
+        if hasattr(understander, "relations"):
+            # The pipeline must know this memory's relations, including those taught at run time.
             understander.relations = memory.relations
         recorder: Recorder = NullRecorder()
         path: Path | None = None
@@ -70,12 +74,24 @@ def open_session(
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
                           options.image_size, closers=closers, recording_path=path)
     except BaseException:
+        if loading is not None:
+            loading.cancel()
         for close in reversed(closers):
             close()
         raise
+    finally:
+        pool.shutdown(wait=True)
     logger.debug("session: spatial-teach %s, scene %s, memory %s, recording %s", __version__, options.scene,
                  memory_path, path)
     return session
+
+
+def _load_understander() -> Understander:
+    from nlu import SpacyUnderstander
+
+    understander = SpacyUnderstander()
+    understander.setup()
+    return understander
 
 
 def _simulated_person() -> Person | None:

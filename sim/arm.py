@@ -8,13 +8,20 @@ object to keep its orientation (paper §4.4: "our method aims to keep the object
 from __future__ import annotations
 
 import functools
+import hashlib
+import importlib.metadata
+import logging
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
 
 from sim import client as sim_client
+
+logger = logging.getLogger(__name__)
 
 PANDA_URDF = "franka_panda/panda.urdf"
 ARM_JOINTS = tuple(range(7))
@@ -165,9 +172,51 @@ class ReachMap:
         return inside & ok
 
 
+REACH_MAP_FILE = Path(__file__).with_name("reach_map.npz")
+"""The map as shipped: computed once by `write_reach_map()`, checked by its key at load."""
+_REACH_FORMAT = 1
+
+
+def reach_map_key(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max: float = 1.0,
+                  z_min: float = -0.04, z_max: float = 0.64) -> str:
+    """A hash of everything the map depends on: the Panda's URDF, pybullet's version, the seed pose and the grid.
+
+    A stored map is used only when its key is this one, so a changed URDF, IK seed or grid is
+    never read from a stale file (it is recomputed instead).
+    """
+    import pybullet_data
+
+    h = hashlib.sha256()
+    h.update((Path(pybullet_data.getDataPath()) / PANDA_URDF).read_bytes())
+    h.update(repr((_REACH_FORMAT, importlib.metadata.version("pybullet"), REST, DOWN_EULER, BASE_YAW, EE_LINK,
+                   ARM_JOINTS, tolerance, dr, dz, r_max, z_min, z_max)).encode())
+    return h.hexdigest()[:16]
+
+
 @functools.lru_cache(maxsize=4)
 def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max: float = 1.0, z_min: float = -0.04, z_max: float = 0.64) -> ReachMap:
-    """Compute the map once per process with real IK (about a second), in a private client."""
+    """The map for these parameters: the shipped file or the user's cache when its key matches, else computed.
+
+    Why cached: computing it takes ~900 IK solves (about 2 s), at every start otherwise.
+    """
+    grid = (tolerance, dr, dz, r_max, z_min, z_max)
+    key = reach_map_key(*grid)
+    cached = _user_cache(key)
+    for path in (REACH_MAP_FILE, cached):
+        found = _read_reach_map(path, key)
+        if found is not None:
+            return found
+    logger.info("computing the reachability map (key %s); it is cached in %s", key, cached)
+    computed = compute_reach_map(*grid)
+    try:
+        _write_reach_map(computed, key, cached)
+    except OSError as e:  # a read-only home: compute again next time
+        logger.warning("could not cache the reachability map in %s: %s", cached, e)
+    return computed
+
+
+def compute_reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max: float = 1.0, z_min: float = -0.04, z_max: float = 0.64) -> ReachMap:
+    """Compute the map with real IK, in a private client (deterministic: fixed seeds, no randomness)."""
     c, _ = sim_client.connect(gui=False)
     try:
         solver = IkSolver(c, (0.0, 0.0, 0.0))
@@ -186,6 +235,39 @@ def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max
         return ReachMap(rs, zs, ok, (float(lo), float(hi)))
     finally:
         sim_client.disconnect(c)
+
+
+def write_reach_map(path: Path = REACH_MAP_FILE) -> Path:
+    """Compute the map for the default parameters and store it with its key (to ship it as package data)."""
+    _write_reach_map(compute_reach_map(), reach_map_key(), path)
+    return path
+
+
+def _user_cache(key: str) -> Path:
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "spatial-teach" / f"reach-map-{key}.npz"
+
+
+def _write_reach_map(m: ReachMap, key: str, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez(f, key=np.array(key), r=m.r, z=m.z, ok=m.ok, azimuth=np.array(m.azimuth))
+    os.replace(tmp, path)  # never a half-written map for another process to read
+
+
+def _read_reach_map(path: Path, key: str) -> ReachMap | None:
+    """The stored map if the file exists, is readable and carries `key`; None otherwise."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) != key:
+                logger.debug("%s is for another arm or grid (key %s, need %s)", path, data["key"], key)
+                return None
+            return ReachMap(data["r"].copy(), data["z"].copy(), data["ok"].astype(bool), tuple(map(float, data["azimuth"])))  # type: ignore[arg-type]
+    except (OSError, KeyError, ValueError) as e:
+        if path.exists():
+            logger.warning("ignoring the unreadable reachability map %s: %s", path, e)
+        return None
 
 
 class ArmDriver:

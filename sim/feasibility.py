@@ -67,7 +67,7 @@ class FeasibilityChecker:
         self._pool: dict[tuple[str, tuple[float, ...]], list[int]] = {}
         self._cache: dict[tuple[Scene, str], _Prepared] = {}
         self._active: _Prepared | None = None
-        self.solver: arm.IkSolver | None = None
+        self._solver: arm.IkSolver | None = None
         self.reach: arm.ReachMap | None = None
 
     # --- lifecycle ---------------------------------------------------------------------------
@@ -76,12 +76,19 @@ class FeasibilityChecker:
         if self.c is not None:
             return
         self.c, _ = sim_client.connect(gui=False)
-        self.solver = arm.IkSolver(self.c, DEFAULT_ROBOT_BASE)
         self.reach = arm.reach_map(self.config.reach_tolerance)
+
+    @property
+    def solver(self) -> arm.IkSolver | None:
+        """The IK solver's own Panda, loaded at the first pick-and-place rather than at start-up
+        (the candidate check needs only the reachability map); None before setup."""
+        if self._solver is None and self.c is not None:
+            self._solver = arm.IkSolver(self.c, DEFAULT_ROBOT_BASE)
+        return self._solver
 
     def shutdown(self) -> None:
         sim_client.disconnect(self.c)  # type: ignore[arg-type]
-        self.c, self.solver, self._active = None, None, None
+        self.c, self._solver, self._active = None, None, None
         self._pool.clear()
         self._cache.clear()
 

@@ -12,14 +12,16 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from agent.dialogue.manager import DialogueManager
 from agent.core.ports import NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.replies import render
 from agent.core.world import Scene
+
+if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see agent.compose
+    from agent.dialogue.manager import DialogueManager
 
 logger = logging.getLogger(__name__)
 
