@@ -20,7 +20,8 @@ from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, Scene
                        words_of)
 from nlu.templates import Templates
 
-__all__ = ["Lexicon", "SceneNames", "example_command", "ground", "match_relation", "words_of", "is_word"]
+__all__ = ["Lexicon", "SceneNames", "example_command", "ground", "ground_object", "match_relation", "relation_of_phrase",
+           "words_of", "is_word"]
 
 
 # --- relations ------------------------------------------------------------------------------------
@@ -97,6 +98,39 @@ def match_relation(words: Sequence[str], lex: Lexicon) -> str | None:
                 if w in ks:
                     return rid
     return None
+
+
+_FUNCTION = frozenset({"of", "to", "from", "on", "the", "in", "side", "a", "an", "at", "hand"})
+
+
+def relation_of_phrase(phrase: str, lex: Lexicon) -> str | None:
+    """The relation a person names when talking about it ("left of", "'in front'", "far_from", "right")."""
+    words = words_of(phrase)
+    if "_".join(words) in lex.specs:
+        return "_".join(words)
+    found = match_relation(words, lex)
+    if found is not None:
+        return found
+    content = {w for w in words if w not in _FUNCTION}
+    said = [rid for rid, ps in lex.phrases.items() if any({w for w in p if w not in _FUNCTION} == content for p in ps)]
+    return said[0] if content and len(said) == 1 else None
+
+
+def ground_object(phrase: str, scene: SceneNames, lex: Lexicon, context_target: str | None = None) -> str | NluError:
+    """The scene object a phrase on its own names ("the red cup", "it"), or the error to say."""
+    words = words_of(lex.homophones.get(phrase, phrase))
+    content = [w for w in words if w not in DETERMINERS]
+    if content in (["it"], ["this"], ["that"], ["them"]) or not content and words:
+        if context_target is not None and context_target in scene.names:
+            return context_target
+        return NluError("missing_target", lex.say("missing_target_pronoun", pronoun=words[-1], objects=_join(scene.names)))
+    matches = find_objects(words, scene, fuzzy=True)
+    if matches:
+        return max(matches, key=lambda m: (m.end - m.start, -m.cost, m.start)).name
+    said = " ".join(w for w in content if w not in lex.adjectives) or " ".join(content) or phrase
+    if not scene.names:
+        return NluError("unknown_object", lex.say("unknown_object_empty_scene", name=said))
+    return NluError("unknown_object", lex.say("unknown_object", name=said, objects=_join(scene.names)))
 
 
 def _correct(word: str, vocabulary: frozenset[str]) -> tuple[str, ...]:

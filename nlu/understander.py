@@ -1,4 +1,4 @@
-"""SpacyUnderstander: utterance + scene object names -> GroundedCommand | Cue | NluError.
+"""SpacyUnderstander: utterance + scene object names -> GroundedCommand | Cue | Request | NluError.
 
 Construction only stores configuration; `setup()` loads the pipeline (about 0.5 s), so the
 object can be built and passed around freely (see agent.core.ports). `understand` never raises for
@@ -12,14 +12,17 @@ import re
 from pathlib import Path
 from typing import Any, Sequence
 
-from agent.core.outcomes import GroundedCommand, NluError, Outcome
+from agent.core.outcomes import GroundedCommand, NluError, Outcome, Request
+from agent.core.paths import templates_dir
 from agent.core.relations import RelationRegistry
 from nlu import pipeline
 from nlu.cues import CueSpotter
-from nlu.grounding import Lexicon, example_command, ground, says_relation
+from nlu.grounding import Lexicon, example_command, ground, ground_object, relation_of_phrase, says_relation
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
+from nlu.requests import RequestGrammar, RequestMatch
 from nlu.templates import Templates
+from nlu.text import plain
 
 logger = logging.getLogger(__name__)
 
@@ -40,6 +43,7 @@ class SpacyUnderstander:
         self._lexicon: Lexicon | None = None
         self._scenes: dict[tuple[str, ...], SceneNames] = {}
         self._cues: CueSpotter | None = None
+        self._requests: RequestGrammar | None = None
 
     def setup(self) -> None:
         """Load templates and the pipeline; idempotent."""
@@ -48,6 +52,7 @@ class SpacyUnderstander:
         self._templates = Templates.load(self.templates_dir)
         self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
                                               self._templates.homophones)
+        self._requests = RequestGrammar.load((self.templates_dir or templates_dir()) / "requests.toml")
         self._nlp = pipeline.load(self.model_path)
         self._sync_relations()
 
@@ -84,7 +89,13 @@ class SpacyUnderstander:
         if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         # A runaway transcript must not stall the turn; "right-hand" is said and matched as "right hand".
-        text = _HYPHEN.sub(" ", text[:2000])
+        text = _HYPHEN.sub(" ", plain(text[:2000]))
+        assert self._requests is not None
+        said = self._requests.match(text)
+        if said is not None:
+            request = self._request(said, scene, lexicon, context_target)
+            if request is not None:
+                return request
         parsed = from_doc(self._nlp(text))
         outcome = ground(parsed, scene, lexicon, context_target)
         assert self._cues is not None
@@ -96,3 +107,25 @@ class SpacyUnderstander:
         logger.debug("%r -> %s -> %s", text, parsed.mentions, outcome)
         return outcome
 
+
+    def _request(self, said: RequestMatch, scene: SceneNames, lexicon: Lexicon,
+                 context_target: str | None) -> Outcome | None:
+        """Ground a request's arguments; None if it is not a request after all ("is it done?")."""
+        if said.request in ("what_means", "forget") and said.phrase is not None:
+            relation = relation_of_phrase(said.phrase, lexicon)
+            if relation is None:
+                known = ", ".join(s.phrase for s in lexicon.specs.values())
+                return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))
+            return Request(said.request, relation=relation)
+        if said.request == "holds":
+            outcome = ground(from_doc(self._nlp(said.statement or "")), scene, lexicon, context_target)
+            if isinstance(outcome, GroundedCommand):
+                return Request("holds", relation=outcome.relation, target=outcome.target,
+                               references=outcome.references)
+            return None if outcome.error in ("not_understood", "empty_input") else outcome
+        if said.request == "where_is":
+            found = ground_object(said.object or "", scene, lexicon, context_target)
+            return found if isinstance(found, NluError) else Request("where_is", target=found)
+        if said.request == "new_relation":
+            return Request("new_relation", phrase=said.phrase, reference_count=2 if said.two_references else None)
+        return Request(said.request)

@@ -52,7 +52,9 @@ class Request:
 
     Arguments are filled as the request needs them: `relation` for what_means, holds and forget
     (None = the last demonstration); `target` and `references` for holds and where_is; `phrase`
-    for new_relation (the words to be learned as a relation's name).
+    for new_relation (the words to be learned as a relation's name), with `reference_count` 2 when
+    the person says it takes two objects ("'amid' is a new relation with two objects"; formats.md
+    allows further fields).
     """
 
     request: str
@@ -60,6 +62,7 @@ class Request:
     target: str | None = None
     references: tuple[str, ...] = ()
     phrase: str | None = None
+    reference_count: int | None = None
     kind = "request"
 
 
@@ -73,7 +76,7 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
             return head | {"kind": "command", "target": t, "relation": r, "references": list(refs)}
         case Cue(correction=c):
             return head | {"kind": "cue", "correction": c}
-        case Request(request=q, relation=r, target=t, references=refs, phrase=ph):
+        case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n):
             out: dict[str, object] = head | {"kind": "request", "request": q}
             if r is not None:
                 out["relation"] = r
@@ -83,6 +86,8 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
                 out["references"] = list(refs)
             if ph is not None:
                 out["phrase"] = ph
+            if n is not None:
+                out["reference_count"] = n
             return out
         case NluError(error=e, message=m):
             return head | {"kind": "error", "error": e, "message": m}

@@ -164,7 +164,7 @@ def test_any_text_yields_one_of_the_three_kinds_and_never_raises(understander, t
                       max_size=14))
 def test_command_like_word_salad_never_raises(understander, words):
     out = understander.understand(" ".join(words), SCENE, "cup")
-    assert out.kind in ("command", "cue", "error")
+    assert out.kind in ("command", "cue", "request", "error")
 
 
 def test_a_command_with_a_cue_word_and_a_new_relation_is_not_a_cue(understander):

@@ -1,0 +1,97 @@
+"""Recognising requests: what a person says to the robot that is not a placing command.
+
+"hello", "never mind", "what does left of mean?", "is the milk behind the bowl?", "undo",
+"'next to' is a new relation" (formats.md, kind "request"). The phrases live in
+templates/requests.toml; this module only compiles and applies them (pure). Arguments come back
+as the words said: the understander grounds them (a relation phrase against the registry, an
+object against the scene, a statement as a command).
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from agent.core.outcomes import REQUESTS
+
+_QUOTES = "'\"`"
+_EDGE = " ?!.,;:-"
+
+
+@dataclass(frozen=True)
+class RequestMatch:
+    """A recognised request with its arguments as said (None where the request takes none)."""
+
+    request: str
+    phrase: str | None = None
+    statement: str | None = None
+    object: str | None = None
+    two_references: bool = False
+
+
+@dataclass(frozen=True)
+class RequestGrammar:
+    patterns: tuple[tuple[str, re.Pattern[str]], ...]
+    before: tuple[str, ...]
+    after: tuple[str, ...]
+
+    @classmethod
+    def load(cls, path: Path) -> RequestGrammar:
+        return _load(Path(path))
+
+    def match(self, text: str) -> RequestMatch | None:
+        """The request `text` makes, or None if it is something else (a command, a cue, ...)."""
+        norm = self._strip_polite(normalise(text))
+        if not norm:
+            return None
+        for request, pattern in self.patterns:
+            m = pattern.fullmatch(norm)
+            if m:
+                g = m.groupdict()
+                return RequestMatch(request, _unquote(g.get("phrase")), g.get("statement"), g.get("object"),
+                                    g.get("count") is not None)
+        return None
+
+    def _strip_polite(self, norm: str) -> str:
+        """Drop openings and closings ("could you please", "thanks"), never the whole utterance."""
+        changed = True
+        while changed:
+            changed = False
+            for w in self.before:
+                if norm.startswith(w + " "):
+                    norm, changed = norm[len(w) + 1:].strip(_EDGE), True
+            for w in self.after:
+                if norm.endswith(" " + w):
+                    norm, changed = norm[: -len(w) - 1].strip(_EDGE), True
+        return norm
+
+
+def normalise(text: str) -> str:
+    """Lower case, commas dropped, punctuation trimmed from the ends, whitespace collapsed."""
+    t = text.lower().replace(",", " ")
+    return " ".join(t.split()).strip(_EDGE)
+
+
+def _unquote(phrase: str | None) -> str | None:
+    if phrase is None:
+        return None
+    p = " ".join(phrase.split()).strip(_QUOTES + _EDGE).strip()
+    return p or None
+
+
+@lru_cache(maxsize=4)
+def _load(path: Path) -> RequestGrammar:
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    patterns = []
+    for name, body in data["requests"].items():
+        if name not in REQUESTS:
+            raise ValueError(f"{path}: unknown request {name!r}; expected one of {REQUESTS}")
+        patterns += [(name, re.compile(p)) for p in body["patterns"]]
+    polite = data.get("polite", {})
+    longest_first = lambda ws: tuple(sorted(ws, key=len, reverse=True))  # noqa: E731
+    return RequestGrammar(tuple(patterns), longest_first(polite.get("before", [])),
+                          longest_first(polite.get("after", [])))

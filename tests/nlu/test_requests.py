@@ -1,0 +1,111 @@
+"""Requests (formats.md kind "request"): what a person says that is not a placing command."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from agent.cli import main
+from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Request
+from agent.core.paths import templates_dir
+from nlu.requests import RequestGrammar
+
+from .conftest import SCENE
+
+SAID = [
+    ("hello", Request("greeting")),
+    ("Hi there, robot!", Request("greeting")),
+    ("thanks", Request("thanks")),
+    ("Thank you very much!", Request("thanks")),
+    ("help", Request("help")),
+    ("what can you do?", Request("help")),
+    ("never mind", Request("cancel")),
+    ("Stop!", Request("cancel")),
+    ("forget it", Request("cancel")),
+    ("yes", Request("yes")),
+    ("yeah sure", Request("yes")),
+    ("no", Request("no")),
+    ("nope", Request("no")),
+    ("what do you know?", Request("what_known")),
+    ("What have you learned so far?", Request("what_known")),
+    ("what does left of mean?", Request("what_means", relation="left_of")),
+    ("What does “in front of” mean?", Request("what_means", relation="in_front_of")),
+    ("is the milk behind the bowl?", Request("holds", relation="behind", target="milk", references=("bowl",))),
+    ("Is the cup between the fork and the spoon?",
+     Request("holds", relation="between", target="cup", references=("fork", "spoon"))),
+    ("where is the spoon?", Request("where_is", target="spoon")),
+    ("where's the box", Request("where_is", target="cereal box")),
+    ("undo", Request("undo")),
+    ("undo the last demonstration please", Request("undo")),
+    ("forget 'left of'", Request("forget", relation="left_of")),
+    ("please forget what far from means", Request("forget", relation="far_from")),
+    ("'next to' is a new relation", Request("new_relation", phrase="next to")),
+    ("'amid' is a new relation with two objects", Request("new_relation", phrase="amid", reference_count=2)),
+]
+
+
+def test_every_request_of_formats_md_has_an_example_here():
+    assert {r.request for _, r in SAID} == set(REQUESTS)
+
+
+@pytest.mark.parametrize("text,expected", SAID, ids=[t for t, _ in SAID])
+def test_a_request_is_understood_with_its_arguments(understander, text, expected):
+    assert understander.understand(text, list(SCENE)) == expected
+
+
+def test_a_request_about_it_means_the_previous_target(understander):
+    assert understander.understand("is it left of the plate?", list(SCENE), context_target="cup") == \
+        Request("holds", relation="left_of", target="cup", references=("plate",))
+    assert understander.understand("where is it?", list(SCENE), context_target="milk") == \
+        Request("where_is", target="milk")
+
+
+def test_asking_about_an_unknown_relation_is_an_unknown_relation(understander):
+    out = understander.understand("what does diagonal to mean?", list(SCENE))
+    assert isinstance(out, NluError) and out.error == "unknown_relation" and "diagonal to" in out.message
+
+
+def test_asking_where_an_unknown_object_is_names_it(understander):
+    out = understander.understand("where is the banana?", list(SCENE))
+    assert isinstance(out, NluError) and out.error == "unknown_object" and "banana" in out.message
+
+
+def test_a_question_that_is_no_placement_falls_back_to_the_ordinary_reading(understander):
+    assert isinstance(understander.understand("is it raining?", list(SCENE)), NluError)
+
+
+def test_commands_and_cues_are_not_requests(understander):
+    assert isinstance(understander.understand("no, put it here", list(SCENE)), Cue)
+    assert isinstance(understander.understand("put the cup left of the plate, thanks", list(SCENE)), GroundedCommand)
+
+
+def test_a_request_name_outside_formats_md_is_refused(tmp_path: Path):
+    bad = tmp_path / "requests.toml"
+    bad.write_text('[requests.dance]\npatterns = ["dance"]\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="dance"):
+        RequestGrammar.load(bad)
+
+
+def test_the_shipped_grammar_knows_only_formats_md_requests():
+    grammar = RequestGrammar.load(templates_dir() / "requests.toml")
+    assert {name for name, _ in grammar.patterns} == set(REQUESTS)
+
+
+def test_parse_jsonl_prints_requests_in_the_formats_md_shape(tmp_path: Path, capsys):
+    lines = [
+        {"id": "r1", "text": "what does left of mean?", "objects": list(SCENE)},
+        {"id": "r2", "text": "is the milk behind the bowl?", "objects": list(SCENE)},
+        {"id": "r3", "text": "where is the spoon?", "objects": list(SCENE)},
+        {"id": "r4", "text": "hello", "objects": list(SCENE)},
+    ]
+    path = tmp_path / "in.jsonl"
+    path.write_text("\n".join(json.dumps(r) for r in lines) + "\n", encoding="utf-8")
+    assert main(["parse", "--jsonl", str(path)]) == 0
+    assert [json.loads(line) for line in capsys.readouterr().out.splitlines()] == [
+        {"id": "r1", "kind": "request", "request": "what_means", "relation": "left_of"},
+        {"id": "r2", "kind": "request", "request": "holds", "target": "milk", "relation": "behind", "references": ["bowl"]},
+        {"id": "r3", "kind": "request", "request": "where_is", "target": "spoon"},
+        {"id": "r4", "kind": "request", "request": "greeting"},
+    ]
