@@ -14,7 +14,7 @@ setup(
     package_data={
         "agent.core": ["schemas/*.json"],
         "nlu": ["model/**/*", "config.cfg"],
-        "sim": ["scenes/*.json"],
+        "sim": ["scenes/*.json", "reach_map.npz"],
         "agent.templates": ["*.txt", "*.toml"],
         "agent.templates.commands": ["*.txt"],
         "agent.data": ["*.jsonl"],
