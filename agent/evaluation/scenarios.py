@@ -16,7 +16,6 @@ task) with stable hashes, so the report is the same however the work is split ac
 
 from __future__ import annotations
 
-import hashlib
 import signal
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed

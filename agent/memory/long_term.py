@@ -26,9 +26,8 @@ from agent.model.cylindrical import CylindricalDistribution
 from agent.core.errors import FormatError, MemoryFileError
 from agent.core.formats import dump_demonstration, load_json, parse_demonstration
 from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
-from agent.core.outcomes import GroundedCommand
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
-from agent.core.world import Demonstration, Scene
+from agent.core.world import Demonstration
 
 logger = logging.getLogger(__name__)
 
