@@ -158,3 +158,20 @@ def test_read_demonstrations_accepts_the_committed_data():
     from agent.core.paths import ROOT
 
     assert len(read_demonstrations(ROOT / "data" / "demos.jsonl")) > 100
+
+
+def test_the_committed_report_satisfies_the_report_schema_and_a_broken_outcome_is_named():
+    from agent.core.paths import ROOT
+
+    report = json.loads((ROOT / "results" / "paper-evaluation" / "report.json").read_text())
+    load_json(json.dumps(report))  # also within the guarded entry point's limits
+    from agent.core.formats import check_schema
+
+    check_schema("report", report)
+    rel = next(iter(report["relations"]))
+    tasks = report["relations"][rel]["repetitions"][0]["interactions"][0]["tasks"]
+    tid = next(iter(tasks))
+    tasks[tid] = {"solved": True, "position": None, "correct": True}
+    with pytest.raises(FormatError) as err:
+        check_schema("report", report)
+    assert err.value.field == f"relations.{rel}.repetitions[0].interactions[0].tasks.{tid}.position"
