@@ -25,7 +25,7 @@ from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
 from agent.core.catalogue import lookup
-from agent.core.errors import FormatError
+from agent.core.errors import FormatError, RobotError
 from agent.core.outputs import write_atomically
 from agent.core.relations import RelationRegistry
 from agent.core.world import (
@@ -283,7 +283,7 @@ def read_bytes(path: str | Path) -> bytes:
     p = Path(path)
     try:
         if p.is_dir():
-            raise FormatError("is a directory, not a file", str(path))
+            raise FormatError("cannot read it (it is a directory, not a file)", str(path))
         return p.read_bytes()
     except OSError as e:
         raise FormatError(f"cannot read it ({e.strerror or e})", str(path)) from None
@@ -320,8 +320,8 @@ def iter_jsonl(path: str | Path) -> Iterator[tuple[int, Any]]:
     """(line number, parsed JSON) for each non-blank line; the first bad line raises, naming it."""
     try:
         fh = open(path, "rb")
-    except OSError as e:
-        raise FormatError(f"cannot read it ({e.strerror or e})", str(path)) from None
+    except OSError as e:  # not a malformed file: a missing or unreadable one (exit status 1)
+        raise RobotError(f"cannot read {path}: {e.strerror or e}") from None
     with fh:
         for lineno, value in iter_json_lines(fh, str(path)):
             if isinstance(value, FormatError):
