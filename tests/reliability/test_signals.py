@@ -82,10 +82,11 @@ def test_an_interrupted_evaluation_ends_in_one_line_and_leaves_no_workers(tmp_pa
     while len(children_of(run.pid)) < 2 and time.monotonic() < deadline:
         time.sleep(0.2)
     workers = children_of(run.pid)
-    os.killpg(run.pid, sig) if sig == signal.SIGINT and os.getpgid(run.pid) == run.pid else run.send_signal(sig)
-    for w in workers:  # Ctrl-C on a terminal reaches every process of the group
-        if sig == signal.SIGINT and alive(w):
-            os.kill(w, sig)
+    run.send_signal(sig)
+    if sig == signal.SIGINT:  # Ctrl-C on a terminal reaches every process of the group
+        for w in workers:
+            if alive(w):
+                os.kill(w, sig)
     _, err = run.communicate(timeout=60)
     assert run.returncode == status
     lines = [ln for ln in err.decode().splitlines() if ln.strip() and not ln.startswith("evaluating [")]
