@@ -178,11 +178,16 @@ class LearnedModel:
         return self._last[1]
 
     def predictive(self, task: Task) -> Predictive | None:
-        """The prior-widened predictive for this task's frame case; None for the paper's MLE."""
+        """The prior-widened predictive for this task's frame case; None for the paper's MLE.
+
+        The paper's frame has box units for every relation, so it takes the "stacked" spread.
+        """
         if self.config.prior is None:
             return None
-        case = frame_case(self.spec, self.config.frame, len(task.references)) if self.config.frame.kind != "paper" \
-            else "stacked"
+        if self.config.frame.kind == "paper":
+            case = "stacked"
+        else:
+            case = frame_case(self.spec, self.config.frame, len(task.references))
         if case not in self._predictive:
             self._predictive[case] = Predictive.of(self.distribution, self.config.prior, case)
         return self._predictive[case]
