@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 from dataclasses import replace
 from typing import Iterator, Sequence
 
@@ -16,13 +17,22 @@ import numpy as np
 import pybullet as p
 
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose
-from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task
+from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task, quat_to_matrix
 from sim import arm, bodies, geometry
 from sim import client as sim_client
 from sim.config import SimConfig
 from sim.feasibility import FeasibilityChecker
 
 logger = logging.getLogger(__name__)
+
+
+UPRIGHT_TOLERANCE = math.radians(10)
+"""Radians an object's up axis may lean before `move` stands it up again."""
+
+
+def _tilt(a: Sequence[float], b: Sequence[float]) -> float:
+    za, zb = quat_to_matrix(tuple(a))[:, 2], quat_to_matrix(tuple(b))[:, 2]  # type: ignore[arg-type]
+    return math.acos(float(np.clip(za @ zb, -1.0, 1.0)))
 
 
 class PybulletWorld:
@@ -136,16 +146,21 @@ class PybulletWorld:
     # --- the person's hands ------------------------------------------------------------------
 
     def move(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
-        """The person puts `name` at (x, y), keeping its orientation, resting on whatever is below.
+        """The person puts `name` at (x, y), upright, resting on whatever is below.
 
-        With `z`, the object's centre is put at that height instead and physics decides where
-        it comes to rest. Either way physics runs until things settle.
+        Upright: its orientation is kept unless it has tipped over (e.g. dragged off the table in
+        the GUI); then it is stood up as the scene had it. With `z`, the object's centre is put at
+        that height instead and physics decides where it comes to rest. Either way physics runs
+        until things settle.
         """
         self.setup()
         if name not in self._bodies:
             raise KeyError(name)
         scene = self.observe()
         obj = scene.get(name)
+        upright = self._scene.get(name).orientation
+        if _tilt(obj.orientation, upright) > UPRIGHT_TOLERANCE:
+            obj = obj.moved(obj.position, upright)
         if z is None:
             _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
             z = float(geometry.rest_z(obj, height)[0]) + 5e-4

@@ -37,17 +37,22 @@ def run(args: argparse.Namespace) -> int:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
                 print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
-        for line in _lines(interactive):
-            text = line.strip()
-            if not text:
-                continue
-            if text in ("/quit", "/exit"):
-                break
-            if text.startswith("/"):
-                for out in world_action(session, text):
-                    print(out, flush=True)
-            else:
-                session.say(text)  # replies are printed by `speak` as they are said
+        try:
+            for line in _lines(interactive):
+                text = line.strip()
+                if not text:
+                    continue
+                if text in ("/quit", "/exit"):
+                    break
+                if text.startswith("/"):
+                    for out in world_action(session, text):
+                        print(out, flush=True)
+                else:
+                    session.say(text)  # replies are printed by `speak` as they are said
+        except KeyboardInterrupt:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
+            print()
+        if interactive:
+            speak(render("chat_goodbye"))
     finally:
         session.close()
     if session.recording_path is not None:

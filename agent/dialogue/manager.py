@@ -23,12 +23,15 @@ import numpy as np
 from transitions import EventData, Machine
 
 from agent.core.catalogue import lookup
-from agent.dialogue.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
-from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
-from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, slug
-from agent.dialogue.replies import objects_phrase, plural, render
+from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
+from agent.dialogue.checking import holds, where_is
+from agent.dialogue.meta import describe, unfit_relation_name
+from agent.dialogue.reasons import why_infeasible
+from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
+from agent.dialogue.validity import ValidityConfig, demonstration_problem
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
@@ -38,10 +41,18 @@ logger = logging.getLogger(__name__)
 
 
 class State(str, Enum):
+    # --- listening: the states that last between turns ---
     IDLE = "idle"
-    """Listening; nothing is pending (a correction of the last executed task is still welcome)."""
+    """Listening; nothing is pending."""
+    WAIT_FOR_CUE = "wait_for_cue"
+    """Listening; the robot asked to be shown the pending task and awaits the cue."""
+    DONE = "done"
+    """Listening; the robot did the pending task itself, and a correction of it is welcome."""
+    CONFIRM = "confirm"
+    """Listening; the robot asked a yes/no question (e.g. "forget 'behind' — are you sure?")."""
+    # --- momentary: each runs once per utterance and fires its next trigger itself ---
     UNDERSTAND = "understand"
-    """Grounding an utterance: a question about what it knows, a command, a cue or an error."""
+    """Grounding an utterance: a request, a command, a cue or an error."""
     COMMAND = "command"
     """Storing the grounded command with the scene snapshot at this time (relational-command segment)."""
     PLAN = "plan"
@@ -49,43 +60,47 @@ class State(str, Enum):
     EXECUTE = "execute"
     """The arm picks and places the target."""
     QUERY = "query"
-    """Asking the person for a demonstration."""
-    WAIT_FOR_CUE = "wait_for_cue"
-    """Listening; a demonstration of the pending task is awaited."""
+    """Asking the person for a demonstration (saying why it cannot do the task itself)."""
     UPDATE = "update"
-    """The cue came: checking what moved, and learning the sample if the target did."""
+    """The cue came: checking the demonstration is valid, and learning the sample if it is."""
     THANK = "thank"
     """Thanking for a demonstration that was learned."""
     CLARIFY = "clarify"
     """Answering an utterance that could not be acted on (an NLU error, a cue with no task)."""
     ANSWER = "answer"
-    """Answering a question about its knowledge, or undoing / forgetting what it learned."""
+    """Answering a request: greetings, help, questions, undo, forget, cancel, yes/no, new relations."""
 
 
-LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE})
-_PRIOR_IDS = frozenset(s.id for s in DEFAULT_RELATIONS)
+LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE, State.DONE, State.CONFIRM})
+_LISTENING = [s.value for s in State if s in LISTENING]
 MAX_RELATION_NAME = 40
 """Characters in a relation name taught at run time ("on the other side of" has 20)."""
 
 # The whole control flow. Transitions sharing a trigger are tried in order; the first whose
-# conditions hold is taken. Every state except the two listening ones fires its next trigger
-# itself (queued), so one utterance runs the machine until it listens again.
+# conditions hold is taken. Every momentary state fires its next trigger itself (queued), so
+# one utterance runs the machine until it listens again. Where a momentary state goes back to
+# listening, `_Turn.after` (set from the state the utterance was heard in, and changed by
+# cancel, forget and yes/no) says which listening state.
 TRANSITIONS: list[dict[str, Any]] = [
-    {"trigger": "hear", "source": ["idle", "wait_for_cue"], "dest": "understand"},
-    {"trigger": "grounded", "source": "understand", "dest": "answer", "conditions": "heard_meta"},
+    {"trigger": "hear", "source": _LISTENING, "dest": "understand"},
+    {"trigger": "grounded", "source": "understand", "dest": "answer", "conditions": "heard_request"},
     {"trigger": "grounded", "source": "understand", "dest": "command", "conditions": "heard_command"},
     {"trigger": "grounded", "source": "understand", "dest": "update", "conditions": ["heard_cue", "has_task"]},
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
     {"trigger": "stored", "source": "command", "dest": "plan"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "plan_ok"},
     {"trigger": "planned", "source": "plan", "dest": "query"},
-    {"trigger": "executed", "source": "execute", "dest": "idle", "conditions": "execution_ok"},
+    {"trigger": "executed", "source": "execute", "dest": "done", "conditions": "execution_ok"},
     {"trigger": "executed", "source": "execute", "dest": "query"},
     {"trigger": "asked", "source": "query", "dest": "wait_for_cue"},
     {"trigger": "learned", "source": "update", "dest": "thank"},
+    {"trigger": "rejected", "source": "update", "dest": "done", "conditions": "back_to_done"},
     {"trigger": "rejected", "source": "update", "dest": "wait_for_cue"},
     {"trigger": "thanked", "source": "thank", "dest": "idle"},
-    {"trigger": "resume", "source": ["clarify", "answer"], "dest": "wait_for_cue", "conditions": "awaiting_demo"},
+    {"trigger": "resume", "source": "answer", "dest": "understand", "conditions": "carry_on"},
+    {"trigger": "resume", "source": ["clarify", "answer"], "dest": "confirm", "conditions": "asking"},
+    {"trigger": "resume", "source": ["clarify", "answer"], "dest": "wait_for_cue", "conditions": "back_to_waiting"},
+    {"trigger": "resume", "source": ["clarify", "answer"], "dest": "done", "conditions": "back_to_done"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "idle"},
 ]
 
@@ -95,6 +110,8 @@ class PlanLike(Protocol):
 
     status: str
     position: np.ndarray | None
+    candidates: np.ndarray
+    reasons: list[Any]
 
     @property
     def ok(self) -> bool: ...
@@ -109,20 +126,41 @@ class DialogueConfig:
     """Placing candidates sampled per plan (paper §4.4: 50)."""
     move_tolerance: float = 5e-3
     """Metres an object must move to count as moved by the person."""
+    validity: ValidityConfig = ValidityConfig()
+    """What makes a demonstration fit to learn from (agent.dialogue.validity)."""
 
 
 @dataclass
 class PendingTask:
-    """The latest command, for as long as a demonstration or correction of it may come."""
+    """The latest command, while the robot waits to be shown it (wait_for_cue) or to be corrected (done)."""
 
     command: GroundedCommand
     text: str
     t_command: int
-    """Working-memory time of the scene when the command was given (the sample's initial scene)."""
+    """Working-memory time of the scene when the command was given (where the target starts)."""
     t_baseline: int
     """Scene a cue is compared with to see what the person moved (command time, or after execution)."""
-    awaiting: bool = False
-    """True once the robot asked to be shown; False after it executed the task itself."""
+
+
+@dataclass(frozen=True)
+class Lesson:
+    """One learning action of the person's, as undo takes it back: a demonstration (or correction), or a forget."""
+
+    kind: str
+    """"demonstration" | "forget"."""
+    relation: str
+    demonstrations: tuple[Demonstration, ...]
+
+
+@dataclass(frozen=True)
+class Question:
+    """A yes/no question the robot asked; the answer runs `on_yes` (or not), then listening goes on in `resume`."""
+
+    on_yes: Callable[[], None]
+    on_no: Callable[[], None]
+    dropped: Callable[[], None]
+    """Said when the person goes on with something else instead of answering."""
+    resume: State
 
 
 @dataclass
@@ -130,9 +168,14 @@ class _Turn:
     """Scratch state of one utterance while the machine runs through it."""
 
     text: str
+    source: State = State.IDLE
+    """The listening state the utterance was heard in."""
+    after: State = State.IDLE
+    """The listening state to go back to once it is answered."""
     t: int = -1
-    meta: MetaRequest | None = None
     outcome: Outcome | None = None
+    carry: str | None = None
+    """An utterance to understand again after this one (a command held up by an unknown relation)."""
     task: Task | None = None
     plan: PlanLike | None = None
     result: ExecutionResult | None = None
@@ -192,7 +235,12 @@ class DialogueManager:
         self.planner = planner or _default_planner()
         self.on_say = on_say
         self.pending: PendingTask | None = None
+        self.question: Question | None = None
+        self.lessons: list[Lesson] = []
+        """The person's learning actions of this session, newest last: what undo takes back."""
         self.last_target: str | None = None
+        self._held_up: str | None = None
+        """The last utterance if it named a relation the robot does not know (carried on once it is taught)."""
         self._turn = _Turn("")
         self.state: str
         with _quiet("transitions.core"):  # it warns about every convenience method model_override skips, by design
@@ -222,30 +270,34 @@ class DialogueManager:
         """Hear one utterance; run the machine until it listens again; the robot's replies."""
         if self.current not in LISTENING:
             raise RuntimeError(f"the dialogue is not listening (state {self.state})")
-        self._turn = _Turn(text)
+        self._turn = _Turn(text, source=self.current, after=self.current)
         self.recorder.log_utterance("person", text)
         self.hear()
         return list(self._turn.replies)
 
     def last_grounding(self) -> tuple[str, str | None]:
-        """What the last utterance was understood as: (kind, relation | error code | meta intent)."""
-        t = self._turn
-        if t.meta is not None:
-            return "meta", t.meta.intent
-        match t.outcome:
+        """What the last utterance was understood as: (kind, relation | error code | request)."""
+        match self._turn.outcome:
             case GroundedCommand(relation=r):
                 return "command", r
             case Cue(correction=c):
                 return "cue", "correction" if c else None
+            case Request(request=q):
+                return "request", q
             case NluError(error=e):
                 return "error", e
         return "none", None
 
     def pending_task(self) -> Task | None:
-        """The task a demonstration is awaited for, in the scene at command time."""
-        if self.pending is None or not self.pending.awaiting:
+        """The task a demonstration is awaited for, in the scene now with the target where it started.
+
+        A demonstration is read relative to the references as they stand when the cue is given;
+        only the target's start (closer, farther, other side) is taken from command time.
+        """
+        if self.pending is None or self._listening() is not State.WAIT_FOR_CUE:
             return None
-        return self._task_of(self.pending)
+        c = self.pending.command
+        return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
 
     # --- triggers: stubs the machine replaces (model_override), so readers and type checkers see them
 
@@ -260,10 +312,10 @@ class DialogueManager:
     def thanked(self) -> bool: raise _unbound()
     def resume(self) -> bool: raise _unbound()
 
-    # --- conditions (pure predicates over the turn and the pending task) -----------------------
+    # --- conditions (pure predicates over the turn) ----------------------------------------------
 
-    def heard_meta(self, event: EventData) -> bool:
-        return self._turn.meta is not None
+    def heard_request(self, event: EventData) -> bool:
+        return isinstance(self._turn.outcome, Request)
 
     def heard_command(self, event: EventData) -> bool:
         return isinstance(self._turn.outcome, GroundedCommand)
@@ -272,10 +324,7 @@ class DialogueManager:
         return isinstance(self._turn.outcome, Cue)
 
     def has_task(self, event: EventData) -> bool:
-        return self.pending is not None
-
-    def awaiting_demo(self, event: EventData) -> bool:
-        return self.pending is not None and self.pending.awaiting
+        return self.pending is not None and self._turn.after in (State.WAIT_FOR_CUE, State.DONE)
 
     def plan_ok(self, event: EventData) -> bool:
         return self._turn.plan is not None and self._turn.plan.ok
@@ -283,24 +332,45 @@ class DialogueManager:
     def execution_ok(self, event: EventData) -> bool:
         return self._turn.result is not None and self._turn.result.ok
 
+    def carry_on(self, event: EventData) -> bool:
+        return self._turn.carry is not None
+
+    def asking(self, event: EventData) -> bool:
+        return self._turn.after is State.CONFIRM
+
+    def back_to_waiting(self, event: EventData) -> bool:
+        return self._turn.after is State.WAIT_FOR_CUE
+
+    def back_to_done(self, event: EventData) -> bool:
+        return self._turn.after is State.DONE
+
     # --- states --------------------------------------------------------------------------------
 
     def on_enter_understand(self, event: EventData) -> None:
+        turn = self._turn
+        if turn.carry is not None:
+            turn.text, turn.carry = turn.carry, None
         scene = self.world.observe()
-        self._turn.t = self.working.observe(scene)
-        self._turn.meta = parse_meta(self._turn.text)
-        if self._turn.meta is None:
-            outcome = self.understander.understand(self._turn.text, scene.names, context_target=self.last_target)
-            self._turn.outcome = outcome
-            self.recorder.log_outcome(outcome)
+        turn.t = self.working.observe(scene)
+        outcome = self.understander.understand(turn.text, scene.names, context_target=self.last_target)
+        turn.outcome = outcome
+        self.recorder.log_outcome(outcome)
+        held_up, self._held_up = self._held_up, None
+        if isinstance(outcome, NluError) and outcome.error == "unknown_relation":
+            self._held_up = turn.text
+        elif isinstance(outcome, Request) and outcome.request == "new_relation":
+            self._held_up = held_up
+        if self.question is not None and not (isinstance(outcome, Request) and outcome.request in ("yes", "no", "cancel")):
+            question, self.question = self.question, None  # the person went on with something else
+            question.dropped()
+            turn.after = question.resume
         self.grounded()
 
     def on_enter_command(self, event: EventData) -> None:
         command = self._turn.outcome
         assert isinstance(command, GroundedCommand)
-        if self.pending is not None and self.pending.awaiting:
-            old = self.pending.command
-            self._say("dropped_pending", **self._task_fields(old))
+        if self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
+            self._say("dropped_pending", **self._task_fields(self.pending.command))
         self.working.set_command(command, self._turn.t)
         self.pending = PendingTask(command, self._turn.text, self._turn.t, self._turn.t)
         self.last_target = command.target
@@ -314,7 +384,14 @@ class DialogueManager:
         plan = self.planner(task, model, self.world, self.config.candidates, self.rng)
         self.recorder.log_plan(task, plan, model)
         self._turn.task, self._turn.plan = task, plan
-        self._turn.query = "no_model" if plan.status == "no_model" else "insufficient_model"
+        if plan.status == "no_model":
+            self._turn.query = "no_model"
+        elif plan.status == "untypical":
+            self._turn.query = "untypical"
+        elif not plan.ok:
+            key, fields = why_infeasible(task, plan.candidates, plan.reasons)
+            self._turn.query = "insufficient_model"
+            self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
         self.planned()
 
     def on_enter_execute(self, event: EventData) -> None:
@@ -334,7 +411,6 @@ class DialogueManager:
 
     def on_enter_query(self, event: EventData) -> None:
         assert self.pending is not None
-        self.pending.awaiting = True
         fields = dict(self._turn.query_fields) or self._task_fields(self.pending.command)
         self._say(self._turn.query, **fields)
         self.asked()
@@ -346,30 +422,37 @@ class DialogueManager:
         self.working.observe(now)
         moved = self.working.scene_at(self.pending.t_baseline).moved_objects(now, self.config.move_tolerance)
         if c.target not in moved:
-            self.pending.awaiting = True
             if moved:
                 self._say("wrong_object", moved=objects_phrase(moved), target=c.target)
             else:
                 self._say("nothing_moved", target=c.target)
             self.rejected()
             return
+        start = self.working.scene_at(self.pending.t_command)
+        problem = demonstration_problem(start, now, c.relation, c.target, tuple(c.references), self.config.validity)
+        if problem is not None:
+            self._say(problem.key, **problem.fields)
+            self._say("show_again", **self._task_fields(c))
+            self._turn.after = State.WAIT_FOR_CUE
+            self.rejected()
+            return
         try:
-            self.memory.add_demonstration(self._sample(self.working.scene_at(self.pending.t_command), now))
+            demo = self._sample(now)
+            self.memory.add_demonstration(demo)
         except Exception as e:  # a full disk, a locked or vanished file: the update is one transaction
             logger.warning("could not store the demonstration of %s: %s", c.relation, e)
             logger.debug("store failure", exc_info=True)
-            self.pending.awaiting = True
             self._say("store_failed", reason=str(e) or type(e).__name__)
             self.rejected()
             return
+        self.lessons.append(Lesson("demonstration", c.relation, (demo,)))
         self._log_model(c.relation)
         self.learned()
 
     def on_enter_thank(self, event: EventData) -> None:
         assert self.pending is not None
-        self._say("thanks", word=self._word(self.pending.command.relation))
-        self.pending = None
-        self.working.clear_command()
+        self._say("thanks", phrase=self._spoken(self.pending.command.relation))
+        self._drop_pending()
         self.thanked()
 
     def on_enter_clarify(self, event: EventData) -> None:
@@ -383,13 +466,13 @@ class DialogueManager:
         self.resume()
 
     def on_enter_answer(self, event: EventData) -> None:
-        meta = self._turn.meta
-        assert meta is not None
-        if meta.intent == "new_relation":
-            self._answer_new_relation(meta.phrase or "", meta.references)
+        request = self._turn.outcome
+        assert isinstance(request, Request)
+        handler = getattr(self, f"_answer_{request.request}", None)
+        if handler is None:  # a request a newer NLU knows and this dialogue does not
+            self._say("request_unknown")
         else:
-            {"what_do_you_know": self._answer_knowledge, "what_does_mean": self._answer_meaning,
-             "undo": self._answer_undo, "forget": self._answer_forget}[meta.intent](meta.phrase)
+            handler(request)
         self.resume()
 
     # --- hooks ---------------------------------------------------------------------------------
@@ -402,6 +485,7 @@ class DialogueManager:
         """A bug: put the machine back to listening, so the session can go on, and raise it."""
         logger.debug("exception in state %s on %s", self.state, event.event.name)
         self.machine.set_state(State.IDLE.value)
+        self.pending, self.question = None, None
         assert event.error is not None
         raise event.error
 
@@ -416,24 +500,36 @@ class DialogueManager:
         if self.on_say is not None:
             self.on_say(text)
 
+    def _listening(self) -> State:
+        """The listening state the dialogue is in, seen through an open question."""
+        if self.current is State.CONFIRM and self.question is not None:
+            return self.question.resume
+        return self.current
+
+    def _drop_pending(self) -> None:
+        self.pending = None
+        self.working.clear_command()
+
     def _task_of(self, pending: PendingTask) -> Task:
-        """The pending command as a task, in the scene at command time."""
+        """The pending command as a task, in the scene at command time (what the planner plans in)."""
         c = pending.command
         return Task(self.working.scene_at(pending.t_command), c.relation, c.target, c.references)
+
+    def _demonstration_scene(self, now: Scene) -> Scene:
+        """The scene a demonstration is read in: everything as it stands now, the target where it started."""
+        assert self.pending is not None
+        start = self.working.scene_at(self.pending.t_command).get(self.pending.command.target)
+        return now.with_pose(start.name, start.position, start.orientation)
 
     def _spec(self, relation: str) -> RelationSpec:
         return self.memory.relations[relation]
 
-    def _word(self, relation: str) -> str:
-        """How the robot names a relation: "right" for right_of (as in the paper); a relation taught
-        under a new name by its whole phrase ("next to"), since its short word may mean nothing alone."""
-        spec = self._spec(relation)
-        return spec.word if spec.id in _PRIOR_IDS else spec.phrase
+    def _spoken(self, relation: str) -> str:
+        """How the robot says a relation: as the phrase a person would ("to the right of", "on top of")."""
+        return spoken_phrase(self._spec(relation))
 
     def _task_fields(self, c: GroundedCommand) -> dict[str, object]:
-        spec = self._spec(c.relation)
-        return {"target": c.target, "word": self._word(c.relation), "phrase": spec.phrase,
-                "references": objects_phrase(c.references)}
+        return {"target": c.target, "phrase": self._spoken(c.relation), "references": objects_phrase(c.references)}
 
     def _failure_words(self, reason: str) -> str:
         key = f"failure_{reason}"
@@ -447,14 +543,14 @@ class DialogueManager:
         self.recorder.log_scene(scene, self.world.arm_links(), getattr(self.world, "sim_time", None))
         return scene
 
-    def _sample(self, initial: Scene, now: Scene) -> Demonstration:
-        """D = (scene at command time, relation, poses now of every object that moved since)."""
+    def _sample(self, now: Scene) -> Demonstration:
+        """D = (scene at the cue with the target where it started, relation, the target's pose now)."""
         assert self.pending is not None
         c = self.pending.command
-        moved = initial.moved_objects(now, self.config.move_tolerance)
-        final = {n: (now.get(n).position, now.get(n).orientation) for n in dict.fromkeys([c.target, *moved])}
+        target = now.get(c.target)
         return Demonstration(id=self._next_demo_id(c.relation), relation=c.relation, target=c.target,
-                             references=tuple(c.references), scene=initial, final=final, command=self.pending.text)
+                             references=tuple(c.references), scene=self._demonstration_scene(now),
+                             final={c.target: (target.position, target.orientation)}, command=self.pending.text)
 
     def _next_demo_id(self, relation: str) -> str:
         """<relation>-<NNN>: deterministic, and unique among the stored demonstrations."""
@@ -476,64 +572,183 @@ class DialogueManager:
         entry = self.memory.entry(relation)
         return entry.n_demonstrations if entry else 0
 
-    # --- answers about its knowledge -------------------------------------------------------------
+    def _demonstrations_phrase(self, n: int) -> str:
+        return f"{n} {plural(n, 'demonstration')}"
 
-    def _answer_knowledge(self, phrase: str | None) -> None:
+    # --- answers to requests (one method per formats.md request) -------------------------------
+
+    def _answer_greeting(self, request: Request) -> None:
+        self._say("greeting")
+        self._remind()
+
+    def _answer_thanks(self, request: Request) -> None:
+        self._say("you_are_welcome")
+        self._remind()
+
+    def _answer_help(self, request: Request) -> None:
+        self._say("help")
+        self._remind()
+
+    def _remind(self) -> None:
+        if self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
+            self._say("still_waiting", **self._task_fields(self.pending.command))
+
+    def _answer_cancel(self, request: Request) -> None:
+        if self.question is not None:
+            question, self.question = self.question, None
+            question.on_no()
+            self._turn.after = question.resume
+        elif self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
+            self._say("cancelled", **self._task_fields(self.pending.command))
+            self._drop_pending()
+            self._turn.after = State.IDLE
+        else:
+            self._say("nothing_to_cancel")
+
+    def _answer_yes(self, request: Request) -> None:
+        self._answer_question(yes=True)
+
+    def _answer_no(self, request: Request) -> None:
+        self._answer_question(yes=False)
+
+    def _answer_question(self, yes: bool) -> None:
+        if self.question is None:
+            self._say("no_question")
+            self._remind()
+            return
+        question, self.question = self.question, None
+        self._turn.after = question.resume
+        (question.on_yes if yes else question.on_no)()
+
+    def _answer_what_known(self, request: Request) -> None:
         learned = [e for e in self.memory.entries() if e.n_demonstrations > 0]
         if not learned:
             self._say("knows_nothing")
             return
-        items = [render("knows_item", phrase=e.spec.phrase, n=e.n_demonstrations,
-                        demonstrations=plural(e.n_demonstrations, "demonstration")) for e in learned]
+        items = [render("knows_item", phrase=spoken_phrase(e.spec), demonstrations=self._demonstrations_phrase(e.n_demonstrations))
+                 for e in learned]
         text = ", ".join(items[:-1]) + f" {render('and')} " + items[-1] if len(items) > 1 else items[0]
         self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=text)
 
-    def _relation_or_say(self, phrase: str | None) -> RelationSpec | None:
-        spec = resolve_relation(phrase or "", self.memory.relations)
-        if spec is None:
-            known = ", ".join(f"'{s.phrase}'" for s in self.memory.relations)
-            self._say("relation_unknown", phrase=phrase or "", known=known)
-        return spec
-
-    def _answer_meaning(self, phrase: str | None) -> None:
-        spec = self._relation_or_say(phrase)
+    def _answer_what_means(self, request: Request) -> None:
+        spec = self._relation_or_say(request.relation)
         if spec is None:
             return
         n = self._n_demos(spec.id)
         if n == 0:
-            self._say("meaning_unknown", phrase=spec.phrase)
+            self._say("meaning_unknown", phrase=spoken_phrase(spec))
             return
         dist = self.memory.distribution(spec.id)
         summary = describe(spec, self.memory.demonstrations(spec.id), *(
             (dist.mu_phi, dist.kappa, float(dist.mean[0])) if dist is not None else (None, None, None)))
-        self._say("meaning", phrase=spec.phrase, n=n, demonstrations=plural(n, "demonstration"), summary=summary)
+        self._say("meaning", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n), summary=summary)
 
-    def _answer_undo(self, phrase: str | None) -> None:
-        demo = self.memory.undo_last()
-        if demo is None:
-            self._say("nothing_to_undo")
+    def _answer_holds(self, request: Request) -> None:
+        spec = self._relation_or_say(request.relation)
+        if spec is None or request.target is None:
             return
-        spec = self._spec(demo.relation)
-        self._log_model(demo.relation)
-        n = self._n_demos(demo.relation)
-        if n:
-            self._say("undone", phrase=spec.phrase, n=n, demonstrations=plural(n, "demonstration"))
+        fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
+        model = self.memory.model(spec.id)
+        demos = self.memory.demonstrations(spec.id)
+        if model is None or not demos:
+            self._say("holds_unknown", **fields)
+            return
+        now = self.world.observe()
+        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos)
+        if verdict is None:
+            self._say("holds_too_few", **fields)
         else:
-            self._say("undone_all", phrase=spec.phrase)
+            self._say("holds_yes" if verdict else "holds_no", **fields)
 
-    def _answer_new_relation(self, phrase: str, references: int) -> None:
-        """Add a relation under a new name to prior knowledge (persisted); the NLU shares the registry."""
-        phrase = " ".join(phrase.split())
+    def _answer_where_is(self, request: Request) -> None:
+        if request.target is None or request.target not in self.world.observe():
+            self._say("where_unknown", target=request.target or "")
+            return
+        key, fields = where_is(self.world.observe(), request.target)
+        self._say(key, **fields)
+
+    def _answer_undo(self, request: Request) -> None:
+        if not self.lessons:
+            demo = self.memory.undo_last()  # a demonstration from an earlier session
+            if demo is None:
+                self._say("nothing_to_undo")
+            else:
+                self._say_undone(demo.relation)
+            return
+        lesson = self.lessons.pop()
+        if lesson.kind == "forget":
+            for demo in lesson.demonstrations:
+                self.memory.add_demonstration(demo)
+            self._log_model(lesson.relation)
+            self._say("unforgotten", phrase=self._spoken(lesson.relation),
+                      demonstrations=self._demonstrations_phrase(len(lesson.demonstrations)))
+            return
+        demo = self.memory.undo_last(lesson.relation)
+        assert demo is None or demo.id == lesson.demonstrations[-1].id, "undo must remove the lesson it takes back"
+        self._say_undone(lesson.relation)
+
+    def _say_undone(self, relation: str) -> None:
+        self._log_model(relation)
+        n = self._n_demos(relation)
+        if n:
+            self._say("undone", phrase=self._spoken(relation), demonstrations=self._demonstrations_phrase(n))
+        else:
+            self._say("undone_all", phrase=self._spoken(relation))
+
+    def _answer_forget(self, request: Request) -> None:
+        if request.relation is None:  # "forget that": the last demonstration
+            self._answer_undo(request)
+            return
+        spec = self._relation_or_say(request.relation)
+        if spec is None:
+            return
+        n = self._n_demos(spec.id)
+        if n == 0:
+            self._say("nothing_to_forget", phrase=spoken_phrase(spec))
+            return
+        fields = {"phrase": spoken_phrase(spec), "demonstrations": self._demonstrations_phrase(n)}
+
+        def forget() -> None:
+            demos = tuple(self.memory.demonstrations(spec.id))
+            self.memory.forget(spec.id)
+            self.lessons.append(Lesson("forget", spec.id, demos))
+            self._log_model(spec.id)
+            self._say("forgotten", **fields)
+
+        self.question = Question(on_yes=forget, on_no=lambda: self._say("kept", **fields),
+                                 dropped=lambda: self._say("kept", **fields), resume=self._turn.after)
+        self._turn.after = State.CONFIRM
+        self._say("forget_sure", **fields)
+
+    def _relation_or_say(self, relation: str | None) -> RelationSpec | None:
+        spec = self.memory.relations.get(relation) if relation else None
+        if spec is None:
+            self._say("relation_unknown", phrase=relation or "", known=", ".join(f"'{spoken_phrase(s)}'" for s in self.memory.relations))
+        return spec
+
+    def _answer_new_relation(self, request: Request) -> None:
+        """Add a relation under a new name to prior knowledge (persisted); the NLU shares the registry.
+
+        A command held up because it named this relation is carried on, so the robot asks to be
+        shown without the person repeating it.
+        """
+        phrase = " ".join((request.phrase or "").strip("'\"` ").split())
         refusal = self._relation_name_refusal(phrase)
         if refusal is not None:
             self._say(refusal, phrase=phrase)
             return
-        known = resolve_relation(phrase, self.memory.relations)
+        known = self.memory.relations.by_phrase(phrase.lower())
         rid = slug(phrase)
         if known is not None or rid in self.memory.relations:
-            self._say("relation_known", phrase=known.phrase if known else phrase)
+            self._say("relation_known", phrase=spoken_phrase(known) if known else phrase)
             return
+        references = request.reference_count or 1
         self.memory.add_relation(RelationSpec(rid, phrase, references, references))
+        held_up, self._held_up = self._held_up, None
+        if held_up is not None:
+            self._say("new_relation_carry_on", phrase=phrase)
+            self._turn.carry = held_up
+            return
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))
 
@@ -552,17 +767,6 @@ class DialogueManager:
         if unfit_relation_name(phrase):
             return "relation_name_unfit"
         return None
-
-    def _answer_forget(self, phrase: str | None) -> None:
-        spec = self._relation_or_say(phrase)
-        if spec is None:
-            return
-        n = self.memory.forget(spec.id)
-        if n == 0:
-            self._say("nothing_to_forget", phrase=spec.phrase)
-            return
-        self._log_model(spec.id)
-        self._say("forgotten", phrase=spec.phrase, n=n, demonstrations=plural(n, "demonstration"))
 
 
 def mermaid() -> str:

@@ -168,8 +168,9 @@ def describe(spec: RelationSpec, demos: Sequence[Demonstration], mu_phi: float |
         on_top.append(final[2] - half_height >= hi[2] - 0.01)
     text = render("summary_distance", distance=round(100 * float(np.median(dists))),
                   ref_kind=render("ref_kind_one" if len(demos[0].references) == 1 else "ref_kind_many"))
-    if len(dists) > 1:
-        text += render("summary_spread", spread=round(100 * float(np.std(dists))))
+    spread = round(100 * float(np.std(dists)))
+    if spread >= 1:  # never "give or take 0 cm"
+        text += render("summary_spread", spread=spread)
     if all(on_top):
         text += render("summary_on_top")
     elif mu_phi is not None and kappa is not None and (r_mean is None or r_mean >= CENTRE_RADIUS):

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Sequence
 
 from agent.core.paths import templates_dir
+from agent.core.relations import RelationSpec
 
 
 @lru_cache(maxsize=4)
@@ -51,3 +52,11 @@ def objects_phrase(names: Sequence[str]) -> str:
     if len(items) <= 1:
         return "".join(items)
     return f"{', '.join(items[:-1])} {render('and')} {items[-1]}"
+
+
+def spoken_phrase(spec: RelationSpec) -> str:
+    """A relation as a person says it: "to the right of", "on top of" (templates: spoken_<id>), else its phrase."""
+    try:
+        return render(f"spoken_{spec.id}")
+    except KeyError:
+        return spec.phrase

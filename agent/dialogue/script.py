@@ -11,8 +11,8 @@
     ? near cup 0.3 0.1 0.02          the object's centre is within 0.02 m of (0.3, 0.1) on the table
     ? demonstrations right_of 1      the memory holds this many demonstrations of the relation
     ? grounded error unknown_object  the NLU's result for the last utterance: command [RELATION], cue, or
-                                     error [CODE] (formats.md kinds and codes); "meta" for a question
-                                     about the robot's knowledge
+                                     error [CODE] (formats.md kinds and codes); "request" for a request
+                                     (greeting, undo, holds, ...)
 
 Parsing is pure (`parse_script`); `run_script` drives any `ScriptSession` and stops at the
 first expectation that fails, returning a readable diff of expected against actual.
@@ -116,8 +116,8 @@ def _check_expectation(body: str, path: str | None, line: int) -> None:
         if len(words) != 2 or not words[1].isdigit():
             raise FormatError("expected '? demonstrations RELATION N'", path, line, "demonstrations")
     elif kind == "grounded":
-        if not 1 <= len(words) <= 2 or words[0] not in ("command", "cue", "error", "meta"):
-            raise FormatError("expected '? grounded command|cue|error|meta [RELATION|CODE]'", path, line, "grounded")
+        if not 1 <= len(words) <= 2 or words[0] not in ("command", "cue", "error", "request"):
+            raise FormatError("expected '? grounded command|cue|error|request [RELATION|CODE|REQUEST]'", path, line, "grounded")
     else:
         raise FormatError(f"unknown expectation {kind!r} (expected one of {', '.join(EXPECTATIONS)})", path, line, "expectation")
 
@@ -144,7 +144,7 @@ class ScriptSession(Protocol):
         """How many demonstrations the memory holds; KeyError for a relation it does not know."""
         ...
     def grounded(self) -> tuple[str, str | None]:
-        """The last utterance's (kind, relation or error code); ("meta", intent) for meta questions."""
+        """The last utterance's (kind, relation or error code); ("request", name) for requests."""
         ...
 
 

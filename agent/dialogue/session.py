@@ -7,6 +7,7 @@ image are logged. It talks to its parts through the ports only; `agent.compose` 
 
 from __future__ import annotations
 
+import difflib
 import logging
 import math
 import time
@@ -17,7 +18,8 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 from agent.core.ports import NullRecorder, Person, Recorder, Simulator
-from agent.dialogue.replies import render
+from agent.dialogue.free_spot import free_spot
+from agent.dialogue.replies import render, spoken_phrase
 from agent.core.world import Scene
 
 if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see agent.compose
@@ -184,31 +186,9 @@ def world_action(session: Session, line: str) -> list[str]:
 def _world_action(session: Session, line: str) -> list[str]:
     word, *args = line.split()
     if word == "/move":
-        if len(args) < 3:
-            return [render("chat_usage_move")]
-        name = " ".join(args[:-2])
-        try:
-            x, y = float(args[-2]), float(args[-1])
-        except ValueError:
-            return [render("chat_usage_move")]
-        sx, sy = session.world.observe().table_size
-        if not (math.isfinite(x) and math.isfinite(y) and abs(x) <= sx / 2 and abs(y) <= sy / 2):
-            return [render("chat_move_off_table", x=args[-2], y=args[-1], half_x=sx / 2, half_y=sy / 2)]
-        try:
-            scene = session.move(name, x, y)
-        except KeyError:
-            return [render("chat_no_object", name=name)]
-        p = scene.get(name).position
-        return [render("chat_moved", name=name, x=rounded_mm(p[0]), y=rounded_mm(p[1]))]
+        return _move(session, args)
     if word == "/demo":
-        task = session.dialogue.pending_task()
-        if task is None or session.person is None:
-            return [render("chat_no_demo")]
-        done = session.demonstrate()
-        if done is None:
-            return [render("chat_demo_failed", name=task.target)]
-        name, (x, y, _) = done
-        return [render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y))]
+        return _demo(session)
     if word == "/scene":
         return session.scene_lines()
     if word == "/models":
@@ -216,6 +196,59 @@ def _world_action(session: Session, line: str) -> list[str]:
     if word == "/help":
         return [render("chat_help")]
     return [render("chat_bad_action", action=word)]
+
+
+def _move(session: Session, args: list[str]) -> list[str]:
+    """/move OBJECT X Y: the person puts the object down upright, at (X, Y) or the nearest free spot, and says so."""
+    if len(args) < 3:
+        return [render("chat_usage_move")]
+    typed = " ".join(args[:-2])
+    try:
+        x, y = float(args[-2]), float(args[-1])
+    except ValueError:
+        return [render("chat_usage_move")]
+    scene = session.world.observe()
+    sx, sy = scene.table_size
+    if not (math.isfinite(x) and math.isfinite(y) and abs(x) <= sx / 2 and abs(y) <= sy / 2):
+        return [render("chat_move_off_table", x=args[-2], y=args[-1], half_x=sx / 2, half_y=sy / 2)]
+    name = object_named(typed, scene.names)
+    if name is None:
+        return [render("chat_no_object", name=typed)]
+    lines = [] if name == typed else [render("chat_object_guess", name=typed, guess=name)]
+    spot = free_spot(scene, name, x, y)
+    if spot is None:
+        return lines + [render("chat_move_no_room", name=name, x=args[-2], y=args[-1])]
+    p = session.move(name, *spot).get(name).position
+    if math.hypot(p[0] - x, p[1] - y) > MOVE_TOLERANCE:
+        return lines + [render("chat_moved_elsewhere", name=name, x=args[-2], y=args[-1], fx=rounded_mm(p[0]), fy=rounded_mm(p[1]))]
+    return lines + [render("chat_moved", name=name, x=rounded_mm(p[0]), y=rounded_mm(p[1]))]
+
+
+def _demo(session: Session) -> list[str]:
+    task = session.dialogue.pending_task()
+    if task is None or session.person is None:
+        return [render("chat_no_demo")]
+    knows = getattr(session.person, "knows", None)
+    if knows is not None and not knows(task.relation):
+        return [render("chat_demo_unknown_relation", phrase=spoken_phrase(session.dialogue.memory.relations[task.relation]))]
+    done = session.demonstrate()
+    if done is None:
+        return [render("chat_demo_failed", name=task.target)]
+    name, (x, y, _) = done
+    return [render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y))]
+
+
+MOVE_TOLERANCE = 0.005
+"""Metres between typed and resting position beyond which /move says where the object really went."""
+
+
+def object_named(typed: str, names: list[str]) -> str | None:
+    """The object a person means by a typed name: exact (any case), else the closest spelling ("cupp" -> "cup")."""
+    by_lower = {n.lower(): n for n in names}
+    if typed.lower() in by_lower:
+        return by_lower[typed.lower()]
+    close = difflib.get_close_matches(typed.lower(), list(by_lower), n=1, cutoff=0.75)
+    return by_lower[close[0]] if close else None
 
 
 def stream_execution(world: Any, recorder: Recorder, every: float) -> None:

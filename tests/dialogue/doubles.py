@@ -12,12 +12,22 @@ from typing import Sequence
 
 import numpy as np
 
-from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose, Reason
 from agent.core.relations import RelationRegistry
 from agent.core.world import Scene, SceneObject, Task
 
 PHRASES = {"right of": "right_of", "left of": "left_of", "between": "between", "behind": "behind"}
+WORDS = {"hello": "greeting", "thanks": "thanks", "help": "help", "cancel": "cancel", "never mind": "cancel",
+         "yes": "yes", "no": "no", "what do you know": "what_known", "undo": "undo",
+         "forget the last demonstration": "undo"}
+REQUESTS = [
+    (re.compile(r"^what does '(?P<rel>[^']+)' mean$"), "what_means"),
+    (re.compile(r"^forget '(?P<rel>[^']+)'$"), "forget"),
+    (re.compile(r"^'(?P<phrase>.*)' is a new relation$"), "new_relation"),
+    (re.compile(r"^where is the (?P<target>\w+)$"), "where_is"),
+    (re.compile(r"^is the (?P<target>\w+) (?P<rel>right of|left of|behind) the (?P<ref1>\w+)$"), "holds"),
+]
 COMMAND = re.compile(r"^(?:put|move) (?:the (?P<target>\w+)|(?P<it>it)) (?P<rel>right of|left of|between|behind) "
                      r"the (?P<ref1>\w+)(?: and the (?P<ref2>\w+))?$")
 
@@ -38,6 +48,20 @@ class RegexUnderstander:
             return Cue(False)
         if t == "no, put it here":
             return Cue(True)
+        if t in WORDS:
+            return Request(WORDS[t])
+        for pattern, request in REQUESTS:
+            r = pattern.match(t)
+            if r:
+                groups = r.groupdict()
+                relation = groups.get("rel")
+                if relation is not None:
+                    relation = PHRASES.get(relation)
+                    if relation is None:
+                        return NluError("unknown_relation", f"I don't know the relation '{r['rel']}'.")
+                refs = (groups["ref1"],) if groups.get("ref1") else ()
+                return Request(request, relation=relation, target=groups.get("target"), references=refs,
+                               phrase=groups.get("phrase"))
         m = COMMAND.match(t)
         if not m:
             return NluError("not_understood", "Sorry, I did not understand that.")

@@ -38,7 +38,7 @@ def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys
     err = capsys.readouterr().err
     assert f"{script}:3: expectation failed: ? reply ~ ^Done" in err
     assert "- robot: (a reply matching /^Done/)" in err
-    assert "+ robot: I am sorry, I don't know what 'right' means yet" in err
+    assert "+ robot: I am sorry, I don't know what 'to the right of' means yet" in err
 
 
 def test_a_malformed_script_is_rejected_with_its_line(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -71,7 +71,7 @@ def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) ->
                            str(tmp_path / "m.sqlite")], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
-    assert "robot: I am sorry, I don't know what 'right' means yet, can you show me what to do?" in lines
+    assert "robot: I am sorry, I don't know what 'to the right of' means yet, can you show me what to do?" in lines
     assert "robot: Thanks, I think I now know the meaning of 'between' a bit better." in lines
     assert lines.count("robot: Done.") == 2  # "right of" and "between", each in a new arrangement
     *dialogue, opener = lines

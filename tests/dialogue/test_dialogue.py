@@ -49,14 +49,15 @@ def teach(dialogue: DialogueManager, world: TableWorld, x: float = 0.25, y: floa
 
 
 def test_a_command_without_a_model_asks_to_be_shown(dialogue: DialogueManager) -> None:
-    assert dialogue.respond(COMMAND) == [render("no_model", word="right")]
+    assert dialogue.respond(COMMAND) == [render("no_model", phrase="to the right of")]
     assert dialogue.current is State.WAIT_FOR_CUE
 
 
 def test_a_command_whose_candidates_are_all_infeasible_asks_to_be_shown(dialogue, world) -> None:
     teach(dialogue, world)
     world.blocked = True
-    assert dialogue.respond(COMMAND) == [render("insufficient_model")]
+    (reply,) = dialogue.respond(COMMAND)
+    assert reply.startswith("Sorry, I cannot do it with my current knowledge: every place I considered collides with the ")
     assert dialogue.current is State.WAIT_FOR_CUE
 
 
@@ -64,14 +65,14 @@ def test_a_command_with_a_feasible_candidate_is_executed(dialogue, world) -> Non
     teach(dialogue, world, 0.25, 0.05)
     world.move("cup", -0.3, 0.15)
     replies = dialogue.respond(COMMAND)
-    assert replies == [render("executing", target="cup", phrase="right of", references="the plate"), render("done")]
-    assert dialogue.current is State.IDLE
+    assert replies == [render("executing", target="cup", phrase="to the right of", references="the plate"), render("done")]
+    assert dialogue.current is State.DONE
     assert np.allclose(world.scene.position("cup")[:2], [0.25, 0.05], atol=0.01)
 
 
 def test_a_demonstration_is_stored_with_the_scene_at_command_time(dialogue, world, memory) -> None:
     before = world.scene
-    assert teach(dialogue, world, 0.25, 0.05) == [render("thanks", word="right")]
+    assert teach(dialogue, world, 0.25, 0.05) == [render("thanks", phrase="to the right of")]
     (demo,) = memory.demonstrations("right_of")
     assert demo.id == "right_of-001" and demo.command == COMMAND
     assert [o.position for o in demo.scene] == [o.position for o in before]
@@ -85,7 +86,7 @@ def test_a_correction_after_execution_takes_the_same_update_path(dialogue, world
     teach(dialogue, world, 0.25, 0.05)
     dialogue.respond(COMMAND)
     world.move("cup", 0.30, -0.10)
-    assert dialogue.respond("no, put it here") == [render("thanks", word="right")]
+    assert dialogue.respond("no, put it here") == [render("thanks", phrase="to the right of")]
     second = memory.demonstrations("right_of")[1]
     assert np.allclose(second.target_final_position[:2], [0.30, -0.10])
     assert second.scene.get("cup").position == pytest.approx((0.25, 0.05, 0.05))  # where the command found it
@@ -115,7 +116,7 @@ def test_a_demonstration_with_the_wrong_object_is_not_learned(dialogue, world, m
     assert dialogue.respond("put it here") == [render("wrong_object", moved="the milk", target="cup")]
     assert dialogue.current is State.WAIT_FOR_CUE and len(memory) == 0
     world.move("cup", 0.25, 0.05)
-    assert dialogue.respond("put it here") == [render("thanks", word="right")]
+    assert dialogue.respond("put it here") == [render("thanks", phrase="to the right of")]
 
 
 def test_a_cue_with_no_task_pending_says_so(dialogue) -> None:
@@ -131,10 +132,10 @@ def test_a_second_cue_after_thanks_has_no_task(dialogue, world) -> None:
 def test_a_new_command_while_waiting_drops_the_pending_one(dialogue, world) -> None:
     dialogue.respond(COMMAND)
     replies = dialogue.respond("put the milk left of the plate")
-    assert replies == [render("dropped_pending", target="cup", phrase="right of", references="the plate"),
-                       render("no_model", word="left")]
+    assert replies == [render("dropped_pending", target="cup", phrase="to the right of", references="the plate"),
+                       render("no_model", phrase="to the left of")]
     world.move("milk", -0.25, 0.05)
-    assert dialogue.respond("put it here") == [render("thanks", word="left")]
+    assert dialogue.respond("put it here") == [render("thanks", phrase="to the left of")]
 
 
 # --- errors and context ----------------------------------------------------------------------------
@@ -171,38 +172,39 @@ def test_what_do_you_know_lists_learned_relations(dialogue, world) -> None:
     assert dialogue.respond("what do you know?") == [render("knows_nothing")]
     teach(dialogue, world)
     (reply,) = dialogue.respond("what do you know?")
-    assert reply == "I have learned 1 relation: 'right of' (1 demonstration)."
+    assert reply == "I have learned 1 relation: 'to the right of' (1 demonstration)."
 
 
 def test_what_a_relation_means_is_summarised(dialogue, world) -> None:
-    assert dialogue.respond("what does 'right of' mean?") == [render("meaning_unknown", phrase="right of")]
+    assert dialogue.respond("what does 'right of' mean?") == [render("meaning_unknown", phrase="to the right of")]
     teach(dialogue, world, 0.25, 0.05)
     (reply,) = dialogue.respond("what does 'right of' mean?")
-    assert reply.startswith("'right of': I learned it from 1 demonstration. I usually put the object about 25 cm")
+    assert reply.startswith("'to the right of': I learned it from 1 demonstration. I usually put the object about 25 cm")
     assert "to its right" in reply
 
 
-def test_a_question_about_an_unknown_relation_lists_the_known_ones(dialogue) -> None:
-    (reply,) = dialogue.respond("what does 'zorp' mean?")
-    assert reply.startswith("I don't know a relation called 'zorp'.") and "'right of'" in reply
+def test_a_question_about_an_unknown_relation_is_answered_with_the_nlus_sentence_and_how_to_teach_it(dialogue) -> None:
+    assert dialogue.respond("what does 'zorp' mean?") == ["I don't know the relation 'zorp'.", render("new_relation_hint")]
 
 
 def test_undo_forgets_exactly_the_last_demonstration(dialogue, world, memory) -> None:
     teach(dialogue, world, 0.25, 0.05)
     teach(dialogue, world, 0.28, 0.00)
     assert dialogue.respond("forget the last demonstration") == [
-        render("undone", phrase="right of", n=1, demonstrations="demonstration")]
+        render("undone", phrase="to the right of", demonstrations="1 demonstration")]
     assert [d.id for d in memory.demonstrations()] == ["right_of-001"]
-    assert dialogue.respond("undo") == [render("undone_all", phrase="right of")]
+    assert dialogue.respond("undo") == [render("undone_all", phrase="to the right of")]
     assert dialogue.respond("undo") == [render("nothing_to_undo")]
 
 
-def test_forget_a_relation(dialogue, world, memory) -> None:
+def test_forget_a_relation_asks_first_and_forgets_on_yes(dialogue, world, memory) -> None:
     teach(dialogue, world)
-    assert dialogue.respond("forget 'right of'") == [render("forgotten", phrase="right of", n=1,
-                                                            demonstrations="demonstration")]
-    assert memory.model("right_of") is None
-    assert dialogue.respond("forget 'right of'") == [render("nothing_to_forget", phrase="right of")]
+    fields = {"phrase": "to the right of", "demonstrations": "1 demonstration"}
+    assert dialogue.respond("forget 'right of'") == [render("forget_sure", **fields)]
+    assert dialogue.current is State.CONFIRM and memory.model("right_of") is not None
+    assert dialogue.respond("yes") == [render("forgotten", **fields)]
+    assert memory.model("right_of") is None and dialogue.current is State.IDLE
+    assert dialogue.respond("forget 'right of'") == [render("nothing_to_forget", phrase="to the right of")]
 
 
 def test_meta_questions_keep_the_pending_task(dialogue, world) -> None:
@@ -210,7 +212,7 @@ def test_meta_questions_keep_the_pending_task(dialogue, world) -> None:
     dialogue.respond("what do you know?")
     assert dialogue.current is State.WAIT_FOR_CUE
     world.move("cup", 0.25, 0.05)
-    assert dialogue.respond("put it here") == [render("thanks", word="right")]
+    assert dialogue.respond("put it here") == [render("thanks", phrase="to the right of")]
 
 
 # --- recording hooks and the table itself ------------------------------------------------------------
@@ -223,7 +225,7 @@ def test_every_state_change_utterance_plan_and_update_is_recorded(dialogue, worl
                                    ("query", "wait_for_cue", "asked")]
     assert recorder.states[-1] == ("thank", "idle", "thanked")
     assert recorder.utterances[0] == ("person", COMMAND)
-    assert recorder.utterances[1] == ("robot", render("no_model", word="right"))
+    assert recorder.utterances[1] == ("robot", render("no_model", phrase="to the right of"))
     assert len(recorder.plans) == 1 and recorder.models[0][0] == "right_of"
     assert recorder.models[0][1]["demonstrations"] == 1.0 and recorder.models[0][1]["n"] == 3.0
 

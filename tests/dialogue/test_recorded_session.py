@@ -39,7 +39,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory, understander) -> dict:  
 def test_every_state_change_is_recorded(recording: dict) -> None:
     states = texts(recording["cols"], "/dialogue/state")
     assert "plan -> query (planned)" in states and "plan -> execute (planned)" in states
-    assert "update -> thank (learned)" in states and states[-1] == "execute -> idle (executed)"
+    assert "update -> thank (learned)" in states and states[-1] == "execute -> done (executed)"
 
 
 def test_every_utterance_and_grounding_is_recorded(recording: dict) -> None:

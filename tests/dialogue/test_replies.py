@@ -49,9 +49,11 @@ def test_an_unknown_key_is_a_bug() -> None:
 
 
 def test_the_papers_sentences_are_kept_word_for_word() -> None:
-    assert render("no_model", word="right") == "I am sorry, I don't know what 'right' means yet, can you show me what to do?"
-    assert render("insufficient_model") == "Sorry, I cannot do it with my current knowledge. Can you show me what I should do?"
-    assert render("thanks", word="right") == "Thanks, I think I now know the meaning of 'right' a bit better."
+    assert render("no_model", phrase="to the right of") == "I am sorry, I don't know what 'to the right of' means yet, can you show me what to do?"
+    assert render("insufficient_model", why="every place I considered collides with the cereal box") == (
+        "Sorry, I cannot do it with my current knowledge: every place I considered collides with the cereal box. "
+        "Can you show me what I should do?")
+    assert render("thanks", phrase="to the right of") == "Thanks, I think I now know the meaning of 'to the right of' a bit better."
 
 
 def test_references_are_joined_in_plain_english() -> None:

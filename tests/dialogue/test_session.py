@@ -26,8 +26,8 @@ def session():
 
 
 def test_move_takes_multi_word_names(session: Session) -> None:
-    assert world_action(session, "/move cereal box 0.1 0.25") == ["(the person moves the cereal box to x=0.100 y=0.250)"]
-    assert session.world.observe().position("cereal box")[:2] == pytest.approx([0.1, 0.25])
+    assert world_action(session, "/move cereal box -0.1 0.25") == ["(the person moves the cereal box to x=-0.100 y=0.250)"]
+    assert session.world.observe().position("cereal box")[:2] == pytest.approx([-0.1, 0.25], abs=1e-3)
 
 
 @pytest.mark.parametrize("line, reply", [

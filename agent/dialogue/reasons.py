@@ -1,0 +1,46 @@
+"""Why the robot could not do a task it has a model for, in one sentence, from the planner's rejection reasons.
+
+"Sorry, I cannot do it" teaches the person nothing; "every place I considered collides with
+the cereal box" tells them what to show. Pure: the candidates and their reasons in, a reply
+key and its fields out.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Sequence
+
+import numpy as np
+
+from agent.core.world import Task
+
+
+def why_infeasible(task: Task, candidates: np.ndarray, reasons: Sequence[object]) -> tuple[str, dict[str, object]]:
+    """(reply key, fields) naming the commonest rejection, and for collisions the object most often hit."""
+    codes = [str(getattr(r, "value", r)) for r in reasons]
+    rejected = [(i, c) for i, c in enumerate(codes) if c != "ok"]
+    if not rejected:
+        return "why_unknown", {}
+    counts = Counter(c for _, c in rejected)
+    code, n = counts.most_common(1)[0]
+    quantifier = "every" if n == len(codes) else "most" if 2 * n > len(codes) else "many"
+    if code == "collision":
+        hit = Counter(_nearest_other(task, np.asarray(candidates[i], float)) for i, c in rejected if c == "collision")
+        other, k = hit.most_common(1)[0]
+        return f"why_collision_{quantifier if k == n else 'many'}", {"other": other}
+    if code in ("off_table", "unreachable", "unstable"):
+        return f"why_{code}", {"quantifier": quantifier}
+    return "why_unknown", {}
+
+
+def _nearest_other(task: Task, position: np.ndarray) -> str:
+    """The object (not the target) whose footprint is nearest the candidate's centre: what it would hit."""
+    best, name = np.inf, ""
+    for o in task.scene.objects:
+        if o.name == task.target:
+            continue
+        lo, hi = o.aabb()
+        d = float(np.hypot(*(position[:2] - np.clip(position[:2], lo[:2], hi[:2]))))
+        if d < best:
+            best, name = d, o.name
+    return name
