@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
+
 from agent.core.ports import PlacementModel
 from agent.core.world import Demonstration, Scene, SceneObject, Task
 from agent.dialogue.replies import render
@@ -20,18 +22,28 @@ MIN_DEMONSTRATIONS = 2
 _OCTANTS = ("right", "right_behind", "behind", "left_behind", "left", "left_front", "front", "right_front")
 
 
-def holds(model: PlacementModel, task: Task, demonstrations: Sequence[Demonstration]) -> bool | None:
+SAMPLES = 1000
+"""Positions drawn from the model to find its typical region."""
+COVERAGE = 0.95
+"""The typical region holds this share of what the model itself would propose."""
+
+
+def holds(model: PlacementModel, task: Task, demonstrations: Sequence[Demonstration], seed: int = 0) -> bool | None:
     """Does the target's position in `task.scene` satisfy the relation, by the learned model?
 
-    True when its log density is at least that of the least probable of the demonstrations the
-    model was learned from (each read in its own scene): the position is as typical as something
-    the person showed. None with fewer than MIN_DEMONSTRATIONS demonstrations.
+    True when its log density reaches the threshold: the lower of (a) the least probable of
+    the demonstrations the model was learned from (each read in its own scene), so everything
+    the person showed counts, and (b) the density above which lie COVERAGE of the positions the
+    model proposes for this task (its highest-density region). None with fewer than
+    MIN_DEMONSTRATIONS demonstrations. Deterministic: the samples take `seed`.
     """
     if len(demonstrations) < MIN_DEMONSTRATIONS:
         return None
-    threshold = min(float(model.log_density(d.task, d.target_final_position[None, :])[0]) for d in demonstrations)
+    shown = min(float(model.log_density(d.task, d.target_final_position[None, :])[0]) for d in demonstrations)
+    proposed = model.propose(task, SAMPLES, np.random.default_rng(seed))
+    typical = float(np.quantile(model.log_density(task, proposed), 1.0 - COVERAGE))
     here = float(model.log_density(task, task.scene.position(task.target)[None, :])[0])
-    return here >= threshold
+    return here >= min(shown, typical)
 
 
 def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:

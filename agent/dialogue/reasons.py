@@ -28,8 +28,10 @@ def why_infeasible(task: Task, candidates: np.ndarray, reasons: Sequence[object]
         hit = Counter(_nearest_other(task, np.asarray(candidates[i], float)) for i, c in rejected if c == "collision")
         other, k = hit.most_common(1)[0]
         return f"why_collision_{quantifier if k == n else 'many'}", {"other": other}
+    if code == "off_table" and quantifier == "every":
+        return "why_off_table_every", {}
     if code in ("off_table", "unreachable", "unstable"):
-        return f"why_{code}", {"quantifier": quantifier}
+        return f"why_{code}", {}
     return "why_unknown", {}
 
 

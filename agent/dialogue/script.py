@@ -30,7 +30,7 @@ import numpy as np
 from agent.core.errors import FormatError
 
 EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
-ACTIONS = ("/move", "/demo", "/scene", "/models", "/restart", "/help")
+ACTIONS = ("/move", "/demo", "/drag", "/scene", "/models", "/restart", "/help")
 
 
 @dataclass(frozen=True)

@@ -177,7 +177,7 @@ def world_action(session: Session, line: str) -> list[str]:
     What the person did to the world is also written to the recording's dialogue log ("world: ...").
     """
     lines = _world_action(session, line)
-    if line.split()[0] in ("/move", "/demo"):
+    if line.split()[0] in ("/move", "/demo", "/drag"):
         for out in lines:
             session.recorder.log_utterance("world", out)
     return lines
@@ -189,6 +189,8 @@ def _world_action(session: Session, line: str) -> list[str]:
         return _move(session, args)
     if word == "/demo":
         return _demo(session)
+    if word == "/drag":
+        return _drag(session, args)
     if word == "/scene":
         return session.scene_lines()
     if word == "/models":
@@ -222,6 +224,22 @@ def _move(session: Session, args: list[str]) -> list[str]:
     if math.hypot(p[0] - x, p[1] - y) > MOVE_TOLERANCE:
         return lines + [render("chat_moved_elsewhere", name=name, x=args[-2], y=args[-1], fx=rounded_mm(p[0]), fy=rounded_mm(p[1]))]
     return lines + [render("chat_moved", name=name, x=rounded_mm(p[0]), y=rounded_mm(p[1]))]
+
+
+def _drag(session: Session, args: list[str]) -> list[str]:
+    """/drag OBJECT X Y Z: the object is let go with its centre at (X, Y, Z), anywhere, as a mouse drag in
+    the GUI would (it may fall off the table or onto another object); physics decides where it rests."""
+    try:
+        name, (x, y, z) = " ".join(args[:-3]), (float(v) for v in args[-3:])
+    except ValueError:
+        return [render("chat_usage_drag")]
+    found = object_named(name, session.world.observe().names) if name else None
+    if found is None or not all(math.isfinite(v) for v in (x, y, z)):
+        return [render("chat_usage_drag")] if found is None and not name else [render("chat_no_object", name=name)]
+    session._next_step()
+    p = session.world.move(found, x, y, z).get(found).position
+    session._log_step()
+    return [render("chat_dragged", name=found, x=rounded_mm(p[0]), y=rounded_mm(p[1]), z=rounded_mm(p[2]))]
 
 
 def _demo(session: Session) -> list[str]:
