@@ -1,5 +1,8 @@
 """Latency of one dialogue turn, from utterance to the robot's reply, for a command that plans successfully.
 
+Between turns the person moves an untouched object (/move, alternating between two spots), so the
+scene is new at every turn and no cache keyed by the scene is warm (goal: median <= 20 ms).
+
 The robot has learned "right of" from two demonstrations on the breakfast table; then it is
 told N times "put the cup to the right of the plate". The reply ("OK, I will put ...") is
 said after grounding, planning (50 candidates, pybullet feasibility) and recording, and
@@ -81,7 +84,9 @@ def measure(record: bool, turns: int, understander: Any, tmp: Path) -> dict[str,
         for _ in range(10):
             camera(*options.image_size)
         full: list[float] = []
-        for _ in range(turns):
+        spots = [(-0.30, -0.22), (-0.30, -0.12)]
+        for k in range(turns):
+            session.move("spoon", *spots[k % 2])  # a /move between turns: the scene is new each time
             said_at.clear()
             t = time.perf_counter()
             replies = session.say(COMMAND)
@@ -108,7 +113,7 @@ def main() -> None:
     understander.setup()
     with tempfile.TemporaryDirectory() as tmp:
         results = {record: measure(record, args.turns, understander, Path(tmp)) for record in (False, True)}
-    print(f"one dialogue turn, {args.turns} turns each, 50 candidates, breakfast scene (goal: reply <= 50 ms)")
+    print(f"one dialogue turn, {args.turns} turns each, 50 candidates, breakfast scene (goal: reply <= 20 ms, a /move between turns)")
     for record, r in results.items():
         label = "with recording   " if record else "without recording"
         print(f"  {label}  utterance -> reply: {ms(r['reply'])}")
