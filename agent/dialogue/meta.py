@@ -1,17 +1,14 @@
-"""Utterances about the robot's own knowledge: recognising them, and describing a model in words.
+"""The robot's knowledge in words: a learned model described, and which names a new relation may take.
 
-"What do you know?", "what does 'left of' mean?", "undo" and "forget 'left of'" are about
-the robot, not the table, so the dialogue answers them before asking the NLU. The phrases
-live in templates/meta.toml; this module only compiles and applies them. The plain-words
-summary is pure arithmetic over the stored demonstrations and the learned distribution.
+The requests themselves ("what does 'left of' mean?", "undo", ...) are recognised by the NLU
+(nlu/requests.py); this module only answers. The plain-words summary is pure arithmetic over
+the stored demonstrations and the learned distribution.
 """
 
 from __future__ import annotations
 
 import math
-import re
 import tomllib
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
@@ -20,101 +17,9 @@ import numpy as np
 from scipy import special
 
 from agent.core.paths import templates_dir
-from agent.core.relations import FrameMode, RelationRegistry, RelationSpec, slug
+from agent.core.relations import FrameMode, RelationSpec
 from agent.dialogue.replies import render
 from agent.core.world import Demonstration, references_aabb
-
-INTENTS = ("new_relation", "undo", "forget", "what_does_mean", "what_do_you_know")
-
-_STOP = {"of", "to", "from", "on", "the", "in", "side", "a", "an"}
-
-
-@dataclass(frozen=True)
-class MetaRequest:
-    """A recognised question or instruction about the robot's knowledge."""
-
-    intent: str
-    """One of INTENTS."""
-    phrase: str | None = None
-    """The relation asked about, as the person said it (quotes and fillers removed)."""
-    references: int = 1
-    """For new_relation: how many reference objects it takes ("... with two objects")."""
-
-
-@dataclass(frozen=True)
-class _Grammar:
-    intents: tuple[tuple[str, tuple[re.Pattern[str], ...]], ...]
-    leading: tuple[str, ...]
-    trailing: tuple[str, ...]
-    quotes: str
-
-
-@lru_cache(maxsize=4)
-def _grammar(path: Path) -> _Grammar:
-    with open(path, "rb") as f:
-        data = tomllib.load(f)
-    intents = []
-    for name, body in data["intents"].items():
-        if name not in INTENTS:
-            raise ValueError(f"{path}: unknown intent {name!r}; expected one of {INTENTS}")
-        intents.append((name, tuple(re.compile(p) for p in body["patterns"])))
-    phrase = data.get("phrase", {})
-    # Longest fillers first, so "to the" is dropped before "to".
-    by_length = lambda ws: tuple(sorted(ws, key=len, reverse=True))  # noqa: E731
-    return _Grammar(tuple(intents), by_length(phrase.get("leading", [])), by_length(phrase.get("trailing", [])),
-                    str(phrase.get("quotes", "'\"")))
-
-
-def _normalise(text: str) -> str:
-    return " ".join(text.lower().strip().strip("?!.,;: ").split())
-
-
-def parse_meta(text: str, path: Path | None = None) -> MetaRequest | None:
-    """The meta request in `text`, or None if it is an ordinary utterance (for the NLU)."""
-    g = _grammar(path or templates_dir() / "meta.toml")
-    norm = _normalise(text)
-    for intent, patterns in g.intents:
-        for p in patterns:
-            m = p.search(norm)
-            if m:
-                groups = m.groupdict()
-                phrase = groups.get("phrase")
-                return MetaRequest(intent, _clean_phrase(phrase, g) if phrase else None, 2 if groups.get("count") else 1)
-    return None
-
-
-def _clean_phrase(phrase: str, g: _Grammar) -> str:
-    p = _normalise(phrase).strip(g.quotes).strip()
-    changed = True
-    while changed:
-        changed = False
-        for w in g.leading:
-            if p.startswith(w + " "):
-                p, changed = p[len(w) + 1:].strip(g.quotes + " "), True
-        for w in g.trailing:
-            if p.endswith(" " + w):
-                p, changed = p[: -len(w) - 1].strip(g.quotes + " "), True
-    return p.strip(g.quotes).strip()
-
-
-def _content(words: str) -> frozenset[str]:
-    return frozenset(w for w in words.replace("_", " ").split() if w not in _STOP)
-
-
-def resolve_relation(phrase: str, relations: RelationRegistry) -> RelationSpec | None:
-    """The relation a person means by `phrase` ("left of", "right", "to the right of", "in_front_of")."""
-    p = " ".join(phrase.lower().split())
-    spec = relations.by_phrase(p) or relations.get(p) or relations.get(slug(p))
-    if spec is not None:
-        return spec
-    words = _content(p)
-    if not words:
-        return None
-    for s in relations:
-        if _content(s.phrase) == words or _content(s.word) == words:
-            return s
-    return None
-
 
 # --- the plain-words summary of a learned relation ------------------------------------------------
 
@@ -185,7 +90,7 @@ def unfit_relation_name(phrase: str, path: Path | None = None) -> bool:
 
     Such a name would be stored for good and change how the NLU reads ordinary commands.
     """
-    words = _normalise(phrase).split()
+    words = " ".join(phrase.lower().strip().strip("?!.,;: ").split()).split()
     verbs, function_words = _name_words(path or templates_dir() / "meta.toml")
     return any(w in verbs for w in words) or all(w in function_words for w in words)
 

@@ -1,4 +1,4 @@
-"""Questions about the robot's knowledge are recognised before the NLU, and answered in plain words."""
+"""What the robot knows is answered in plain words."""
 
 from __future__ import annotations
 
@@ -6,50 +6,9 @@ import math
 
 import pytest
 
-from agent.dialogue.meta import MetaRequest, angular_spread_degrees, describe, direction_words, parse_meta, resolve_relation
+from agent.dialogue.meta import angular_spread_degrees, describe, direction_words
 from agent.core.relations import FrameMode, RelationRegistry
 from agent.core.world import Demonstration, Scene, SceneObject
-
-
-@pytest.mark.parametrize("text, expected", [
-    ("what do you know?", MetaRequest("what_do_you_know")),
-    ("What have you learned so far", MetaRequest("what_do_you_know")),
-    ("what does 'left of' mean?", MetaRequest("what_does_mean", "left of")),
-    ("What does to the right of mean", MetaRequest("what_does_mean", "right of")),
-    ("what do you mean by between", MetaRequest("what_does_mean", "between")),
-    ("undo", MetaRequest("undo")),
-    ("Forget the last demonstration.", MetaRequest("undo")),
-    ("please forget your last one", MetaRequest("undo")),
-    ("forget 'left of'", MetaRequest("forget", "left of")),
-    ("Forget everything about behind", MetaRequest("forget", "behind")),
-    ("'next to' is a new relation", MetaRequest("new_relation", "next to")),
-    ("amid is a new relation with two objects", MetaRequest("new_relation", "amid", 2)),
-    ("learn 'near'", MetaRequest("new_relation", "near")),
-], ids=lambda v: v if isinstance(v, str) else "")
-def test_meta_requests_are_recognised(text: str, expected: MetaRequest) -> None:
-    assert parse_meta(text) == expected
-
-
-@pytest.mark.parametrize("text", [
-    "put the cup to the right of the plate", "put it here", "no, put it here", "", "what", "move the cup behind the milk",
-])
-def test_ordinary_utterances_are_left_to_the_nlu(text: str) -> None:
-    assert parse_meta(text) is None
-
-
-@pytest.mark.parametrize("phrase, rid", [
-    ("left of", "left_of"), ("right", "right_of"), ("to the right of", "right_of"), ("right side of", "right_of"),
-    ("in front of", "in_front_of"), ("front", "in_front_of"), ("on the other side of", "other_side"),
-    ("between", "between"), ("in_front_of", "in_front_of"), ("closer to", "closer"),
-])
-def test_relation_phrases_resolve_to_relations(phrase: str, rid: str) -> None:
-    spec = resolve_relation(phrase, RelationRegistry())
-    assert spec is not None and spec.id == rid
-
-
-def test_an_unknown_phrase_resolves_to_nothing() -> None:
-    assert resolve_relation("banana", RelationRegistry()) is None
-    assert resolve_relation("", RelationRegistry()) is None
 
 
 @pytest.mark.parametrize("mu, words", [(0.0, "to its right"), (math.pi / 2, "behind it"), (-math.pi, "to its left"),
