@@ -14,6 +14,7 @@ from typing import Sequence
 
 from agent.core.errors import FormatError
 from agent.core.paths import templates_dir
+from agent.core.relations import RelationSpec
 
 
 @lru_cache(maxsize=4)
@@ -61,3 +62,11 @@ def objects_phrase(names: Sequence[str]) -> str:
     if len(items) <= 1:
         return "".join(items)
     return f"{', '.join(items[:-1])} {render('and')} {items[-1]}"
+
+
+def spoken_phrase(spec: RelationSpec) -> str:
+    """A relation as a person says it: "to the right of", "on top of" (templates: spoken_<id>), else its phrase."""
+    try:
+        return render(f"spoken_{spec.id}")
+    except KeyError:
+        return spec.phrase
