@@ -9,6 +9,7 @@ the relation phrase. "it" means the caller's `context_target`.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Sequence
@@ -21,7 +22,7 @@ from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, Scene
 from nlu.templates import Templates
 
 __all__ = ["Lexicon", "SceneNames", "example_command", "ground", "ground_object", "match_relation", "relation_of_phrase",
-           "words_of", "is_word"]
+           "split_run_together", "target_named", "words_of", "is_word"]
 
 
 # --- relations ------------------------------------------------------------------------------------
@@ -46,15 +47,26 @@ class Lexicon:
     """Hesitations ("uh", "um"): an utterance of nothing else is empty."""
     homophones: dict[str, str] = field(default_factory=dict)
     """Speech-recogniser spellings of the word meant: "rite" -> right, "serial" -> cereal."""
+    gap_phrases: frozenset[tuple[str, ...]] = field(default=frozenset())
+    """"reduce the distance between" (+ target "and" reference)."""
+    more_references: dict[str, str] = field(default_factory=dict)
+    """The relation meant with more references than a relation takes: between -> among."""
+    side_relations: frozenset[str] = field(default=frozenset())
+    """Relations a side word names ("on its left"): they refine a vaguer relation's place."""
+    surfaces: frozenset[str] = field(default=frozenset())
+    """The support surface ("table", "counter"): a place, not an object, unless the scene has one."""
 
     @classmethod
     def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
         specs = {s.id: s for s in registry}
         phrases: dict[str, tuple[tuple[str, ...], ...]] = {}
         keywords: dict[str, tuple[str, ...]] = {}
+        # A relation taught at run time takes its phrase over from the templates' ("next to" was close_to).
+        taught = {words_of(s.phrase) for s in registry if s.id not in templates.relations}
         for s in registry:
             known = templates.relations.get(s.id)
-            said = {words_of(s.phrase)} | ({words_of(p) for p in known.phrases} if known else set())
+            said = {words_of(p) for p in known.phrases + known.gap_phrases} - taught if known else set()
+            said.add(words_of(s.phrase))
             phrases[s.id] = tuple(sorted((p for p in said if p), key=lambda p: (-len(p), p)))
             keywords[s.id] = known.keywords if known else ()
         skippable = {w for line in templates.verbs + templates.fillers + templates.polite_before
@@ -64,7 +76,10 @@ class Lexicon:
                    dict(templates.messages), frozenset(vocabulary),
                    frozenset(words_of(p) for p in templates.novel_relations),
                    frozenset(w for v in templates.verbs for w in words_of(v)),
-                   frozenset(f for f in templates.fillers if " " not in f), dict(templates.homophones))
+                   frozenset(f for f in templates.fillers if " " not in f), dict(templates.homophones),
+                   frozenset(words_of(p) for r in templates.relations.values() for p in r.gap_phrases),
+                   {r.id: r.more_references for r in templates.relations.values() if r.more_references},
+                   frozenset(rid for rid, _ in templates.sides), templates.surfaces)
 
     def say(self, key: str, **fields: object) -> str:
         return self.messages[key].format(**fields)
@@ -131,6 +146,23 @@ def ground_object(phrase: str, scene: SceneNames, lex: Lexicon, context_target: 
     if not scene.names:
         return NluError("unknown_object", lex.say("unknown_object_empty_scene", name=said))
     return NluError("unknown_object", lex.say("unknown_object", name=said, objects=_join(scene.names)))
+
+
+def split_run_together(text: str, lex: Lexicon) -> str:
+    """Relation words written together, split before the NER reads them: "otherside", "nextto"."""
+    def split(m: re.Match[str]) -> str:
+        w = m.group(0)
+        low = w.lower()
+        if low in lex.relation_vocabulary or len(low) < 5:
+            return w
+        for i in range(2, len(low) - 1):
+            if low[:i] in lex.relation_vocabulary and low[i:] in lex.relation_vocabulary:
+                return f"{w[:i]} {w[i:]}"
+        return w
+    return _ALPHA.sub(split, text)
+
+
+_ALPHA = re.compile(r"[^\W\d_]+")
 
 
 def _correct(word: str, vocabulary: frozenset[str]) -> tuple[str, ...]:
@@ -207,17 +239,23 @@ def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene:
     content = [i for i in range(start, end) if is_word(words[i]) and words[i] not in DETERMINERS]
     if len(content) == 1 and words[content[0]] in PRONOUNS:
         return [_Obj(content[0], content[0] + 1, role, pronoun=words[content[0]])]
-    matches = [Match(m.name, m.start + start, m.end + start, m.cost)
+    matches = [Match(m.name, m.start + start, m.end + start, m.cost, m.partial)
                for m in find_objects(words[start:end], scene, fuzzy=True)]
     if not matches:  # the NER may have cut a multi-word name short: look just around it
         lo, hi = max(0, start - 2), min(len(words), end + 2)
-        matches = [Match(m.name, m.start + lo, m.end + lo, m.cost) for m in find_objects(words[lo:hi], scene, fuzzy=True)
+        matches = [Match(m.name, m.start + lo, m.end + lo, m.cost, m.partial) for m in find_objects(words[lo:hi], scene, fuzzy=True)
                    if m.start + lo < end and m.end + lo > start]
     out: list[_Obj] = []
     for a, b in _parts(words, start, end) or [(start, end)]:
         inside = [m for m in matches if m.start < b and m.end > a]
         if inside:
             m = max(inside, key=lambda m: (m.end - m.start, -m.cost, m.start))  # the head noun comes last
+            # "the pizza box" with only a cereal box in the scene: a modifier that contradicts it.
+            other = [words[i] for i in range(a, m.start) if is_word(words[i]) and words[i] not in DETERMINERS
+                     and words[i] not in lex.adjectives and words[i] not in lex.skippable]
+            if m.partial and other:
+                out.append(_Obj(a, b, role, said=" ".join(other + list(words[m.start:m.end])), determined=True))
+                continue
             out.append(_Obj(m.start, m.end, role, name=m.name))
             continue
         said = [words[i] for i in range(a, b) if is_word(words[i])]
@@ -282,14 +320,94 @@ def _find_objects_in_sentence(parsed: Parsed, scene: SceneNames, lex: Lexicon) -
     return sorted(objs, key=lambda o: o.start)
 
 
-def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> tuple[str | None, int, str]:
-    """(relation id or None, word index where it is said, the phrase as said)."""
+@dataclass(frozen=True)
+class _Said:
+    """One relation phrase of the utterance, with the objects that follow it (its references)."""
+
+    rid: str | None
+    start: int
+    end: int
+    words: str
+    negated: bool
+    objects: tuple[_Obj, ...]
+    possessive: bool = False
+    """Said after its reference: "the plate's left side"."""
+
+
+@dataclass(frozen=True)
+class _Choice:
+    """The relation the utterance asserts, and what the other relation phrases leave out."""
+
+    rid: str | None
+    at: int
+    """Word index where it is said (where its possessor starts: "the plate's left side")."""
+    said: str
+    excluded: tuple[_Obj, ...] = ()
+    """Objects of negated phrases and support surfaces: they fill no role."""
+    gap: bool = False
+    """"reduce the distance between the fork and the knife": the first object is the target."""
+    rivals: tuple[_Said, ...] = ()
+    """Two different asserted relations: the person must say which."""
+
+
+_NEGATORS = frozenset({"not", "n't", "nt", "never", "rather", "instead", "nor"})
+_CLAUSE_EDGES = frozenset({",", "but", ";", "-", "and", ".", ":"})
+
+
+def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_Said]:
+    """Every RELATION mention with its relation, whether it is negated, and the objects after it."""
     words = parsed.words
-    relations = [m for m in parsed.mentions if m.label == "RELATION"]
-    for m in relations:
+    mentions = sorted((m for m in parsed.mentions if m.label == "RELATION"), key=lambda m: m.start)
+    out: list[_Said] = []
+    previous_end = 0
+    for k, m in enumerate(mentions):
         rid = m.relation_id if m.relation_id in lex.specs else match_relation(parsed.span(m), lex)
-        if rid is not None:
-            return rid, m.start, " ".join(_content(words, m.start, m.end))
+        start = m.start
+        # "the plate's left side": the possessor before "'s" is the reference.
+        owner = [o for o in objs if o.end == m.start - 1 and words[m.start - 1] == "s" and o.role != "TARGET"]
+        negated = _negated(words, start, previous_end)
+        nxt = mentions[k + 1].start if k + 1 < len(mentions) else len(words)
+        if owner:
+            start, objects = owner[0].start, tuple(owner)
+        else:
+            objects = tuple(o for o in objs if m.end <= o.start < nxt and o.role != "TARGET")
+        out.append(_Said(rid, start, m.end, " ".join(_content(words, m.start, m.end)), negated, objects, bool(owner)))
+        previous_end = m.end
+    # "on the plate's left side": "on" only introduces the possessor, the side word is the relation.
+    owned = {o for p in out if p.possessive for o in p.objects}
+    return [p for p in out if p.possessive or not p.objects or not set(p.objects) <= owned]
+
+
+def _negated(words: Sequence[str], start: int, since: int = 0) -> bool:
+    """A negator in the same clause, before the phrase: "not on the plate", ", not next to it"."""
+    lo = max([since] + [i + 1 for i in range(since, start) if words[i] in _CLAUSE_EDGES])
+    return any(w in _NEGATORS for w in words[lo:start])
+
+
+def _is_surface(o: _Obj, lex: Lexicon) -> bool:
+    return o.name is None and o.pronoun is None and bool(o.said) and o.said.split()[-1] in lex.surfaces
+
+
+def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
+    """The asserted relation: negated phrases are dropped, a side word refines a vaguer phrase
+    ("beside the plate, on its left"), and two different relations are a question back."""
+    words = parsed.words
+    said = _phrases_said(parsed, objs, lex)
+    excluded = {o for o in objs if _is_surface(o, lex)}
+    excluded |= {o for p in said if p.rid is not None and p.negated for o in p.objects}
+    kept = [p for p in said if p.rid is not None and not p.negated]
+    placed = [p for p in kept if any(o not in excluded for o in p.objects)]
+    sides = [p for p in kept if p not in placed and p.rid in lex.side_relations]
+    if placed:
+        first = placed[0]
+        if sides and first.rid not in lex.side_relations:  # "next to the plate, on its left" -> left_of
+            return _Choice(sides[0].rid, first.start, sides[0].words, tuple(excluded))
+        rivals = tuple(p for p in placed if p.rid != first.rid)
+        return _Choice(first.rid, first.start, first.words, tuple(excluded),
+                       tuple(words_of(first.words)) in lex.gap_phrases, (first,) + rivals if rivals else ())
+    if kept:
+        return _Choice(kept[0].rid, kept[0].start, kept[0].words, tuple(excluded),
+                       tuple(words_of(kept[0].words)) in lex.gap_phrases)
     # The NER may have split a misspelt phrase ("the rigth of") or missed it: read the words between
     # consecutive objects, which is where a relation phrase stands.
     anchors = [o for o in objs if o.grounded]
@@ -297,13 +415,14 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> tuple[str |
     for lo, hi in gaps:
         rid = match_relation(words[lo:hi], lex)
         if rid is not None:
-            return rid, lo, " ".join(_content(words, lo, hi))
+            return _Choice(rid, lo, " ".join(_content(words, lo, hi)), tuple(excluded))
     # What to call the unknown phrase: a new relation the NER labelled, else the words between objects.
-    labelled = [tuple(_content(words, m.start, m.end)) for m in relations]
+    relations = [m for m in parsed.mentions if m.label == "RELATION"]
+    labelled = [tuple(_content(words, m.start, m.end)) for m in relations if not _negated(words, m.start)]
     gap_words = [[w for w in _content(words, lo, hi) if w not in _CUE_WORDS] for lo, hi in gaps]
-    said = next((" ".join(p) for p in labelled if p in lex.novel_relations), "") \
+    phrase = next((" ".join(p) for p in labelled if p in lex.novel_relations), "") \
         or next((" ".join(g) for g in gap_words if g), "") or next((" ".join(p) for p in labelled if p), "")
-    return None, relations[0].start if relations else -1, said
+    return _Choice(None, relations[0].start if relations else -1, phrase, tuple(excluded))
 
 
 _CUE_WORDS = frozenset({"here", "there", "over"})
@@ -316,26 +435,36 @@ def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
         said = tuple(_content(parsed.words, m.start, m.end))
         after = [w for w in parsed.words[m.end:] if is_word(w) and w not in lex.skippable
                  and w not in DETERMINERS and w not in {"here", "there"}]
-        if m.label != "RELATION" or not said or {"here", "there"} & set(said) or not after:
-            continue  # "put it back here": no reference follows, so no relation is named
+        if m.label != "RELATION" or not said or {"here", "there"} & set(said) or not after \
+                or _negated(parsed.words, m.start):
+            continue  # "put it back here": no reference follows, so no relation is named; "not right"
         if said in lex.novel_relations or m.relation_id in lex.specs or match_relation(said, lex) is not None:
             return True
     return False
 
 
-def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None) -> Outcome:
-    """Turn recognised mentions into a command, or the error a person should hear about first."""
+def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None,
+           implied_target: str | None = None) -> Outcome:
+    """Turn recognised mentions into a command, or the error a person should hear about first.
+
+    `implied_target` is the object of an earlier clause of the same utterance, meant when this one
+    names none ("put it behind, no, in front of the plate").
+    """
     parsed = Parsed(parsed.text, tuple(lex.homophones.get(w, w) for w in parsed.words), parsed.mentions)
     words = parsed.words
     objects_text = _join(scene.names)
     if not any(is_word(w) for w in words):
         return NluError("empty_input", lex.say("empty_input", example=example_command(scene)))
     objs = _find_objects_in_sentence(parsed, scene, lex)
+    choice = _relation(parsed, objs, lex)
+    # Objects of a negated phrase ("not on the plate") and the support surface fill no role; a
+    # pronoun after a negated phrase means its object ("not on the plate but next to it").
+    antecedent = next((o.name for o in reversed(choice.excluded) if o.name), None)
+    objs = [o for o in objs if o not in choice.excluded]
     unknown = [o for o in objs if not o.grounded]
     grounded = [o for o in objs if o.grounded]
-    relation = _relation(parsed, grounded, lex)
     # Nothing to ground, no placing verb, no relation phrase: small talk, not a command.
-    said_relation = relation[0] is not None or any(
+    said_relation = choice.rid is not None or any(
         m.label == "RELATION" and tuple(_content(words, m.start, m.end)) in lex.novel_relations
         for m in parsed.mentions)
     if not any(o.name for o in objs) and not said_relation and not lex.verbs & set(words):
@@ -350,27 +479,52 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     hard = [o for o in unknown if o.determined]
     if hard:
         return unknown_object(hard[0])
-    outcome = _command(parsed, grounded, relation, scene, lex, context_target)
+    if choice.rivals:
+        return _two_relations(choice.rivals, grounded, lex, context_target)
+    outcome = _command(parsed, grounded, choice, scene, lex, context_target, antecedent, implied_target)
     # An unknown word without an article may be a filler the NER mislabelled ("so yeah put ..."):
     # it only matters if the command does not work out without it, and is part of the relation
     # phrase if it stands in it ("put the can diagonal to the book").
-    phrase_words = set(relation[2].split())
-    unknown = [o for o in unknown if not (relation[0] is None and set(o.said.split()) <= phrase_words)]
-    pronoun_target = any(o.pronoun and o.start < relation[1] for o in grounded)  # "that's wrong, put it ..."
+    phrase_words = set(choice.said.split())
+    unknown = [o for o in unknown if not (choice.rid is None and set(o.said.split()) <= phrase_words)]
+    pronoun_target = any(o.pronoun and o.start < choice.at for o in grounded)  # "that's wrong, put it ..."
     explains = _UNKNOWN_MAY_EXPLAIN - ({"missing_target"} if pronoun_target else set())
     if unknown and isinstance(outcome, NluError) and outcome.error in explains:
         return unknown_object(unknown[0])
     return outcome
 
 
+def target_named(parsed: Parsed, scene: SceneNames) -> str | None:
+    """The scene object the NER labelled as the one to move, if any ("slide the spoon to the left")."""
+    for m in parsed.mentions:
+        if m.label == "TARGET":
+            found = find_objects(parsed.span(m), scene, fuzzy=True)
+            if found:
+                return found[-1].name
+    return None
+
+
+def _two_relations(rivals: Sequence[_Said], objs: Sequence[_Obj], lex: Lexicon, context_target: str | None) -> NluError:
+    """"Should I put the cup left of the plate or behind the bowl?": never a silently chosen one."""
+    target = next((o.name for o in objs if o.role == "TARGET" and o.name), None) or context_target or "object"
+
+    def said(p: _Said) -> str:
+        names = [o.name or context_target or "it" for o in p.objects if o.name != target]
+        return f"{lex.specs[p.rid].phrase} {_refs_text(names)}" if names and p.rid else lex.specs[p.rid or ""].phrase
+
+    return NluError("not_understood", lex.say("two_relations", target=target, first=said(rivals[0]),
+                                              second=said(rivals[1])))
+
+
 _UNKNOWN_MAY_EXPLAIN = frozenset({"missing_target", "missing_reference", "not_understood"})
 """Errors an unrecognised word may be the cause of: it may be the object that seems missing."""
 
 
-def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, str], scene: SceneNames,
-             lex: Lexicon, context_target: str | None) -> Outcome:
+def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneNames,
+             lex: Lexicon, context_target: str | None, antecedent: str | None = None,
+             implied_target: str | None = None) -> Outcome:
     objects_text = _join(scene.names)
-    rid, r_at, said = relation
+    rid, r_at, said = choice.rid, choice.at, choice.said
     if rid is None:
         if said:
             known = _join([s.phrase for s in lex.specs.values()])
@@ -394,11 +548,18 @@ def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, 
         targets = sorted(targets + [o for o in before if o.name], key=lambda o: o.start)
     elif before:  # "stack the cup onto the plate": the NER called the cup a reference
         targets = before
+    if not targets and choice.gap:
+        after = sorted((o for o in refs + loose if o.start >= r_at), key=lambda o: o.start)
+        targets = after[:1]  # "reduce the distance between the fork and the knife": the fork moves
     if not targets:
         if loose and loose[-1].start > r_at and len(refs) + len(loose) > spec.min_references:
             targets = [loose[-1]]  # "between the fork and the spoon, put the plate"
     refs = sorted([o for o in refs + loose if o not in targets and o.start >= r_at], key=lambda o: o.start)
-    if not refs and len(targets) > 1:  # the NER called a reference a target
+    if len(targets) > 1 and not choice.gap and any(o.start < r_at for o in targets):
+        # The NER called a reference a target: the object to move stands before the relation.
+        refs = sorted(refs + [o for o in targets if o.start >= r_at], key=lambda o: o.start)
+        targets = [o for o in targets if o.start < r_at]
+    elif not refs and len(targets) > 1:
         refs = [o for o in targets if o.start >= r_at]
         targets = [o for o in targets if o.start < r_at] or targets[:1]
 
@@ -414,6 +575,8 @@ def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, 
     elif pronoun is not None:
         return NluError("missing_target", lex.say("missing_target_pronoun", pronoun=pronoun.pronoun,
                                                   objects=objects_text))
+    elif implied_target is not None and implied_target in scene.names:
+        target_name = implied_target
     else:
         return NluError("missing_target", lex.say("missing_target", objects=objects_text))
 
@@ -421,6 +584,8 @@ def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, 
     for o in refs:
         if o.name is not None:
             ref_names.append(o.name)
+        elif antecedent is not None:
+            ref_names.append(antecedent)  # "not on the plate but next to it"
         elif context_target is not None and context_target in scene.names:
             ref_names.append(context_target)  # "put the cup next to it": the previous target
     ref_names = list(dict.fromkeys(ref_names))
@@ -433,6 +598,9 @@ def _command(parsed: Parsed, objs: list[_Obj], relation: tuple[str | None, int, 
             return NluError("missing_reference", lex.say("missing_reference", target=target_name, phrase=phrase))
         return NluError("missing_reference", lex.say("missing_reference_count", phrase=phrase, target=target_name,
                                                      needed=_number(spec.min_references), named=_named(ref_names)))
+    group = lex.more_references.get(rid)
+    if not spec.accepts(len(ref_names)) and group in lex.specs and lex.specs[group].accepts(len(ref_names)):
+        rid, spec = group, lex.specs[group]  # "between the fork, the knife and the spoon" -> among
     if not spec.accepts(len(ref_names)):
         return NluError("not_understood", lex.say("too_many_references", phrase=phrase, n=len(ref_names),
                                                   references=_refs_text(ref_names)))

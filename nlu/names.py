@@ -97,6 +97,8 @@ class Form:
     words: tuple[str, ...]
     name: str
     priority: int
+    exact: bool = False
+    """Matched without typo tolerance (the name written apart or together: "tea pot", "cerealbox")."""
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,13 @@ class SceneNames:
                 for alias in (entry.name, *entry.aliases):
                     if words_of(alias) != words_of(n):
                         forms.append(Form(words_of(alias), n, 1))
+        # Written together or apart: "cerealbox" for the cereal box, "tea pot" for the teapot.
+        for n in names:
+            w = words_of(n)
+            if len(w) > 1:
+                forms.append(Form(("".join(w),), n, 1, exact=True))
+            elif len(w[0]) >= 6 and w[0].isalpha():
+                forms += [Form((w[0][:i], w[0][i:]), n, 1, exact=True) for i in range(3, len(w[0]) - 2)]
         # Part of a multi-word name, if no other object shares it: its head noun ("the box" for the
         # cereal box), then its first word ("the remote" for the remote control).
         taken = {f.words for f in forms}
@@ -139,6 +148,8 @@ class Match:
     end: int
     cost: int
     """Typos corrected (0 for an exact match) plus the form's priority as a tie-breaker."""
+    partial: bool = False
+    """Only part of a multi-word name was said ("the box" for the cereal box)."""
 
 
 def _match_at(words: Sequence[str], i: int, form: Form, fuzzy: bool) -> int | None:
@@ -147,7 +158,7 @@ def _match_at(words: Sequence[str], i: int, form: Form, fuzzy: bool) -> int | No
         return None
     total = 0
     for said, known in zip(words[i:i + len(form.words)], form.words):
-        if fuzzy:
+        if fuzzy and not form.exact:
             d = word_distance(said, known)
             if d is None:
                 return None
@@ -168,7 +179,8 @@ def find_objects(words: Sequence[str], scene: SceneNames, fuzzy: bool) -> list[M
         for f in scene.forms:
             d = _match_at(words, i, f, fuzzy)
             if d is not None:
-                found.append((-len(f.words), d, f.priority, -i, Match(f.name, i, i + len(f.words), d + f.priority)))
+                found.append((-len(f.words), d, f.priority, -i,
+                              Match(f.name, i, i + len(f.words), d + f.priority, f.priority >= 2)))
     found.sort(key=lambda t: t[:4])
     chosen: list[Match] = []
     for *_, m in found:

@@ -20,7 +20,7 @@ from nlu.templates import Templates
 
 TARGET, RELATION, REFERENCE = "TARGET", "RELATION", "REFERENCE"
 LABELS = (TARGET, RELATION, REFERENCE)
-SYNTHESIS_VERSION = 1
+SYNTHESIS_VERSION = 2
 """Bump when the sampling below changes, so a model trained by an older version is seen as stale."""
 
 
@@ -48,7 +48,7 @@ class _Builder:
     def add(self, text: str, label: str | None = None) -> None:
         if not text:
             return
-        if self.parts and not self.parts[-1].endswith(" ") and not text.startswith((",", " ")):
+        if self.parts and not self.parts[-1].endswith(" ") and not text.startswith((",", " ", "'s")):
             self._raw(" ")
         if label is not None:
             self.spans.append((self.length, self.length + len(text), label))
@@ -151,6 +151,9 @@ class Synthesiser:
         b.add(words, label)
 
     def _add_refs(self, b: _Builder, n: int) -> None:
+        if n == 1 and self._chance(0.08):  # "put the cup next to it"
+            b.add("it", REFERENCE)
+            return
         if n == 2 and self._chance(0.1):
             b.add("both")
         for k in range(n):
@@ -173,9 +176,14 @@ class Synthesiser:
         n = 2 if rid == "between" else int(self.rng.choice([2, 3, 3, 3, 4])) if rid == "among" else 1
         return phrase, n
 
+    def _phrase_of(self, rid: str) -> str:
+        return self._pick(self.t.relations[rid].phrases)
+
     def command(self) -> Annotated:
         frame = self._pick(self.t.frames)
         phrase, n_refs = self._relation()
+        negated, n_negated = self._relation()
+        gaps = [p for r in self.t.relations.values() for p in r.gap_phrases]
         target_is_it = "{target} and" not in frame and "it is" not in frame and "it's" not in frame \
             and self._chance(0.12)
         b = _Builder()
@@ -196,6 +204,20 @@ class Synthesiser:
                     b.add(self._misspelt(phrase, 0.07), RELATION)
                 elif piece == "refs":
                     self._add_refs(b, n_refs)
+                elif piece == "ref":
+                    self._add_refs(b, 1)
+                elif piece == "neg_relation":
+                    b.add(self._misspelt(negated, 0.05), RELATION)
+                elif piece == "neg_refs":
+                    self._add_refs(b, n_negated)
+                elif piece == "side":
+                    b.add(self._pick(self.t.sides)[1], RELATION)
+                elif piece == "near":
+                    b.add(self._phrase_of("close_to"), RELATION)
+                elif piece == "gap":
+                    b.add(self._pick(gaps), RELATION)
+                elif piece == "place":
+                    b.add(self._pick(self.t.places))
                 if self._chance(0.05):
                     b.add(self._pick(self.t.fillers))
             else:

@@ -9,6 +9,7 @@ nothing imports spaCy.
 from __future__ import annotations
 
 import hashlib
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +25,8 @@ TRAINING_FILES: tuple[str, ...] = (
     "adjectives.txt",
     "novel_relations.txt",
     "cues.txt",
+    "sides.txt",
+    "places.txt",
 )
 """Files (besides commands/*.txt) the trained NER depends on; their hash marks a stale model."""
 
@@ -38,6 +41,9 @@ def _lines(path: Path) -> list[str]:
     return out
 
 
+_TAG = re.compile(r"^[a-z_]+:")
+
+
 def _tagged(lines: list[str], tag: str) -> list[str]:
     head = f"{tag}:"
     return [line[len(head):].strip() for line in lines if line.startswith(head)]
@@ -50,6 +56,10 @@ class RelationPhrases:
     id: str
     phrases: tuple[str, ...]
     keywords: tuple[str, ...] = ()
+    gap_phrases: tuple[str, ...] = ()
+    """"reduce the distance between": the target and the reference follow, joined by "and"."""
+    more_references: str | None = None
+    """The relation meant when more references are named than this one takes (between -> among)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,12 @@ class Templates:
     messages: dict[str, str]
     homophones: dict[str, str]
     """What a speech recogniser writes -> the word meant ("rite" -> right)."""
+    sides: tuple[tuple[str, str], ...] = ()
+    """(relation id, side words): "on the plate's *left side*"."""
+    places: tuple[str, ...] = ()
+    """Phrases that fill no role ("on the counter", "in about an hour")."""
+    surfaces: frozenset[str] = frozenset()
+    """Words for the support surface ("table", "counter"): never an object unless the scene has one."""
 
     @classmethod
     def load(cls, directory: Path | None = None) -> Templates:
@@ -77,10 +93,13 @@ class Templates:
         for f in sorted((d / "commands").glob("*.txt")):
             lines = _lines(f)
             keywords = tuple(w for line in _tagged(lines, "keywords") for w in line.split())
-            phrases = tuple(line.lower() for line in lines if not line.startswith("keywords:"))
-            relations[f.stem] = RelationPhrases(f.stem, phrases, keywords)
+            phrases = tuple(line.lower() for line in lines if not _TAG.match(line))
+            more = _tagged(lines, "more_references")
+            relations[f.stem] = RelationPhrases(f.stem, phrases, keywords, tuple(_tagged(lines, "gap")),
+                                                more[0] if more else None)
         polite = _lines(d / "polite.txt")
         cues = _lines(d / "cues.txt")
+        places = _lines(d / "places.txt")
         with open(d / "nlu_errors.toml", "rb") as fh:
             messages = {str(k): str(v) for k, v in tomllib.load(fh).items()}
         return cls(
@@ -99,6 +118,10 @@ class Templates:
             messages=messages,
             homophones=dict(tuple(w.strip().lower() for w in line.split(":", 1))  # type: ignore[misc]
                             for line in _lines(d / "homophones.txt") if ":" in line),
+            sides=tuple((rid.strip(), words.strip()) for rid, words in
+                        (line.split(":", 1) for line in _lines(d / "sides.txt") if ":" in line)),
+            places=tuple(line for line in places if not _TAG.match(line)),
+            surfaces=frozenset(w for line in _tagged(places, "surface") for w in line.split()),
         )
 
 

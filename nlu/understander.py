@@ -12,12 +12,14 @@ import re
 from pathlib import Path
 from typing import Any, Sequence
 
-from agent.core.outcomes import GroundedCommand, NluError, Outcome, Request
+from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.paths import templates_dir
 from agent.core.relations import RelationRegistry
 from nlu import pipeline
 from nlu.cues import CueSpotter
-from nlu.grounding import Lexicon, example_command, ground, ground_object, relation_of_phrase, says_relation
+from nlu.clauses import Clauses, last_instruction
+from nlu.grounding import (Lexicon, example_command, ground, ground_object, relation_of_phrase, says_relation,
+                           split_run_together, target_named)
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -44,6 +46,9 @@ class SpacyUnderstander:
         self._scenes: dict[tuple[str, ...], SceneNames] = {}
         self._cues: CueSpotter | None = None
         self._requests: RequestGrammar | None = None
+        self._clauses: Clauses | None = None
+        self._answers: dict[tuple[object, ...], Outcome] = {}
+        """Outcomes of utterances seen before (people repeat themselves; a batch repeats lines)."""
 
     def setup(self) -> None:
         """Load templates and the pipeline; idempotent."""
@@ -65,6 +70,8 @@ class SpacyUnderstander:
             pipeline.set_relation_phrases(
                 self._nlp, {rid: [" ".join(p) for p in ps] for rid, ps in self._lexicon.phrases.items()})
             self._signature = signature
+            words = {w for ks in self._lexicon.keywords.values() for w in ks}
+            self._clauses = Clauses.build((self.templates_dir or templates_dir()) / "clauses.txt", words)
         return self._lexicon
 
     def _scene(self, objects: Sequence[str]) -> SceneNames:
@@ -85,28 +92,62 @@ class SpacyUnderstander:
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.setup()
         lexicon = self._sync_relations()
-        scene = self._scene(objects)
+        key = (text, tuple(objects), context_target, self._signature)
+        known = self._answers.get(key) if isinstance(text, str) else None
+        if known is not None:
+            return known
+        outcome = self._understand(text, self._scene(objects), lexicon, context_target)
+        if isinstance(text, str):
+            if len(self._answers) >= 4096:
+                self._answers.clear()
+            self._answers[key] = outcome
+        return outcome
+
+    def _understand(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None) -> Outcome:
         if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         # A runaway transcript must not stall the turn; "right-hand" is said and matched as "right hand".
         text = _HYPHEN.sub(" ", plain(text[:2000]))
-        assert self._requests is not None
+        assert self._clauses is not None and self._cues is not None and self._requests is not None
+        said = self._requests.match(text)  # "no thanks" is a whole request, before any splitting
+        request = self._request(said, scene, lexicon, context_target) if said is not None else None
+        if request is not None:
+            return request
+        clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
+        # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
+        # "it" in a later sentence is the object of an earlier one.
+        answers: list[tuple[Outcome, bool]] = []
+        target = context_target
+        for clause in clauses:
+            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target if answers else None)
+            answers.append((outcome, is_instruction))
+            if isinstance(outcome, GroundedCommand):
+                target = outcome.target
+            elif is_instruction:
+                target = target_named(from_doc(self._nlp(clause)), scene) or target
+        outcome = last_instruction(answers)
+        if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
+            outcome = self._cues.spot(text) or outcome
+        return outcome
+
+    def _clause(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None,
+                implied: str | None = None) -> tuple[Outcome, bool]:
+        """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk)."""
+        assert self._requests is not None and self._cues is not None
         said = self._requests.match(text)
         if said is not None:
             request = self._request(said, scene, lexicon, context_target)
             if request is not None:
-                return request
-        parsed = from_doc(self._nlp(text))
-        outcome = ground(parsed, scene, lexicon, context_target)
-        assert self._cues is not None
+                return request, False
+        parsed = from_doc(self._nlp(split_run_together(text, lexicon)))
+        outcome = ground(parsed, scene, lexicon, context_target, implied)
         cue = self._cues.spot(text)
         # "Put it here" is a cue unless the words also make a command ("put the cup here, right of the
         # plate"), or one that went wrong but names a relation ("put it there, next to the plate").
         if cue is not None and not isinstance(outcome, GroundedCommand) and not says_relation(parsed, lexicon):
-            outcome = cue
+            return cue, False
         logger.debug("%r -> %s -> %s", text, parsed.mentions, outcome)
-        return outcome
-
+        return outcome, bool(parsed.mentions) and not _small_talk(outcome, lexicon)
 
     def _request(self, said: RequestMatch, scene: SceneNames, lexicon: Lexicon,
                  context_target: str | None) -> Outcome | None:
@@ -129,3 +170,10 @@ class SpacyUnderstander:
         if said.request == "new_relation":
             return Request("new_relation", phrase=said.phrase, reference_count=2 if said.two_references else None)
         return Request(said.request)
+
+
+def _small_talk(outcome: Outcome, lexicon: Lexicon) -> bool:
+    """An error that says the words were no instruction at all ("Sorry, I didn't understand ...")."""
+    opening = lexicon.messages["not_understood"].split("{", 1)[0]
+    return isinstance(outcome, NluError) and outcome.error in ("not_understood", "empty_input") \
+        and outcome.message.startswith(opening)

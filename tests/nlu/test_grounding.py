@@ -122,7 +122,7 @@ def test_it_as_reference_is_the_context_target():
 
 @pytest.mark.parametrize("text,roles,code", [
     ("put the banana behind the plate", [(T, "banana"), (R, "behind"), (F, "plate")], "unknown_object"),
-    ("put the cup next to the plate", [(T, "cup"), (R, "next to"), (F, "plate")], "unknown_relation"),
+    ("put the cup under the plate", [(T, "cup"), (R, "under"), (F, "plate")], "unknown_relation"),
     ("to the left of the bowl", [(R, "to the left of"), (F, "bowl")], "missing_target"),
     ("put the plate between the fork", [(T, "plate"), (R, "between"), (F, "fork")], "missing_reference"),
     ("put the cup to the right of", [(T, "cup"), (R, "to the right of")], "missing_reference"),
@@ -146,22 +146,23 @@ def test_unknown_object_message_names_the_word_and_the_scene():
 
 
 def test_unknown_relation_message_names_the_phrase():
-    out = cmd("put the cup next to the plate", (T, "cup"), (R, "next to"), (F, "plate"))
-    assert "'next to'" in out.message and "right of" in out.message
+    out = cmd("put the cup under the plate", (T, "cup"), (R, "under"), (F, "plate"))
+    assert "'under'" in out.message and "right of" in out.message
 
 
 @pytest.mark.parametrize("words,rid", [
     ("to the right of", "right_of"), ("on the right hand side of", "right_of"), ("a bit to the left of", "left_of"),
     ("rigth of", "right_of"), ("infront of", "in_front_of"), ("ontop of", "on_top_of"), ("closr to", "closer"),
     ("further away from", "farther"), ("far away from", "far_from"), ("opposite", "other_side"),
-    ("in between", "between"), ("in the middle of", "among"),
+    ("in between", "between"), ("in the middle of", "between"), ("amid", "among"), ("next to", "close_to"),
+    ("right next to", "close_to"), ("nowhere near", "far_from"), ("towards", "closer"),
 ])
 def test_relation_phrases_ground_by_phrase_keyword_or_typo(words, rid):
     assert match_relation(words_of(words), LEX) == rid
 
 
 def test_a_new_relation_phrase_is_not_taken_for_a_keyword_around_it():
-    assert match_relation(words_of("right next to"), LEX) is None
+    assert match_relation(words_of("right under"), LEX) is None
 
 
 def test_relations_added_at_run_time_ground_by_their_phrase():
@@ -169,7 +170,7 @@ def test_relations_added_at_run_time_ground_by_their_phrase():
     registry.add(RelationSpec("next_to", "next to"))
     lex = Lexicon.build(TEMPLATES, registry)
     assert match_relation(words_of("next to"), lex) == "next_to"
-    assert match_relation(words_of("next to"), LEX) is None
+    assert match_relation(words_of("next to"), LEX) == "close_to"  # until a person redefines it
 
 
 def test_relations_missing_from_the_registry_are_not_grounded():

@@ -42,12 +42,14 @@ def test_spans_never_overlap_and_never_include_surrounding_spaces():
             assert a.text[s:e] == a.text[s:e].strip() and e > s
 
 
-def test_complete_commands_have_one_target_one_relation_and_references():
+def test_complete_commands_have_one_target_a_relation_and_references():
     complete = [a for a in _sentences(400) if {lab for *_, lab in a.spans} == set(LABELS)]
     assert len(complete) > 300
     for a in complete:
         labels = [lab for *_, lab in a.spans]
-        assert labels.count(TARGET) == 1 and labels.count(RELATION) == 1 and labels.count(REFERENCE) >= 1
+        assert labels.count(TARGET) == 1 and labels.count(RELATION) >= 1 and labels.count(REFERENCE) >= 1
+    # A second relation phrase (negated, or a side word) is the exception, not the rule.
+    assert sum([lab for *_, lab in a.spans].count(RELATION) == 1 for a in complete) > 0.75 * len(complete)
 
 
 def test_reference_count_follows_the_relation():
@@ -58,7 +60,10 @@ def test_reference_count_follows_the_relation():
     between, among = set(t.relations["between"].phrases), set(t.relations["among"].phrases)
     for _ in range(1500):
         a = s.command()
-        rel = [a.text[s_:e].lower() for s_, e, lab in a.spans if lab == RELATION][0]
+        relations = [a.text[s_:e].lower() for s_, e, lab in a.spans if lab == RELATION]
+        if len(relations) != 1:
+            continue  # a negated phrase or a side word: their references are counted with them
+        rel = relations[0]
         n_refs = sum(lab == REFERENCE for *_, lab in a.spans)
         if rel in between:
             assert n_refs == 2, a.text

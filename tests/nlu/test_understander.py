@@ -99,7 +99,7 @@ def test_it_without_a_previous_command_is_a_missing_target(understander):
     ("", "empty_input"),
     ("  uh  ", "empty_input"),
     ("put the banana to the right of the plate", "unknown_object"),
-    ("put the cup next to the plate", "unknown_relation"),
+    ("put the cup under the plate", "unknown_relation"),
     ("to the left of the bowl", "missing_target"),
     ("put the plate between the fork", "missing_reference"),
     ("put the cup to the right of the cup", "target_is_reference"),
@@ -134,8 +134,8 @@ def test_a_command_mentioning_here_is_still_a_command(understander):
 def test_relations_taught_at_run_time_are_recognised_without_retraining():
     registry = RelationRegistry()
     u = SpacyUnderstander(relations=registry)
-    assert u.understand("put the cup next to the plate", SCENE).error == "unknown_relation"
-    registry.add(RelationSpec("next_to", "next to"))
+    assert u.understand("put the cup next to the plate", SCENE) == GroundedCommand("cup", "close_to", ("plate",))
+    registry.add(RelationSpec("next_to", "next to"))  # a word redefined on purpose takes the phrase over
     assert u.understand("put the cup next to the plate", SCENE) == GroundedCommand("cup", "next_to", ("plate",))
     registry.add(RelationSpec("kitty_corner", "kitty corner from"))
     assert u.understand("place the bowl kitty corner from the milk", SCENE) == \
@@ -168,7 +168,7 @@ def test_command_like_word_salad_never_raises(understander, words):
 
 
 def test_a_command_with_a_cue_word_and_a_new_relation_is_not_a_cue(understander):
-    out = understander.understand("put the cup over there next to the plate", SCENE)
+    out = understander.understand("put the cup over there under the plate", SCENE)
     assert isinstance(out, NluError) and out.error == "unknown_relation"
 
 
@@ -198,8 +198,8 @@ def test_a_correction_before_a_command_does_not_hide_it(understander):
 
 
 def test_the_unknown_relation_is_quoted_as_said(understander):
-    out = understander.understand("put the cup over there next to the plate", SCENE)
-    assert out.error == "unknown_relation" and "'next to'" in out.message
+    out = understander.understand("put the cup over there under the plate", SCENE)
+    assert out.error == "unknown_relation" and "'under'" in out.message
 
 
 def test_speech_recogniser_homophones_are_read_as_meant(understander):
