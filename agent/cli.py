@@ -25,6 +25,7 @@ SUBCOMMANDS: dict[str, str] = {
     "evaluate": "reproduce the paper's quantitative evaluation",
     "memory": "inspect, export or reset the robot's long-term memory",
     "diagram": "write the dialogue state machine as a mermaid diagram",
+    "view": "serve a recording in rerun's web viewer on localhost",
 }
 
 

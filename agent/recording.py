@@ -1,20 +1,24 @@
 """The session recorder: every step of a dialogue in one rerun .rrd file (the only module importing rerun).
 
-Entity layout (what the blueprint arranges):
+Entity layout (what the blueprint arranges; docs/recording.md shows it):
 
     /world                     3D scene, right-handed, z up (formats.md world frame)
     /world/table               the table top (static unless its size changes)
     /world/objects/<name>      each object as a box, cylinder or sphere, labelled with its name
     /world/arm/links, /bones   the arm's link frames as small boxes and the chain between them
     /world/plan/candidates     every sampled candidate: feasible ones coloured by density,
-                               rejected ones by reason, each labelled with its verdict
-    /world/plan/chosen         the chosen resting position
+                               rejected ones grey (a shade per reason), each labelled with its verdict
+    /world/plan/chosen         the chosen resting position, and /pin: a pin above it carrying the
+                               plan's label (high enough not to sit on the target's own label)
     /world/plan/distribution   points drawn from the relation's model around the references
     /world/plan/references     the references' bounding box, the model's frame anchor
-    /camera/image              a small camera image of the scene at each dialogue step
-    /dialogue/person, /robot   utterances (/dialogue/world: what the person did by hand)
-    /dialogue/state, /nlu      state changes; each grounding result
-    /model/<relation>/<param>  the model's parameters after each update, as time series
+    /camera/image              the camera's picture of the table at each dialogue step
+    /dialogue/person, /robot   what was said (/dialogue/world: what the person did by hand)
+    /steps/state, /nlu, /plan  the state machine's transitions, each grounding result, each plan's tally
+    /model/<relation>/summary  the model in a person's units (cm, degrees, demonstrations), a table
+    /model/<relation>/cm/*     mean radius and height (and their spreads), centimetres, over time
+    /model/<relation>/deg/*    mean direction and angular spread, degrees, over time
+    /model/<relation>/demonstrations   how many demonstrations the model has
     /session/config            the configuration and version (static text document)
 
 Timelines: "step" (dialogue step, set by the session) and "sim_time" (simulation seconds).
@@ -24,6 +28,7 @@ Logging is cheap by design: few entities, objects re-logged only when they moved
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 from typing import Any, Mapping
@@ -31,25 +36,37 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from scipy.special import i0e, i1e
 
 from agent import __version__
 from agent.core.outcomes import NluError, Outcome, outcome_to_dict
 from agent.core.ports import LinkPose, Reason
+from agent.core.relations import RelationRegistry
 from agent.core.world import Scene, SceneObject, Task, references_aabb
+from agent.model.frame import CylindricalFrame, FrameConfig, frame_for
 
 APPLICATION_ID = "spatial-teach"
 
-REASON_COLORS: dict[str, tuple[int, int, int]] = {
-    Reason.COLLISION.value: (230, 50, 50),
-    Reason.OFF_TABLE.value: (240, 140, 40),
-    Reason.UNREACHABLE.value: (190, 60, 200),
-    Reason.UNSTABLE.value: (140, 90, 50),
+REASON_GREYS: dict[str, tuple[int, int, int]] = {
+    # Rejected candidates are grey, so the feasible ones' density colours stand out; a faint
+    # tint per reason still tells them apart (each point's label names the reason).
+    Reason.COLLISION.value: (150, 120, 120),
+    Reason.OFF_TABLE.value: (105, 105, 105),
+    Reason.UNREACHABLE.value: (135, 125, 150),
+    Reason.UNSTABLE.value: (175, 170, 150),
 }
 CHOSEN_COLOR = (40, 220, 90)
 TABLE_COLOR = (150, 120, 90)
 ARM_COLOR = (90, 110, 140)
+PIN_HEIGHT = 0.32
+"""Metres: the plan's pin reaches this far above the chosen position; its label sits half-way up."""
 # A short viridis-like ramp for densities: low (dark blue) -> high (yellow).
 _RAMP = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float)
+# The 3D view's starting eye: above, behind and a little right of the robot (robot at -y,
+# looking along +y), so the robot's right is the screen's right, as in the camera image and
+# the pybullet window.
+EYE_POSITION = (0.45, -1.05, 0.95)
+EYE_TARGET = (0.0, 0.02, 0.05)
 
 
 def density_colors(scores: np.ndarray) -> np.ndarray:
@@ -73,25 +90,122 @@ def entity_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_\-]+", "_", name).strip("_") or "object"
 
 
+def angular_spread_deg(kappa: float) -> float:
+    """The von Mises concentration as a person reads it: the circular standard deviation, degrees.
+
+    sqrt(-2 ln R) with R = I1(kappa) / I0(kappa) the mean resultant length; about
+    1/sqrt(kappa) radians when concentrated, and 180 degrees for no preferred direction.
+    """
+    k = float(kappa)
+    if not math.isfinite(k) or k <= 0.0:
+        return 180.0 if not (math.isinf(k) and k > 0) else 0.0
+    r = float(i1e(k) / i0e(k))
+    if r <= 0.0:
+        return 180.0
+    return min(math.degrees(math.sqrt(max(-2.0 * math.log(r), 0.0))), 180.0)
+
+
+def human_units(params: Mapping[str, float], frame: CylindricalFrame | None) -> dict[str, float]:
+    """A model summary (CylindricalDistribution.summary() + "demonstrations") in centimetres and degrees.
+
+    The model lives in coordinates scaled by the references (agent.model.frame); `frame` is
+    the frame of the relation's latest task, which turns them back into centimetres there.
+    Without a frame the radius and height stay in units of the references' size.
+    """
+    out: dict[str, float] = {}
+    if "demonstrations" in params:
+        out["demonstrations"] = float(params["demonstrations"])
+    rs, hs = (frame.radius_scale, frame.height_scale) if frame is not None else (1.0, 1.0)
+    unit = 100.0 if frame is not None else 1.0
+    for key, scale, name in (("r_mean", rs, "radius"), ("r_std", rs, "radius_spread"),
+                             ("h_mean", hs, "height"), ("h_std", hs, "height_spread")):
+        if key in params and math.isfinite(float(params[key])):
+            out[name] = float(params[key]) * scale * unit
+    if "mu_phi" in params and math.isfinite(float(params["mu_phi"])):
+        offset = frame.azimuth_offset if frame is not None else 0.0
+        out["direction"] = (math.degrees(float(params["mu_phi"]) + offset) + 180.0) % 360.0 - 180.0
+    if "kappa" in params:
+        out["angular_spread"] = angular_spread_deg(float(params["kappa"]))
+    return out
+
+
+def model_summary_markdown(relation: str, human: Mapping[str, float], where: str | None) -> str:
+    """The model panel's table: what the robot believes about one relation, in a person's units."""
+    cm = "cm" if where is not None else "× reference size"
+    rows = [("demonstrations", f"{human.get('demonstrations', 0):.0f}")]
+    if "radius" in human:
+        rows.append(("distance from the references' centre", f"{human['radius']:.1f} ± {human.get('radius_spread', 0):.1f} {cm}"))
+    if "height" in human:
+        rows.append(("height above their base", f"{human['height']:.1f} ± {human.get('height_spread', 0):.1f} {cm}"))
+    if "direction" in human:
+        rows.append(("direction (0° = robot's right, 90° = away)", f"{human['direction']:.0f}°"))
+    if "angular_spread" in human:
+        rows.append(("angular spread", f"± {human['angular_spread']:.1f}°"))
+    head = f"## {relation}\n\n" + (f"as taught for {where}\n\n" if where else "")
+    return head + "| | |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows) + "\n"
+
+
 def _rgb(color: tuple[float, float, float] | None) -> tuple[int, int, int]:
     if color is None:
         return (180, 180, 180)
     return tuple(int(round(255 * min(max(c, 0.0), 1.0))) for c in color)  # type: ignore[return-value]
 
 
-def blueprint() -> rrb.Blueprint:
-    """The layout the file opens in: scene on the left; dialogue, camera and model plots on the right."""
+def _model_view(relation: str) -> rrb.Container:
+    base = f"/model/{entity_name(relation)}"
+    hidden = rrb.PlotLegend(visible=False)
+    return rrb.Vertical(
+        rrb.TextDocumentView(origin=f"{base}/summary", name=f"{relation}"),
+        rrb.Horizontal(
+            rrb.TimeSeriesView(origin=f"{base}/cm", name=f"{relation}: distance, height (cm)", plot_legend=hidden),
+            rrb.TimeSeriesView(origin=f"{base}/deg", name=f"{relation}: direction, spread (°)", plot_legend=hidden),
+        ),
+        row_shares=[1, 1],
+        name=relation,
+    )
+
+
+def _text_columns(*, entity: bool, level: bool) -> rrb.TextLogColumns:
+    """The dialogue step, then (optionally) the entity and level, then the text: room for the text."""
+    kinds = [("EntityPath", entity), ("LogLevel", level), ("Body", True)]
+    return rrb.TextLogColumns(timeline_columns=[rrb.encodings.TimelineColumn("step")],
+                              text_log_columns=[rrb.encodings.TextLogColumn(k, visible=v) for k, v in kinds])
+
+
+def blueprint(relations: list[str] | None = None, active: str | None = None) -> rrb.Blueprint:
+    """The layout the file opens in: the scene and camera on the left; dialogue, model and steps on the right.
+
+    The model area has one tab per relation taught in the session (the latest one shown).
+    """
+    relations = relations or []
+    if relations:
+        tabs = [_model_view(r) for r in relations]
+        index = relations.index(active) if active in relations else len(relations) - 1
+        model: rrb.Container | rrb.SpaceView = rrb.Tabs(*tabs, active_tab=index, name="Model")
+    else:
+        model = rrb.TextDocumentView(origin="/model", name="Model (nothing learned yet)")
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/world", name="Scene"),
             rrb.Vertical(
-                rrb.TextLogView(origin="/dialogue", name="Dialogue"),
+                rrb.Spatial3DView(origin="/world", name="Scene",
+                                  eye_controls=rrb.EyeControls3D(position=EYE_POSITION, look_target=EYE_TARGET,
+                                                                 eye_up=(0.0, 0.0, 1.0))),
                 rrb.Horizontal(
                     rrb.Spatial2DView(origin="/camera", name="Camera"),
-                    rrb.TimeSeriesView(origin="/model", name="Model parameters"),
+                    rrb.Tabs(
+                        rrb.TextLogView(origin="/steps", name="Steps (state machine, NLU, plans)",
+                                        columns=_text_columns(entity=True, level=False)),
+                        rrb.TextDocumentView(origin="/session", name="Session"),
+                    ),
+                    column_shares=[1, 1],
                 ),
-                rrb.TextDocumentView(origin="/session", name="Session"),
-                row_shares=[3, 2, 1],
+                row_shares=[3, 2],
+            ),
+            rrb.Vertical(
+                rrb.TextLogView(origin="/dialogue", name="Dialogue", columns=_text_columns(entity=False, level=False),
+                                format_options=rrb.TextLogFormat(monospace_body=False)),
+                model,
+                row_shares=[2, 3],
             ),
             column_shares=[3, 2],
         ),
@@ -112,6 +226,7 @@ class RerunRecorder:
         *,
         config: Mapping[str, Any] | None = None,
         recording_id: str | None = None,
+        stream_to: str | None = None,
         image_quality: int = 75,
         distribution_points: int = 300,
     ) -> None:
@@ -120,11 +235,19 @@ class RerunRecorder:
         self.image_quality = image_quality
         self.distribution_points = distribution_points
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
-        self.rec.save(str(self.path))
+        if stream_to:  # also to a rerun server (chat --serve, agent.viewer.WebViewer.grpc_url)
+            self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(stream_to))
+        else:
+            self.rec.save(str(self.path))
         self.rec.send_recording_name(f"spatial-teach {self.path.stem}")
         self.rec.send_blueprint(blueprint())
         self._objects: dict[str, SceneObject] = {}
         self._table: tuple[float, float] | None = None
+        self._frames: dict[str, tuple[CylindricalFrame, str]] = {}
+        """relation -> the frame of its latest task, and that task's references in words."""
+        self._relations: list[str] = []
+        """Relations with a model panel, in the order they first appeared."""
+        self._registry = RelationRegistry()
         self._closed = False
         self.rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         settings = {"version": __version__, "config": dict(config or {})}
@@ -144,14 +267,14 @@ class RerunRecorder:
     # --- dialogue ------------------------------------------------------------------------------
 
     def log_state(self, source: str, dest: str, trigger: str) -> None:
-        self.rec.log("/dialogue/state", rr.TextLog(f"{source} -> {dest} ({trigger})", level=rr.TextLogLevel.DEBUG))
+        self.rec.log("/steps/state", rr.TextLog(f"{source} -> {dest} ({trigger})", level=rr.TextLogLevel.DEBUG))
 
     def log_utterance(self, speaker: str, text: str) -> None:
         self.rec.log(f"/dialogue/{entity_name(speaker)}", rr.TextLog(f"{speaker}: {text}", level=rr.TextLogLevel.INFO))
 
     def log_outcome(self, outcome: Outcome) -> None:
         level = rr.TextLogLevel.WARN if isinstance(outcome, NluError) else rr.TextLogLevel.INFO
-        self.rec.log("/dialogue/nlu", rr.TextLog(json.dumps(outcome_to_dict(outcome)), level=level))
+        self.rec.log("/steps/nlu", rr.TextLog(json.dumps(outcome_to_dict(outcome)), level=level))
 
     # --- scene ---------------------------------------------------------------------------------
 
@@ -185,9 +308,12 @@ class RerunRecorder:
 
     def log_plan(self, task: Task, plan: Any, model: Any | None) -> None:
         """All candidates with their verdicts, the chosen one, and the model drawn around the references."""
+        self._remember_frame(task, model)
         candidates = np.asarray(getattr(plan, "candidates", np.zeros((0, 3))), float).reshape(-1, 3)
         if len(candidates) == 0:
             self.rec.log("/world/plan", rr.Clear(recursive=True))
+            self.rec.log("/steps/plan", rr.TextLog(f"plan {task.target} {task.relation}: {getattr(plan, 'status', '?')}, "
+                                                   "no candidates", level=rr.TextLogLevel.INFO))
         else:
             scores = np.asarray(plan.scores, float)
             reasons = [getattr(r, "value", str(r)) for r in plan.reasons]
@@ -195,19 +321,29 @@ class RerunRecorder:
             colors = density_colors(np.where(feasible, scores, np.nan))
             for i, r in enumerate(reasons):
                 if not feasible[i]:
-                    colors[i] = REASON_COLORS.get(r, (120, 120, 120))
+                    colors[i] = REASON_GREYS.get(r, (120, 120, 120))
             labels = [f"ok, log p = {s:.1f}" if f else r for r, s, f in zip(reasons, scores, feasible)]
             self.rec.log("/world/plan/candidates", rr.Points3D(candidates, colors=colors, labels=labels, radii=0.006,
                                                                show_labels=False))
+            tally = ", ".join(f"{reasons.count(r)} {r.replace('_', ' ')}" for r in dict.fromkeys(reasons))
+            self.rec.log("/steps/plan", rr.TextLog(f"plan {task.target} {task.relation}: {plan.status}; "
+                                                   f"{len(reasons)} candidates: {tally}", level=rr.TextLogLevel.INFO))
             if plan.position is not None:
-                self.rec.log("/world/plan/chosen", rr.Points3D([plan.position], colors=[CHOSEN_COLOR], radii=0.018,
-                                                               labels=[f"{task.target} -> {task.relation}"]))
+                pos = np.asarray(plan.position, float)
+                self.rec.log("/world/plan/chosen", rr.Points3D([pos], colors=[CHOSEN_COLOR], radii=0.018))
+                # The label rides on a pin above the spot: a label on the spot itself would sit on
+                # the target's own label once it is placed there.
+                top = pos + [0.0, 0.0, PIN_HEIGHT]
+                self.rec.log("/world/plan/pin", rr.Arrows3D(
+                    origins=[top], vectors=[pos - top + [0.0, 0.0, 0.02]], colors=[CHOSEN_COLOR], radii=0.004,
+                    labels=[f"plan: {task.target} {task.relation.replace('_', ' ')} {' + '.join(task.references)}"]))
             else:
                 self.rec.log("/world/plan/chosen", rr.Clear(recursive=False))
+                self.rec.log("/world/plan/pin", rr.Clear(recursive=False))
         lo, hi = references_aabb(task.scene, task.references)
+        # Unlabelled: the references carry their own labels, and the pin names them.
         self.rec.log("/world/plan/references", rr.Boxes3D(centers=[(lo + hi) / 2], half_sizes=[(hi - lo) / 2 + 0.002],
-                                                          colors=[(255, 255, 255)], labels=[" + ".join(task.references)],
-                                                          fill_mode="majorwireframe"))
+                                                          colors=[(255, 255, 255)], fill_mode="majorwireframe"))
         if model is not None and self.distribution_points > 0:
             rng = np.random.default_rng(0)  # the drawing is an illustration; keep it identical across runs
             points = np.asarray(model.propose(task, self.distribution_points, rng), float).reshape(-1, 3)
@@ -216,13 +352,38 @@ class RerunRecorder:
         else:
             self.rec.log("/world/plan/distribution", rr.Clear(recursive=False))
 
+    def _remember_frame(self, task: Task, model: Any | None) -> None:
+        """The task's cylindrical frame, so the relation's model can be shown in centimetres there."""
+        spec = getattr(model, "spec", None) or self._registry.get(task.relation)
+        if spec is None:  # a relation taught at run time, before its first model: frame mode unknown yet
+            return
+        config = getattr(getattr(model, "config", None), "frame", None) or FrameConfig()
+        try:
+            frame = frame_for(task, spec, config)
+        except (KeyError, ValueError):  # references missing from the scene: nothing to anchor on
+            return
+        self._frames[task.relation] = (frame, " + ".join(task.references))
+
     # --- model and camera ----------------------------------------------------------------------
 
     def log_model(self, relation: str, params: dict[str, float]) -> None:
-        for name, value in params.items():
-            v = float(value)
-            if np.isfinite(v):
-                self.rec.log(f"/model/{entity_name(relation)}/{entity_name(name)}", rr.Scalars(v))
+        """The relation's model in centimetres and degrees (a table and two plots), not raw parameters."""
+        frame, where = self._frames.get(relation, (None, None))
+        human = human_units(params, frame)
+        base = f"/model/{entity_name(relation)}"
+        if relation not in self._relations:
+            self._relations.append(relation)
+            for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
+                for name in names:
+                    self.rec.log(f"{base}/{sub}/{name}", rr.SeriesLines(names=[name.replace("_", " ")]), static=True)
+            self.rec.send_blueprint(blueprint(self._relations, relation))
+        self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(relation, human, where),
+                                                         media_type=rr.MediaType.MARKDOWN))
+        for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
+            for name in names:
+                if name in human:
+                    self.rec.log(f"{base}/{sub}/{name}", rr.Scalars(human[name]))
+        self.rec.log(f"{base}/demonstrations", rr.Scalars(human.get("demonstrations", 0.0)))
 
     def log_image(self, image: np.ndarray) -> None:
         img = np.asarray(image)
@@ -269,3 +430,4 @@ def _shape(obj: SceneObject) -> Any:
     if obj.shape == "sphere":
         return rr.Ellipsoids3D(half_sizes=[size / 2], **common)
     return rr.Boxes3D(half_sizes=[size / 2], **common)
+

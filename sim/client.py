@@ -17,6 +17,9 @@ from typing import Iterator
 logger = logging.getLogger(__name__)
 
 
+_LIBC = ctypes.CDLL(None)
+
+
 @contextlib.contextmanager
 def _quiet_fd(stream: object) -> Iterator[None]:
     """Silence C-level prints to a standard stream's file descriptor.
@@ -36,6 +39,7 @@ def _quiet_fd(stream: object) -> Iterator[None]:
         os.dup2(devnull, fd)
         yield
     finally:
+        _LIBC.fflush(None)  # C stdio buffers what it prints to a pipe: empty it while it still goes nowhere
         os.dup2(saved, fd)
         os.close(saved)
         os.close(devnull)
@@ -76,8 +80,10 @@ def connect(gui: bool = False) -> tuple[bc.BulletClient, str | None]:
             mode = p.GUI
         else:
             refused = "no display available (DISPLAY unset or X server unreachable); running without a window"
-            logger.warning("--gui: %s", refused)
-    with _quiet_fd(sys.stdout):
+            logger.debug("--gui: %s", refused)  # the caller tells the person, once (world.gui_message)
+    # The GUI's OpenGL set-up prints Mesa and thread messages ("ven = Mesa/X.org", ...) on the C
+    # level's stdout and stderr; they would land in the chat.
+    with _quiet_fd(sys.stdout), _quiet_fd(sys.stderr):
         client = bc.BulletClient(connection_mode=mode)
     client.setAdditionalSearchPath(pybullet_data.getDataPath())
     return client, refused
@@ -87,6 +93,7 @@ def disconnect(client: bc.BulletClient | None) -> None:
     if client is None:
         return
     try:
-        client.disconnect()
+        with _quiet_fd(sys.stdout), _quiet_fd(sys.stderr):  # the GUI says goodbye on stdout too
+            client.disconnect()
     except p.error:  # already disconnected
         pass

@@ -9,6 +9,15 @@ from dataclasses import dataclass
 class SimConfig:
     gui: bool = False
     """Open the pybullet window. Falls back to DIRECT (with a warning) when no display is available."""
+    gui_camera: tuple[float, float, float, tuple[float, float, float]] = (1.4, 30.0, -55.0, (0.05, 0.05, 0.0))
+    """The pybullet window's camera (distance m, yaw deg, pitch deg, target): from behind the
+    robot and a little to its right (yaw 0 would look along +y, the robot's forward, but the arm
+    at rest stands in the middle of that view), so the robot's right is the screen's right."""
+    camera_eye: tuple[float, float, float] = (0.55, -0.95, 1.2)
+    """The recorded camera's eye: above, behind and right of the robot, looking past the arm at rest."""
+    camera_target: tuple[float, float, float] = (0.0, 0.06, 0.0)
+    camera_fov: float = 47.0
+    """Vertical field of view, degrees: the whole table top at 4:3."""
     time_step: float = 1.0 / 240.0
     """Physics step, seconds (pybullet's default)."""
 

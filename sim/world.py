@@ -56,7 +56,8 @@ class PybulletWorld:
         c.setTimeStep(self.config.time_step)  # type: ignore[attr-defined]
         if self.gui:
             c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)  # type: ignore[attr-defined]
-            c.resetDebugVisualizerCamera(1.3, 180, -40, [0, 0, 0])  # type: ignore[attr-defined]
+            distance, yaw, pitch, target = self.config.gui_camera
+            c.resetDebugVisualizerCamera(distance, yaw, pitch, list(target))  # type: ignore[attr-defined]
         bodies.create_floor(c)
         self._build_table(DEFAULT_TABLE_SIZE)
         self.robot = arm.load_panda(c, DEFAULT_ROBOT_BASE)
@@ -65,7 +66,7 @@ class PybulletWorld:
         self.checker.setup()
         if self.gui:
             # Physics runs on its own clock, so a person can drag objects with the mouse
-            # (ctrl + left drag in pybullet's window) while the dialogue waits for input.
+            # (left drag on an object in pybullet's window) while the dialogue waits for input.
             c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
 
     @contextlib.contextmanager
@@ -186,15 +187,18 @@ class PybulletWorld:
             out.append(LinkPose(link, tuple(s[4]), tuple(s[5])))  # type: ignore[arg-type]
         return out
 
-    def camera_image(self, width: int = 320, height: int = 240) -> np.ndarray | None:
-        """An RGB (height, width, 3) uint8 view of the table from behind the robot (CPU renderer)."""
+    def camera_image(self, width: int = 480, height: int = 360) -> np.ndarray | None:
+        """An RGB (height, width, 3) uint8 view of the table from above and behind the robot (CPU renderer).
+
+        The eye (SimConfig.camera_eye) looks over the arm at rest, so the objects are not hidden by it.
+        """
         self.setup()
         c = self.c
-        sx, sy = self._scene.table_size
+        cfg = self.config
         view = c.computeViewMatrix(  # type: ignore[attr-defined]
-            cameraEyePosition=[0.0, -sy / 2 - 0.75, 0.75], cameraTargetPosition=[0.0, 0.0, 0.0], cameraUpVector=[0, 0, 1]
+            cameraEyePosition=list(cfg.camera_eye), cameraTargetPosition=list(cfg.camera_target), cameraUpVector=[0, 0, 1]
         )
-        proj = c.computeProjectionMatrixFOV(fov=55, aspect=width / height, nearVal=0.05, farVal=5.0)  # type: ignore[attr-defined]
+        proj = c.computeProjectionMatrixFOV(fov=cfg.camera_fov, aspect=width / height, nearVal=0.05, farVal=5.0)  # type: ignore[attr-defined]
         w, h, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)  # type: ignore[attr-defined]
         return np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[:, :, :3].copy()
 

@@ -24,6 +24,22 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     parser.add_argument("--candidates", type=at_least(1), default=50, metavar="N", help="placing candidates per plan (default: 50)")
 
 
+def add_viewer_arguments(parser: argparse.ArgumentParser) -> None:
+    """The two localhost ports rerun's web viewer is served on (view, chat --serve)."""
+    parser.add_argument("--web-port", type=port, default=9090, metavar="PORT",
+                        help="port of the web viewer's page (default: 9090)")
+    parser.add_argument("--grpc-port", type=port, default=9876, metavar="PORT",
+                        help="port of rerun's gRPC server, which holds the recording (default: 9876)")
+
+
+def port(text: str) -> int:
+    """An argparse type: a TCP port number."""
+    value = at_least(1)(text)
+    if value > 65535:
+        raise argparse.ArgumentTypeError(f"a port is at most 65535, got {value}")
+    return value
+
+
 def at_least(minimum: int):  # type: ignore[no-untyped-def]
     """An argparse type: an integer >= minimum, so a bad value is a usage error, not a traceback."""
     def parse(text: str) -> int:

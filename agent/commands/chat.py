@@ -3,6 +3,11 @@
 Each line is said to the robot, except world actions starting with "/" (see /help). When
 stdin is not a terminal (a transcript piped in), lines are read one at a time and every
 robot utterance is printed as its own "robot: ..." line, so sessions can be scripted and diffed.
+
+--gui opens pybullet's window, seen from behind the robot: drag an object with the mouse and
+say "put it here" to demonstrate. --serve streams the session to rerun's web viewer on
+localhost and prints its URL (on stderr, so transcripts stay clean); on a terminal it keeps
+serving after /quit until Ctrl-C, so the finished session can still be looked at.
 """
 
 from __future__ import annotations
@@ -11,11 +16,15 @@ import argparse
 import sys
 from typing import Iterator
 
-from agent.commands._options import add_session_arguments, program, session_options
+from agent.commands._options import add_session_arguments, add_viewer_arguments, program, session_options
+from agent.core.errors import RobotError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_session_arguments(parser)
+    parser.add_argument("--serve", action="store_true",
+                        help="show the session live in rerun's web viewer on localhost (prints the URL)")
+    add_viewer_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -29,7 +38,24 @@ def run(args: argparse.Namespace) -> int:
     def speak(text: str) -> None:
         print(f"robot: {text}", flush=True)
 
-    session = open_session(session_options(args), on_say=speak)
+    viewer = None
+    options = session_options(args)
+    if args.serve:
+        from dataclasses import replace
+
+        from agent.viewer import WebViewer
+
+        if args.no_record:
+            raise RobotError("--serve shows the session's recording; it cannot be combined with --no-record")
+        viewer = WebViewer(web_port=args.web_port, grpc_port=args.grpc_port, rerun=program("rerun")).start()
+        options = replace(options, stream_to=viewer.grpc_url)
+        print(render("chat_serving", url=viewer.url), file=sys.stderr, flush=True)
+    try:
+        session = open_session(options, on_say=speak)
+    except BaseException:
+        if viewer is not None:
+            viewer.close()
+        raise
     try:
         if getattr(session.world, "gui_message", None):
             print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
@@ -52,7 +78,21 @@ def run(args: argparse.Namespace) -> int:
         session.close()
     if session.recording_path is not None:
         print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
+    if viewer is not None:
+        _keep_serving(viewer, interactive)
     return 0
+
+
+def _keep_serving(viewer, interactive: bool) -> None:  # type: ignore[no-untyped-def]
+    """On a terminal, serve the finished session until Ctrl-C; a piped chat stops with its input."""
+    try:
+        if interactive:
+            print(render("chat_still_serving", url=viewer.url), file=sys.stderr, flush=True)
+            viewer.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
 
 
 def _lines(interactive: bool) -> Iterator[str]:

@@ -38,8 +38,10 @@ class SessionOptions:
     gui: bool = False
     seed: int = 0
     candidates: int = 50
-    image_size: tuple[int, int] = (160, 120)
-    """Width and height of the camera image logged at each step (small: it is rendered on the CPU)."""
+    image_size: tuple[int, int] = (480, 360)
+    """Width and height of the camera image logged at each step (rendered on the CPU, stored as JPEG)."""
+    stream_to: str | None = None
+    """Also stream the recording to this rerun server (chat --serve: agent.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
 
@@ -70,7 +72,7 @@ class Session:
     recorder: Recorder = field(default_factory=NullRecorder)
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(1))
     """The simulated person's randomness (the dialogue has its own)."""
-    image_size: tuple[int, int] | None = (160, 120)
+    image_size: tuple[int, int] | None = (480, 360)
     step: int = 0
     closers: list[Callable[[], None]] = field(default_factory=list)
     recording_path: Path | None = None

@@ -31,3 +31,24 @@ def texts(cols: dict[str, dict[str, list[Any]]], entity: str) -> list[str]:
 
 def scalars(cols: dict[str, dict[str, list[Any]]], entity: str) -> list[float]:
     return [cell[0] for cell in cols.get(entity, {}).get("Scalars:scalars", [])]
+
+
+def blueprint_views(path: Path) -> set[tuple[str, str]]:
+    """(view class, origin) of every view in the fullest layout the file holds.
+
+    The recorder sends a new layout each time a relation gets its model panel, and only ever
+    adds panels; the reader lists the layouts in no particular order, so take the fullest.
+    """
+    reader = RrdReader(str(path))
+    layouts = []
+    for store in reader.blueprints():
+        views = set()
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            names = batch.schema.names
+            if "ViewBlueprint:class_identifier" in names and "ViewBlueprint:space_origin" in names:
+                for kind, origin in zip(batch.column("ViewBlueprint:class_identifier").to_pylist(),
+                                        batch.column("ViewBlueprint:space_origin").to_pylist()):
+                    views.add((kind[0], origin[0]))
+        layouts.append(views)
+    return max(layouts, key=len, default=set())

@@ -37,7 +37,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory, understander) -> dict:  
 
 
 def test_every_state_change_is_recorded(recording: dict) -> None:
-    states = texts(recording["cols"], "/dialogue/state")
+    states = texts(recording["cols"], "/steps/state")
     assert "plan -> query (planned)" in states and "plan -> execute (planned)" in states
     assert "update -> thank (learned)" in states and states[-1] == "execute -> idle (executed)"
 
@@ -47,7 +47,7 @@ def test_every_utterance_and_grounding_is_recorded(recording: dict) -> None:
     assert texts(cols, "/dialogue/person")[0] == "person: put the cup to the right of the plate"
     assert "robot: Done." in texts(cols, "/dialogue/robot")
     assert texts(cols, "/dialogue/world")[0] == "world: (the person moves the cup to x=0.250 y=0.000)"
-    grounded = [json.loads(t) for t in texts(cols, "/dialogue/nlu")]
+    grounded = [json.loads(t) for t in texts(cols, "/steps/nlu")]
     assert {"kind": "command", "target": "cup", "relation": "right_of", "references": ["plate"]} in grounded
     assert {"kind": "cue", "correction": False} in grounded
 
@@ -78,11 +78,14 @@ def test_the_plans_candidates_are_recorded_with_their_verdicts(recording: dict) 
     assert "/world/plan/chosen" in cols and "/world/plan/distribution" in cols
 
 
-def test_the_models_parameters_are_recorded_after_the_update(recording: dict) -> None:
+def test_the_model_is_recorded_in_centimetres_and_degrees_after_the_update(recording: dict) -> None:
     cols = recording["cols"]
     assert scalars(cols, "/model/right_of/demonstrations") == [1.0]
-    assert scalars(cols, "/model/right_of/n") == [3.0]  # the demonstration and its two augmented copies
-    assert scalars(cols, "/model/right_of/kappa")[0] > 100
+    # The person put the cup at (0.25, 0), right of the plate at (0, 0.05): 25.5 cm at -11.3 degrees.
+    assert scalars(cols, "/model/right_of/cm/radius") == [pytest.approx(25.5, abs=0.5)]
+    assert scalars(cols, "/model/right_of/deg/direction") == [pytest.approx(-11.3, abs=1.0)]
+    assert scalars(cols, "/model/right_of/deg/angular_spread")[0] < 5.0  # one demonstration: sharply peaked
+    assert "| demonstrations | 1 |" in cols["/model/right_of/summary"]["TextDocument:text"][0][0]
 
 
 def test_rerun_verifies_the_recording(recording: dict) -> None:

@@ -17,9 +17,11 @@ from agent import __version__
 from agent.core.outcomes import GroundedCommand, NluError
 from agent.model.placement import Plan
 from agent.core.ports import LinkPose, Reason
-from agent.recording import RerunRecorder, density_colors, entity_name
+from agent.recording import RerunRecorder, angular_spread_deg, density_colors, entity_name, human_units
 from agent.core.world import Scene, SceneObject, Task
-from tests.dialogue.rrd import columns, scalars, texts
+from scipy.special import i0, i1
+
+from tests.dialogue.rrd import blueprint_views, columns, scalars, texts
 
 SCENE = Scene((
     SceneObject("plate", "cylinder", (0.24, 0.24, 0.02), (0.0, 0.0, 0.01), color=(0.9, 0.9, 0.9)),
@@ -68,7 +70,8 @@ def record_a_turn(path: Path) -> None:
     rec.log_scene(SCENE, ARM, sim_time=0.5)
     rec.log_plan(TASK, a_plan(), GaussianModel())
     rec.log_utterance("robot", "OK, I will put the cup right of the plate.")
-    rec.log_model("right_of", {"n": 3.0, "kappa": 1e6, "r_mean": 1.4, "r_std": 0.1})
+    rec.log_model("right_of", {"demonstrations": 1.0, "n": 3.0, "r_mean": 1.4, "r_std": 0.1, "h_mean": 0.5,
+                               "h_std": 0.01, "mu_phi": 0.0, "kappa": 1e6})
     rec.log_image(np.zeros((120, 160, 3), np.uint8))
     rec.set_step(2)
     rec.log_outcome(NluError("unknown_object", "I don't know an object called 'banana'."))
@@ -76,13 +79,19 @@ def record_a_turn(path: Path) -> None:
     rec.close()
 
 
-def test_states_utterances_and_grounding_are_logged(path: Path) -> None:
+def test_what_was_said_is_in_the_dialogue_log(path: Path) -> None:
     record_a_turn(path)
     cols = columns(path)
-    assert texts(cols, "/dialogue/state") == ["idle -> understand (hear)"]
     assert texts(cols, "/dialogue/person") == ["person: put the cup right of the plate"]
     assert texts(cols, "/dialogue/robot") == ["robot: OK, I will put the cup right of the plate."]
-    nlu = [json.loads(t) for t in texts(cols, "/dialogue/nlu")]
+    assert {e for e in cols if e.startswith("/dialogue/")} == {"/dialogue/person", "/dialogue/robot"}
+
+
+def test_state_changes_and_grounding_are_steps_apart_from_the_dialogue(path: Path) -> None:
+    record_a_turn(path)
+    cols = columns(path)
+    assert texts(cols, "/steps/state") == ["idle -> understand (hear)"]
+    nlu = [json.loads(t) for t in texts(cols, "/steps/nlu")]
     assert nlu[0] == {"kind": "command", "target": "cup", "relation": "right_of", "references": ["plate"]}
     assert nlu[1]["error"] == "unknown_object"
 
@@ -114,11 +123,74 @@ def test_candidates_carry_their_verdicts_and_the_chosen_position(path: Path) -> 
     assert len(cols["/world/plan/distribution"]["Points3D:positions"][0]) == 300
 
 
-def test_model_parameters_are_time_series(path: Path) -> None:
+def test_rejected_candidates_are_grey_and_feasible_ones_coloured(path: Path) -> None:
+    record_a_turn(path)
+    colors = [_rgb(c) for c in columns(path)["/world/plan/candidates"]["Points3D:colors"][0]]
+    assert all(max(c) - min(c) <= 45 for c in colors[2:])  # off_table, collision: grey
+    assert max(colors[0]) - min(colors[0]) > 100  # the densest feasible one: bright yellow
+
+
+def test_each_plan_is_tallied_as_a_step(path: Path) -> None:
+    record_a_turn(path)
+    assert texts(columns(path), "/steps/plan") == ["plan cup right_of: ok; 4 candidates: 2 ok, 1 off table, 1 collision"]
+
+
+def test_the_plans_label_rides_on_a_pin_above_the_target(path: Path) -> None:
     record_a_turn(path)
     cols = columns(path)
-    assert scalars(cols, "/model/right_of/n") == [3.0]
-    assert scalars(cols, "/model/right_of/kappa") == [1e6]
+    pin = cols["/world/plan/pin"]
+    assert pin["Arrows3D:labels"][0] == ["plan: cup right of plate"]
+    assert pin["Arrows3D:origins"][0][0][2] - 0.05 >= 0.3  # far above the cup's own label at its centre
+    assert "Boxes3D:labels" not in cols["/world/plan/references"]  # the references are labelled by themselves
+
+
+def test_the_model_is_shown_in_centimetres_and_degrees(path: Path) -> None:
+    record_a_turn(path)
+    cols = columns(path)
+    # The plate (0.24 x 0.24 x 0.02 m) scales the frame: r = 1.4 half-diagonals = 23.8 cm.
+    assert scalars(cols, "/model/right_of/cm/radius") == [pytest.approx(1.4 * 0.12 * np.sqrt(2) * 100)]
+    assert scalars(cols, "/model/right_of/deg/direction") == [pytest.approx(0.0)]
+    assert scalars(cols, "/model/right_of/deg/angular_spread")[0] == pytest.approx(np.degrees(1e-3), rel=1e-3)
+    assert scalars(cols, "/model/right_of/demonstrations") == [1.0]
+    summary = cols["/model/right_of/summary"]["TextDocument:text"][0][0]
+    assert "23.8 ± 1.7 cm" in summary and "± 0.1°" in summary and "kappa" not in summary
+
+
+def test_no_raw_parameter_reaches_the_model_plots(path: Path) -> None:
+    record_a_turn(path)
+    model = {e for e in columns(path) if e.startswith("/model/")}
+    assert not any(e.endswith(("/kappa", "/n", "/r_mean")) for e in model)
+
+
+def test_a_relation_gets_its_own_model_panel_when_it_is_first_learned(path: Path) -> None:
+    record_a_turn(path)
+    views = blueprint_views(path)
+    assert ("TimeSeries", "/model/right_of/cm") in views and ("TimeSeries", "/model/right_of/deg") in views
+    assert ("TextDocument", "/model/right_of/summary") in views
+
+
+def test_the_layout_has_scene_camera_dialogue_and_steps_views(path: Path) -> None:
+    record_a_turn(path)
+    views = blueprint_views(path)
+    for view in [("3D", "/world"), ("2D", "/camera"), ("TextLog", "/dialogue"), ("TextLog", "/steps"),
+                 ("TextDocument", "/session")]:
+        assert view in views
+
+
+def test_angular_spread_is_the_circular_standard_deviation() -> None:
+    assert angular_spread_deg(1e6) == pytest.approx(np.degrees(1e-3), rel=1e-3)
+    assert angular_spread_deg(4.0) == pytest.approx(np.degrees(np.sqrt(-2 * np.log(i1(4.0) / i0(4.0)))))
+    assert angular_spread_deg(0.0) == 180.0
+
+
+def test_without_a_task_the_model_stays_in_reference_units() -> None:
+    human = human_units({"r_mean": 1.5, "h_mean": 0.5, "mu_phi": np.pi / 2, "kappa": 10.0}, None)
+    assert human["radius"] == 1.5 and human["direction"] == pytest.approx(90.0)
+
+
+def _rgb(cell: int) -> tuple[int, int, int]:
+    """rerun stores colours as 0xRRGGBBAA integers."""
+    return ((cell >> 24) & 255, (cell >> 16) & 255, (cell >> 8) & 255)
 
 
 def test_config_version_and_blueprint_are_stored(path: Path) -> None:
@@ -127,13 +199,13 @@ def test_config_version_and_blueprint_are_stored(path: Path) -> None:
     doc = cols["/session/config"]["TextDocument:text"][0][0]
     assert f"spatial-teach {__version__}" in doc and '"seed": 7' in doc
     assert cols["/__properties/spatial_teach"]["version"][0] == [__version__]
-    assert len(RrdReader(str(path)).blueprints()) == 1
+    assert len(RrdReader(str(path)).blueprints()) >= 1
 
 
 def test_each_dialogue_step_is_on_the_step_timeline(path: Path) -> None:
     record_a_turn(path)
     reader = RrdReader(str(path))
-    steps = {int(s) for ch in reader.stream() if ch.entity_path == "/dialogue/nlu"
+    steps = {int(s) for ch in reader.stream() if ch.entity_path == "/steps/nlu"
              for s in ch.to_record_batch().column("step").to_pylist()}
     assert steps == {1, 2}
 
