@@ -10,6 +10,7 @@ import ctypes
 import ctypes.util
 import logging
 import contextlib
+import io
 import os
 import sys
 from typing import Iterator
@@ -43,6 +44,33 @@ def _quiet_fd(stream: object) -> Iterator[None]:
         os.dup2(saved, fd)
         os.close(saved)
         os.close(devnull)
+
+
+_diverted = False
+
+
+def _divert_c_stdout() -> None:
+    """For good: the C level's stdout goes to /dev/null, Python's sys.stdout to the real one.
+
+    pybullet's window thread prints ("ven = Mesa/X.org", "numActiveThreads = 0", ...) whenever
+    it likes, not only while connecting, so silencing fd 1 for a moment is not enough. Python
+    code keeps printing to the terminal or pipe through a duplicate of the original descriptor.
+    """
+    global _diverted
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # captured or replaced stream: nothing to guard
+        return
+    if _diverted:
+        return
+    sys.stdout.flush()
+    real = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+    sys.stdout = io.TextIOWrapper(io.FileIO(real, "w"), encoding=sys.stdout.encoding, errors=sys.stdout.errors,
+                                  line_buffering=True)
+    _diverted = True
 
 
 with _quiet_fd(sys.stderr):
@@ -82,8 +110,10 @@ def connect(gui: bool = False) -> tuple[bc.BulletClient, str | None]:
             refused = "no display available (DISPLAY unset or X server unreachable); running without a window"
             logger.debug("--gui: %s", refused)  # the caller tells the person, once (world.gui_message)
     # The GUI's OpenGL set-up prints Mesa and thread messages ("ven = Mesa/X.org", ...) on the C
-    # level's stdout and stderr; they would land in the chat.
-    with _quiet_fd(sys.stdout), _quiet_fd(sys.stderr):
+    # level's stdout; they would land in the chat.
+    if mode == p.GUI:
+        _divert_c_stdout()
+    with _quiet_fd(sys.stdout):
         client = bc.BulletClient(connection_mode=mode)
     client.setAdditionalSearchPath(pybullet_data.getDataPath())
     return client, refused

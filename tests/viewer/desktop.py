@@ -114,3 +114,40 @@ def iter_until(timeout: float, every: float) -> Iterator[float]:
     while (elapsed := time.monotonic() - start) < timeout:
         yield elapsed
         time.sleep(every)
+
+
+class Browser:
+    """Chromium showing one URL full-screen on a desktop (software WebGL, a throw-away profile)."""
+
+    def __init__(self, desktop: Desktop, url: str, profile: Path) -> None:
+        self.process = subprocess.Popen(
+            ["chromium", "--no-sandbox", "--no-first-run", "--no-default-browser-check", "--disable-dev-shm-usage",
+             f"--user-data-dir={profile}", "--window-position=0,0", f"--window-size={desktop.width},{desktop.height}",
+             "--kiosk", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", url],
+            env=desktop.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def close(self) -> None:
+        self.process.terminate()
+        try:
+            self.process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+
+    def __enter__(self) -> Browser:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def wait_for_text(desktop: Desktop, phrase: str, shots: Path, timeout: float, every: float = 10.0) -> tuple[np.ndarray, str]:
+    """Screenshots until OCR reads `phrase` on the screen (or the time is up): the last picture and its text."""
+    img, text = np.zeros((1, 1, 3), np.uint8), ""
+    for k, _ in enumerate(iter_until(timeout, every)):
+        path = shots / f"screen-{k:02d}.png"
+        img = desktop.screenshot(path)
+        text = words(path)
+        if phrase.lower() in " ".join(text.split()):
+            break
+    return img, text

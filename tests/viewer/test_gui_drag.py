@@ -1,0 +1,145 @@
+"""Teaching by dragging in pybullet's window: a person drags the cup with the mouse and says "put it here".
+
+Real all the way: `spatial-teach chat --gui` under Xvfb, the mouse driven by xdotool, the cup
+found on the screen by its colour (as a person finds it by eye). The window's start and each
+drag are slow with software OpenGL (library-notes: ~25 s to start on a loaded machine), so the
+steps share one chat session and run in order.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from agent.memory.long_term import LongTermMemory
+from tests.viewer.chat import Chat
+from tests.viewer.desktop import Desktop, missing
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(bool(missing("Xvfb", "xdotool", "import")),
+                       reason=f"needs the Debian packages {', '.join(missing('Xvfb', 'xdotool', 'import'))} (.ci/run installs them)"),
+]
+
+
+class Gui:
+    """The chat with its pybullet window on a virtual desktop, and what the test saw."""
+
+    def __init__(self, desktop: Desktop, chat: Chat, memory: Path, shots: Path) -> None:
+        self.desktop, self.chat, self.memory, self.shots = desktop, chat, memory, shots
+        self.n = 0
+
+    def look(self) -> np.ndarray:
+        self.n += 1
+        return self.desktop.screenshot(self.shots / f"screen-{self.n}.png")
+
+    def demonstrations(self) -> int:
+        lines = self.chat.say("/models")
+        found = [int(m.group(1)) for line in lines if (m := re.search(r"(\d+) demonstration", line))]
+        return sum(found)
+
+
+def blob(mask: np.ndarray) -> tuple[int, int] | None:
+    """(x, y) pixel centre of the largest connected region of `mask`."""
+    labels, n = ndimage.label(mask)
+    if n == 0:
+        return None
+    sizes = ndimage.sum(mask, labels, range(1, n + 1))
+    y, x = ndimage.center_of_mass(mask, labels, int(np.argmax(sizes)) + 1)
+    return int(round(x)), int(round(y))
+
+
+def red(img: np.ndarray) -> np.ndarray:
+    """The cup (catalogue colour 0.8, 0.2, 0.2), lit or in shade."""
+    r, g, b = (img[:, :, k].astype(int) for k in range(3))
+    return (r > 90) & (r - g > 60) & (r - b > 60)
+
+
+def table(img: np.ndarray) -> np.ndarray:
+    """The wooden table top (brown)."""
+    r, g, b = (img[:, :, k].astype(int) for k in range(3))
+    return (r > 100) & (r - b > 45) & (g - b > 15) & (r - g > 20) & (r - g < 90)
+
+
+def light(img: np.ndarray) -> np.ndarray:
+    return img.astype(int).min(axis=2) > 185
+
+
+@pytest.fixture(scope="module")
+def gui(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Gui]:
+    tmp = tmp_path_factory.mktemp("gui")
+    memory = tmp / "memory.sqlite"
+    with Desktop(1280, 900) as desktop:
+        chat = Chat(["--gui", "--scene", "simple", "--memory", str(memory), "--no-record"], env=desktop.env)
+        try:
+            assert chat.say("/scene", first_timeout=900), chat.err  # the window and the NLU are up
+            desktop.wait_for_window("Bullet", timeout=120)
+            yield Gui(desktop, chat, memory, tmp)
+        finally:
+            chat.close()
+
+
+def test_the_window_opens_quietly_with_one_line_of_chat_per_reply(gui: Gui) -> None:
+    reply = gui.chat.say("hello")
+    assert reply and all(line.startswith("robot: ") for line in reply), reply
+    assert not any("Mesa" in line or "numActiveThreads" in line for line in gui.chat.err)
+
+
+def test_the_robots_right_is_the_screens_right(gui: Gui) -> None:
+    img = gui.look()
+    top = np.argwhere(table(img))
+    cup = blob(red(img))
+    assert cup is not None and len(top) > 1000
+    # The cup starts at x = -0.25 m, on the robot's left: left of the table's middle on the screen.
+    assert cup[0] < top[:, 1].mean()
+
+
+def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> None:
+    reply = gui.chat.say("put the cup to the right of the plate")
+    assert any("show me" in line for line in reply), reply
+    img = gui.look()
+    cup = blob(red(img))
+    on_table = table(img)
+    ys, xs = np.nonzero(on_table)
+    box = (slice(ys.min(), ys.max()), slice(xs.min(), xs.max()))
+    plates = np.zeros_like(on_table)
+    plates[box] = light(img)[box]
+    plate = blob(plates)
+    assert cup is not None and plate is not None
+    # To the plate's right on the screen, as far from it as the cup was on its left.
+    goal = (plate[0] + abs(plate[0] - cup[0]), plate[1])
+    gui.desktop.drag(cup, goal)
+    after = blob(red(gui.look()))
+    assert after is not None and after[0] > plate[0], (cup, plate, goal, after)
+    reply = gui.chat.say("put it here")
+    assert any("Thanks" in line for line in reply), reply
+    assert gui.demonstrations() == 1
+    gui.chat.say("/scene")
+
+
+def test_the_stored_sample_has_the_cup_right_of_the_plate(gui: Gui) -> None:
+    lines = gui.chat.say("/scene")
+    cup = next(line for line in lines if line.split(":")[0].strip().startswith("cup"))
+    x = float(re.search(r"x=(-?[\d.]+)", cup).group(1))  # type: ignore[union-attr]
+    assert x > 0.1, cup  # the plate is at x = 0
+    with LongTermMemory(gui.memory) as memory:
+        (demo,) = memory.demonstrations("right_of")
+    assert demo.target_final_position[0] == pytest.approx(x, abs=0.01)
+
+
+def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
+    reply = gui.chat.say("put the cup to the left of the plate")
+    assert reply, gui.chat.err
+    img = gui.look()
+    cup = blob(red(img))
+    ys, xs = np.nonzero(table(img))
+    assert cup is not None
+    gui.desktop.drag(cup, (max(int(xs.min()) - 250, 5), cup[1]))  # well past the table's left edge
+    reply = gui.chat.say("put it here")
+    assert not any("Thanks" in line for line in reply), reply
+    assert gui.demonstrations() == 1  # still only the right-of sample
