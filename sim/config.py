@@ -11,8 +11,8 @@ class SimConfig:
     """Open the pybullet window. Falls back to DIRECT (with a warning) when no display is available."""
     gui_camera: tuple[float, float, float, tuple[float, float, float]] = (1.4, 30.0, -55.0, (0.05, 0.05, 0.0))
     """The pybullet window's camera (distance m, yaw deg, pitch deg, target): from behind the
-    robot and a little to its right (yaw 0 would look along +y, the robot's forward, but the arm
-    at rest stands in the middle of that view), so the robot's right is the screen's right."""
+    robot and a little to its left (yaw 0 would look straight along +y, the robot's forward, but
+    the arm at rest stands in the middle of that view), so the robot's right is the screen's right."""
     camera_eye: tuple[float, float, float] = (0.55, -0.95, 1.2)
     """The recorded camera's eye: above, behind and right of the robot, looking past the arm at rest."""
     camera_target: tuple[float, float, float] = (0.0, 0.06, 0.0)

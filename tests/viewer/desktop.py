@@ -81,7 +81,7 @@ class Desktop:
             x, y = (1 - t) * np.array(start) + t * np.array(end)
             self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
             time.sleep(pause)
-        time.sleep(0.5)
+        time.sleep(2.0)  # the picked object follows the mouse on a spring: let it catch up
         self.xdotool("mouseup", "1")
 
     def wait_for_window(self, name: str, timeout: float) -> str:

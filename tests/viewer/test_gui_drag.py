@@ -66,6 +66,12 @@ def table(img: np.ndarray) -> np.ndarray:
     return (r > 100) & (r - b > 45) & (g - b > 15) & (r - g > 20) & (r - g < 90)
 
 
+def on_the_table(img: np.ndarray) -> np.ndarray:
+    """What stands on the table top: the holes in its brown region."""
+    top = table(img)
+    return ndimage.binary_fill_holes(ndimage.binary_closing(top, iterations=2)) & ~top
+
+
 def light(img: np.ndarray) -> np.ndarray:
     return img.astype(int).min(axis=2) > 185
 
@@ -104,16 +110,12 @@ def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> 
     assert any("show me" in line for line in reply), reply
     img = gui.look()
     cup = blob(red(img))
-    on_table = table(img)
-    ys, xs = np.nonzero(on_table)
-    box = (slice(ys.min(), ys.max()), slice(xs.min(), xs.max()))
-    plates = np.zeros_like(on_table)
-    plates[box] = light(img)[box]
-    plate = blob(plates)
+    plate = blob(on_the_table(img) & light(img))  # the biggest light thing on the table (the milk is smaller)
     assert cup is not None and plate is not None
-    # To the plate's right on the screen, as far from it as the cup was on its left.
-    goal = (plate[0] + abs(plate[0] - cup[0]), plate[1])
-    gui.desktop.drag(cup, goal)
+    # To the plate's right on the screen, as far from it as the cup was on its left, and a little
+    # nearer the robot (the milk stands right of the plate, further away).
+    goal = (plate[0] + abs(plate[0] - cup[0]), plate[1] + 35)
+    gui.desktop.drag(cup, goal, steps=40, pause=0.15)
     after = blob(red(gui.look()))
     assert after is not None and after[0] > plate[0], (cup, plate, goal, after)
     reply = gui.chat.say("put it here")
@@ -139,7 +141,7 @@ def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
     cup = blob(red(img))
     ys, xs = np.nonzero(table(img))
     assert cup is not None
-    gui.desktop.drag(cup, (max(int(xs.min()) - 250, 5), cup[1]))  # well past the table's left edge
+    gui.desktop.drag(cup, (cup[0], min(int(ys.max()) + 150, gui.desktop.height - 5)), steps=40, pause=0.15)  # off the near edge
     reply = gui.chat.say("put it here")
     assert not any("Thanks" in line for line in reply), reply
     assert gui.demonstrations() == 1  # still only the right-of sample
