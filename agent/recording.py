@@ -209,6 +209,8 @@ def blueprint(relations: list[str] | None = None, active: str | None = None) -> 
             ),
             column_shares=[3, 2],
         ),
+        # Opened on the step timeline, following the data: a finished file shows its end.
+        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),
         collapse_panels=True,
     )
 
@@ -375,7 +377,9 @@ class RerunRecorder:
             self._relations.append(relation)
             for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
                 for name in names:
-                    self.rec.log(f"{base}/{sub}/{name}", rr.SeriesLines(names=[name.replace("_", " ")]), static=True)
+                    label = [name.replace("_", " ")]  # points as well as lines: one demonstration is one point
+                    self.rec.log(f"{base}/{sub}/{name}", rr.SeriesLines(names=label), rr.SeriesPoints(names=label, marker_sizes=[4.0]),
+                                 static=True)
             self.rec.send_blueprint(blueprint(self._relations, relation))
         self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(relation, human, where),
                                                          media_type=rr.MediaType.MARKDOWN))

@@ -61,7 +61,7 @@ def test_view_serves_a_recording_that_a_browser_shows_with_its_dialogue(desktop:
         assert server.stdout is not None
         line = server.stdout.readline()
         url = re.search(r"http://127\.0\.0\.1:\d+/\S+", line)
-        assert url, line + server.stderr.read() if server.poll() is not None else line  # type: ignore[union-attr]
+        assert url, f"{line!r}; stderr: {server.stderr.read() if server.poll() is not None else ''}"  # type: ignore[union-attr]
         with Browser(desktop, url.group(0), tmp_path / "profile"):
             img, text = wait_for_text(desktop, "person: put the cup right of the plate", tmp_path, LOAD_TIMEOUT)
         assert img.astype(float).std() > 20, "the screenshot is blank"
