@@ -1,9 +1,10 @@
 """The dialogue: a state machine over one person teaching one robot (paper §3.4 and §4.4).
 
-An utterance is grounded (a question about the robot's knowledge, a command, a cue or an
-error); a command is stored with the scene at that time and planned; a feasible plan is
-executed, otherwise the robot asks to be shown; the cue after a demonstration turns
-(scene at command time, relation, scene now) into a sample that updates the model.
+An utterance is grounded by the NLU (a request, a command, a cue or an error); a command is
+stored with the scene at that time and planned; a feasible plan is executed, otherwise the
+robot says why and asks to be shown; the cue after a valid demonstration turns (the scene at
+the cue with the target where it started, relation, the target's pose now) into a sample that
+updates the model. Four states last between turns (idle, wait_for_cue, done, confirm).
 
 The machine is data: `State` and `TRANSITIONS` below are the whole control flow, and
 `spatial-teach diagram` draws them. Callbacks only talk to ports (agent.core.ports) and the
@@ -631,13 +632,10 @@ class DialogueManager:
         self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=text)
 
     def _answer_what_means(self, request: Request) -> None:
-        spec = self._relation_or_say(request.relation)
-        if spec is None:
+        learned = self._learned_or_say(request.relation, "meaning_unknown")
+        if learned is None:
             return
-        n = self._n_demos(spec.id)
-        if n == 0:
-            self._say("meaning_unknown", phrase=spoken_phrase(spec))
-            return
+        spec, n = learned
         dist = self.memory.distribution(spec.id)
         summary = describe(spec, self.memory.demonstrations(spec.id), *(
             (dist.mu_phi, dist.kappa, float(dist.mean[0])) if dist is not None else (None, None, None)))
@@ -699,13 +697,10 @@ class DialogueManager:
         if request.relation is None:  # "forget that": the last demonstration
             self._answer_undo(request)
             return
-        spec = self._relation_or_say(request.relation)
-        if spec is None:
+        learned = self._learned_or_say(request.relation, "nothing_to_forget")
+        if learned is None:
             return
-        n = self._n_demos(spec.id)
-        if n == 0:
-            self._say("nothing_to_forget", phrase=spoken_phrase(spec))
-            return
+        spec, n = learned
         fields = {"phrase": spoken_phrase(spec), "demonstrations": self._demonstrations_phrase(n)}
 
         def forget() -> None:
@@ -719,6 +714,17 @@ class DialogueManager:
                                  dropped=lambda: self._say("kept", **fields), resume=self._turn.after)
         self._turn.after = State.CONFIRM
         self._say("forget_sure", **fields)
+
+    def _learned_or_say(self, relation: str | None, unknown_key: str) -> tuple[RelationSpec, int] | None:
+        """The relation and its number of demonstrations; None, having said so, if unknown or not learned."""
+        spec = self._relation_or_say(relation)
+        if spec is None:
+            return None
+        n = self._n_demos(spec.id)
+        if n == 0:
+            self._say(unknown_key, phrase=spoken_phrase(spec))
+            return None
+        return spec, n
 
     def _relation_or_say(self, relation: str | None) -> RelationSpec | None:
         spec = self.memory.relations.get(relation) if relation else None
