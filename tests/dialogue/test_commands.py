@@ -89,3 +89,26 @@ def test_a_negative_seed_or_no_candidates_is_a_usage_error_not_a_traceback(comma
         main(command)
     assert e.value.code == 2
     assert f"argument {option}: must be at least" in capsys.readouterr().err
+
+
+def test_ctrl_c_ends_chat_cleanly_with_the_memory_intact(tmp_path: Path) -> None:
+    import signal
+
+    from agent.memory.long_term import LongTermMemory
+
+    memory = tmp_path / "memory.sqlite"
+    proc = subprocess.Popen([sys.executable, "-m", "agent", "chat", "--scene", str(SCRIPTS / "scene.json"),
+                             "--memory", str(memory), "--no-record"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdin is not None and proc.stdout is not None
+    proc.stdin.write("put the cup to the right of the plate\n/move cup 0.25 0.0\nput it here\n")
+    proc.stdin.flush()
+    for line in proc.stdout:
+        if line.startswith("robot: Thanks"):
+            break
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    with LongTermMemory(memory) as m:
+        assert len(m) == 1
