@@ -6,6 +6,7 @@ so each flow is checked in milliseconds. test_conversations.py runs the same flo
 
 from __future__ import annotations
 
+import dataclasses
 import numpy as np
 import pytest
 
@@ -299,3 +300,40 @@ def test_a_new_relation_name_that_is_empty_an_object_a_verb_or_too_long_is_refus
 def test_a_relation_name_with_a_preposition_and_a_content_word_is_accepted(dialogue, memory) -> None:
     assert dialogue.respond("'in' is a new relation")[0].startswith("OK, 'in' is new to me.")
     assert "in" in memory.relations
+
+
+def test_an_untypical_plan_is_answered_as_not_sure_enough_and_asks_to_be_shown(dialogue, world) -> None:
+    teach(dialogue, world)
+    plan = dialogue.planner
+
+    def untypical(*args):  # type: ignore[no-untyped-def]
+        found = plan(*args)
+        return dataclasses.replace(found, status="untypical", position=None, best=None)
+
+    dialogue.planner = untypical
+    world.move("cup", -0.3, 0.15)
+    assert dialogue.respond(COMMAND) == [render("untypical", target="cup", phrase="to the right of",
+                                                references="the plate")]
+    assert dialogue.current is State.WAIT_FOR_CUE and world.executions == []
+
+
+def test_cancel_drops_the_pending_task(dialogue, world, memory) -> None:
+    dialogue.respond(COMMAND)
+    assert dialogue.respond("never mind") == [render("cancelled", target="cup", phrase="to the right of",
+                                                     references="the plate")]
+    assert dialogue.current is State.IDLE and dialogue.pending is None
+    world.move("cup", 0.25, 0.05)
+    assert dialogue.respond("put it here") == [render("no_task")]
+    assert len(memory) == 0
+
+
+def test_undo_after_forget_brings_the_relation_back_not_another_demonstration(dialogue, world, memory) -> None:
+    teach(dialogue, world)
+    dialogue.respond("put the milk behind the plate")
+    world.move("milk", 0.0, 0.25)
+    dialogue.respond("put it here")
+    dialogue.respond("forget 'right of'")
+    dialogue.respond("yes")
+    assert {d.relation for d in memory.demonstrations()} == {"behind"}
+    assert dialogue.respond("undo") == [render("unforgotten", phrase="to the right of", demonstrations="1 demonstration")]
+    assert sorted(d.id for d in memory.demonstrations()) == ["behind-001", "right_of-001"]
