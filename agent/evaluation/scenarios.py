@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import signal
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -247,6 +248,10 @@ def run_unit(unit: Unit, parts: Parts) -> UnitResult:
 _WORKER_PARTS: Parts | None = None
 
 
+def _main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
 def _init_worker(make_parts: PartsFactory) -> None:
     global _WORKER_PARTS
     # Ctrl-C reaches the whole process group: only the parent answers it (and ends the workers).
@@ -281,7 +286,14 @@ def _execute(units: list[Unit], make_parts: PartsFactory, workers: int,
         pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_init_worker,
                                    initargs=(make_parts,))
         try:
-            futures = {pool.submit(_run_in_worker, unit): i for i, unit in enumerate(units)}
+            # The workers start while SIGINT is ignored, and inherit that from their first
+            # instruction: a Ctrl-C during their start-up cannot kill them mid-import.
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if _main_thread() else None
+            try:
+                futures = {pool.submit(_run_in_worker, unit): i for i, unit in enumerate(units)}
+            finally:
+                if previous is not None:
+                    signal.signal(signal.SIGINT, previous)
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 done += 1
