@@ -24,6 +24,7 @@ from transitions import EventData, Machine
 
 from agent.core.catalogue import lookup
 from agent.dialogue.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
+from agent.model.learning import scaled_radius
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
 from agent.core.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
 from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, slug
@@ -505,7 +506,7 @@ class DialogueManager:
             return
         dist = self.memory.distribution(spec.id)
         summary = describe(spec, self.memory.demonstrations(spec.id), *(
-            (dist.mu_phi, dist.kappa, float(dist.mean[0])) if dist is not None else (None, None, None)))
+            (dist.mu_phi, dist.kappa, scaled_radius(float(dist.mean[0]), spec, self.memory.config)) if dist is not None else (None, None, None)))
         self._say("meaning", phrase=spec.phrase, n=n, demonstrations=plural(n, "demonstration"), summary=summary)
 
     def _answer_undo(self, phrase: str | None) -> None:

@@ -100,6 +100,14 @@ def default_candidates(config: ModelConfig) -> int:
     return config.planning.candidates if config.planning is not None else PAPER_CANDIDATES
 
 
+def scaled_radius(r_mean: float, spec: RelationSpec, config: ModelConfig) -> float | None:
+    """A model's mean radius where it is in units of the references' size (can the target be
+    "in the middle" of them?); None for a size-aware gap radius, metres beyond contact."""
+    if config.frame.kind == "size_aware" and frame_case(spec, config.frame) == "gap":
+        return None
+    return r_mean
+
+
 def demonstration_coords(demo: Demonstration, spec: RelationSpec, config: ModelConfig = ModelConfig()) -> np.ndarray:
     """(3,) (r, phi, h) of the target's final position, in the frame of the demonstration's initial scene."""
     frame = frame_for(demo.task, spec, config.frame)

@@ -110,3 +110,11 @@ def test_a_memory_written_by_one_learner_opens_with_the_other(tmp_path):
         assert default.entry("right_of").n_demonstrations == 2
     with LongTermMemory(path, config=learner_config("paper")) as again:
         np.testing.assert_allclose(again.distribution("right_of").to_dict()["mean"], written["mean"], atol=1e-12)
+
+
+def test_a_gap_radius_is_never_in_the_middle_of_the_references():
+    from agent.model.learning import scaled_radius
+
+    assert scaled_radius(0.1, REL["right_of"], DEFAULT) is None
+    assert scaled_radius(0.1, REL["among"], DEFAULT) == 0.1
+    assert scaled_radius(0.1, REL["right_of"], learner_config("paper")) == 0.1
