@@ -34,6 +34,7 @@ from agent.dialogue.reasons import why_infeasible
 from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.model import placement
+from agent.model.learning import scaled_radius
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
@@ -607,7 +608,7 @@ class DialogueManager:
         spec, n = learned
         dist = self.memory.distribution(spec.id)
         summary = describe(spec, self.memory.demonstrations(spec.id), *(
-            (dist.mu_phi, dist.kappa, float(dist.mean[0])) if dist is not None else (None, None, None)))
+            (dist.mu_phi, dist.kappa, scaled_radius(float(dist.mean[0]), spec, self.memory.config)) if dist is not None else (None, None, None)))
         self._say("meaning", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n), summary=summary)
 
     def _answer_holds(self, request: Request) -> None:
