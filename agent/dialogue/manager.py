@@ -34,11 +34,11 @@ from agent.dialogue.reasons import why_infeasible
 from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.model import placement
+from agent.memory.working import WorkingMemory
 from agent.model.learning import scaled_radius
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
-    from agent.memory.working import WorkingMemory
 
 logger = logging.getLogger(__name__)
 
