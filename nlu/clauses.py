@@ -37,7 +37,8 @@ class Clauses:
         correct = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("correct:")]
         words = _alternation(w for w in relation_words if w.isalpha())
         edge = r"(?:^|[,;:.!?]|\s-)\s*"
-        restart_re = re.compile(rf"{edge}\b(?:{_alternation(restart)})\b[,:!]?\s+(?=\S)", re.IGNORECASE)
+        marker = rf"\b(?:{_alternation(restart)})\b"
+        restart_re = re.compile(rf"{edge}{marker}(?:,?\s+{marker})*[,:!]?\s+(?=\S)", re.IGNORECASE)
         correct_re = re.compile(
             rf"\b(?P<old>{words})\b(?P<mid>(?:\s+[\w']+){{0,4}}?)\s*[-,]*\s*\b(?:{_alternation(correct)})\b[\s,]*"
             rf"(?P<new>{words})\b\s*(?:-\s*|,\s*)?", re.IGNORECASE) if words and correct else None

@@ -22,7 +22,7 @@ from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, Scene
 from nlu.templates import Templates
 
 __all__ = ["Lexicon", "SceneNames", "example_command", "ground", "ground_object", "match_relation", "relation_of_phrase",
-           "split_run_together", "target_named", "words_of", "is_word"]
+           "split_run_together", "objects_named", "words_of", "is_word"]
 
 
 # --- relations ------------------------------------------------------------------------------------
@@ -55,6 +55,12 @@ class Lexicon:
     """Relations a side word names ("on its left"): they refine a vaguer relation's place."""
     surfaces: frozenset[str] = field(default=frozenset())
     """The support surface ("table", "counter"): a place, not an object, unless the scene has one."""
+    refined_by_sides: frozenset[str] = field(default=frozenset())
+    """Vaguer relations a side word about the same reference makes precise (close_to)."""
+    gap_words: dict[str, str] = field(default_factory=dict)
+    """Word -> the relation it gives a named gap: "smaller" -> closer, "bigger" -> farther."""
+    gap_nouns: frozenset[str] = field(default=frozenset())
+    """"gap", "distance", "space": "the gap between A and B"."""
 
     @classmethod
     def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
@@ -79,7 +85,10 @@ class Lexicon:
                    frozenset(f for f in templates.fillers if " " not in f), dict(templates.homophones),
                    frozenset(words_of(p) for r in templates.relations.values() for p in r.gap_phrases),
                    {r.id: r.more_references for r in templates.relations.values() if r.more_references},
-                   frozenset(rid for rid, _ in templates.sides), templates.surfaces)
+                   frozenset(rid for rid, _ in templates.sides), templates.surfaces,
+                   frozenset(templates.refined_by_sides),
+                   {w: r.id for r in templates.relations.values() for w in r.gap_words if r.id in specs},
+                   frozenset(w for r in templates.relations.values() for w in r.gap_nouns))
 
     def say(self, key: str, **fields: object) -> str:
         return self.messages[key].format(**fields)
@@ -253,8 +262,12 @@ def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene:
             # "the pizza box" with only a cereal box in the scene: a modifier that contradicts it.
             other = [words[i] for i in range(a, m.start) if is_word(words[i]) and words[i] not in DETERMINERS
                      and words[i] not in lex.adjectives and words[i] not in lex.skippable]
-            if m.partial and other:
-                out.append(_Obj(a, b, role, said=" ".join(other + list(words[m.start:m.end])), determined=True))
+            # "the tea towel" with a tea in the scene: a noun after the name makes it another object.
+            after = [w for w in words[m.end:b] if is_word(w) and w not in lex.skippable and w not in _CUE_WORDS
+                     and w != "s" and w not in lex.gap_words and w not in lex.adjectives
+                     and not _relation_like([w], lex)]
+            if (m.partial and other) or after:
+                out.append(_Obj(a, b, role, said=" ".join(other + list(words[m.start:b])), determined=True))
                 continue
             out.append(_Obj(m.start, m.end, role, name=m.name))
             continue
@@ -384,6 +397,44 @@ def _negated(words: Sequence[str], start: int, since: int = 0) -> bool:
     return any(w in _NEGATORS for w in words[lo:start])
 
 
+def _or_between(words: Sequence[str], p: _Said, q: _Said) -> bool:
+    """Two relation phrases offered as a choice: "or" between them (before q's objects)."""
+    return "or" in words[p.start:q.start]
+
+
+def _offered_before(words: Sequence[str], p: _Said, lex: Lexicon) -> _Said | None:
+    """A relation the NER left unlabelled just before "or" and `p`: "either to the left or to the right of"."""
+    at = [i for i in range(max(0, p.start - 2), p.start + 1) if i < len(words) and words[i] == "or"]
+    if not at:
+        return None
+    lo = max(0, at[0] - 4)
+    rid = match_relation(words[lo:at[0]], lex)
+    return _Said(rid, lo, at[0], " ".join(words[lo:at[0]]), False, ()) if rid and rid != p.rid else None
+
+
+def _refined(placed: Sequence[_Said], lex: Lexicon) -> _Said | None:
+    """A side word and a vaguer relation said about one reference, in either order: the side word."""
+    if len(placed) != 2:
+        return None
+    a, b = placed
+    vague, side = (a, b) if a.rid in lex.refined_by_sides else (b, a)
+    if vague.rid not in lex.refined_by_sides or side.rid not in lex.side_relations:
+        return None
+    same = {o.name for o in side.objects} & {o.name for o in vague.objects} - {None}
+    pronoun = all(o.pronoun for o in (b.objects or ()))
+    return side if same or pronoun else None
+
+
+def _named_gap(words: Sequence[str], lex: Lexicon) -> tuple[str, int] | None:
+    """(closer | farther, index of "between") when the gap itself is named and a word says its way."""
+    for i, w in enumerate(words):
+        if w == "between" and lex.gap_nouns & set(words[max(0, i - 2):i]):
+            ways = {lex.gap_words[x] for x in words if x in lex.gap_words}
+            if len(ways) == 1:
+                return ways.pop(), i
+    return None
+
+
 def _is_surface(o: _Obj, lex: Lexicon) -> bool:
     return o.name is None and o.pronoun is None and bool(o.said) and o.said.split()[-1] in lex.surfaces
 
@@ -398,10 +449,25 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
     kept = [p for p in said if p.rid is not None and not p.negated]
     placed = [p for p in kept if any(o not in excluded for o in p.objects)]
     sides = [p for p in kept if p not in placed and p.rid in lex.side_relations]
+    # "left or right of the plate", "on the plate or beside it": the person offers a choice.
+    offered = [(p, q) for p, q in zip(kept, kept[1:]) if p.rid != q.rid and _or_between(words, p, q)]
+    offered += [(o, p) for p in kept for o in [_offered_before(words, p, lex)] if o is not None]
+    if offered:
+        p, q = offered[0]
+        shared = q.objects if not p.objects else p.objects
+        return _Choice(p.rid, p.start, p.words, tuple(excluded),
+                       rivals=(_Said(p.rid, p.start, p.end, p.words, False, p.objects or shared),
+                               _Said(q.rid, q.start, q.end, q.words, False, q.objects or shared)))
+    gap = _named_gap(words, lex)
+    if gap is not None:  # "make the gap between the cup and the kettle bigger"
+        return _Choice(gap[0], gap[1], "", tuple(excluded), gap=True)
     if placed:
         first = placed[0]
         if sides and first.rid not in lex.side_relations:  # "next to the plate, on its left" -> left_of
             return _Choice(sides[0].rid, first.start, sides[0].words, tuple(excluded))
+        refined = _refined(placed, lex)
+        if refined is not None:  # "left of the tea, right beside it" -> left_of
+            return _Choice(refined.rid, placed[0].start, refined.words, tuple(excluded))
         rivals = tuple(p for p in placed if p.rid != first.rid)
         return _Choice(first.rid, first.start, first.words, tuple(excluded),
                        tuple(words_of(first.words)) in lex.gap_phrases, (first,) + rivals if rivals else ())
@@ -444,11 +510,13 @@ def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
 
 
 def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None,
-           implied_target: str | None = None) -> Outcome:
+           implied_target: str | None = None, earlier_reference: str | None = None) -> Outcome:
     """Turn recognised mentions into a command, or the error a person should hear about first.
 
     `implied_target` is the object of an earlier clause of the same utterance, meant when this one
-    names none ("put it behind, no, in front of the plate").
+    names none ("put it behind, no, in front of the plate", "Closer to the bowl, please."), and
+    `earlier_reference` what a reference "it" means there ("on the left of the bowl - no wait - on
+    the right of it").
     """
     parsed = Parsed(parsed.text, tuple(lex.homophones.get(w, w) for w in parsed.words), parsed.mentions)
     words = parsed.words
@@ -459,7 +527,7 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     choice = _relation(parsed, objs, lex)
     # Objects of a negated phrase ("not on the plate") and the support surface fill no role; a
     # pronoun after a negated phrase means its object ("not on the plate but next to it").
-    antecedent = next((o.name for o in reversed(choice.excluded) if o.name), None)
+    antecedent = next((o.name for o in reversed(choice.excluded) if o.name), None) or earlier_reference
     objs = [o for o in objs if o not in choice.excluded]
     unknown = [o for o in objs if not o.grounded]
     grounded = [o for o in objs if o.grounded]
@@ -494,26 +562,29 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     return outcome
 
 
-def target_named(parsed: Parsed, scene: SceneNames) -> str | None:
-    """The scene object the NER labelled as the one to move, if any ("slide the spoon to the left")."""
+def objects_named(parsed: Parsed, scene: SceneNames) -> tuple[str | None, str | None]:
+    """(the object the NER labelled as the one to move, the last reference), each if named."""
+    named: dict[str, str | None] = {"TARGET": None, "REFERENCE": None}
     for m in parsed.mentions:
-        if m.label == "TARGET":
+        if m.label in named:
             found = find_objects(parsed.span(m), scene, fuzzy=True)
-            if found:
-                return found[-1].name
-    return None
+            if found and (m.label == "REFERENCE" or named["TARGET"] is None):
+                named[m.label] = found[-1].name
+    return named["TARGET"], named["REFERENCE"]
 
 
 def _two_relations(rivals: Sequence[_Said], objs: Sequence[_Obj], lex: Lexicon, context_target: str | None) -> NluError:
     """"Should I put the cup left of the plate or behind the bowl?": never a silently chosen one."""
     target = next((o.name for o in objs if o.role == "TARGET" and o.name), None) or context_target or "object"
 
-    def said(p: _Said) -> str:
-        names = [o.name or context_target or "it" for o in p.objects if o.name != target]
+    named = [o.name for r in rivals for o in r.objects if o.name and o.name != target]
+
+    def said(p: _Said) -> str:  # "on the plate or beside it": "it" is the plate
+        names = [o.name or (named[0] if named else context_target) or "it" for o in p.objects if o.name != target]
         return f"{lex.specs[p.rid].phrase} {_refs_text(names)}" if names and p.rid else lex.specs[p.rid or ""].phrase
 
-    return NluError("not_understood", lex.say("two_relations", target=target, first=said(rivals[0]),
-                                              second=said(rivals[1])))
+    return NluError("ambiguous_relation", lex.say("ambiguous_relation", target=target, first=said(rivals[0]),
+                                                  second=said(rivals[1])))
 
 
 _UNKNOWN_MAY_EXPLAIN = frozenset({"missing_target", "missing_reference", "not_understood"})
@@ -584,6 +655,8 @@ def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneName
     for o in refs:
         if o.name is not None:
             ref_names.append(o.name)
+        elif ref_names:
+            continue  # "next to the bowl, behind it": the reference named just before
         elif antecedent is not None:
             ref_names.append(antecedent)  # "not on the plate but next to it"
         elif context_target is not None and context_target in scene.names:

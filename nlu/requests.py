@@ -37,6 +37,8 @@ class RequestGrammar:
     patterns: tuple[tuple[str, re.Pattern[str]], ...]
     before: tuple[str, ...]
     after: tuple[str, ...]
+    stacked: tuple[tuple[str, re.Pattern[str]], ...] = ()
+    """Requests without arguments said several times over: "stop stop stop", "never mind, cancel it"."""
 
     @classmethod
     def load(cls, path: Path) -> RequestGrammar:
@@ -53,6 +55,9 @@ class RequestGrammar:
                 g = m.groupdict()
                 return RequestMatch(request, _unquote(g.get("phrase")), g.get("statement"), g.get("object"),
                                     g.get("count") is not None)
+        for request, pattern in self.stacked:
+            if pattern.fullmatch(norm):
+                return RequestMatch(request)
         return None
 
     def _strip_polite(self, norm: str) -> str:
@@ -86,12 +91,15 @@ def _unquote(phrase: str | None) -> str | None:
 def _load(path: Path) -> RequestGrammar:
     with open(path, "rb") as f:
         data = tomllib.load(f)
-    patterns = []
+    patterns, stacked = [], []
     for name, body in data["requests"].items():
         if name not in REQUESTS:
             raise ValueError(f"{path}: unknown request {name!r}; expected one of {REQUESTS}")
         patterns += [(name, re.compile(p)) for p in body["patterns"]]
+        if not any(re.compile(p).groupindex for p in body["patterns"]):
+            one = "|".join(f"(?:{p})" for p in body["patterns"])
+            stacked.append((name, re.compile(rf"(?:{one})(?:\s+(?:{one}))+")))
     polite = data.get("polite", {})
     longest_first = lambda ws: tuple(sorted(ws, key=len, reverse=True))  # noqa: E731
     return RequestGrammar(tuple(patterns), longest_first(polite.get("before", [])),
-                          longest_first(polite.get("after", [])))
+                          longest_first(polite.get("after", [])), tuple(stacked))

@@ -58,6 +58,9 @@ class RelationPhrases:
     keywords: tuple[str, ...] = ()
     gap_phrases: tuple[str, ...] = ()
     """"reduce the distance between": the target and the reference follow, joined by "and"."""
+    gap_words: tuple[str, ...] = ()
+    """Words that say the gap changes this relation's way ("smaller" for closer)."""
+    gap_nouns: tuple[str, ...] = ()
     more_references: str | None = None
     """The relation meant when more references are named than this one takes (between -> among)."""
 
@@ -81,6 +84,8 @@ class Templates:
     """What a speech recogniser writes -> the word meant ("rite" -> right)."""
     sides: tuple[tuple[str, str], ...] = ()
     """(relation id, side words): "on the plate's *left side*"."""
+    refined_by_sides: tuple[str, ...] = ()
+    """Vaguer relations a side word makes precise ("next to the bowl, behind it" -> behind)."""
     places: tuple[str, ...] = ()
     """Phrases that fill no role ("on the counter", "in about an hour")."""
     surfaces: frozenset[str] = frozenset()
@@ -95,8 +100,10 @@ class Templates:
             keywords = tuple(w for line in _tagged(lines, "keywords") for w in line.split())
             phrases = tuple(line.lower() for line in lines if not _TAG.match(line))
             more = _tagged(lines, "more_references")
-            relations[f.stem] = RelationPhrases(f.stem, phrases, keywords, tuple(_tagged(lines, "gap")),
-                                                more[0] if more else None)
+            relations[f.stem] = RelationPhrases(
+                f.stem, phrases, keywords, tuple(_tagged(lines, "gap")),
+                tuple(w for line in _tagged(lines, "gap_words") for w in line.split()),
+                tuple(w for line in _tagged(lines, "gap_nouns") for w in line.split()), more[0] if more else None)
         polite = _lines(d / "polite.txt")
         cues = _lines(d / "cues.txt")
         places = _lines(d / "places.txt")
@@ -119,7 +126,9 @@ class Templates:
             homophones=dict(tuple(w.strip().lower() for w in line.split(":", 1))  # type: ignore[misc]
                             for line in _lines(d / "homophones.txt") if ":" in line),
             sides=tuple((rid.strip(), words.strip()) for rid, words in
-                        (line.split(":", 1) for line in _lines(d / "sides.txt") if ":" in line)),
+                        (line.split(":", 1) for line in _lines(d / "sides.txt") if ":" in line)
+                        if rid.strip() != "refines"),
+            refined_by_sides=tuple(w for line in _tagged(_lines(d / "sides.txt"), "refines") for w in line.split()),
             places=tuple(line for line in places if not _TAG.match(line)),
             surfaces=frozenset(w for line in _tagged(places, "surface") for w in line.split()),
         )

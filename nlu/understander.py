@@ -19,7 +19,7 @@ from nlu import pipeline
 from nlu.cues import CueSpotter
 from nlu.clauses import Clauses, last_instruction
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, relation_of_phrase, says_relation,
-                           split_run_together, target_named)
+                           objects_named, split_run_together)
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -104,34 +104,38 @@ class SpacyUnderstander:
         return outcome
 
     def _understand(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None) -> Outcome:
-        if not isinstance(text, str) or all(w in lexicon.fillers for w in words_of(text)):
+        if not isinstance(text, str):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
-        # A runaway transcript must not stall the turn; "right-hand" is said and matched as "right hand".
-        text = _HYPHEN.sub(" ", plain(text[:2000]))
         assert self._clauses is not None and self._cues is not None and self._requests is not None
-        said = self._requests.match(text)  # "no thanks" is a whole request, before any splitting
+        # A runaway transcript must not stall the turn.
+        text = plain(text[:2000])
+        said = self._requests.match(text)  # "no thanks", "Yeah." are whole requests, before any splitting
         request = self._request(said, scene, lexicon, context_target) if said is not None else None
         if request is not None:
             return request
+        if all(w in lexicon.fillers for w in words_of(text)):
+            return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
+        text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
         clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
         # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
         # "it" in a later sentence is the object of an earlier one.
         answers: list[tuple[Outcome, bool]] = []
-        target = context_target
+        target, reference = context_target, None
         for clause in clauses:
-            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target if answers else None)
+            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference)
             answers.append((outcome, is_instruction))
             if isinstance(outcome, GroundedCommand):
-                target = outcome.target
+                target, reference = outcome.target, outcome.references[-1]
             elif is_instruction:
-                target = target_named(from_doc(self._nlp(clause)), scene) or target
+                named = objects_named(from_doc(self._nlp(clause)), scene)
+                target, reference = named[0] or target, named[1] or reference
         outcome = last_instruction(answers)
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
             outcome = self._cues.spot(text) or outcome
         return outcome
 
     def _clause(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None,
-                implied: str | None = None) -> tuple[Outcome, bool]:
+                implied: str | None = None, earlier: str | None = None) -> tuple[Outcome, bool]:
         """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk)."""
         assert self._requests is not None and self._cues is not None
         said = self._requests.match(text)
@@ -140,7 +144,7 @@ class SpacyUnderstander:
             if request is not None:
                 return request, False
         parsed = from_doc(self._nlp(split_run_together(text, lexicon)))
-        outcome = ground(parsed, scene, lexicon, context_target, implied)
+        outcome = ground(parsed, scene, lexicon, context_target, implied, earlier)
         cue = self._cues.spot(text)
         # "Put it here" is a cue unless the words also make a command ("put the cup here, right of the
         # plate"), or one that went wrong but names a relation ("put it there, next to the plate").

@@ -13,6 +13,7 @@ ERROR_CODES = (
     "missing_reference",
     "target_is_reference",
     "not_understood",
+    "ambiguous_relation",
 )
 
 

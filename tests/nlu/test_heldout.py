@@ -12,7 +12,7 @@ def test_the_heldout_set_is_large_and_covers_every_relation_cues_and_errors():
     rows = read_labelled(HELDOUT)
     groups = {r.group for r in rows}
     assert len(rows) >= 300
-    assert {"cue", "error"} <= groups and len(groups - {"cue", "error"}) == 12
+    assert {"cue", "error"} <= groups and len(groups - {"cue", "error", "request"}) == 12
     assert any(r.context_target for r in rows)
     assert {r.gold["error"] for r in rows if r.group == "error"} >= {
         "empty_input", "unknown_object", "unknown_relation", "missing_target", "missing_reference",
@@ -24,3 +24,18 @@ def test_heldout_accuracy_is_at_least_95_percent_for_every_relation(understander
     assert report.accuracy() >= 0.95
     low = {g: round(report.accuracy(g), 3) for g in report.totals if report.accuracy(g) < 0.95}
     assert not low, report.wrong
+
+
+BLIND_V2 = ROOT / "tests" / "data" / "nlu_heldout_blind_v2.jsonl"
+
+
+def test_the_second_blind_set_stays_at_97_percent_with_no_class_below_90(understander):
+    # Blind only on its first run (docs/nlu.md); kept as a regression test since.
+    report = evaluate(understander, read_labelled(BLIND_V2))
+    assert report.accuracy() >= 0.97
+    assert min(report.class_accuracy(c) for c in report.class_totals) >= 0.90
+
+
+def test_the_development_sets_have_no_misreads(understander):
+    for name in ("nlu_heldout.jsonl", "nlu_heldout_fresh.jsonl"):
+        assert evaluate(understander, read_labelled(ROOT / "tests" / "data" / name)).misreads == []

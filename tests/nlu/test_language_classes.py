@@ -60,6 +60,8 @@ def test_4_the_side_word_decides_after_a_possessor_or_a_vaguer_phrase(understand
         ("put the milk on the cup's other side", C("milk", "other_side", ("cup",))),
         ("put the cup next to the plate, on its left", C("cup", "left_of", ("plate",))),
         ("put the cup beside the plate to the left", C("cup", "left_of", ("plate",))),
+        ("put the cup left of the plate, right beside it", C("cup", "left_of", ("plate",))),
+        ("put the cup next to the bowl, behind it", C("cup", "behind", ("bowl",))),
     ])
 
 
@@ -79,7 +81,13 @@ def test_6_dynamic_relations_in_plain_words(understander):
         ("move the cup a touch closer to the bowl", C("cup", "closer", ("bowl",))),
         ("increase the gap between the fork and the knife", C("fork", "farther", ("knife",))),
         ("reduce the distance between the fork and the knife", C("fork", "closer", ("knife",))),
+        ("make the gap between the fork and the knife bigger", C("fork", "farther", ("knife",))),
     ])
+
+
+def test_6_a_relation_without_an_object_means_the_object_in_context(understander):
+    assert understander.understand("Closer to the bowl, please.", SCENE, "cup") == C("cup", "closer", ("bowl",))
+    assert understander.understand("Closer to the bowl, please.", SCENE).error == "missing_target"
 
 
 def test_7_the_last_complete_instruction_stands(understander):
@@ -87,6 +95,8 @@ def test_7_the_last_complete_instruction_stands(understander):
         ("Slide the spoon to the left. Place it in front of the cup.", C("spoon", "in_front_of", ("cup",))),
         ("Put the cup left of the plate. Thanks.", C("cup", "left_of", ("plate",))),
         ("Put the cup left of the plate. All done!", C("cup", "left_of", ("plate",))),
+        ("Put the milk on the left of the bowl - no wait - on the right of it.", C("milk", "right_of", ("bowl",))),
+        ("Put the cup next to the fork, sorry, I meant next to the knife.", C("cup", "close_to", ("knife",))),
     ])
 
 
@@ -103,8 +113,16 @@ def test_8_text_forms_do_not_matter(understander):
 def test_8_a_modifier_that_contradicts_the_scene_is_an_unknown_object(understander):
     out = understander.understand("put the pizza box left of the plate", SCENE)
     assert isinstance(out, NluError) and out.error == "unknown_object" and "pizza box" in out.message
+    out = understander.understand("put the tea towel left of the plate", SCENE + ["tea"])
+    assert isinstance(out, NluError) and out.error == "unknown_object" and "tea towel" in out.message
 
 
-def test_9_two_different_relations_are_a_question_back(understander):
-    out = understander.understand("put the cup left of the plate and behind the bowl", SCENE)
-    assert isinstance(out, NluError) and "left of the plate or behind the bowl" in out.message
+@pytest.mark.parametrize("text,asked", [
+    ("put the cup left of the plate and behind the bowl", "left of the plate or behind the bowl"),
+    ("put the cup left or right of the plate", "left of the plate or right of the plate"),
+    ("put the cup either to the left or to the right of the plate", "left of the plate or right of the plate"),
+    ("put the cup on the plate or beside it", "on top of the plate or close to the plate"),
+])
+def test_9_two_different_relations_are_a_question_back(understander, text, asked):
+    out = understander.understand(text, SCENE)
+    assert isinstance(out, NluError) and out.error == "ambiguous_relation" and asked in out.message
