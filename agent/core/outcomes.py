@@ -15,6 +15,7 @@ ERROR_CODES = (
     "not_understood",
     "too_long",
     "too_many_objects",
+    "ambiguous_relation",
 )
 
 
