@@ -16,6 +16,7 @@ Entity layout (what the blueprint arranges):
     /dialogue/state, /nlu      state changes; each grounding result
     /model/<relation>/<param>  the model's parameters after each update, as time series
     /session/config            the configuration and version (static text document)
+    /audio/person, /robot      heard utterances and spoken replies as WAV assets, with transcripts
 
 Timelines: "step" (dialogue step, set by the session) and "sim_time" (simulation seconds).
 Logging is cheap by design: few entities, objects re-logged only when they moved, JPEG images.
@@ -33,6 +34,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from agent import __version__
+from agent.core.audio import wav_bytes
 from agent.core.outcomes import NluError, Outcome, outcome_to_dict
 from agent.core.ports import LinkPose, Reason
 from agent.core.world import Scene, SceneObject, Task, references_aabb
@@ -229,6 +231,17 @@ class RerunRecorder:
         if img.ndim == 3 and img.shape[2] == 4:
             img = img[:, :, :3]
         self.rec.log("/camera/image", rr.Image(np.ascontiguousarray(img, dtype=np.uint8)).compress(jpeg_quality=self.image_quality))
+
+    # --- audio (issue 13) ---------------------------------------------------------------------
+
+    def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None:
+        """A heard utterance or a spoken reply as a WAV asset at /audio/<speaker>, with its transcript.
+
+        rerun 0.41's AssetAudio stores the file as-is; the viewer plays it in an audio view.
+        """
+        path = f"/audio/{entity_name(speaker)}"
+        self.rec.log(path, rr.AssetAudio(contents=wav_bytes(pcm), media_type="audio/wav"),
+                     rr.TextLog(f"{speaker}: {text}", level=rr.TextLogLevel.INFO))
 
     # --- lifetime ------------------------------------------------------------------------------
 

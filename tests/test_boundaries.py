@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("agent", "nlu", "sim")
+PACKAGES = ("agent", "nlu", "sim", "voice")
 
 
 def imported_roots(path: Path) -> set[str]:
@@ -39,6 +39,8 @@ HOMES = {
     "rerun": ("agent/recording.py",),
     "transitions": ("agent/dialogue/manager.py",),
     "matplotlib": ("agent/evaluation/plots.py",),
+    "pocketsphinx": ("voice/",),
+    "faster_whisper": ("voice/",),
 }
 
 
@@ -80,14 +82,14 @@ def test_each_agent_package_imports_only_the_layers_below_it(package):
 
 
 COMPOSITION_ROOT = ("agent/cli.py", "agent/commands/", "agent/compose.py")
-ADAPTERS = ("nlu", "sim", "agent.recording")
+ADAPTERS = ("nlu", "sim", "voice", "agent.recording")
 
 
 def test_only_commands_and_compose_import_the_adapters():
     strays = []
     for p in sources():
         r = rel(p)
-        if r.startswith(("nlu/", "sim/")) or r.startswith(COMPOSITION_ROOT):
+        if r.startswith(("nlu/", "sim/", "voice/")) or r.startswith(COMPOSITION_ROOT):
             continue
         bad = [m for m in imported_roots(p) if any(m == a or m.startswith(a + ".") for a in ADAPTERS)]
         if bad:
@@ -95,7 +97,7 @@ def test_only_commands_and_compose_import_the_adapters():
     assert not strays
 
 
-@pytest.mark.parametrize("package", ["nlu", "sim"])
+@pytest.mark.parametrize("package", ["nlu", "sim", "voice"])
 def test_adapters_import_only_agent_core(package):
     strays = [(rel(p), m) for p in (ROOT / package).rglob("*.py") for m in imported_roots(p)
               if m.startswith("agent") and m != "agent" and not m.startswith("agent.core")]
@@ -107,3 +109,17 @@ def test_nlu_and_sim_never_import_each_other(package, other):
     strays = [rel(p) for p in (ROOT / package).rglob("*.py")
               if any(m == other or m.startswith(other + ".") for m in imported_roots(p))]
     assert not strays
+
+
+@pytest.mark.parametrize("package", ["nlu", "sim"])
+def test_voice_and_the_other_adapters_never_import_each_other(package):
+    strays = [rel(p) for p in (ROOT / "voice").rglob("*.py")
+              if any(m == package or m.startswith(package + ".") for m in imported_roots(p))]
+    strays += [rel(p) for p in (ROOT / package).rglob("*.py")
+               if any(m == "voice" or m.startswith("voice.") for m in imported_roots(p))]
+    assert not strays
+
+
+def test_piper_is_never_imported_by_the_package():
+    """piper (GPL-3) only makes test fixtures, in its own environment (tests/data/speech/synthesise.py)."""
+    assert not [rel(p) for p in sources() if any(m == "piper" or m.startswith("piper.") for m in imported_roots(p))]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Protocol, Sequence
+from typing import Iterable, Iterator, Protocol, Sequence
 
 import numpy as np
 
@@ -113,6 +113,53 @@ class Understander(Protocol):
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome: ...
 
 
+@dataclass(frozen=True)
+class Heard:
+    """One utterance a recogniser heard: the transcript and how sure it is of it."""
+
+    text: str
+    confidence: float
+    """0..1; below a recogniser's own threshold the dialogue asks back before acting."""
+    audio: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int16), repr=False, compare=False)
+    """The utterance's samples (16 kHz mono int16), for the recording."""
+    start: float = 0.0
+    """Seconds into the stream where it began (0 for a single utterance)."""
+
+    @property
+    def unsure(self) -> bool:
+        return self.confidence < LOW_CONFIDENCE
+
+
+LOW_CONFIDENCE = 0.5
+"""A transcript heard with less confidence than this is read back before anything is done."""
+
+
+class Transcriber(Protocol):
+    """Speech to text: 16 kHz mono 16-bit PCM in, transcripts out (implemented in voice/)."""
+
+    name: str
+
+    def setup(self) -> None: ...
+    def transcribe(self, pcm: np.ndarray) -> Heard:
+        """One utterance's samples (int16) -> what was said."""
+        ...
+    def utterances(self, frames: Iterable[np.ndarray]) -> Iterator[Heard]:
+        """A stream of frames (int16, any length) -> each utterance as its end is heard."""
+        ...
+
+
+class Speaker(Protocol):
+    """Text to speech (implemented in voice/ with espeak-ng)."""
+
+    def setup(self) -> None: ...
+    def synthesise(self, text: str) -> np.ndarray:
+        """The spoken text as 16 kHz mono int16 samples."""
+        ...
+    def speak(self, text: str) -> np.ndarray:
+        """Say `text` aloud (or to wherever this speaker writes); the samples said."""
+        ...
+
+
 class Recorder(Protocol):
     """Structured logging of a session (implemented by agent.recording with rerun)."""
 
@@ -124,6 +171,9 @@ class Recorder(Protocol):
     def log_plan(self, task: Task, plan: object, model: object | None) -> None: ...
     def log_model(self, relation: str, params: dict[str, float]) -> None: ...
     def log_image(self, image: np.ndarray) -> None: ...
+    def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None:
+        """What was heard or said aloud (16 kHz mono int16), with its transcript."""
+        ...
     def close(self) -> None: ...
 
 
@@ -141,4 +191,5 @@ class NullRecorder:
     def log_plan(self, task: Task, plan: object, model: object | None) -> None: pass
     def log_model(self, relation: str, params: dict[str, float]) -> None: pass
     def log_image(self, image: np.ndarray) -> None: pass
+    def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: pass
     def close(self) -> None: pass

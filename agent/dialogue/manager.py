@@ -23,6 +23,7 @@ import numpy as np
 from transitions import EventData, Machine
 
 from agent.core.catalogue import lookup
+from agent.dialogue.confirmation import answer
 from agent.dialogue.meta import MetaRequest, describe, parse_meta, resolve_relation, unfit_relation_name
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome
 from agent.core.ports import ExecutionResult, NullRecorder, PlacementModel, Recorder, Simulator, Understander
@@ -60,9 +61,11 @@ class State(str, Enum):
     """Answering an utterance that could not be acted on (an NLU error, a cue with no task)."""
     ANSWER = "answer"
     """Answering a question about its knowledge, or undoing / forgetting what it learned."""
+    CONFIRM = "confirm"
+    """Listening for yes or no: a heard command was read back before anything moves (issue 13)."""
 
 
-LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE})
+LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE, State.CONFIRM})
 _PRIOR_IDS = frozenset(s.id for s in DEFAULT_RELATIONS)
 MAX_RELATION_NAME = 40
 """Characters in a relation name taught at run time ("on the other side of" has 20)."""
@@ -73,6 +76,14 @@ MAX_RELATION_NAME = 40
 TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "hear", "source": ["idle", "wait_for_cue"], "dest": "understand"},
     {"trigger": "grounded", "source": "understand", "dest": "answer", "conditions": "heard_meta"},
+    # --- confirmation of heard commands (issue 13): one guarded way in, yes / no / anything else out
+    {"trigger": "grounded", "source": "understand", "dest": "confirm", "conditions": ["heard_command", "needs_confirmation"]},
+    {"trigger": "hear", "source": ["confirm"], "dest": "command", "conditions": "said_yes", "before": "_take_confirmed"},
+    {"trigger": "hear", "source": ["confirm"], "dest": "wait_for_cue", "conditions": ["said_no", "awaiting_demo"],
+     "after": "_say_cancelled"},
+    {"trigger": "hear", "source": ["confirm"], "dest": "idle", "conditions": "said_no", "after": "_say_cancelled"},
+    {"trigger": "hear", "source": ["confirm"], "dest": "understand"},
+    # ---
     {"trigger": "grounded", "source": "understand", "dest": "command", "conditions": "heard_command"},
     {"trigger": "grounded", "source": "understand", "dest": "update", "conditions": ["heard_cue", "has_task"]},
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
@@ -139,6 +150,8 @@ class _Turn:
     query: str = "no_model"
     query_fields: dict[str, object] = field(default_factory=dict)
     replies: list[str] = field(default_factory=list)
+    heard: bool = False
+    """Transcribed from speech rather than typed: a command is read back before it is acted on."""
 
 
 @contextmanager
@@ -194,6 +207,8 @@ class DialogueManager:
         self.pending: PendingTask | None = None
         self.last_target: str | None = None
         self._turn = _Turn("")
+        self._unconfirmed: _Turn | None = None
+        """The heard command read back and awaiting yes or no (state confirm)."""
         self.state: str
         with _quiet("transitions.core"):  # it warns about every convenience method model_override skips, by design
             self.machine = self._build_machine()
@@ -218,11 +233,14 @@ class DialogueManager:
     def current(self) -> State:
         return State(self.state)
 
-    def respond(self, text: str) -> list[str]:
-        """Hear one utterance; run the machine until it listens again; the robot's replies."""
+    def respond(self, text: str, *, heard: bool = False) -> list[str]:
+        """Hear one utterance; run the machine until it listens again; the robot's replies.
+
+        `heard`: the text is a recogniser's transcript, so a command is read back first.
+        """
         if self.current not in LISTENING:
             raise RuntimeError(f"the dialogue is not listening (state {self.state})")
-        self._turn = _Turn(text)
+        self._turn = _Turn(text, heard=heard)
         self.recorder.log_utterance("person", text)
         self.hear()
         return list(self._turn.replies)
@@ -277,6 +295,15 @@ class DialogueManager:
     def awaiting_demo(self, event: EventData) -> bool:
         return self.pending is not None and self.pending.awaiting
 
+    def needs_confirmation(self, event: EventData) -> bool:
+        return self._turn.heard
+
+    def said_yes(self, event: EventData) -> bool:
+        return answer(self._turn.text) == "yes"
+
+    def said_no(self, event: EventData) -> bool:
+        return answer(self._turn.text) == "no"
+
     def plan_ok(self, event: EventData) -> bool:
         return self._turn.plan is not None and self._turn.plan.ok
 
@@ -294,6 +321,22 @@ class DialogueManager:
             self._turn.outcome = outcome
             self.recorder.log_outcome(outcome)
         self.grounded()
+
+    def on_enter_confirm(self, event: EventData) -> None:
+        command = self._turn.outcome
+        assert isinstance(command, GroundedCommand)
+        self._unconfirmed = self._turn
+        self._say("confirm_command", **self._task_fields(command))
+
+    def _take_confirmed(self, event: EventData) -> None:
+        """A yes: the turn goes on with the command read back (its text and scene time)."""
+        assert self._unconfirmed is not None
+        u, self._unconfirmed = self._unconfirmed, None
+        self._turn.text, self._turn.t, self._turn.outcome = u.text, u.t, u.outcome
+
+    def _say_cancelled(self, event: EventData) -> None:
+        self._unconfirmed = None
+        self._say("confirm_cancelled")
 
     def on_enter_command(self, event: EventData) -> None:
         command = self._turn.outcome

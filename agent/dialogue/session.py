@@ -17,7 +17,7 @@ from typing import Any, Callable
 import numpy as np
 
 from agent.dialogue.manager import DialogueManager
-from agent.core.ports import NullRecorder, Person, Recorder, Simulator
+from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.replies import render
 from agent.core.world import Scene
 
@@ -82,10 +82,15 @@ class Session:
 
     # --- steps ---------------------------------------------------------------------------------
 
-    def say(self, text: str) -> list[str]:
-        """The person says `text`; the robot's replies (also passed to the dialogue's on_say as spoken)."""
+    def say(self, text: str, heard: Heard | None = None) -> list[str]:
+        """The person says `text`; the robot's replies (also passed to the dialogue's on_say as spoken).
+
+        `heard`: the text was transcribed from this audio (recorded; a command is read back first).
+        """
         self._next_step()
-        replies = self.dialogue.respond(text)
+        if heard is not None:
+            self.recorder.log_audio("person", heard.text, heard.audio)
+        replies = self.dialogue.respond(text, heard=heard is not None)
         self._log_step()
         return replies
 

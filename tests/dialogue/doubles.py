@@ -124,6 +124,7 @@ class ListRecorder:
     plans: list[object] = field(default_factory=list)
     models: list[tuple[str, dict[str, float]]] = field(default_factory=list)
     scenes: int = 0
+    audio: list[tuple[str, str, int]] = field(default_factory=list)
 
     def set_step(self, step: int) -> None: pass
     def log_state(self, source: str, dest: str, trigger: str) -> None: self.states.append((source, dest, trigger))
@@ -134,6 +135,7 @@ class ListRecorder:
     def log_plan(self, task: Task, plan: object, model: object | None) -> None: self.plans.append(plan)
     def log_model(self, relation: str, params: dict[str, float]) -> None: self.models.append((relation, params))
     def log_image(self, image: np.ndarray) -> None: pass
+    def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: self.audio.append((speaker, text, len(pcm)))
     def close(self) -> None: pass
 
 

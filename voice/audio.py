@@ -1,0 +1,83 @@
+"""16 kHz mono 16-bit PCM: reading, writing and converting WAV files (stdlib wave + numpy).
+
+Every part of voice/ works on this one format (int16 numpy arrays at SAMPLE_RATE), so a
+recogniser, the endpointer and the recordings agree on what a sample is.
+"""
+
+from __future__ import annotations
+
+import wave
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+from scipy.signal import resample_poly
+
+from agent.core.audio import SAMPLE_RATE, wav_bytes
+from voice.errors import AudioError
+
+__all__ = ["SAMPLE_RATE", "duration", "frames", "mix_at_snr", "read_wav", "resample", "to_int16", "wav_bytes", "write_wav"]
+
+
+def read_wav(path: str | Path | BinaryIO) -> np.ndarray:
+    """The file's audio as 16 kHz mono int16 (channels mixed down, other rates resampled)."""
+    try:
+        with wave.open(path if hasattr(path, "read") else str(path), "rb") as w:  # type: ignore[arg-type]
+            rate, channels, width, n = w.getframerate(), w.getnchannels(), w.getsampwidth(), w.getnframes()
+            raw = w.readframes(n)
+    except (wave.Error, EOFError) as e:
+        raise AudioError(f"{path} is not a PCM WAV file ({e})") from None
+    if width not in (1, 2, 4):
+        raise AudioError(f"{path}: {8 * width}-bit samples are not supported (use 16-bit PCM)")
+    dtype = {1: np.uint8, 2: np.int16, 4: np.int32}[width]
+    x = np.frombuffer(raw, dtype=dtype).astype(np.float64)
+    if width == 1:
+        x = (x - 128.0) * 256.0
+    elif width == 4:
+        x = x / 65536.0
+    if channels > 1:
+        x = x.reshape(-1, channels).mean(axis=1)
+    if x.size == 0:
+        raise AudioError(f"{path} holds no audio")
+    return to_int16(resample(x, rate))
+
+
+def resample(x: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:
+    """Polyphase resampling of a float signal from `rate` to `target` Hz."""
+    if rate == target:
+        return x
+    g = np.gcd(rate, target)
+    return resample_poly(x, target // g, rate // g)
+
+
+def to_int16(x: np.ndarray) -> np.ndarray:
+    return np.clip(np.round(x), -32768, 32767).astype(np.int16)
+
+
+def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(wav_bytes(pcm, rate))
+    return path
+
+
+def duration(pcm: np.ndarray, rate: int = SAMPLE_RATE) -> float:
+    return len(pcm) / rate
+
+
+def frames(pcm: np.ndarray, size: int) -> list[np.ndarray]:
+    """The signal cut into consecutive frames of `size` samples (the last one zero-padded)."""
+    pad = (-len(pcm)) % size
+    padded = np.concatenate([pcm, np.zeros(pad, dtype=pcm.dtype)]) if pad else pcm
+    return [padded[i:i + size] for i in range(0, len(padded), size)]
+
+
+def mix_at_snr(speech: np.ndarray, noise: np.ndarray, snr_db: float) -> np.ndarray:
+    """`speech` plus `noise` scaled so the speech-to-noise power ratio is `snr_db` (pure)."""
+    s = speech.astype(np.float64)
+    n = np.resize(noise.astype(np.float64), s.shape)
+    ps, pn = float(np.mean(s ** 2)), float(np.mean(n ** 2))
+    if pn == 0.0 or ps == 0.0:
+        return to_int16(s)
+    scale = np.sqrt(ps / (pn * 10 ** (snr_db / 10)))
+    return to_int16(s + scale * n)

@@ -1,0 +1,146 @@
+"""The sentences people say to this robot, made from templates/ (what the domain language model learns).
+
+A recogniser is far better when it expects this domain's ~200 words in this domain's word
+orders: commands from templates/frames.txt with every relation phrasing, verb, politeness and
+catalogue object (not objects.txt's extra training nouns: every word the recogniser may
+choose is one it can confuse); cues; and the answers and questions of templates/speech.txt. Reading plain
+files only (voice/ may import agent.core but not nlu/), the files read are hashed so a shipped
+model built from older templates is known to be stale.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agent.core.catalogue import CATALOGUE
+from agent.core.paths import templates_dir
+from agent.core.relations import DEFAULT_RELATIONS
+
+FILES = ("frames.txt", "verbs.txt", "polite.txt", "adjectives.txt", "novel_relations.txt",
+         "cues.txt", "speech.txt")
+"""Besides commands/*.txt: the template files the corpus is made of (their hash marks staleness)."""
+
+
+def _lines(path: Path) -> list[str]:
+    out = []
+    for raw in path.read_text(encoding="utf-8").splitlines():
+        line = raw.strip()
+        if line and not line.startswith("#"):
+            out.append(" ".join(line.split()))
+    return out
+
+
+def _tagged(lines: list[str], tag: str) -> list[str]:
+    return [line[len(tag) + 1:].strip() for line in lines if line.startswith(tag + ":")]
+
+
+def _untagged(lines: list[str]) -> list[str]:
+    return [line for line in lines if not re.match(r"^[a-z]+:", line)]
+
+
+def normalise(text: str) -> str:
+    """Lower case, words only: how transcripts and corpus sentences are compared."""
+    return " ".join(re.sub(r"[^a-z' ]+", " ", text.lower().replace("’", "'")).split())
+
+
+def source_files(directory: Path | None = None) -> list[Path]:
+    d = Path(directory) if directory is not None else templates_dir()
+    return sorted((d / "commands").glob("*.txt")) + [d / f for f in FILES]
+
+
+def corpus_hash(directory: Path | None = None) -> str:
+    """sha256 over the template files the corpus is made of, and the catalogue's names."""
+    d = Path(directory) if directory is not None else templates_dir()
+    h = hashlib.sha256()
+    for f in source_files(d):
+        h.update(f.relative_to(d).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    for e in CATALOGUE.values():
+        h.update(("|".join((e.name, *e.aliases)) + "\n").encode())
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class Answers:
+    """The spoken answers to a confirmation question, normalised."""
+
+    yes: tuple[str, ...]
+    no: tuple[str, ...]
+
+
+def answers(directory: Path | None = None) -> Answers:
+    d = Path(directory) if directory is not None else templates_dir()
+    lines = _lines(d / "speech.txt")
+    return Answers(tuple(normalise(x) for x in _tagged(lines, "yes")), tuple(normalise(x) for x in _tagged(lines, "no")))
+
+
+@dataclass(frozen=True)
+class _Parts:
+    frames: tuple[str, ...]
+    verbs: tuple[str, ...]
+    before: tuple[str, ...]
+    after: tuple[str, ...]
+    objects: tuple[str, ...]
+    adjectives: tuple[str, ...]
+    relations: dict[str, tuple[str, ...]]
+    novel: tuple[str, ...]
+    fixed: tuple[str, ...]
+
+
+def _parts(d: Path) -> _Parts:
+    relations = {f.stem: tuple(x.lower() for x in _untagged(_lines(f))) for f in sorted((d / "commands").glob("*.txt"))}
+    polite = _lines(d / "polite.txt")
+    cues = _lines(d / "cues.txt")
+    speech = _lines(d / "speech.txt")
+    names = [n for e in CATALOGUE.values() for n in (e.name, *e.aliases)]
+    fixed = (_tagged(cues, "example") + [w for w in _tagged(cues, "correction") if re.fullmatch(r"[a-z ']+", w)]
+             + _tagged(speech, "yes") + _tagged(speech, "no") + _untagged(speech))
+    return _Parts(tuple(_lines(d / "frames.txt")), tuple(_lines(d / "verbs.txt")), tuple(_tagged(polite, "before")),
+                  tuple(_tagged(polite, "after")), tuple(dict.fromkeys(names)),
+                  tuple(_lines(d / "adjectives.txt")), relations, tuple(_lines(d / "novel_relations.txt")),
+                  tuple(normalise(x) for x in fixed))
+
+
+def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None) -> list[str]:
+    """`n` sampled command sentences (every relation equally often) plus each fixed sentence once."""
+    d = Path(directory) if directory is not None else templates_dir()
+    p = _parts(d)
+    rng = np.random.default_rng(seed)
+    refs_of = {s.id: (s.min_references, s.max_references or s.min_references + 2) for s in DEFAULT_RELATIONS}
+    rel_ids = sorted(p.relations)
+
+    def pick(seq: tuple[str, ...]) -> str:
+        return seq[int(rng.integers(len(seq)))]
+
+    def np_(name: str | None = None) -> str:
+        adj = pick(p.adjectives) + " " if rng.random() < 0.1 else ""
+        return f"the {adj}{name or pick(p.objects)}"
+
+    out: list[str] = []
+    for i in range(n):
+        rid = rel_ids[i % len(rel_ids)]
+        lo, hi = refs_of.get(rid, (1, 1))
+        k = int(rng.integers(lo, hi + 1))
+        refs = [np_() for _ in range(k)]
+        refs_text = refs[0] if k == 1 else ", ".join(refs[:-1]) + " and " + refs[-1]
+        phrase = pick(p.novel) if rng.random() < 0.03 else pick(p.relations[rid])
+        target = "it" if rng.random() < 0.1 else np_()
+        s = pick(p.frames).format(verb=pick(p.verbs), target=target, relation=phrase, refs=refs_text)
+        if rng.random() < 0.25:
+            s = f"{pick(p.before)} {s}"
+        if rng.random() < 0.1:
+            s = f"{s} {pick(p.after)}"
+        out.append(normalise(s))
+    return out + list(p.fixed)
+
+
+def prompt(directory: Path | None = None, seed: int = 0) -> str:
+    """A short text in the domain's words: what a whisper recogniser is primed with (its initial prompt)."""
+    d = Path(directory) if directory is not None else templates_dir()
+    names = sorted({e.name for e in CATALOGUE.values()})
+    lines = sentences(12, seed, d)[:12]
+    return ". ".join(s.capitalize() for s in lines) + ". Objects: " + ", ".join(names) + "."

@@ -1,0 +1,73 @@
+"""The robot's voice: espeak-ng (Debian package `espeak-ng`), run as a program.
+
+espeak-ng speaks a reply in ~40 ms, which keeps the dialogue snappy. It writes a WAV to
+stdout; that is resampled to our 16 kHz format, then played with `aplay` (alsa-utils) when
+there is a sound device, or written to a directory (`--speak-to DIR`).
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from voice.audio import read_wav, wav_bytes, write_wav
+from voice.errors import AudioError, SpeakerError
+
+
+class EspeakSpeaker:
+    """A Speaker (agent.core.ports). With `out_dir`, each reply is written as NNN.wav there instead of played."""
+
+    def __init__(self, *, voice: str = "en-us", words_per_minute: int = 165, out_dir: str | Path | None = None,
+                 program: str = "espeak-ng") -> None:
+        self.voice = voice
+        self.words_per_minute = words_per_minute
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.program = program
+        self.written: list[Path] = []
+        self._exe: str | None = None
+
+    def setup(self) -> None:
+        self._exe = shutil.which(self.program)
+        if self._exe is None:
+            raise SpeakerError(f"{self.program} is not installed (apt-get install espeak-ng)")
+        if self.out_dir is not None:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+
+    def synthesise(self, text: str) -> np.ndarray:
+        if self._exe is None:
+            self.setup()
+        assert self._exe is not None
+        done = subprocess.run([self._exe, "-v", self.voice, "-s", str(self.words_per_minute), "--stdout", text],
+                              capture_output=True, timeout=30, check=False)
+        if done.returncode != 0 or not done.stdout:
+            raise SpeakerError(f"{self.program} failed: {done.stderr.decode(errors='replace').strip() or done.returncode}")
+        try:
+            return read_wav(io.BytesIO(done.stdout))  # type: ignore[arg-type]
+        except AudioError as e:
+            raise SpeakerError(f"{self.program} wrote no readable audio ({e})") from None
+
+    def speak(self, text: str) -> np.ndarray:
+        pcm = self.synthesise(text)
+        if self.out_dir is not None:
+            path = self.out_dir / f"{len(self.written) + 1:03d}.wav"
+            self.written.append(write_wav(path, pcm))
+        else:
+            play(pcm)
+        return pcm
+
+    def write(self, text: str, path: str | Path) -> Path:
+        return write_wav(path, self.synthesise(text))
+
+
+def play(pcm: np.ndarray) -> None:
+    """Play samples on the default sound device with aplay; SpeakerError if there is none."""
+    exe = shutil.which("aplay")
+    if exe is None:
+        raise SpeakerError("no audio player (aplay) here: use --speak-to DIR to write the replies instead")
+    done = subprocess.run([exe, "-q", "-"], input=wav_bytes(pcm), capture_output=True, timeout=60, check=False)
+    if done.returncode != 0:
+        raise SpeakerError("no sound device to play on: use --speak-to DIR to write the replies instead")

@@ -1,0 +1,180 @@
+"""The default recogniser: pocketsphinx (BSD) with a domain language model built from templates/.
+
+pocketsphinx's wheel ships the US English acoustic model and a pronouncing dictionary, so
+nothing is downloaded. Its general language model gets under half of our commands right; a
+trigram model of the sentences of voice.corpus (~200 words) gets nearly all. That model is
+built by `python -m voice.build` into voice/model/ and shipped, with the hash of the templates
+it was made from, so a model older than its templates is found (`is_stale`).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+import numpy as np
+
+from agent.core.ports import Heard
+from voice.audio import SAMPLE_RATE
+from voice.errors import VoiceModelError
+from voice.corpus import corpus_hash, normalise, sentences
+from voice.language_model import arpa
+
+logger = logging.getLogger(__name__)
+
+MODEL_DIR = Path(__file__).resolve().parent / "model"
+LM_FILE, DICT_FILE, RECORD_FILE = "domain.lm", "domain.dict", "record.json"
+
+
+def _pocketsphinx() -> Any:
+    try:
+        import pocketsphinx
+    except ImportError:
+        raise VoiceModelError('pocketsphinx is not installed: pip install -e ".[speech]"') from None
+    return pocketsphinx
+
+
+def pronunciations() -> dict[str, str]:
+    """The wheel's pronouncing dictionary: word -> phones (first pronunciation only)."""
+    ps = _pocketsphinx()
+    out: dict[str, str] = {}
+    with open(Path(ps.get_model_path()) / "en-us" / "cmudict-en-us.dict", encoding="utf-8") as fh:
+        for line in fh:
+            word, _, phones = line.strip().partition(" ")
+            if word and "(" not in word:
+                out.setdefault(word, phones.strip())
+    return out
+
+
+def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 20_000, seed: int = 0) -> dict[str, Any]:
+    """Write the domain language model, its dictionary and a record of what it was built from."""
+    t0 = time.perf_counter()
+    lexicon = pronunciations()
+    kept, oov = [], set()
+    for s in sentences(n, seed, templates):
+        missing = [w for w in s.split() if w not in lexicon]
+        if missing:
+            oov.update(missing)
+        elif s:
+            kept.append(s.split())
+    words = sorted({w for s in kept for w in s})
+    model_dir.mkdir(parents=True, exist_ok=True)
+    (model_dir / LM_FILE).write_text(arpa(kept), encoding="utf-8")
+    (model_dir / DICT_FILE).write_text("".join(f"{w} {lexicon[w]}\n" for w in words), encoding="utf-8")
+    record = {"corpus_sha256": corpus_hash(templates), "sentences": len(kept), "words": len(words),
+              "unpronounceable": sorted(oov), "seed": seed, "seconds": round(time.perf_counter() - t0, 2)}
+    (model_dir / RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return record
+
+
+def read_record(model_dir: Path = MODEL_DIR) -> dict[str, Any] | None:
+    try:
+        return dict(json.loads((model_dir / RECORD_FILE).read_text(encoding="utf-8")))
+    except (OSError, ValueError):
+        return None
+
+
+def is_stale(model_dir: Path = MODEL_DIR, templates: Path | None = None) -> bool:
+    """True if the shipped model is missing or was built from other templates than these."""
+    record = read_record(model_dir)
+    return record is None or record.get("corpus_sha256") != corpus_hash(templates) or not (model_dir / LM_FILE).exists()
+
+
+class PocketsphinxTranscriber:
+    """A Transcriber (agent.core.ports): pocketsphinx decoding with the domain model."""
+
+    name = "pocketsphinx"
+    sample_rate = SAMPLE_RATE
+
+    def __init__(self, model_dir: Path = MODEL_DIR, *, general: bool = False) -> None:
+        self.model_dir = Path(model_dir)
+        self.general = general
+        """Use the wheel's general English model instead of ours (for comparison)."""
+        self._decoder: Any = None
+        self.load_seconds: float | None = None
+
+    def setup(self) -> None:
+        if self._decoder is not None:
+            return
+        ps = _pocketsphinx()
+        t0 = time.perf_counter()
+        if self.general:
+            self._decoder = ps.Decoder(loglevel="FATAL", samprate=SAMPLE_RATE)
+        else:
+            if read_record(self.model_dir) is None:
+                raise VoiceModelError(f"no speech model in {self.model_dir}: build it with `python -m voice.build`")
+            if is_stale(self.model_dir):
+                logger.warning("the speech model in %s is older than templates/: rebuild it with `python -m voice.build`",
+                               self.model_dir)
+            self._decoder = ps.Decoder(lm=str(self.model_dir / LM_FILE), dict=str(self.model_dir / DICT_FILE),
+                                       loglevel="FATAL", samprate=SAMPLE_RATE)
+        self.load_seconds = time.perf_counter() - t0
+
+    def transcribe(self, pcm: np.ndarray) -> Heard:
+        self.setup()
+        d = self._decoder
+        samples = np.asarray(pcm, dtype=np.int16)
+        d.start_utt()
+        d.process_raw(samples.tobytes(), full_utt=True)
+        d.end_utt()
+        hyp = d.hyp()
+        text = normalise(hyp.hypstr) if hyp is not None else ""
+        return Heard(text, self._confidence(hyp), samples)
+
+    def _confidence(self, hyp: Any) -> float:
+        """The lowest posterior probability of a word in the best path (0..1).
+
+        One doubtful word ("bowl" or "ball") is what makes a command wrong, so the weakest
+        word, not the sentence's product (which shrinks with length), is the confidence.
+        """
+        if hyp is None or not hyp.hypstr.strip():
+            return 0.0
+        posts = [float(s.prob) for s in self._decoder.seg() if not s.word.startswith(("<", "[", "++"))]
+        return float(min(max(min(posts, default=0.0), 0.0), 1.0))
+
+    def utterances(self, frames: Iterable[np.ndarray]) -> Iterator[Heard]:
+        """Cut a stream into utterances with pocketsphinx's voice-activity Endpointer."""
+        self.setup()
+        yield from endpoint(frames, self.transcribe)
+
+
+def endpoint(frames: Iterable[np.ndarray], transcribe: Any, window: float = 0.3, ratio: float = 0.9) -> Iterator[Heard]:
+    """Feed any frames to pocketsphinx's Endpointer; each speech segment, transcribed, as it ends.
+
+    Shared by every recogniser: whisper has no streaming form of its own.
+    """
+    ps = _pocketsphinx()
+    ep = ps.Endpointer(window=window, ratio=ratio, sample_rate=SAMPLE_RATE)
+    size = ep.frame_bytes // 2
+    buffer = np.zeros(0, np.int16)
+    segment: list[np.ndarray] = []
+    start = 0.0
+
+    def finish() -> Heard:
+        audio = np.concatenate(segment)
+        heard = transcribe(audio)
+        return Heard(heard.text, heard.confidence, audio, start)
+
+    for frame in frames:
+        buffer = np.concatenate([buffer, np.asarray(frame, dtype=np.int16)])
+        while len(buffer) >= size:
+            chunk, buffer = buffer[:size], buffer[size:]
+            was = ep.in_speech
+            speech = ep.process(chunk.tobytes())
+            if speech is not None:
+                if not was:
+                    start = float(ep.speech_start)
+                    segment = []
+                segment.append(np.frombuffer(speech, dtype=np.int16))
+            if was and not ep.in_speech and segment:
+                yield finish()
+                segment = []
+    tail = np.concatenate([buffer, np.zeros(size - len(buffer), np.int16)]) if len(buffer) else np.zeros(0, np.int16)
+    speech = ep.end_stream(tail.tobytes())
+    if speech is not None:
+        segment.append(np.frombuffer(speech, dtype=np.int16))
+    if segment:
+        yield finish()
