@@ -25,6 +25,8 @@ SUBCOMMANDS: dict[str, str] = {
     "evaluate": "reproduce the paper's quantitative evaluation",
     "memory": "inspect, export or reset the robot's long-term memory",
     "diagram": "write the dialogue state machine as a mermaid diagram",
+    "transcribe": "what the robot hears in a WAV recording (speech extra)",
+    "say": "the robot's voice: speak a sentence or write it to a WAV file",
 }
 
 

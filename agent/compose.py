@@ -16,7 +16,7 @@ import numpy as np
 
 from agent import __version__
 from agent.dialogue.manager import DialogueConfig, DialogueManager
-from agent.core.ports import NullRecorder, Person, Recorder, Understander
+from agent.core.ports import NullRecorder, Person, Recorder, Transcriber, Understander
 from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
 
 logger = logging.getLogger(__name__)
@@ -90,13 +90,25 @@ def _simulated_person() -> Person | None:
 class SessionDriver:
     """Runs scripts on real sessions (agent.dialogue.script.ScriptSession), and can restart on the same memory."""
 
-    def __init__(self, options: SessionOptions, *, understander: Understander | None = None) -> None:
+    def __init__(self, options: SessionOptions, *, understander: Understander | None = None,
+                 asr: str = "pocketsphinx") -> None:
         self.options = options
         self.session = open_session(options, understander=understander)
         self.understander = self.session.dialogue.understander
+        self.asr = asr
+        self._transcriber: Transcriber | None = None
 
     def say(self, text: str) -> list[str]:
         return self.session.say(text)
+
+    def hear(self, recording: Path) -> tuple[str, list[str]]:
+        """A script's `~ FILE.wav`: transcribe the whole file as one utterance and say it as heard."""
+        from voice import open_transcriber, read_wav
+
+        if self._transcriber is None:
+            self._transcriber = open_transcriber(self.asr)
+        heard = self._transcriber.transcribe(read_wav(recording))
+        return heard.text, (self.session.say(heard.text, heard=heard) if heard.text else [])
 
     def act(self, line: str) -> list[str]:
         if line.split()[0] == "/restart":

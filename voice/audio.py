@@ -16,7 +16,7 @@ from scipy.signal import resample_poly
 from agent.core.audio import SAMPLE_RATE, wav_bytes
 from voice.errors import AudioError
 
-__all__ = ["SAMPLE_RATE", "duration", "frames", "mix_at_snr", "read_wav", "resample", "to_int16", "wav_bytes", "write_wav"]
+__all__ = ["SAMPLE_RATE", "LEAD", "duration", "frames", "mix_at_snr", "read_wav", "resample", "stream_frames", "to_int16", "wav_bytes", "write_wav"]
 
 
 def read_wav(path: str | Path | BinaryIO) -> np.ndarray:
@@ -70,6 +70,16 @@ def frames(pcm: np.ndarray, size: int) -> list[np.ndarray]:
     pad = (-len(pcm)) % size
     padded = np.concatenate([pcm, np.zeros(pad, dtype=pcm.dtype)]) if pad else pcm
     return [padded[i:i + size] for i in range(0, len(padded), size)]
+
+
+LEAD = 0.5
+"""Seconds of silence put around a recording streamed to the endpointer, which needs some to start."""
+
+
+def stream_frames(pcm: np.ndarray, size: int = 1600) -> list[np.ndarray]:
+    """A recording as the frames of a live stream, with LEAD seconds of silence before and after."""
+    pad = np.zeros(int(LEAD * SAMPLE_RATE), np.int16)
+    return frames(np.concatenate([pad, np.asarray(pcm, np.int16), pad]), size)
 
 
 def mix_at_snr(speech: np.ndarray, noise: np.ndarray, snr_db: float) -> np.ndarray:

@@ -172,9 +172,9 @@ def endpoint(frames: Iterable[np.ndarray], transcribe: Any, window: float = 0.3,
             if was and not ep.in_speech and segment:
                 yield finish()
                 segment = []
-    tail = np.concatenate([buffer, np.zeros(size - len(buffer), np.int16)]) if len(buffer) else np.zeros(0, np.int16)
-    speech = ep.end_stream(tail.tobytes())
-    if speech is not None:
-        segment.append(np.frombuffer(speech, dtype=np.int16))
+    if len(buffer):  # the last, partial frame (end_stream refuses an empty one)
+        speech = ep.end_stream(buffer.tobytes())
+        if speech is not None:
+            segment.append(np.frombuffer(speech, dtype=np.int16))
     if segment:
         yield finish()

@@ -16,6 +16,11 @@ from agent.commands._options import add_session_arguments, program, session_opti
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_session_arguments(parser)
+    # --- voice (issue 13) ---
+    from agent.commands._voice_chat import add_voice_arguments
+
+    add_voice_arguments(parser)
+    # --- end voice ---
 
 
 def run(args: argparse.Namespace) -> int:
@@ -25,11 +30,19 @@ def run(args: argparse.Namespace) -> int:
     from agent.dialogue.replies import render
 
     interactive = sys.stdin.isatty()
+    # --- voice (issue 13): ears and mouth, both optional ---
+    from agent.commands._voice_chat import Voice, merged
+
+    voice = Voice(args)
+    voice.setup()
+    # --- end voice ---
 
     def speak(text: str) -> None:
         print(f"robot: {text}", flush=True)
+        voice.reply(text)  # voice (issue 13)
 
     session = open_session(session_options(args), on_say=speak)
+    voice.recorder = session.recorder  # voice (issue 13)
     try:
         if getattr(session.world, "gui_message", None):
             print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
@@ -37,7 +50,14 @@ def run(args: argparse.Namespace) -> int:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
                 print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
-        for line in _lines(interactive):
+        for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None):
+            # --- voice (issue 13): a heard utterance is shown, then handled as if typed ---
+            if not isinstance(line, str):
+                print(f"you (heard): {line.text or '(nothing I could make out)'}", flush=True)
+                if line.text:
+                    session.say(line.text, heard=line)
+                continue
+            # --- end voice ---
             text = line.strip()
             if not text:
                 continue

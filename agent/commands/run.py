@@ -19,6 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", metavar="SCRIPT", help="the conversation script (format: docs/dialogue.md)")
     add_session_arguments(parser, memory_help="long-term memory file (default: a fresh, empty one)")
     parser.add_argument("-q", "--quiet", action="store_true", help="print only the verdict, not the transcript")
+    from agent.commands._voice_options import add_asr_argument
+
+    add_asr_argument(parser)  # for '~ FILE.wav' lines (issue 13)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
         memory = args.memory or str(Path(tmp) / "memory.sqlite")
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
         seed = args.seed if args.seed is not None else (script.seed or 0)
-        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed))
+        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed), asr=args.asr)
         recording = driver.session.recording_path
         try:
             result = run_script(script, driver, echo=None if args.quiet else print)

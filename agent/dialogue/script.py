@@ -3,6 +3,9 @@
     # a comment                      blank lines and comments are ignored
     @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N
     > put the cup right of the plate  the person says something
+    ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
+                                     script); the transcript is handled as heard, so a command is
+                                     read back and waits for "yes" / "no" (docs/speech.md)
     /move cup 0.3 0.1                a world action, as in `spatial-teach chat` (/demo, /scene, /models ...)
     /restart                         close the session and open a new one on the same memory file
     ? reply ~ REGEX                  a robot reply of the last step matches (case-insensitive search)
@@ -37,7 +40,7 @@ ACTIONS = ("/move", "/demo", "/scene", "/models", "/restart", "/help")
 class Step:
     line: int
     kind: str
-    """"say" | "action" | "expect"."""
+    """"say" | "hear" | "action" | "expect"."""
     text: str
     """The utterance, the action line, or the expectation (without its leading "? ")."""
 
@@ -75,6 +78,11 @@ def parse_script(text: str, path: str | None = None) -> Script:
             if not utterance:
                 raise FormatError("an utterance line needs text after '>'", path, i, "utterance")
             steps.append(Step(i, "say", utterance))
+        elif line.startswith("~"):
+            recording = line[1:].strip()
+            if not recording.lower().endswith(".wav"):
+                raise FormatError("a heard line names a WAV file: '~ FILE.wav'", path, i, "recording")
+            steps.append(Step(i, "hear", recording))
         elif line.startswith("/"):
             if line.split()[0] not in ACTIONS:
                 raise FormatError(f"unknown action {line.split()[0]!r} (expected one of {', '.join(ACTIONS)})", path, i, "action")
@@ -87,7 +95,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             _check_expectation(body, path, i)
             steps.append(Step(i, "expect", body))
         else:
-            raise FormatError("a line starts with '>', '/', '?', '@' or '#'", path, i, "line")
+            raise FormatError("a line starts with '>', '~', '/', '?', '@' or '#'", path, i, "line")
     return Script(tuple(steps), scene, seed, path)
 
 
@@ -146,6 +154,9 @@ class ScriptSession(Protocol):
     def grounded(self) -> tuple[str, str | None]:
         """The last utterance's (kind, relation or error code); ("meta", intent) for meta questions."""
         ...
+    def hear(self, recording: Path) -> tuple[str, list[str]]:
+        """The person says what a WAV file holds: (the transcript, the robot's replies)."""
+        ...
 
 
 @dataclass
@@ -171,6 +182,12 @@ def run_script(script: Script, session: ScriptSession, echo: Callable[[str], Non
         if step.kind == "say":
             note(f"person: {step.text}")
             last = session.say(step.text)
+            for r in last:
+                note(f"robot: {r}")
+        elif step.kind == "hear":
+            recording = Path(script.path).parent / step.text if script.path else Path(step.text)
+            text, last = session.hear(recording)
+            note(f"person (heard {step.text}): {text}")
             for r in last:
                 note(f"robot: {r}")
         elif step.kind == "action":
