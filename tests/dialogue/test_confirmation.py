@@ -1,0 +1,89 @@
+"""A heard command is read back and waits for yes or no before anything moves (issue 13)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agent.dialogue.confirmation import answer
+from agent.dialogue.manager import DialogueManager, State
+from agent.dialogue.replies import render
+from agent.memory.long_term import LongTermMemory
+from tests.dialogue.doubles import RegexUnderstander, TableWorld
+
+COMMAND = "put the cup right of the plate"
+READ_BACK = render("confirm_command", target="cup", phrase="right of", references="the plate")
+
+
+@pytest.fixture
+def world() -> TableWorld:
+    return TableWorld()
+
+
+@pytest.fixture
+def dialogue(world: TableWorld):  # type: ignore[no-untyped-def]
+    with LongTermMemory(":memory:") as memory:
+        yield DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, rng=np.random.default_rng(0))
+
+
+def taught(dialogue: DialogueManager, world: TableWorld) -> None:
+    """One typed demonstration, so the robot would act on the command at once."""
+    dialogue.respond(COMMAND)
+    world.move("cup", 0.25, 0.05)
+    dialogue.respond("put it here")
+    world.move("cup", -0.3, 0.15)
+
+
+def test_a_heard_command_is_read_back_and_nothing_moves(dialogue, world) -> None:
+    taught(dialogue, world)
+    assert dialogue.respond(COMMAND, heard=True) == [READ_BACK]
+    assert dialogue.current is State.CONFIRM
+    assert world.executions == []
+
+
+def test_yes_carries_out_the_command_read_back(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond(COMMAND, heard=True)
+    replies = dialogue.respond("yes", heard=True)
+    assert replies[0] == render("executing", target="cup", phrase="right of", references="the plate")
+    assert len(world.executions) == 1 and dialogue.current is State.IDLE
+    assert dialogue.last_grounding() == ("command", "right_of")
+
+
+def test_no_cancels_it_and_nothing_moves(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond(COMMAND, heard=True)
+    assert dialogue.respond("no", heard=True) == [render("confirm_cancelled")]
+    assert world.executions == [] and dialogue.current is State.IDLE
+
+
+def test_no_while_a_demonstration_is_awaited_goes_back_to_waiting_for_it(dialogue, world) -> None:
+    dialogue.respond(COMMAND)  # no model: the robot asks to be shown
+    dialogue.respond("put the cup left of the plate", heard=True)
+    dialogue.respond("no")
+    assert dialogue.current is State.WAIT_FOR_CUE
+
+
+def test_anything_else_is_heard_as_a_new_utterance(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond(COMMAND, heard=True)
+    assert dialogue.respond("put the cup left of the plate", heard=True) == [
+        render("confirm_command", target="cup", phrase="left of", references="the plate")]
+    assert dialogue.current is State.CONFIRM and world.executions == []
+
+
+def test_a_typed_command_is_not_read_back(dialogue, world) -> None:
+    taught(dialogue, world)
+    assert dialogue.respond(COMMAND)[0] == render("executing", target="cup", phrase="right of", references="the plate")
+
+
+def test_a_heard_cue_is_taken_as_it_is(dialogue, world) -> None:
+    dialogue.respond(COMMAND)
+    world.move("cup", 0.25, 0.05)
+    assert dialogue.respond("here", heard=True) == [render("thanks", word="right")]
+
+
+@pytest.mark.parametrize("text, expected", [("Yes.", "yes"), ("yeah", "yes"), ("that's right", "yes"), ("No!", "no"),
+                                            ("nope", "no"), ("put it here", None), ("yes no", None)])
+def test_the_answers_are_the_yes_and_no_lines_of_the_templates(text, expected) -> None:
+    assert answer(text) == expected
