@@ -1,0 +1,72 @@
+"""The domain language model: a proper back-off trigram model, built from templates/ and shipped fresh."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from voice.corpus import answers, corpus_hash, normalise, sentences
+from voice.language_model import arpa
+from voice.sphinx import MODEL_DIR, is_stale, read_record
+
+
+def parse(text: str) -> tuple[list[dict[tuple[str, ...], float]], list[dict[tuple[str, ...], float]]]:
+    probs: list[dict[tuple[str, ...], float]] = [{}, {}, {}]
+    bows: list[dict[tuple[str, ...], float]] = [{}, {}, {}]
+    order = 0
+    for line in text.splitlines():
+        if line.endswith("-grams:"):
+            order = int(line[1])
+        elif order and line and not line.startswith("\\"):
+            cols = line.split("\t")
+            gram = tuple(cols[1].split())
+            probs[order - 1][gram] = 10 ** float(cols[0])
+            if len(cols) > 2:
+                bows[order - 1][gram] = 10 ** float(cols[2])
+    return probs, bows
+
+
+def p(probs, bows, gram: tuple[str, ...]) -> float:  # type: ignore[no-untyped-def]
+    if gram in probs[len(gram) - 1]:
+        return probs[len(gram) - 1][gram]
+    return bows[len(gram) - 2].get(gram[:-1], 1.0) * p(probs, bows, gram[1:])
+
+
+CORPUS = [s.split() for s in ["put the cup here", "put the cup there", "move the bowl here", "yes", "no"]]
+
+
+@pytest.mark.parametrize("history", [("<s>", "put"), ("put", "the"), ("the", "bowl"), ("<s>",), ("cup",), ("move", "the")])
+def test_every_history_s_next_word_probabilities_sum_to_one(history: tuple[str, ...]) -> None:
+    probs, bows = parse(arpa(CORPUS))
+    vocab = [w for (w,) in probs[0] if w != "<s>"]
+    assert math.fsum(p(probs, bows, (*history, w)) for w in vocab) == pytest.approx(1.0, abs=1e-3)
+
+
+def test_a_seen_continuation_is_likelier_than_an_unseen_one() -> None:
+    probs, bows = parse(arpa(CORPUS))
+    assert p(probs, bows, ("the", "cup", "here")) > p(probs, bows, ("the", "cup", "yes"))
+
+
+def test_the_shipped_model_was_built_from_these_templates() -> None:
+    """If this fails, rebuild it: python -m voice.build"""
+    record = read_record(MODEL_DIR)
+    assert record is not None and record["corpus_sha256"] == corpus_hash()
+    assert not is_stale()
+
+
+def test_the_corpus_says_every_relation_and_the_answers() -> None:
+    text = " | ".join(sentences(2000))
+    for phrase in ("to the right of", "in front of", "on top of", "between", "among", "closer to", "farther from",
+                   "on the other side of", "far from", "close to", "behind", "left of"):
+        assert phrase in text
+    a = answers()
+    assert "yes" in a.yes and "no" in a.no and not set(a.yes) & set(a.no)
+
+
+def test_the_corpus_is_the_same_for_the_same_seed() -> None:
+    assert sentences(300, seed=3) == sentences(300, seed=3) != sentences(300, seed=4)
+
+
+def test_transcripts_are_compared_in_lower_case_words() -> None:
+    assert normalise("No, put it HERE!") == "no put it here"
