@@ -26,6 +26,8 @@ from voice.language_model import arpa
 logger = logging.getLogger(__name__)
 
 MODEL_DIR = Path(__file__).resolve().parent / "model"
+SILENCE = 300
+"""Peak amplitude (of 32767) below which a recording is silence: the decoder would make up a word."""
 LM_FILE, DICT_FILE, RECORD_FILE = "domain.lm", "domain.dict", "record.json"
 
 
@@ -102,7 +104,7 @@ class PocketsphinxTranscriber:
         ps = _pocketsphinx()
         t0 = time.perf_counter()
         if self.general:
-            self._decoder = ps.Decoder(loglevel="FATAL", samprate=SAMPLE_RATE)
+            self._decoder = ps.Decoder(loglevel="FATAL", samprate=SAMPLE_RATE, cmn="batch")
         else:
             if read_record(self.model_dir) is None:
                 raise VoiceModelError(f"no speech model in {self.model_dir}: build it with `python -m voice.build`")
@@ -110,13 +112,16 @@ class PocketsphinxTranscriber:
                 logger.warning("the speech model in %s is older than templates/: rebuild it with `python -m voice.build`",
                                self.model_dir)
             self._decoder = ps.Decoder(lm=str(self.model_dir / LM_FILE), dict=str(self.model_dir / DICT_FILE),
-                                       loglevel="FATAL", samprate=SAMPLE_RATE)
+                                       loglevel="FATAL", samprate=SAMPLE_RATE, cmn="batch")
         self.load_seconds = time.perf_counter() - t0
 
     def transcribe(self, pcm: np.ndarray) -> Heard:
         self.setup()
         d = self._decoder
         samples = np.asarray(pcm, dtype=np.int16)
+        if samples.size == 0 or int(np.abs(samples.astype(np.int32)).max()) < SILENCE:
+            return Heard("", 0.0, samples)
+        d.reinit_feat()  # forget the feature state of earlier utterances: the same audio, the same transcript
         d.start_utt()
         d.process_raw(samples.tobytes(), full_utt=True)
         d.end_utt()
