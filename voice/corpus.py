@@ -105,8 +105,13 @@ def _parts(d: Path) -> _Parts:
                   tuple(normalise(x) for x in fixed))
 
 
+FIXED_WEIGHT = 100
+"""Copies of each cue, answer and question: in a teaching session they are about as frequent as
+commands, so a model of 20,000 commands and one copy of "what do you know" would hardly expect it."""
+
+
 def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None) -> list[str]:
-    """`n` sampled command sentences (every relation equally often) plus each fixed sentence once."""
+    """`n` sampled command sentences (every relation equally often) plus FIXED_WEIGHT copies of each fixed one."""
     d = Path(directory) if directory is not None else templates_dir()
     p = _parts(d)
     rng = np.random.default_rng(seed)
@@ -135,7 +140,7 @@ def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None) -> 
         if rng.random() < 0.1:
             s = f"{s} {pick(p.after)}"
         out.append(normalise(s))
-    return out + list(p.fixed)
+    return out + list(p.fixed) * FIXED_WEIGHT
 
 
 def prompt(directory: Path | None = None, seed: int = 0) -> str:
