@@ -8,12 +8,14 @@ nothing imports spaCy.
 
 from __future__ import annotations
 
-import hashlib
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from agent.core.paths import templates_dir
+from agent.core.template_files import files_sha256
+from agent.core.template_files import read_lines as _lines
+from agent.core.template_files import tagged as _tagged
 
 TRAINING_FILES: tuple[str, ...] = (
     "frames.txt",
@@ -26,21 +28,6 @@ TRAINING_FILES: tuple[str, ...] = (
     "cues.txt",
 )
 """Files (besides commands/*.txt) the trained NER depends on; their hash marks a stale model."""
-
-
-def _lines(path: Path) -> list[str]:
-    """Non-blank, non-comment lines, whitespace-normalised."""
-    out = []
-    for raw in path.read_text(encoding="utf-8").splitlines():
-        line = raw.strip()
-        if line and not line.startswith("#"):
-            out.append(" ".join(line.split()))
-    return out
-
-
-def _tagged(lines: list[str], tag: str) -> list[str]:
-    head = f"{tag}:"
-    return [line[len(head):].strip() for line in lines if line.startswith(head)]
 
 
 @dataclass(frozen=True)
@@ -111,7 +98,4 @@ def training_files(directory: Path | None = None) -> list[Path]:
 def templates_hash(directory: Path | None = None) -> str:
     """sha256 over the training template files (names and contents): identifies a trained model's input."""
     d = Path(directory) if directory is not None else templates_dir()
-    h = hashlib.sha256()
-    for f in training_files(d):
-        h.update(f.relative_to(d).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()
+    return files_sha256(d, training_files(d))

@@ -10,7 +10,6 @@ model built from older templates is known to be stale.
 
 from __future__ import annotations
 
-import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,32 +19,17 @@ import numpy as np
 from agent.core.catalogue import CATALOGUE
 from agent.core.paths import templates_dir
 from agent.core.relations import DEFAULT_RELATIONS
+from agent.core.template_files import files_sha256, normalise
+from agent.core.template_files import read_lines as _lines
+from agent.core.template_files import tagged as _tagged
 
 FILES = ("frames.txt", "verbs.txt", "polite.txt", "adjectives.txt", "novel_relations.txt",
          "cues.txt", "speech.txt")
 """Besides commands/*.txt: the template files the corpus is made of (their hash marks staleness)."""
 
 
-def _lines(path: Path) -> list[str]:
-    out = []
-    for raw in path.read_text(encoding="utf-8").splitlines():
-        line = raw.strip()
-        if line and not line.startswith("#"):
-            out.append(" ".join(line.split()))
-    return out
-
-
-def _tagged(lines: list[str], tag: str) -> list[str]:
-    return [line[len(tag) + 1:].strip() for line in lines if line.startswith(tag + ":")]
-
-
 def _untagged(lines: list[str]) -> list[str]:
     return [line for line in lines if not re.match(r"^[a-z]+:", line)]
-
-
-def normalise(text: str) -> str:
-    """Lower case, words only: how transcripts and corpus sentences are compared."""
-    return " ".join(re.sub(r"[^a-z' ]+", " ", text.lower().replace("’", "'")).split())
 
 
 def source_files(directory: Path | None = None) -> list[Path]:
@@ -56,12 +40,8 @@ def source_files(directory: Path | None = None) -> list[Path]:
 def corpus_hash(directory: Path | None = None) -> str:
     """sha256 over the template files the corpus is made of, and the catalogue's names."""
     d = Path(directory) if directory is not None else templates_dir()
-    h = hashlib.sha256()
-    for f in source_files(d):
-        h.update(f.relative_to(d).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
-    for e in CATALOGUE.values():
-        h.update(("|".join((e.name, *e.aliases)) + "\n").encode())
-    return h.hexdigest()
+    names = "".join("|".join((e.name, *e.aliases)) + "\n" for e in CATALOGUE.values())
+    return files_sha256(d, source_files(d), names.encode())
 
 
 @dataclass(frozen=True)

@@ -8,15 +8,11 @@ the same file the recognisers' language model learns them from.
 
 from __future__ import annotations
 
-import re
 from functools import lru_cache
 from pathlib import Path
 
 from agent.core.paths import templates_dir
-
-
-def _normal(text: str) -> str:
-    return " ".join(re.sub(r"[^a-z' ]+", " ", text.lower().replace("’", "'")).split())
+from agent.core.template_files import normalise as _normal
 
 
 @lru_cache(maxsize=4)
