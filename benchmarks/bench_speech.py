@@ -116,7 +116,6 @@ def main() -> None:
         if not installed(name):
             print(f"{name}: not installed (skipped)")
             continue
-        engine = open_engine(name)
         loads = []
         for _ in range(3):  # load time: median of three fresh loads
             fresh = open_engine(name)
