@@ -56,7 +56,7 @@ def test_silence_is_heard_as_nothing(sphinx) -> None:
 
 
 def test_a_long_recording_is_cut_into_its_utterances(sphinx) -> None:
-    ids = ["c01", "y01", "c13", "q01", "n01"]
+    ids = ["c01", "y01", "c13", "q01", "c04"]
     gap = np.zeros(12000, np.int16)
     stream = np.concatenate([x for i in ids for x in (read_wav(BY_ID[i].recording("joe", "clean")), gap)])
     heard = list(sphinx.utterances(stream_frames(stream)))
