@@ -9,12 +9,13 @@ from setuptools import find_packages, setup
 RESOURCES = {"agent.templates": "templates", "agent.templates.commands": "templates/commands", "agent.data": "data"}
 
 setup(
-    packages=find_packages(include=["agent*", "nlu*", "sim*"]) + list(RESOURCES),
+    packages=find_packages(include=["agent*", "nlu*", "sim*", "voice*"]) + list(RESOURCES),
     package_dir=RESOURCES,
     package_data={
         "agent.core": ["schemas/*.json"],
         "nlu": ["model/**/*", "config.cfg"],
         "sim": ["scenes/*.json", "reach_map.npz"],
+        "voice": ["model/*", "whisper-model.txt"],
         "agent.templates": ["*.txt", "*.toml"],
         "agent.templates.commands": ["*.txt"],
         "agent.data": ["*.jsonl"],

@@ -27,6 +27,8 @@ SUBCOMMANDS: dict[str, str] = {
     "memory": "inspect, export or reset the robot's long-term memory",
     "diagram": "write the dialogue state machine as a mermaid diagram",
     "view": "serve a recording in rerun's web viewer on localhost",
+    "transcribe": "what the robot hears in a WAV recording (speech extra)",
+    "say": "the robot's voice: speak a sentence or write it to a WAV file",
 }
 
 

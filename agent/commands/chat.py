@@ -25,6 +25,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--serve", action="store_true",
                         help="show the session live in rerun's web viewer on localhost (prints the URL)")
     add_viewer_arguments(parser)
+    # --- voice (issue 13) ---
+    from agent.commands._voice_chat import add_voice_arguments
+
+    add_voice_arguments(parser)
+    # --- end voice ---
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,9 +39,16 @@ def run(args: argparse.Namespace) -> int:
     from agent.dialogue.replies import render
 
     interactive = sys.stdin.isatty()
+    # --- voice (issue 13): ears and mouth, both optional ---
+    from agent.commands._voice_chat import Voice, merged
+
+    voice = Voice(args)
+    voice.setup()
+    # --- end voice ---
 
     def speak(text: str) -> None:
         print(f"robot: {text}", flush=True)
+        voice.reply(text)  # voice (issue 13)
 
     viewer = None
     options = session_options(args)
@@ -56,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         if viewer is not None:
             viewer.close()
         raise
+    voice.recorder = session.recorder  # voice (issue 13)
     try:
         if getattr(session.world, "gui_message", None):
             print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
@@ -64,7 +77,14 @@ def run(args: argparse.Namespace) -> int:
             if session.recording_path is not None:
                 print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
         try:
-            for line in _lines(interactive):
+            for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None):
+                # --- voice (issue 13): a heard utterance is shown, then handled as if typed ---
+                if not isinstance(line, str):
+                    print(f"you (heard): {line.text or '(nothing I could make out)'}", flush=True)
+                    if line.text:
+                        session.say(line.text, heard=line)
+                    continue
+                # --- end voice ---
                 text = line.strip()
                 if not text:
                     continue
@@ -90,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _keep_serving(viewer, interactive: bool) -> None:  # type: ignore[no-untyped-def]
     """On a terminal, serve the finished session until Ctrl-C; a piped chat stops with its input."""
+    from agent.dialogue.replies import render
+
     try:
         if interactive:
             print(render("chat_still_serving", url=viewer.url), file=sys.stderr, flush=True)

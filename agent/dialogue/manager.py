@@ -52,7 +52,8 @@ class State(str, Enum):
     DONE = "done"
     """Listening; the robot did the pending task itself, and a correction of it is welcome."""
     CONFIRM = "confirm"
-    """Listening; the robot asked a yes/no question (e.g. "forget 'behind' — are you sure?")."""
+    """Listening; the robot asked a yes/no question ("forget 'behind' — are you sure?", or a heard
+    command read back: "You want the cup to the right of the plate?")."""
     # --- momentary: each runs once per utterance and fires its next trigger itself ---
     UNDERSTAND = "understand"
     """Grounding an utterance: a request, a command, a cue or an error."""
@@ -87,6 +88,7 @@ MAX_RELATION_NAME = 40
 TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "hear", "source": _LISTENING, "dest": "understand"},
     {"trigger": "grounded", "source": "understand", "dest": "answer", "conditions": "heard_request"},
+    {"trigger": "grounded", "source": "understand", "dest": "answer", "conditions": ["heard_command", "needs_confirmation"]},
     {"trigger": "grounded", "source": "understand", "dest": "command", "conditions": "heard_command"},
     {"trigger": "grounded", "source": "understand", "dest": "update", "conditions": ["heard_cue", "has_task"]},
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
@@ -164,12 +166,18 @@ class _Turn:
     outcome: Outcome | None = None
     carry: str | None = None
     """An utterance to understand again after this one (a command held up by an unknown relation)."""
+    heard: bool = False
+    """The text is a recogniser's transcript (issue 13): a command in it is read back first."""
+    confirmed: bool = False
+    """The person said yes to the command read back: it is carried on without asking again."""
     task: Task | None = None
     plan: PlanLike | None = None
     result: ExecutionResult | None = None
     query: str = "no_model"
     query_fields: dict[str, object] = field(default_factory=dict)
     replies: list[str] = field(default_factory=list)
+    heard: bool = False
+    """Transcribed from speech rather than typed: a command is read back before it is acted on."""
 
 
 @contextmanager
@@ -246,11 +254,14 @@ class DialogueManager:
     def current(self) -> State:
         return State(self.state)
 
-    def respond(self, text: str) -> list[str]:
-        """Hear one utterance; run the machine until it listens again; the robot's replies."""
+    def respond(self, text: str, *, heard: bool = False) -> list[str]:
+        """Hear one utterance; run the machine until it listens again; the robot's replies.
+
+        `heard`: the text is a recogniser's transcript, so a command is read back first.
+        """
         if self.current not in LISTENING:
             raise RuntimeError(f"the dialogue is not listening (state {self.state})")
-        self._turn = _Turn(text, source=self.current, after=self.current)
+        self._turn = _Turn(text, source=self.current, after=self.current, heard=heard)
         self.recorder.log_utterance("person", text)
         self.hear()
         return list(self._turn.replies)
@@ -305,6 +316,10 @@ class DialogueManager:
 
     def has_task(self, event: EventData) -> bool:
         return self.pending is not None and self._turn.after in (State.WAIT_FOR_CUE, State.DONE)
+
+    def needs_confirmation(self, event: EventData) -> bool:
+        """A heard (not typed) command is read back before anything moves (issue 13)."""
+        return self._turn.heard and not self._turn.confirmed
 
     def plan_ok(self, event: EventData) -> bool:
         return self._turn.plan is not None and self._turn.plan.ok
@@ -446,6 +461,10 @@ class DialogueManager:
 
     def on_enter_answer(self, event: EventData) -> None:
         request = self._turn.outcome
+        if isinstance(request, GroundedCommand):
+            self._read_back(request)
+            self.resume()
+            return
         assert isinstance(request, Request)
         handler = getattr(self, f"_answer_{request.request}", None)
         if handler is None:  # a request a newer NLU knows and this dialogue does not
@@ -545,6 +564,18 @@ class DialogueManager:
 
     def _demonstrations_phrase(self, n: int) -> str:
         return f"{n} {plural(n, 'demonstration')}"
+
+    def _read_back(self, command: GroundedCommand) -> None:
+        """Ask "You want the cup to the right of the plate?"; a yes carries the heard command on."""
+        text = self._turn.text
+
+        def go_on() -> None:
+            self._turn.carry, self._turn.confirmed = text, True
+
+        self.question = Question(on_yes=go_on, on_no=lambda: self._say("confirm_cancelled"),
+                                 dropped=lambda: None, resume=self._turn.after)
+        self._turn.after = State.CONFIRM
+        self._say("confirm_command", **self._task_fields(command))
 
     # --- answers to requests (one method per formats.md request) -------------------------------
 
