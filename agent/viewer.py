@@ -11,6 +11,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -123,3 +124,12 @@ def check_recording(path: Path) -> None:
         head = f.read(len(RRD_MAGIC))
     if head != RRD_MAGIC:
         raise RobotError(f"{path} is not a rerun recording (.rrd): it does not start like one")
+
+
+def stop_on_sigterm() -> None:
+    """Turn SIGTERM into SystemExit, so `finally: viewer.close()` runs and rerun does not outlive us.
+
+    rerun serves from its own process group (so Ctrl-C reaches only us, and we stop it in order);
+    killed without this, the command would leave the server running.
+    """
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))

@@ -43,10 +43,11 @@ def run(args: argparse.Namespace) -> int:
     if args.serve:
         from dataclasses import replace
 
-        from agent.viewer import WebViewer
+        from agent.viewer import WebViewer, stop_on_sigterm
 
         if args.no_record:
             raise RobotError("--serve shows the session's recording; it cannot be combined with --no-record")
+        stop_on_sigterm()
         viewer = WebViewer(web_port=args.web_port, grpc_port=args.grpc_port, rerun=program("rerun")).start()
         options = replace(options, stream_to=viewer.grpc_url)
         print(render("chat_serving", url=viewer.url), file=sys.stderr, flush=True)

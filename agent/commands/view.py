@@ -21,10 +21,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.viewer import WebViewer, check_recording
+    from agent.viewer import WebViewer, check_recording, stop_on_sigterm
 
     path = Path(args.file)
     check_recording(path)
+    stop_on_sigterm()
     viewer = WebViewer(path, web_port=args.web_port, grpc_port=args.grpc_port, rerun=program("rerun"))
     viewer.start()
     print(f"Serving {path} in rerun's web viewer: {viewer.url}", flush=True)
