@@ -35,6 +35,11 @@ def photograph_recording(rrd: Path, out: Path) -> None:
     with Desktop(1600, 1000) as desktop:
         subprocess.run([str(BIN / "rerun"), str(rrd), "--window-size", "1600x1000", "--screenshot-to", str(out)],
                        env=desktop.env, check=True, timeout=1800, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    from PIL import Image
+
+    with Image.open(out) as im:  # rerun saves at twice the window size; half keeps the repository small
+        if im.width > 1600:
+            im.resize((1600, round(im.height * 1600 / im.width)), Image.LANCZOS).save(out, optimize=True)
 
 
 def photograph_gui(out: Path, tmp: Path) -> None:
