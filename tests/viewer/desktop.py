@@ -71,7 +71,8 @@ class Desktop:
         done = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=60)
         return done.stdout
 
-    def drag(self, start: tuple[int, int], end: tuple[int, int], steps: int = 25, pause: float = 0.05) -> None:
+    def drag(self, start: tuple[int, int], end: tuple[int, int], steps: int = 25, pause: float = 0.05,
+             hold: float = 2.0) -> None:
         """Press the left button at `start`, move to `end` in small steps (as a hand would), release."""
         self.xdotool("mousemove", str(start[0]), str(start[1]))
         time.sleep(0.5)
@@ -81,7 +82,7 @@ class Desktop:
             x, y = (1 - t) * np.array(start) + t * np.array(end)
             self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
             time.sleep(pause)
-        time.sleep(2.0)  # the picked object follows the mouse on a spring: let it catch up
+        time.sleep(hold)  # the picked object follows the mouse on a spring: let it catch up
         self.xdotool("mouseup", "1")
 
     def wait_for_window(self, name: str, timeout: float) -> str:

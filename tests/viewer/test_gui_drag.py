@@ -133,7 +133,7 @@ def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> 
     plate, cup = plate_and_cup(gui.look())
     # Mirror the cup about the plate: it started left of it (x = -0.25, y = -0.1), so it lands right.
     goal = plate + 0.9 * (plate - cup)
-    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.15)
+    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
     gui.look()
     reply = gui.chat.say("put it here")
     assert any("Thanks" in line for line in reply), reply
@@ -156,7 +156,7 @@ def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
     assert reply, gui.chat.err
     plate, cup = plate_and_cup(gui.look())
     goal = plate + 3.0 * (plate - cup)  # three times as far out on the other (left) side: past the table's edge
-    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.15)
+    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
     gui.look()
     assert positions(gui)["cup"][2] < 0.0  # it fell to the floor
     reply = gui.chat.say("put it here")
