@@ -72,16 +72,18 @@ class Desktop:
         return done.stdout
 
     def drag(self, start: tuple[int, int], end: tuple[int, int], steps: int = 25, pause: float = 0.05,
-             hold: float = 2.0) -> None:
-        """Press the left button at `start`, move to `end` in small steps (as a hand would), release."""
+             hold: float = 2.0, via: tuple[int, int] | None = None) -> None:
+        """Press the left button at `start`, move to `end` (through `via`) in small steps, as a hand would; release."""
         self.xdotool("mousemove", str(start[0]), str(start[1]))
         time.sleep(0.5)
         self.xdotool("mousedown", "1")
         time.sleep(0.5)
-        for t in np.linspace(0.0, 1.0, steps)[1:]:
-            x, y = (1 - t) * np.array(start) + t * np.array(end)
-            self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
-            time.sleep(pause)
+        legs = [(start, via), (via, end)] if via is not None else [(start, end)]
+        for a, b in legs:
+            for t in np.linspace(0.0, 1.0, steps)[1:]:
+                x, y = (1 - t) * np.array(a) + t * np.array(b)
+                self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
+                time.sleep(pause)
         time.sleep(hold)  # the picked object follows the mouse on a spring: let it catch up
         self.xdotool("mouseup", "1")
 

@@ -133,7 +133,9 @@ def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> 
     plate, cup = plate_and_cup(gui.look())
     # Mirror the cup about the plate: it started left of it (x = -0.25, y = -0.1), so it lands right.
     goal = plate + 0.9 * (plate - cup)
-    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
+    over = (plate + [0.0, -120.0]).astype(int)  # lift it over the plate rather than push the plate along
+    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=25, pause=0.25, hold=6.0,
+                     via=(int(over[0]), int(over[1])))
     gui.look()
     reply = gui.chat.say("put it here")
     assert any("Thanks" in line for line in reply), reply
