@@ -71,17 +71,20 @@ class Desktop:
         done = subprocess.run(["xdotool", *args], env=self.env, capture_output=True, text=True, timeout=60)
         return done.stdout
 
-    def drag(self, start: tuple[int, int], end: tuple[int, int], steps: int = 25, pause: float = 0.05) -> None:
-        """Press the left button at `start`, move to `end` in small steps (as a hand would), release."""
+    def drag(self, start: tuple[int, int], end: tuple[int, int], steps: int = 25, pause: float = 0.05,
+             hold: float = 2.0, via: tuple[int, int] | None = None) -> None:
+        """Press the left button at `start`, move to `end` (through `via`) in small steps, as a hand would; release."""
         self.xdotool("mousemove", str(start[0]), str(start[1]))
         time.sleep(0.5)
         self.xdotool("mousedown", "1")
         time.sleep(0.5)
-        for t in np.linspace(0.0, 1.0, steps)[1:]:
-            x, y = (1 - t) * np.array(start) + t * np.array(end)
-            self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
-            time.sleep(pause)
-        time.sleep(2.0)  # the picked object follows the mouse on a spring: let it catch up
+        legs = [(start, via), (via, end)] if via is not None else [(start, end)]
+        for a, b in legs:
+            for t in np.linspace(0.0, 1.0, steps)[1:]:
+                x, y = (1 - t) * np.array(a) + t * np.array(b)
+                self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
+                time.sleep(pause)
+        time.sleep(hold)  # the picked object follows the mouse on a spring: let it catch up
         self.xdotool("mouseup", "1")
 
     def wait_for_window(self, name: str, timeout: float) -> str:
