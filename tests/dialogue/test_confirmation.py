@@ -45,7 +45,7 @@ def test_yes_carries_out_the_command_read_back(dialogue, world) -> None:
     dialogue.respond(COMMAND, heard=True)
     replies = dialogue.respond("yes", heard=True)
     assert replies[0] == render("executing", target="cup", phrase="to the right of", references="the plate")
-    assert len(world.executions) == 1 and dialogue.current is State.IDLE
+    assert len(world.executions) == 1 and dialogue.current is State.DONE  # open to correction
     assert dialogue.last_grounding() == ("command", "right_of")
 
 
@@ -79,4 +79,4 @@ def test_a_typed_command_is_not_read_back(dialogue, world) -> None:
 def test_a_heard_cue_is_taken_as_it_is(dialogue, world) -> None:
     dialogue.respond(COMMAND)
     world.move("cup", 0.25, 0.05)
-    assert dialogue.respond("here", heard=True) == [render("thanks", word="right")]
+    assert dialogue.respond("here", heard=True) == [render("thanks", phrase="to the right of")]
