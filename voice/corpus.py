@@ -71,6 +71,9 @@ class _Parts:
     fixed: tuple[str, ...]
 
 
+_PLAIN_SLOTS = {"verb", "target", "relation", "refs"}
+
+
 def _parts(d: Path) -> _Parts:
     relations = {f.stem: tuple(x.lower() for x in _untagged(_lines(f))) for f in sorted((d / "commands").glob("*.txt"))}
     polite = _lines(d / "polite.txt")
@@ -79,7 +82,10 @@ def _parts(d: Path) -> _Parts:
     names = [n for e in CATALOGUE.values() for n in (e.name, *e.aliases)]
     fixed = (_tagged(cues, "example") + [w for w in _tagged(cues, "correction") if re.fullmatch(r"[a-z ']+", w)]
              + _tagged(speech, "yes") + _tagged(speech, "no") + _untagged(speech))
-    return _Parts(tuple(_lines(d / "frames.txt")), tuple(_lines(d / "verbs.txt")), tuple(_tagged(polite, "before")),
+    # Only the plain command frames: the NLU's richer frames (places, sides, negations) need
+    # role fillers of their own that this corpus does not make.
+    frames = tuple(f for f in _lines(d / "frames.txt") if set(re.findall(r"{(\w+)}", f)) <= _PLAIN_SLOTS)
+    return _Parts(frames, tuple(_lines(d / "verbs.txt")), tuple(_tagged(polite, "before")),
                   tuple(_tagged(polite, "after")), tuple(dict.fromkeys(names)),
                   tuple(_lines(d / "adjectives.txt")), relations, tuple(_lines(d / "novel_relations.txt")),
                   tuple(normalise(x) for x in fixed))

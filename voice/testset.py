@@ -51,7 +51,9 @@ def load_set(directory: Path = SET_DIR) -> list[Expected]:
 
 def judge(e: Expected, outcome: Outcome | None) -> bool:
     """Was the utterance understood as meant? (yes, no and the other requests are the NLU's Request outcomes.)"""
-    if e.kind in ("yes", "no", "meta"):
+    if e.kind == "no":  # "cancel" answers a question no, as the dialogue takes it
+        return isinstance(outcome, Request) and outcome.request in ("no", "cancel")
+    if e.kind in ("yes", "meta"):
         return isinstance(outcome, Request) and outcome.request == (e.detail if e.kind == "meta" else e.kind)
     if e.kind == "command":
         return (isinstance(outcome, GroundedCommand) and outcome.relation == e.detail and outcome.target == e.target

@@ -96,7 +96,11 @@ def run(args: argparse.Namespace) -> int:
                         print(out, flush=True)
                 else:
                     session.say(text)  # replies are printed by `speak` as they are said
-        except KeyboardInterrupt:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
+        except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
+            from agent.cli import Terminated
+
+            if isinstance(e, Terminated):  # SIGTERM ends the program (exit 143) once the session is closed
+                raise
             print()
         if interactive:
             speak(render("chat_goodbye"))

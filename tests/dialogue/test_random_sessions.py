@@ -22,7 +22,7 @@ UTTERANCES = [
     "put the cup to the right of the plate", "put the milk behind the bowl", "put the cup on top of the plate",
     "put it here", "no, put it here", "undo", "forget 'right of'", "forget 'behind'", "yes", "no", "cancel",
     "never mind", "hello", "what do you know?", "is the cup to the right of the plate?", "where is the milk?",
-    "'next to' is a new relation", "put the cup next to the plate", "blah blah",
+    "'under' is a new relation", "put the cup next to the plate", "blah blah",
 ]
 OBJECTS = ["cup", "milk", "plate", "bowl"]
 

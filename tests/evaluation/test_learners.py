@@ -23,18 +23,18 @@ def report(demos):
 
 
 def test_the_default_learners_report_is_valid_and_names_it(report):
-    assert validate_report(report) == []
-    assert report["config"]["learner"] == "default"
+    assert validate_report(report.to_dict()) == []
+    assert report.config["learner"] == "default"
 
 
 def test_the_paper_learners_report_has_no_learner_key(demos):
     paper = evaluate(demos, EvaluationConfig(relations=("close_to",), repetitions=1, candidates=50), make_sim_parts)
-    assert "learner" not in paper["config"]
+    assert "learner" not in paper.config
 
 
 def test_batch_learning_gives_the_identical_report_with_the_default_learner(demos, report):
     batch = evaluate(demos, EvaluationConfig(**(SMALL | {"mode": "batch"})), make_sim_parts)
-    assert results_part(batch) == results_part(report)
+    assert results_part(batch.to_dict()) == results_part(report.to_dict())
 
 
 def test_an_unknown_learner_is_refused_before_any_work(demos):

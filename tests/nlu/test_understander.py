@@ -147,8 +147,8 @@ def test_relations_taught_at_run_time_are_recognised_without_retraining():
 def test_the_understander_hears_of_relations_only_through_set_relations():
     registry = RelationRegistry()
     u = SpacyUnderstander(relations=registry)
-    registry.add(RelationSpec("next_to", "next to"))
-    assert u.understand("put the cup next to the plate", SCENE).error == "unknown_relation"
+    registry.add(RelationSpec("under", "under"))
+    assert u.understand("put the cup under the plate", SCENE).error == "unknown_relation"
 
 
 def test_only_objects_in_the_scene_are_grounded(understander):

@@ -87,5 +87,5 @@ def test_chat_hears_a_recording_and_asks_back_before_moving(sphinx, tmp_path: Pa
     monkeypatch.setattr("sys.stdin", io.StringIO(""))
     assert main(["chat", "--listen", str(tmp_path / "talk.wav"), "--no-record", "--memory", str(tmp_path / "m.sqlite")]) == 0
     out = capsys.readouterr().out
-    assert "you (heard): put the cup to the right of the plate\nrobot: You want the cup right of the plate?\n" in out
+    assert "you (heard): put the cup to the right of the plate\nrobot: You want the cup to the right of the plate?\n" in out
     assert re.search(r"you \(heard\): (no|nope)\nrobot: All right, I won't do that\.", out)  # both are a no
