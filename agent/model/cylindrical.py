@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import optimize, special
+from scipy import special
 
 from agent.model.frame import wrap_angle
 
@@ -53,6 +53,8 @@ def mean_resultant_kappa(rbar: float, kappa_max: float = KAPPA_MAX) -> float:
         return float(lower)
     if gap(upper) <= 0.0:
         return float(upper)
+    from scipy import optimize  # here, not at import: scipy.optimize costs a second of chat's start-up
+
     k = optimize.brentq(gap, lower, upper, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
     return float(min(max(k, 0.0), kappa_max))
 

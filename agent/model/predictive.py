@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy import special, stats
+from scipy import special
 
 from agent.model.cylindrical import CylindricalDistribution
 from agent.model.frame import wrap_angle
@@ -29,7 +29,7 @@ from agent.model.frame import wrap_angle
 @lru_cache(maxsize=8)
 def _chi2_3(level: float) -> float:
     """The `level` quantile of chi-squared with 3 degrees of freedom ((r, h) and phi)."""
-    return float(stats.chi2.ppf(level, 3))
+    return float(special.chdtri(3, 1.0 - level))  # chi2(3).ppf(level); scipy.stats costs ~2 s to import
 
 
 @dataclass(frozen=True)
