@@ -734,7 +734,7 @@ class DialogueManager:
         return spec
 
     def _answer_new_relation(self, request: Request) -> None:
-        """Add a relation under a new name to prior knowledge (persisted); the NLU shares the registry.
+        """Add a relation under a new name to prior knowledge (persisted) and tell the understander.
 
         A command held up because it named this relation is carried on, so the robot asks to be
         shown without the person repeating it.

@@ -128,7 +128,8 @@ class LongTermMemory:
     def _sync(self) -> None:
         """Notice changes committed by another process (PRAGMA data_version) and reload the relations.
 
-        The registry object is updated in place: the NLU shares it (agent.compose).
+        The registry object is updated in place; the understander keeps its own copy and is told of
+        changes through Understander.set_relations.
         """
         version = int(self._query("PRAGMA data_version").fetchone()[0])
         if version == self._data_version:
