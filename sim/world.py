@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import threading
 from dataclasses import replace
 from typing import Callable, Iterator, Sequence
 
@@ -19,6 +20,7 @@ import pybullet as p
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose
 from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task, quat_to_matrix
 from sim import arm, bodies, geometry
+from sim.drag import MouseDrag
 from sim import client as sim_client
 from sim.config import SimConfig
 from sim.execution import ArmContext, pick_and_place
@@ -55,6 +57,10 @@ class PybulletWorld:
         self.driver: arm.ArmDriver | None = None
         self.sim_time = 0.0
         self._step_listeners: list[Callable[[], None]] = []
+        self._lock = threading.RLock()
+        """Held while this world changes the scene or steps physics itself; the mouse drag waits for it."""
+        self.mouse: MouseDrag | None = None
+        """The person's mouse in the window (GUI only)."""
 
     # --- lifecycle ---------------------------------------------------------------------------
 
@@ -78,21 +84,34 @@ class PybulletWorld:
         self.checker.setup()
         if self.gui:
             # Physics runs on its own clock, so a person can drag objects with the mouse
-            # (left drag on an object in pybullet's window) while the dialogue waits for input.
+            # (left drag on an object in pybullet's window) while the dialogue waits for input;
+            # sim/drag.py carries them upright in place of pybullet's own picking.
+            self.mouse = MouseDrag(c, self._lock, lambda: dict(self._bodies), self.observe,
+                                   lambda name: self._scene.get(name).orientation)
+            self.mouse.start()
             c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
 
     @contextlib.contextmanager
     def _stepping(self) -> Iterator[None]:
-        """Step physics ourselves (deterministically) for a while, even in a real-time GUI."""
-        if self.gui:
-            self.c.setRealTimeSimulation(0)  # type: ignore[attr-defined]
-        try:
-            yield
-        finally:
+        """Step physics ourselves (deterministically) for a while, even in a real-time GUI.
+
+        A mouse drag in progress is let go first: the person's hand does not fight a /move or the arm.
+        """
+        with self._lock:
+            if self.mouse is not None:
+                self.mouse.cancel()
             if self.gui:
-                self.c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
+                self.c.setRealTimeSimulation(0)  # type: ignore[attr-defined]
+            try:
+                yield
+            finally:
+                if self.gui:
+                    self.c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
 
     def shutdown(self) -> None:
+        if self.mouse is not None:
+            self.mouse.stop()
+            self.mouse = None
         self.checker.shutdown()
         sim_client.disconnect(self.c)  # type: ignore[arg-type]
         self.c = None
@@ -126,16 +145,19 @@ class PybulletWorld:
         """Show `scene`: objects at their poses (at rest), the arm at REST at the scene's base."""
         self.setup()
         c = self.c
-        for body in self._bodies.values():
-            c.removeBody(body)  # type: ignore[attr-defined]
-        if tuple(scene.table_size) != self._table_size:
-            self._build_table(scene.table_size)
-        arm.place_base(c, self.robot, scene.robot_base)
-        arm.set_joints(c, self.robot, arm.REST)
-        assert self.driver is not None
-        self.driver.hold()
-        self._bodies = {o.name: bodies.create_object(c, o) for o in scene.objects}
-        self._scene = scene
+        with self._lock:
+            if self.mouse is not None:
+                self.mouse.cancel()  # what it carries is about to go
+            for body in self._bodies.values():
+                c.removeBody(body)  # type: ignore[attr-defined]
+            if tuple(scene.table_size) != self._table_size:
+                self._build_table(scene.table_size)
+            arm.place_base(c, self.robot, scene.robot_base)
+            arm.set_joints(c, self.robot, arm.REST)
+            assert self.driver is not None
+            self.driver.hold()
+            self._bodies = {o.name: bodies.create_object(c, o) for o in scene.objects}
+            self._scene = scene
 
     def observe(self) -> Scene:
         """The current scene: every object's pose as physics has it now."""
@@ -163,21 +185,24 @@ class PybulletWorld:
         until things settle.
         """
         self.setup()
-        if name not in self._bodies:
-            raise KeyError(name)
-        scene = self.observe()
-        obj = scene.get(name)
-        upright = self._scene.get(name).orientation
-        if _tilt(obj.orientation, upright) > UPRIGHT_TOLERANCE:
-            obj = obj.moved(obj.position, upright)
-        if z is None:
-            _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
-            z = float(geometry.rest_z(obj, height)[0]) + 5e-4
-        body = self._bodies[name]
-        self.c.resetBasePositionAndOrientation(body, [float(x), float(y), float(z)], list(obj.orientation))  # type: ignore[attr-defined]
-        self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])  # type: ignore[attr-defined]
-        self.step(self.config.settle_steps)
-        return self.observe()
+        with self._lock:  # not while a mouse poll is under way
+            if name not in self._bodies:
+                raise KeyError(name)
+            if self.mouse is not None:
+                self.mouse.cancel()  # the person puts it down by hand instead
+            scene = self.observe()
+            obj = scene.get(name)
+            upright = self._scene.get(name).orientation
+            if _tilt(obj.orientation, upright) > UPRIGHT_TOLERANCE:
+                obj = obj.moved(obj.position, upright)
+            if z is None:
+                _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
+                z = float(geometry.rest_z(obj, height)[0]) + 5e-4
+            body = self._bodies[name]
+            self.c.resetBasePositionAndOrientation(body, [float(x), float(y), float(z)], list(obj.orientation))  # type: ignore[attr-defined]
+            self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])  # type: ignore[attr-defined]
+            self.step(self.config.settle_steps)
+            return self.observe()
 
     # --- feasibility -------------------------------------------------------------------------
 

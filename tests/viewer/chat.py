@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import queue
 import subprocess
 import sys
@@ -10,6 +11,18 @@ import time
 from pathlib import Path
 
 EXE = Path(sys.executable).parent / "spatial-teach"
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def checkout_env(env: dict[str, str] | None) -> dict[str, str]:
+    """`env` (default: ours) with this checkout first on PYTHONPATH.
+
+    The entry point imports whatever the venv's editable install points at, which in a second
+    git worktree is another checkout; the chat under test must run the code being tested.
+    """
+    env = dict(os.environ if env is None else env)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    return env
 
 
 class Chat:
@@ -17,7 +30,7 @@ class Chat:
 
     def __init__(self, args: list[str], env: dict[str, str] | None = None) -> None:
         self.process = subprocess.Popen([str(EXE), "chat", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                        stderr=subprocess.PIPE, text=True, env=env, bufsize=1)
+                                        stderr=subprocess.PIPE, text=True, env=checkout_env(env), bufsize=1)
         self.out: queue.Queue[str] = queue.Queue()
         self.err: list[str] = []
         threading.Thread(target=self._pump, args=(self.process.stdout, self.out.put), daemon=True).start()

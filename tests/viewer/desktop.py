@@ -84,7 +84,7 @@ class Desktop:
                 x, y = (1 - t) * np.array(a) + t * np.array(b)
                 self.xdotool("mousemove", str(int(round(x))), str(int(round(y))))
                 time.sleep(pause)
-        time.sleep(hold)  # the picked object follows the mouse on a spring: let it catch up
+        time.sleep(hold)  # the carried object follows the mouse through a force-limited constraint: let it catch up
         self.xdotool("mouseup", "1")
 
     def wait_for_window(self, name: str, timeout: float) -> str:

@@ -127,9 +127,6 @@ def plate_and_cup(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array(plate, float), np.array(cup, float)
 
 
-@pytest.mark.xfail(strict=False, reason="pybullet's mouse drag holds the cup at the picked point, so it often tips "
-                                        "over on the way, and the robot rightly refuses a demonstration lying down "
-                                        "(known defect, issue 12: the GUI drag should carry objects upright)")
 def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> None:
     reply = gui.chat.say("put the cup to the right of the plate")
     assert any("show me" in line for line in reply), reply
@@ -145,20 +142,15 @@ def test_dragging_the_cup_and_saying_put_it_here_stores_the_sample(gui: Gui) -> 
     assert gui.demonstrations() == 1
 
 
-@pytest.mark.xfail(strict=False, reason="pybullet's mouse drag holds the cup at the picked point, so it often tips "
-                                        "over on the way, and the robot rightly refuses a demonstration lying down "
-                                        "(known defect, issue 12: the GUI drag should carry objects upright)")
 def test_the_stored_sample_has_the_cup_right_of_the_plate(gui: Gui) -> None:
     where = positions(gui)
-    # Right of the plate (the drag may nudge the plate, and the cup lags the mouse on a loaded machine).
+    # Right of the plate (the cup lags the mouse on a loaded machine, and may nudge the plate as it lands).
     assert where["cup"][0] - where["plate"][0] > 0.05 and where["cup"][2] > 0, where
     with LongTermMemory(gui.memory) as memory:
         (demo,) = memory.demonstrations("right_of")
     assert demo.target_final_position[:2] == pytest.approx(where["cup"][:2], abs=0.01)
 
 
-@pytest.mark.xfail(strict=False, reason="the drag itself is unreliable (see above): the cup may tip or fall short "
-                                        "of the edge")
 def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
     reply = gui.chat.say("put the cup to the left of the plate")
     assert reply, gui.chat.err
