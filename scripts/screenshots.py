@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from tests.viewer.chat import Chat
+from tests.viewer.chat import Chat, checkout_env
 from tests.viewer.desktop import Desktop, missing
 
 BIN = Path(sys.executable).parent
@@ -26,7 +26,7 @@ BIN = Path(sys.executable).parent
 def record_demo(tmp: Path) -> Path:
     rrd = tmp / "demo.rrd"
     subprocess.run([str(BIN / "spatial-teach"), "demo", "--memory", str(tmp / "memory.sqlite"), "--record", str(rrd)],
-                   check=True, stdout=subprocess.DEVNULL, timeout=1800)
+                   check=True, stdout=subprocess.DEVNULL, timeout=1800, env=checkout_env(None))
     return rrd
 
 
