@@ -131,14 +131,19 @@ def human_units(params: Mapping[str, float], frame: CylindricalFrame | None) -> 
     return out
 
 
+def _one_decimal(x: float) -> str:
+    """x to one decimal, never "-0.0" (a height a hair below the table is on it)."""
+    return f"{round(float(x), 1) + 0.0:.1f}"
+
+
 def model_summary_markdown(relation: str, human: Mapping[str, float], where: str | None) -> str:
     """The model panel's table: what the robot believes about one relation, in a person's units."""
     cm = "cm" if where is not None else "× reference size"
     rows = [("demonstrations", f"{human.get('demonstrations', 0):.0f}")]
     if "radius" in human:
-        rows.append(("distance from the references' centre", f"{human['radius']:.1f} ± {human.get('radius_spread', 0):.1f} {cm}"))
+        rows.append(("distance from the references' centre", f"{_one_decimal(human['radius'])} ± {_one_decimal(human.get('radius_spread', 0))} {cm}"))
     if "height" in human:
-        rows.append(("height above their base", f"{human['height']:.1f} ± {human.get('height_spread', 0):.1f} {cm}"))
+        rows.append(("height above their base", f"{_one_decimal(human['height'])} ± {_one_decimal(human.get('height_spread', 0))} {cm}"))
     if "direction" in human:
         rows.append(("direction (0° = robot's right, 90° = away)", f"{human['direction']:.0f}°"))
     if "angular_spread" in human:

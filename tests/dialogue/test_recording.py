@@ -227,3 +227,10 @@ def test_density_colours_run_from_dark_to_bright() -> None:
 def test_object_names_become_safe_entity_paths() -> None:
     assert entity_name("cereal box") == "cereal_box"
     assert entity_name("tea/milk") == "tea_milk"
+
+
+def test_a_height_a_hair_below_the_table_reads_as_zero_not_minus_zero() -> None:
+    from agent.recording import model_summary_markdown
+
+    table = model_summary_markdown("behind", {"demonstrations": 1, "height": -0.04, "height_spread": 0.0}, "the cup")
+    assert "| height above their base | 0.0 ± 0.0 cm |" in table
