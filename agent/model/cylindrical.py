@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import special
 
 from agent.model.frame import wrap_angle
 
@@ -29,6 +28,13 @@ sample (or of identical samples) has zero covariance, which has no density."""
 
 _RBAR_UNDEFINED = 1e-12
 """Below this mean resultant length the angles cancel and the mean direction is noise; use 0."""
+
+
+def log_vonmises_norm(kappa: float) -> float:
+    """log(2 pi I0(kappa)) - kappa, the von Mises log normaliser less kappa (finite for any kappa)."""
+    from scipy import special  # at first use, not at import (start-up)
+
+    return math.log(2 * math.pi * float(special.i0e(kappa)))
 
 
 def mean_resultant_kappa(rbar: float, kappa_max: float = KAPPA_MAX) -> float:
@@ -45,6 +51,8 @@ def mean_resultant_kappa(rbar: float, kappa_max: float = KAPPA_MAX) -> float:
     if lower >= kappa_max:
         return float(kappa_max)
     upper = min(2.0 * lower, float(kappa_max))
+
+    from scipy import special  # here, not at import: scipy.special costs ~0.8 s of chat's start-up
 
     def gap(k: float) -> float:
         return float(special.i1e(k) / special.i0e(k)) - rbar
@@ -150,7 +158,7 @@ class CylindricalDistribution:
         log_gauss = -0.5 * np.sum(z * z, axis=0) - np.log(np.diag(chol)).sum() - math.log(2 * math.pi)
         # log I0(k) = log i0e(k) + k, so k cos(d) - log I0(k) = k (cos(d) - 1) - log i0e(k): finite for huge k.
         k = self.kappa
-        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - math.log(2 * math.pi * float(special.i0e(k)))
+        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - log_vonmises_norm(k)
         return log_gauss + log_vm
 
     def pdf(self, coords: np.ndarray) -> np.ndarray:

@@ -20,15 +20,16 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy import special
 
-from agent.model.cylindrical import CylindricalDistribution
+from agent.model.cylindrical import CylindricalDistribution, log_vonmises_norm
 from agent.model.frame import wrap_angle
 
 
 @lru_cache(maxsize=8)
 def _chi2_3(level: float) -> float:
     """The `level` quantile of chi-squared with 3 degrees of freedom ((r, h) and phi)."""
+    from scipy import special  # at first use, not at import (start-up)
+
     return float(special.chdtri(3, 1.0 - level))  # chi2(3).ppf(level); scipy.stats costs ~2 s to import
 
 
@@ -100,7 +101,7 @@ class Predictive:
         z = np.linalg.solve(chol, d.T)
         log_gauss = -0.5 * np.sum(z * z, axis=0) - np.log(np.diag(chol)).sum() - math.log(2 * math.pi)
         k = self.kappa
-        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - math.log(2 * math.pi * float(special.i0e(k)))
+        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - log_vonmises_norm(k)
         return log_gauss + log_vm
 
     def sample(self, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
