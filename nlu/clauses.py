@@ -39,8 +39,13 @@ class Clauses:
         edge = r"(?:^|[,;:.!?]|\s-)\s*"
         marker = rf"\b(?:{_alternation(restart)})\b"
         restart_re = re.compile(rf"{edge}{marker}(?:,?\s+{marker})*[,:!]?\s+(?=\S)", re.IGNORECASE)
+        # Either words may stand between the relation word and the correction ("left of the bowl - no,
+        # right"), or the correction follows the word at once and may say its preposition again
+        # ("to the left, I mean to the right, of the cup").
+        said_again = r"(?:(?:to|on|at|in)\s+)?(?:the\s+)?"
+        correction = rf"\s*[-,]*\s*\b(?:{_alternation(correct)})\b[\s,]*"
         correct_re = re.compile(
-            rf"\b(?P<old>{words})\b(?P<mid>(?:\s+[\w']+){{0,4}}?)\s*[-,]*\s*\b(?:{_alternation(correct)})\b[\s,]*"
+            rf"\b(?P<old>{words})\b(?:(?P<mid>(?:\s+[\w']+){{0,4}}?){correction}|{correction}{said_again})"
             rf"(?P<new>{words})\b\s*(?:-\s*|,\s*)?", re.IGNORECASE) if words and correct else None
         return cls(restart_re, correct_re)
 
@@ -48,7 +53,7 @@ class Clauses:
         """ "to the right - I mean left - of the tray" -> "to the left of the tray"."""
         if self.correct is None:
             return text
-        return self.correct.sub(lambda m: f"{m['new']}{m['mid']} ", text).strip()
+        return self.correct.sub(lambda m: f"{m['new']}{m['mid'] or ''} ", text).strip()
 
     def split(self, text: str) -> list[str]:
         """The clauses of an utterance, in order, without empty ones."""

@@ -61,6 +61,10 @@ class Lexicon:
     """Word -> the relation it gives a named gap: "smaller" -> closer, "bigger" -> farther."""
     gap_nouns: frozenset[str] = field(default=frozenset())
     """"gap", "distance", "space": "the gap between A and B"."""
+    moved: dict[tuple[str, ...], str] = field(default_factory=dict)
+    """Phrasing -> the relation it means after a verb of moving: "move it away from" is farther."""
+    moving_verbs: frozenset[str] = field(default=frozenset())
+    """Verbs that move an object from where it is ("move", "push", "slide"), unlike "put"."""
 
     @classmethod
     def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
@@ -88,7 +92,9 @@ class Lexicon:
                    frozenset(rid for rid, _ in templates.sides), templates.surfaces,
                    frozenset(templates.refined_by_sides),
                    {w: r.id for r in templates.relations.values() for w in r.gap_words if r.id in specs},
-                   frozenset(w for r in templates.relations.values() for w in r.gap_nouns))
+                   frozenset(w for r in templates.relations.values() for w in r.gap_nouns),
+                   {words_of(p): r.id for r in templates.relations.values() for p in r.moved if r.id in specs},
+                   frozenset(w for r in templates.relations.values() for w in r.moving_verbs))
 
     def say(self, key: str, **fields: object) -> str:
         return self.messages[key].format(**fields)
@@ -375,6 +381,7 @@ def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_S
     previous_end = 0
     for k, m in enumerate(mentions):
         rid = m.relation_id if m.relation_id in lex.specs else match_relation(parsed.span(m), lex)
+        rid = _after_moving(parsed.span(m), words, rid, lex)
         start = m.start
         # "the plate's left side": the possessor before "'s" is the reference.
         owner = [o for o in objs if o.end == m.start - 1 and words[m.start - 1] == "s" and o.role != "TARGET"]
@@ -389,6 +396,18 @@ def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_S
     # "on the plate's left side": "on" only introduces the possessor, the side word is the relation.
     owned = {o for p in out if p.possessive for o in p.objects}
     return [p for p in out if p.possessive or not p.objects or not set(p.objects) <= owned]
+
+
+def _after_moving(phrase: Sequence[str], words: Sequence[str], rid: str | None, lex: Lexicon) -> str | None:
+    """The relation a phrasing means given the sentence's verb: "move the orange away from the apple"
+    is farther (the first verb moves it from where it is), "put the juice away from the tea" far_from."""
+    said = [w for w in phrase if is_word(w)]
+    if not any(_contains(said, p) for p in lex.moved):
+        return rid
+    longest = max((p for ps in lex.phrases.values() for p in ps if _contains(said, p)), key=len, default=())
+    moved = lex.moved.get(longest)  # "far away from" is itself a phrasing: it keeps its relation
+    verb = next((w for w in words if w in lex.verbs or w in lex.moving_verbs), None)
+    return moved if moved is not None and verb in lex.moving_verbs else rid
 
 
 def _negated(words: Sequence[str], start: int, since: int = 0) -> bool:

@@ -52,6 +52,9 @@ class RelationPhrases:
     gap_nouns: tuple[str, ...] = ()
     more_references: str | None = None
     """The relation meant when more references are named than this one takes (between -> among)."""
+    moved: tuple[str, ...] = ()
+    """Phrasings of other relations that mean this one after a verb of moving ("move it away from")."""
+    moving_verbs: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,9 @@ class Templates:
             relations[f.stem] = RelationPhrases(
                 f.stem, phrases, keywords, tuple(_tagged(lines, "gap")),
                 tuple(w for line in _tagged(lines, "gap_words") for w in line.split()),
-                tuple(w for line in _tagged(lines, "gap_nouns") for w in line.split()), more[0] if more else None)
+                tuple(w for line in _tagged(lines, "gap_nouns") for w in line.split()), more[0] if more else None,
+                tuple(line.lower() for line in _tagged(lines, "moved")),
+                tuple(w for line in _tagged(lines, "moving_verbs") for w in line.split()))
         polite = _lines(d / "polite.txt")
         cues = _lines(d / "cues.txt")
         places = _lines(d / "places.txt")

@@ -85,9 +85,33 @@ def test_6_dynamic_relations_in_plain_words(understander):
     ])
 
 
+def test_6_away_from_after_a_verb_of_moving_is_farther_and_otherwise_far_from(understander):
+    """"Move X away from Y" moves it farther than it is now; "put X away from Y" places it far from Y."""
+    _check(understander, [
+        ("move the fork away from the knife", C("fork", "farther", ("knife",))),
+        ("Push the milk away from the bowl.", C("milk", "farther", ("bowl",))),
+        ("could you slide the spoon a bit away from the plate", C("spoon", "farther", ("plate",))),
+        ("away from the tray, shift the cup", C("cup", "farther", ("tray",))),
+        ("put the fork away from the knife", C("fork", "far_from", ("knife",))),
+        ("keep the milk away from the bowl", C("milk", "far_from", ("bowl",))),
+        ("move the fork far away from the knife", C("fork", "far_from", ("knife",))),
+        ("move the fork well away from the knife", C("fork", "far_from", ("knife",))),
+    ])
+    assert understander.understand("is the fork away from the knife?", SCENE).relation == "far_from"
+
+
 def test_6_a_relation_without_an_object_means_the_object_in_context(understander):
     assert understander.understand("Closer to the bowl, please.", SCENE, "cup") == C("cup", "closer", ("bowl",))
     assert understander.understand("Closer to the bowl, please.", SCENE).error == "missing_target"
+
+
+def test_5_a_correction_may_say_the_preposition_again(understander):
+    _check(understander, [
+        ("Put the cup to the left, I mean to the right, of the tray.", C("cup", "right_of", ("tray",))),
+        ("put the cup on the left, sorry, on the right of the bowl", C("cup", "right_of", ("bowl",))),
+        # Words between the relation and the correction: the correction starts a new clause as before.
+        ("put the cup left of the bowl, no, to the right of the plate", C("cup", "right_of", ("plate",))),
+    ])
 
 
 def test_7_the_last_complete_instruction_stands(understander):
