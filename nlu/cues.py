@@ -37,7 +37,7 @@ class CueSpotter:
 
     def spot(self, text: str) -> Cue | None:
         """The cue the utterance gives, if it contains a cue phrase; None otherwise."""
-        t = " ".join(self.homophones.get(w, w) for w in normalise(text).split())
+        t = " ".join(self.homophones.get(w, w) for w in normalise(text).split()).replace("'", "")
         if not self.cue.search(t):
             return None
         return Cue(correction=bool(self.correction.search(t)))

@@ -33,6 +33,16 @@ def test_there_and_done_are_cues_only_as_placement_phrases(text):
     assert SPOTTER.spot(text) is None
 
 
+@pytest.mark.parametrize("text", ["that's it", "thats it", "THAT'S IT!", "we're done", "I've put it there"])
+def test_contractions_are_cues_with_or_without_the_apostrophe(text):
+    assert SPOTTER.spot(text) == Cue(correction=False)
+
+
+@pytest.mark.parametrize("text", ["not quite", "No, not quite.", "that's not quite right"])
+def test_not_quite_is_a_correction(text):
+    assert SPOTTER.spot(text) == Cue(correction=True)
+
+
 def test_keywords_match_whole_words_only():
     assert SPOTTER.spot("undone") is None and SPOTTER.spot("done") == Cue()
 
