@@ -29,7 +29,7 @@ FILES = ("frames.txt", "verbs.txt", "polite.txt", "adjectives.txt", "novel_relat
 
 
 def _untagged(lines: list[str]) -> list[str]:
-    return [line for line in lines if not re.match(r"^[a-z]+:", line)]
+    return [line for line in lines if not re.match(r"^[a-z_]+:", line)]
 
 
 def source_files(directory: Path | None = None) -> list[Path]:

@@ -64,6 +64,12 @@ def test_the_corpus_says_every_relation_and_the_answers() -> None:
     assert "yes" in a.yes and "no" in a.no and not set(a.yes) & set(a.no)
 
 
+def test_tagged_lines_of_the_command_files_are_no_phrasings() -> None:
+    """"gap_words: increase widen ..." and "moving_verbs: ..." are settings, not things people say."""
+    words = {w for s in sentences(2000) for w in s.split()}
+    assert not {"gap_words", "gap_nouns", "more_references", "moving_verbs", "keywords"} & words
+
+
 def test_the_corpus_is_the_same_for_the_same_seed() -> None:
     assert sentences(300, seed=3) == sentences(300, seed=3) != sentences(300, seed=4)
 
