@@ -102,6 +102,9 @@ def main() -> None:
     p.add_argument("--voices", default=",".join(VOICES))
     p.add_argument("--conditions", default=",".join(CONDITIONS))
     p.add_argument("--every", type=int, default=1, help="use every N-th utterance (whisper's full run takes long)")
+    p.add_argument("--failures", action="store_true",
+                   help="list each utterance not understood as meant, with its cause: ASR (heard otherwise) or NLU "
+                        "(the words said, typed, are not understood as meant either)")
     args = p.parse_args()
     rows = load_set()[:: args.every]
     nlu = SpacyUnderstander()
@@ -126,6 +129,11 @@ def main() -> None:
                 print(f"{name:<21}{voice:<10}{condition:<7}{wer(r.pairs):>6.1%}{r.right / len(rows):>8.1%}"
                       f"{r.commands_right:>7}/{r.commands:<4}{r.wrong_acted:>13}{r.wrong_acted_confirmed:>12}"
                       f"{r.wall / r.audio:>10.2f}{r.cpu / r.audio:>9.2f}{statistics.median(loads):>8.2f}", flush=True)
+                if args.failures:
+                    for e, (said, heard) in zip(rows, r.pairs):
+                        if not judge(e, understood(heard, nlu)):
+                            cause = "NLU" if not judge(e, understood(said, nlu)) else "ASR"
+                            print(f"    {cause} {e.id}: said {said!r}, heard {heard!r} -> {understood(heard, nlu)}")
 
 
 if __name__ == "__main__":
