@@ -8,7 +8,7 @@ milk), part of a multi-word name will do if unambiguous, and small typos are for
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Iterable, Sequence
 
@@ -63,6 +63,8 @@ def edit_distance(a: str, b: str, limit: int = 3) -> int:
             cur[j] = min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + cost)
             if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
                 cur[j] = min(cur[j], prev2[j - 2] + 1)
+        if min(cur) > limit and min(prev) > limit:
+            return limit + 1  # no cell of this row or the last can come back under the limit
         prev2, prev = prev, cur
     return min(prev[-1], limit + 1)
 
@@ -83,8 +85,9 @@ def word_distance(said: str, known: str) -> int | None:
         return 0
     if len(known) == 3 and len(said) == 3 and sorted(said) != sorted(known):
         return None
-    best = min(edit_distance(s, known) for s in singulars(said) | {said})
-    return best if best <= tolerance(known) else None
+    limit = tolerance(known)
+    best = min(edit_distance(s, known, limit) for s in singulars(said) | {said})
+    return best if best <= limit else None
 
 
 # --- the scene's names ---------------------------------------------------------------------------
@@ -105,6 +108,20 @@ class Form:
 class SceneNames:
     names: tuple[str, ...]
     forms: tuple[Form, ...]
+    _starting: dict[tuple[str, bool], tuple[tuple[Form, int], ...]] = field(
+        default_factory=dict, init=False, compare=False, repr=False)
+    """Word said -> the forms whose first word it may be, with the typo distance (a memo)."""
+
+    def starting(self, word: str, fuzzy: bool) -> tuple[tuple[Form, int], ...]:
+        """The forms, in order, whose first word `word` may be, each with its typo distance."""
+        key = (word, fuzzy)
+        hits = self._starting.get(key)
+        if hits is None:
+            if len(self._starting) >= 8192:
+                self._starting.clear()
+            hits = self._starting[key] = tuple(
+                (f, d) for f in self.forms for d in [_word_at(word, f.words[0], fuzzy and not f.exact)] if d is not None)
+        return hits
 
     @classmethod
     def from_objects(cls, objects: Iterable[str]) -> SceneNames:
@@ -152,20 +169,22 @@ class Match:
     """Only part of a multi-word name was said ("the box" for the cereal box)."""
 
 
+def _word_at(said: str, known: str, fuzzy: bool) -> int | None:
+    """The typo distance of one word of a form, or None if it is not that word."""
+    if fuzzy:
+        return word_distance(said, known)
+    return 0 if known in singulars(said) else None
+
+
 def _match_at(words: Sequence[str], i: int, form: Form, fuzzy: bool) -> int | None:
     """Total typo distance if `form` is said at words[i:], else None."""
     if i + len(form.words) > len(words):
         return None
     total = 0
     for said, known in zip(words[i:i + len(form.words)], form.words):
-        if fuzzy and not form.exact:
-            d = word_distance(said, known)
-            if d is None:
-                return None
-        else:
-            d = 0 if known in singulars(said) else None
-            if d is None:
-                return None
+        d = _word_at(said, known, fuzzy and not form.exact)
+        if d is None:
+            return None
         total += d
     return total
 
@@ -176,8 +195,8 @@ def find_objects(words: Sequence[str], scene: SceneNames, fuzzy: bool) -> list[M
     for i in range(len(words)):
         if not is_word(words[i]) or words[i] in DETERMINERS:
             continue
-        for f in scene.forms:
-            d = _match_at(words, i, f, fuzzy)
+        for f, first in scene.starting(words[i], fuzzy):
+            d = first if len(f.words) == 1 else _match_at(words, i, f, fuzzy)
             if d is not None:
                 found.append((-len(f.words), d, f.priority, -i,
                               Match(f.name, i, i + len(f.words), d + f.priority, f.priority >= 2)))

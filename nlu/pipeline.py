@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from agent.core.errors import RobotError
 from nlu.train import DEFAULT_MODEL_DIR
@@ -35,8 +35,107 @@ def load(model_path: Path | None = None) -> Any:
         raise ModelMissingError(f"no trained language model at {path}; build it with `spatial-teach nlu train`")
     nlp = spacy.load(path)
     nlp.add_pipe("entity_ruler", name=RULER, before="ner", config={"phrase_matcher_attr": "LOWER"})
+    _install_direct_tok2vec(nlp)
     logger.debug("loaded %s: %s", path, nlp.pipe_names)
     return nlp
+
+
+# --- the token vectors of one utterance, without thinc's layer plumbing ---------------------------
+
+_PROBES = ("Between the fork and the spoon, put the plate", "uh move the daxlokfen a bit closer to it please",
+           "No.", "x")
+
+
+def _install_direct_tok2vec(nlp: Any) -> None:
+    """Compute tok2vec's output with the same thinc ops it uses, called directly.
+
+    For one short utterance most of tok2vec's time is thinc's per-layer plumbing (list/ragged
+    conversions, parameter look-ups, back-prop closures), not arithmetic. `_DirectTok2Vec` runs the
+    same operations in the same order (hash embeddings, maxout, layer norm, windowed residual
+    blocks, the padding between documents), so its vectors are bit-identical; this is checked on
+    probe sentences here, and the component keeps thinc's forward pass if the check fails or the
+    architecture is another one.
+    """
+    if "tok2vec" not in nlp.pipe_names:
+        return
+    component = nlp.get_pipe("tok2vec")
+    try:
+        direct = _DirectTok2Vec(component.model)
+        same = all(_same(direct(doc), component.model.predict([doc])[0])
+                   for doc in map(nlp.make_doc, _PROBES))
+    except (AttributeError, IndexError, KeyError, ValueError) as e:  # another architecture
+        logger.debug("tok2vec kept as it is: %s", e)
+        return
+    if not same:
+        logger.debug("tok2vec kept as it is: the direct forward pass differs")
+        return
+    thinc_predict = component.predict
+
+    def predict(docs: Sequence[Any]) -> Any:
+        if all(len(doc) for doc in docs):
+            return [direct(doc) for doc in docs]
+        return thinc_predict(docs)
+
+    component.predict = predict
+
+
+def _same(a: Any, b: Any) -> bool:
+    import numpy
+
+    return bool(a.shape == b.shape and a.dtype == b.dtype and numpy.array_equal(a, b))
+
+
+class _DirectTok2Vec:
+    """spacy.Tok2Vec.v2 = MultiHashEmbed.v2 (no static vectors) >> MaxoutWindowEncoder.v2, forward only."""
+
+    def __init__(self, model: Any) -> None:
+        nodes = list(model.walk())
+        names = [n.name for n in nodes]
+        if names.count("extract_features") != 1 or "static_vectors" in names or "dropout" not in names:
+            raise ValueError("not the expected tok2vec layers")
+        self.ops = model.ops
+        self.columns = next(n for n in nodes if n.name == "extract_features").attrs["columns"]
+        self.embeds = [(n.attrs["column"], n.attrs["seed"], n.get_param("E")) for n in nodes if n.name == "hashembed"]
+        maxouts = [n for n in nodes if n.name == "maxout"]
+        norms = [n for n in nodes if n.name == "layernorm"]
+        windows = [n for n in nodes if n.name == "expand_window"]
+        residuals = [n for n in nodes if n.name.startswith("residual(") and ">>residual(" not in n.name]
+        arrays = [n for n in nodes if n.name.startswith("with_array(") and n.name.count("residual(")]
+        if (len(self.embeds) != len(self.columns) or len(maxouts) != len(norms) or len(maxouts) != len(windows) + 1
+                or len(residuals) != len(windows) or len(arrays) != 1):
+            raise ValueError("not the expected tok2vec layers")
+        self.layers = [self._maxout_norm(m, n) for m, n in zip(maxouts, norms)]
+        self.windows = [w.attrs["window_size"] for w in windows]
+        self.pad = arrays[0].attrs["pad"]
+
+    def _maxout_norm(self, maxout: Any, norm: Any) -> Callable[[Any], Any]:
+        ops = self.ops
+        nO, nP, nI = (maxout.get_dim(d) for d in ("nO", "nP", "nI"))
+        W = ops.reshape2f(maxout.get_param("W"), nO * nP, nI)
+        b = ops.reshape1f(maxout.get_param("b"), nO * nP)
+        G, shift = norm.get_param("G"), norm.get_param("b")
+
+        def forward(X: Any) -> Any:  # thinc.layers.maxout.forward, then layernorm.forward
+            Y = ops.gemm(X, W, trans2=True)
+            Y += b
+            best, _ = ops.maxout(ops.reshape3f(Y, Y.shape[0], nO, nP))
+            mu = best.mean(axis=1, keepdims=True)
+            var = best.var(axis=1, keepdims=True) + 1e-08
+            out = (best - mu) * var ** (-1.0 / 2.0) * G
+            out += shift
+            return out
+
+        return forward
+
+    def __call__(self, doc: Any) -> Any:
+        ops = self.ops
+        ids = ops.asarray2i(doc.to_array(self.columns), dtype="uint64")
+        X = ops.xp.hstack([ops.gather_add(E, ops.hash(ops.as_contig(ids[:, c], dtype="uint64"), seed) % E.shape[0])
+                           for c, seed, E in self.embeds])
+        X = ops.flatten([self.layers[0](X)], pad=self.pad)
+        for nW, layer in zip(self.windows, self.layers[1:]):
+            X = X + layer(ops.seq2col(X, nW))
+        return ops.unflatten(X, ops.asarray1i([len(doc)]), pad=self.pad)[0]
 
 
 def set_relation_phrases(nlp: Any, phrases: Mapping[str, Sequence[str]]) -> None:

@@ -71,6 +71,8 @@ class SpacyUnderstander:
         self._clauses: Clauses | None = None
         self._answers: dict[tuple[object, ...], Outcome] = {}
         """Outcomes of utterances seen before (people repeat themselves; a batch repeats lines)."""
+        self._parses: dict[str, Parsed] = {}
+        """The pipeline's reading of texts of the utterance being understood (a clause is read twice)."""
 
     def setup(self) -> None:
         """Load templates and the pipeline; idempotent."""
@@ -98,6 +100,7 @@ class SpacyUnderstander:
         words = {w for ks in self._lexicon.keywords.values() for w in ks}
         self._clauses = Clauses.build((self.templates_dir or templates_dir()) / "clauses.txt", words)
         self._answers.clear()  # what an utterance means depends on the relations known
+        self._parses.clear()  # the ruler's phrases changed
         return self._lexicon
 
     def _scene(self, objects: Sequence[str]) -> SceneNames:
@@ -114,6 +117,13 @@ class SpacyUnderstander:
         self.setup()
         return from_doc(self._nlp(text))
 
+    def _parsed(self, text: str) -> Parsed:
+        """`parse`, remembered for the utterance being understood."""
+        parsed = self._parses.get(text)
+        if parsed is None:
+            parsed = self._parses[text] = from_doc(self._nlp(text))
+        return parsed
+
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.setup()
         lexicon = self._lexicon
@@ -128,7 +138,10 @@ class SpacyUnderstander:
         known = self._answers.get(key)
         if known is not None:
             return known
-        outcome = self._understand(text, self._scene(names), lexicon, context_target)
+        try:
+            outcome = self._understand(text, self._scene(names), lexicon, context_target)
+        finally:
+            self._parses.clear()
         if len(self._answers) >= 4096:
             self._answers.clear()
         self._answers[key] = outcome
@@ -145,17 +158,19 @@ class SpacyUnderstander:
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
         clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
+        whole = (text, said)  # a clause that is the whole utterance was matched against the requests above
         # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
         # "it" in a later sentence is the object of an earlier one.
         answers: list[tuple[Outcome, bool]] = []
         target, reference = context_target, None
         for clause in clauses:
-            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference)
+            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference,
+                                                   matched=whole)
             answers.append((outcome, is_instruction))
             if isinstance(outcome, GroundedCommand):
                 target, reference = outcome.target, outcome.references[-1]
             elif is_instruction:
-                named = objects_named(from_doc(self._nlp(clause)), scene)
+                named = objects_named(self._parsed(clause), scene)
                 target, reference = named[0] or target, named[1] or reference
         outcome = last_instruction(answers)
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
@@ -163,15 +178,17 @@ class SpacyUnderstander:
         return outcome
 
     def _clause(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None,
-                implied: str | None = None, earlier: str | None = None) -> tuple[Outcome, bool]:
-        """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk)."""
+                implied: str | None = None, earlier: str | None = None,
+                matched: tuple[str, RequestMatch | None] | None = None) -> tuple[Outcome, bool]:
+        """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk).
+        `matched` is a text already matched against the requests, and what it matched."""
         assert self._requests is not None and self._cues is not None
-        said = self._requests.match(text)
+        said = matched[1] if matched is not None and matched[0] == text else self._requests.match(text)
         if said is not None:
             request = self._request(said, scene, lexicon, context_target)
             if request is not None:
                 return request, False
-        parsed = from_doc(self._nlp(split_run_together(text, lexicon)))
+        parsed = self._parsed(split_run_together(text, lexicon))
         outcome = ground(parsed, scene, lexicon, context_target, implied, earlier)
         cue = self._cues.spot(text)
         # "Put it here" is a cue unless the words also make a command ("put the cup here, right of the
@@ -191,7 +208,7 @@ class SpacyUnderstander:
                 return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))
             return Request(said.request, relation=relation)
         if said.request == "holds":
-            outcome = ground(from_doc(self._nlp(said.statement or "")), scene, lexicon, context_target)
+            outcome = ground(self._parsed(said.statement or ""), scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
                 return Request("holds", relation=outcome.relation, target=outcome.target,
                                references=outcome.references)

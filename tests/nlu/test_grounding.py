@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from agent.core.outcomes import GroundedCommand, NluError
 from agent.core.relations import RelationRegistry, RelationSpec
@@ -185,6 +187,30 @@ def test_singulars_cover_the_english_plural_rules():
 
 def test_edit_distance_counts_a_swap_as_one():
     assert edit_distance("behnid", "behind") == 1 and edit_distance("plate", "plate") == 0
+
+
+def _full_edit_distance(a: str, b: str) -> int:
+    """Optimal string alignment without any cut-off (the reference for the capped one)."""
+    d = [[max(i, j) if 0 in (i, j) else 0 for j in range(len(b) + 1)] for i in range(len(a) + 1)]
+    for i in range(1, len(a) + 1):
+        for j in range(1, len(b) + 1):
+            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
+    return d[-1][-1]
+
+
+@given(st.text("abc", max_size=9), st.text("abc", max_size=9), st.integers(0, 3))
+def test_edit_distance_stopping_early_gives_the_capped_distance(a, b, limit):
+    assert edit_distance(a, b, limit) == min(_full_edit_distance(a, b), limit + 1)
+
+
+def test_find_objects_remembers_words_per_scene_with_the_same_matches():
+    scene = SceneNames.from_objects(["cup", "plate", "cereal box"])
+    words = words_of("put the cupp left of the cereal boxes")
+    first = find_objects(words, scene, fuzzy=True)
+    assert find_objects(words, scene, fuzzy=True) == first and [m.name for m in first] == ["cup", "cereal box"]
+    assert scene == SceneNames.from_objects(["cup", "plate", "cereal box"])  # the memo is no part of the value
 
 
 def test_find_objects_prefers_the_longest_name():
