@@ -115,13 +115,21 @@ class _DirectTok2Vec:
         b = ops.reshape1f(maxout.get_param("b"), nO * nP)
         G, shift = norm.get_param("G"), norm.get_param("b")
 
+        xp = ops.xp
+        n = xp.intp(nO)
+
         def forward(X: Any) -> Any:  # thinc.layers.maxout.forward, then layernorm.forward
             Y = ops.gemm(X, W, trans2=True)
             Y += b
             best, _ = ops.maxout(ops.reshape3f(Y, Y.shape[0], nO, nP))
-            mu = best.mean(axis=1, keepdims=True)
-            var = best.var(axis=1, keepdims=True) + 1e-08
-            out = (best - mu) * var ** (-1.0 / 2.0) * G
+            # X.mean and X.var as numpy computes them (sum, then divide by the count as intp), with
+            # the deviation from the mean computed once instead of twice.
+            mu = xp.add.reduce(best, axis=1, keepdims=True)
+            mu = xp.true_divide(mu, n, out=mu, casting="unsafe")
+            dev = best - mu
+            var = xp.add.reduce(dev * dev, axis=1, keepdims=True)
+            var = xp.true_divide(var, n, out=var, casting="unsafe") + 1e-08
+            out = dev * var ** (-1.0 / 2.0) * G
             out += shift
             return out
 
@@ -135,7 +143,7 @@ class _DirectTok2Vec:
         X = ops.flatten([self.layers[0](X)], pad=self.pad)
         for nW, layer in zip(self.windows, self.layers[1:]):
             X = X + layer(ops.seq2col(X, nW))
-        return ops.unflatten(X, ops.asarray1i([len(doc)]), pad=self.pad)[0]
+        return X[self.pad:self.pad + len(doc)]  # ops.unflatten of one document
 
 
 def set_relation_phrases(nlp: Any, phrases: Mapping[str, Sequence[str]]) -> None:
