@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # this checkout's code, also where another one is installed (a worktree)
 DATA = ROOT / "tests" / "data"
 LOAD = ("import time; t = time.perf_counter(); from nlu.understander import SpacyUnderstander; "
         "u = SpacyUnderstander(); u.setup(); print(time.perf_counter() - t)")

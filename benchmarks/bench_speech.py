@@ -17,14 +17,18 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
-from nlu import SpacyUnderstander
-from voice.audio import duration, read_wav
-from voice.scoring import wer
-from agent.core.outcomes import Request
-from voice.testset import CONDITIONS, VOICES, Expected, judge, load_set, would_move
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this checkout's code (also in a worktree)
+
+from nlu import SpacyUnderstander  # noqa: E402
+from voice.audio import duration, read_wav  # noqa: E402
+from voice.scoring import wer  # noqa: E402
+from agent.core.outcomes import Request  # noqa: E402
+from voice.testset import CONDITIONS, VOICES, Expected, judge, load_set, would_move  # noqa: E402
 
 OBJECTS = ["plate", "cup", "bowl", "milk", "cereal box", "spoon", "juice"]
 
