@@ -3,8 +3,8 @@
 A plan = the learner's candidates from a learned model (fitted to the committed
 demonstrations), checked at 8 rotations against a 10-object cluttered scene, then ranked. Tasks
 cycle through scenes, so scene switching (the evaluation's pattern) is included. The default
-learner draws 200 candidates but checks them in density order and stops at the first
-acceptable one (targets: median <= 2 ms, p95 <= 6 ms); the paper learner checks its 50 at once.
+learner draws 1,000 candidates but checks them in density order, in chunks of 16, 64, 256, ...,
+and stops at the first chunk with an acceptable one (targets: median <= 2 ms, p95 <= 6 ms); the paper learner checks its 50 at once.
 
     .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--exact]
 """
@@ -51,7 +51,7 @@ def percentiles(ts: list[float]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plans", type=int, default=600)
-    ap.add_argument("--candidates", type=int, default=None, help="default: the learner's (200 or the paper's 50)")
+    ap.add_argument("--candidates", type=int, default=None, help="default: the learner's (1000 or the paper's 50)")
     ap.add_argument("--learner", choices=("default", "paper"), default="default")
     ap.add_argument("--scenes", type=int, default=60)
     ap.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")

@@ -22,7 +22,7 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
     parser.add_argument("--seed", type=at_least(0), default=None, help="seed of every random choice (default: 0)")
     parser.add_argument("--candidates", type=at_least(1, MAX_CANDIDATES), default=None, metavar="N",
-                        help=f"placing candidates per plan (default: the learner's, 200; the paper's 50; at most {MAX_CANDIDATES})")
+                        help=f"placing candidates per plan (default: the learner's, 1000 drawn, checked densest first; the paper's 50; at most {MAX_CANDIDATES})")
     parser.add_argument("--learner", choices=("default", "paper"), default="default",
                         help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
 

@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="default: size-aware frame, prior, widen-and-retry, typicality gate (docs/model.md); "
                              "paper: Kartmann & Asfour 2023 as published")
     parser.add_argument("--candidates", type=int, default=None,
-                        help="placing candidates sampled per plan (default: the learner's, 200 or the paper's 50)")
+                        help="placing candidates sampled per plan (default: the learner's, 1000 drawn and checked densest first, or the paper's 50)")
     parser.add_argument("--mode", choices=("incremental", "batch"), default="incremental",
                         help="how the memory updates a model (both give the same report)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,

@@ -69,3 +69,62 @@ class ContactDistance:
         with np.errstate(divide="ignore"):
             t = np.where(along > 1e-12, self.offsets / np.where(along > 1e-12, along, 1.0), np.inf)
         return t.min(axis=1)
+
+    @property
+    def polygon(self) -> np.ndarray:
+        """(K, 2) corners of R ⊕ (−T), counter-clockwise: where consecutive facets meet."""
+        if not hasattr(self, "_polygon"):
+            angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
+            order = np.argsort(angles, kind="stable")
+            n, d, a = self.normals[order], self.offsets[order], angles[order]
+            keep = np.ones(len(a), bool)
+            keep[1:] = np.diff(a) > 1e-9  # parallel facets of R and −T are one facet of the sum
+            if keep.sum() > 1 and a[keep][-1] - a[keep][0] > 2 * np.pi - 1e-9:
+                keep[np.flatnonzero(keep)[-1]] = False
+            n, d = n[keep], d[keep]
+            n2, d2 = np.roll(n, -1, axis=0), np.roll(d, -1)
+            det = n[:, 0] * n2[:, 1] - n[:, 1] * n2[:, 0]
+            self._polygon = np.stack([(d * n2[:, 1] - d2 * n[:, 1]) / det, (n[:, 0] * d2 - n2[:, 0] * d) / det], axis=1)
+        return self._polygon
+
+    def gap(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) metres between the footprints with the target's centre at xy (N, 2), relative to the
+        reference's: the shortest distance (what a person means by the gap) when apart, minus the
+        overlap along the ray from the reference's centre when they overlap."""
+        p = np.atleast_2d(np.asarray(xy, float))
+        v = self.polygon
+        e = np.roll(v, -1, axis=0) - v  # (K, 2)
+        w = p[:, None, :] - v[None, :, :]  # (N, K, 2)
+        t = np.clip(np.sum(w * e, axis=2) / np.sum(e * e, axis=1), 0.0, 1.0)
+        nearest = np.linalg.norm(w - t[..., None] * e, axis=2).min(axis=1)
+        rho = np.hypot(p[:, 0], p[:, 1])
+        inside = rho - self(np.arctan2(p[:, 1], p[:, 0]))
+        return np.where(inside > 0.0, nearest, inside)
+
+    def centre_distance(self, azimuth: np.ndarray, gap: np.ndarray) -> np.ndarray:
+        """(N,) how far along each azimuth the target's centre is when the gap (see `gap`) is `gap`:
+        the ray's exit from R ⊕ (−T) grown by the gap (its facets pushed out, its corners rounded)."""
+        a = np.asarray(azimuth, float).reshape(-1)
+        g = np.broadcast_to(np.asarray(gap, float), a.shape)
+        u = np.stack([np.cos(a), np.sin(a)], axis=1)
+        contact = self(a)
+        out = np.maximum(contact + np.minimum(g, 0.0), 0.0)
+        apart = g > 0.0
+        if not apart.any():
+            return out
+        u, g = u[apart], g[apart][:, None]
+        v = self.polygon
+        e = np.roll(v, -1, axis=0) - v
+        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
+        offset = np.sum(normal * v, axis=1)
+        along = u @ normal.T  # (N, K)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_edge = (offset + g) / np.where(along > 1e-12, along, np.nan)
+            hit = t_edge[..., None] * u[:, None, :] - v[None, :, :]
+            s = np.sum(hit * e, axis=2) / np.sum(e * e, axis=1)
+        t_edge = np.where((along > 1e-12) & (s >= 0.0) & (s <= 1.0), t_edge, -np.inf)
+        uv = u @ v.T
+        disc = uv**2 - np.sum(v * v, axis=1) + g**2
+        t_corner = np.where(disc >= 0.0, uv + np.sqrt(np.maximum(disc, 0.0)), -np.inf)
+        out[apart] = np.maximum(np.nanmax(t_edge, axis=1), t_corner.max(axis=1))
+        return out

@@ -28,6 +28,7 @@ from agent.model.footprint import ContactDistance
 RADIUS_SCALES = ("half_diagonal", "max_half_extent", "none")
 HEIGHT_SCALES = ("height", "none")
 KINDS = ("paper", "size_aware")
+GAPS = ("ray", "footprint")
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,10 @@ class FrameConfig:
     target's bottom, centroid origin for several references (`size_aware_frame`)."""
     stacking: tuple[str, ...] = ("on_top_of",)
     """Relations whose target rests on its reference: the size-aware frame keeps their box radius."""
+    gap: str = "ray"
+    """Size-aware gap frames: "ray", the centre distance less the contact distance along the
+    azimuth; "footprint", the shortest distance between the footprints (what a person means by
+    "a few centimetres from it")."""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -54,6 +59,8 @@ class FrameConfig:
             raise ValueError(f"radius_scale must be one of {RADIUS_SCALES}, got {self.radius_scale!r}")
         if self.height_scale not in HEIGHT_SCALES:
             raise ValueError(f"height_scale must be one of {HEIGHT_SCALES}, got {self.height_scale!r}")
+        if self.gap not in GAPS:
+            raise ValueError(f"gap must be one of {GAPS}, got {self.gap!r}")
         if not self.min_scale > 0:
             raise ValueError(f"min_scale must be positive, got {self.min_scale!r}")
 
@@ -79,6 +86,8 @@ class CylindricalFrame:
     """Size-aware gap frames: r is the centre distance minus the contact distance s(azimuth)."""
     lift: float = 0.0
     """Size-aware frames: the target's half height, so that h measures its bottom."""
+    footprint_gap: bool = False
+    """With `contact`: r is the shortest footprint distance (`ContactDistance.gap`), not the ray's."""
 
     def to_cylindrical(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world positions -> (N, 3) (r, phi, h); phi of a point on the axis is 0."""
@@ -87,7 +96,9 @@ class CylindricalFrame:
         world_phi = np.arctan2(p[:, 1], p[:, 0])
         phi = wrap_angle(world_phi - self.azimuth_offset)
         phi = np.where(r > 0.0, phi, 0.0)
-        if self.contact is not None:
+        if self.contact is not None and self.footprint_gap:
+            r = self.contact.gap(p[:, :2])
+        elif self.contact is not None:
             r = r - self.contact(np.where(r > 0.0, world_phi, self.azimuth_offset))
         z = p[:, 2] - self.lift if self.lift else p[:, 2]
         return np.stack([r / self.radius_scale, phi, z / self.height_scale], axis=1)
@@ -97,7 +108,9 @@ class CylindricalFrame:
         c = np.atleast_2d(np.asarray(coords, float))
         rho = c[:, 0] * self.radius_scale
         a = c[:, 1] + self.azimuth_offset
-        if self.contact is not None:  # a gap beyond the overlap would cross the centre: stop there
+        if self.contact is not None and self.footprint_gap:
+            rho = self.contact.centre_distance(a, rho)
+        elif self.contact is not None:  # a gap beyond the overlap would cross the centre: stop there
             rho = np.maximum(rho + self.contact(a), 0.0)
         z = c[:, 2] * self.height_scale + self.lift if self.lift else c[:, 2] * self.height_scale
         return self.origin + np.stack([rho * np.cos(a), rho * np.sin(a), z], axis=1)
@@ -191,4 +204,5 @@ def size_aware_frame(task: Task, spec: RelationSpec, config: FrameConfig) -> Cyl
     azimuth_offset, dist = toward_target(task, spec, origin, floor)
     if case == "relative":
         radius_scale = max(dist, floor)
-    return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset, contact, lift)
+    return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset, contact, lift,
+                            footprint_gap=config.gap == "footprint")

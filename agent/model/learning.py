@@ -29,20 +29,27 @@ from agent.core.world import Demonstration, Task
 class PlanningConfig:
     """How a learner's planner searches (agent.model.placement); None in ModelConfig: the paper's."""
 
-    candidates: int = 200
-    """Candidates drawn per round (the CLI's default --candidates for this learner)."""
+    candidates: int = 1000
+    """Candidates drawn per round (the CLI's default --candidates for this learner). Drawing and
+    scoring are cheap; only the checked ones cost, and most plans check only the first chunk."""
     retries: int = 3
-    """Rounds redrawn, spread x growth**k, while no candidate is feasible."""
+    """Rounds redrawn, spread x growth**k, while no candidate is acceptable."""
     growth: float = 1.25
-    gate: float | None = 0.99
+    gate: float | None = 0.995
     """Accept only feasible candidates inside this region of the (un-widened) predictive;
     None: always place the best feasible one."""
     first_chunk: int = 16
-    """Candidates checked first, in density order; the rest are checked together if none passes."""
+    """Candidates checked first, in density order."""
+    chunk_growth: int = 4
+    """Each later chunk is this many times the one before (16, 64, 256, ...); 1: all the rest at once."""
+    budget: int | None = None
+    """At most this many candidates checked per plan, over all rounds (None: no limit)."""
+    retry_untypical: bool = True
+    """Redraw also when candidates were feasible but none was typical; False: only when none was feasible."""
 
     def __post_init__(self) -> None:
-        if self.candidates < 1 or self.retries < 0 or self.first_chunk < 1:
-            raise ValueError("candidates and first_chunk must be >= 1, retries >= 0")
+        if self.candidates < 1 or self.retries < 0 or self.first_chunk < 1 or self.chunk_growth < 1:
+            raise ValueError("candidates, first_chunk and chunk_growth must be >= 1, retries >= 0")
         if not self.growth >= 1.0:
             raise ValueError(f"growth must be >= 1, got {self.growth!r}")
         if self.gate is not None and not 0.0 < self.gate < 1.0:

@@ -85,19 +85,24 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
             planning: Any) -> Plan:
     """Check candidates in order of density and stop at the first chunk that has an acceptable one
     (feasible and, unless the gate is off, typical); in that chunk take the densest at its
-    resting position. Two chunks: the `first_chunk` densest, then the rest, because each call of
-    the checker has a fixed cost that dwarfs a candidate's. With nothing feasible, redraw with
-    the spread x growth**k.
+    resting position. Chunks grow geometrically (`first_chunk`, then x `chunk_growth`), because
+    each call of the checker has a fixed cost that dwarfs a candidate's: a plan whose densest
+    candidates are free costs one small call, one whose free space is far from the mode still
+    finds the densest free candidate of all n. With nothing acceptable, redraw with the spread
+    x growth**k.
     """
     checked: list[np.ndarray] = []
     reasons: list[Reason] = []
     feasible_seen = False
+    budget = planning.budget if planning.budget is not None else np.inf
     for k in range(planning.retries + 1):
         proposed = np.asarray(model.propose(task, n, rng, planning.growth**k), float).reshape(-1, 3)  # type: ignore[call-arg]
         order = np.argsort(-np.nan_to_num(model.log_density(task, proposed), nan=-np.inf), kind="stable")
-        for chunk in (order[:planning.first_chunk], order[planning.first_chunk:]):
+        for chunk in _chunks(order, planning.first_chunk, planning.chunk_growth):
+            chunk = chunk[:max(int(min(budget, len(chunk))), 0)]
             if len(chunk) == 0:
-                continue
+                break
+            budget -= len(chunk)
             verdict = checker.check(task, proposed[chunk])
             rest = np.asarray(verdict.positions, float).reshape(-1, 3)
             offset = sum(len(c) for c in checked)
@@ -113,9 +118,19 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
                 idx = np.flatnonzero(ok)
                 best = int(idx[int(np.argmax(np.where(np.isnan(scores[idx]), -np.inf, scores[idx])))])
                 return _finish(OK, model, task, checked, reasons, offset + best)
-        if feasible_seen:
+        if (feasible_seen and not planning.retry_untypical) or budget <= 0:
             break
     return _finish(UNTYPICAL if feasible_seen else INSUFFICIENT_MODEL, model, task, checked, reasons, None)
+
+
+def _chunks(order: np.ndarray, first: int, growth: int) -> list[np.ndarray]:
+    """`order` cut into pieces of first, first*growth, first*growth**2, ... (the last one shorter)."""
+    pieces, start, size = [], 0, first
+    while start < len(order):
+        pieces.append(order[start:start + size])
+        start += size
+        size = size * growth if growth > 1 else len(order)
+    return pieces
 
 
 def _finish(status: str, model: PlacementModel, task: Task, checked: list[np.ndarray], reasons: list[Reason],

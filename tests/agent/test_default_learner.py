@@ -68,6 +68,20 @@ def test_size_aware_frames_round_trip():
         np.testing.assert_allclose(frame.to_world(frame.to_cylindrical(points)), points, atol=1e-12)
 
 
+def test_a_footprint_gap_frame_round_trips_and_measures_the_shortest_gap():
+    from sim import geometry
+
+    frame = frame_for(task("right_of"), REL["right_of"], FrameConfig(kind="size_aware", gap="footprint"))
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.uniform(-0.5, 0.5, 50), rng.uniform(-0.35, 0.35, 50), rng.uniform(0, 0.2, 50)])
+    np.testing.assert_allclose(frame.to_world(frame.to_cylindrical(points)), points, atol=1e-12)
+    t = task("right_of")
+    cup = t.scene.get(t.target)
+    far = np.array([[0.45, 0.3, cup.position[2]]])
+    moved = cup.moved(tuple(far[0]))
+    assert frame.to_cylindrical(far)[0, 0] == pytest.approx(geometry.footprint_distance(moved, t.scene.get("plate")))
+
+
 def one_sample(x=(0.06, 0.0, 0.0)) -> CylindricalDistribution:
     return CylindricalDistribution.fit(np.array([x]))
 

@@ -63,13 +63,39 @@ def test_nothing_feasible_after_every_retry_is_an_insufficient_model_with_every_
     assert len(result.reasons) == 80 and set(result.reasons) == {Reason.COLLISION}
 
 
-def test_feasible_but_untypical_candidates_make_the_robot_ask():
-    model = LineModel(PlanningConfig(), limit=0.5)
+def test_feasible_but_untypical_candidates_make_the_robot_ask_after_every_retry():
+    model = LineModel(PlanningConfig(retries=3), limit=0.5)
     result = run(model, XChecker(0.6))
     assert result.status == UNTYPICAL and result.position is None and Reason.OK in result.reasons
-    assert model.spreads == [1.0]  # widening cannot make a candidate typical
+    assert len(model.spreads) == 4  # a wider draw may hold a typical candidate the first one missed
+
+
+def test_without_retry_untypical_the_first_feasible_round_decides():
+    model = LineModel(PlanningConfig(retry_untypical=False), limit=0.5)
+    assert run(model, XChecker(0.6)).status == UNTYPICAL
+    assert model.spreads == [1.0]
+
+
+def test_chunks_grow_until_one_holds_a_feasible_candidate_and_the_densest_of_it_wins():
+    class Calls(XChecker):
+        sizes: list = []
+
+        def check(self, task, positions):
+            self.sizes.append(len(positions))
+            return super().check(task, positions)
+
+    checker = Calls(0.5)
+    result = run(LineModel(PlanningConfig(first_chunk=16, chunk_growth=4)), checker)
+    assert checker.sizes == [16, 64, 120]  # |x| >= 0.5 ranks 100th of 200 by density
+    assert result.status == OK and 0.5 <= result.position[0] < 0.51
 
 
 def test_always_place_skips_the_gate():
     result = run(LineModel(PlanningConfig(gate=None), limit=0.5), XChecker(0.6))
     assert result.status == OK and result.position[0] >= 0.6
+
+
+def test_a_budget_caps_the_candidates_checked_over_all_rounds():
+    checker = XChecker(5.0)
+    result = run(LineModel(PlanningConfig(retries=3, budget=250)), checker)
+    assert result.status == INSUFFICIENT_MODEL and checker.checked == 250
