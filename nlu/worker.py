@@ -1,0 +1,260 @@
+"""The NLU in a worker process: NluWorker (the Understander port) and the child's main loop.
+
+`spatial-teach chat` spends most of its start-up importing spaCy and loading the pipeline. In a
+thread that work hardly overlaps the rest of start-up (the GIL), so chat runs the pipeline in a
+child process instead, started first: the child loads spaCy while the parent builds the memory,
+the dialogue and the world, on another core.
+
+The child is `sys.executable -m nlu.worker` (no fork, so it works the same everywhere). Messages
+are pickles, each prefixed by its length (4 bytes, big-endian): the parent writes requests to
+the child's stdin, the child answers on its stdout (its own prints go to stderr). The child
+first loads the pipeline and answers "ready" (or the exception that stopped it), then serves one
+request at a time. It ignores SIGINT (Ctrl-C reaches the whole process group; the parent decides
+what it means) and ends at the end of its stdin, so it ends when the parent closes it or dies.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import struct
+import subprocess
+import sys
+import queue
+import threading
+import traceback
+from pathlib import Path
+from typing import IO, Any, Iterable, Sequence
+
+from agent.core.outcomes import Outcome
+from agent.core.relations import RelationSpec
+
+logger = logging.getLogger(__name__)
+
+_HEADER = struct.Struct(">I")
+_METHODS = ("set_relations", "understand")
+"""What the parent may ask of the child's SpacyUnderstander."""
+
+
+class WorkerError(RuntimeError):
+    """The worker process ended unexpectedly, or an exception from it could not be sent whole."""
+
+
+def send(stream: IO[bytes], message: object) -> None:
+    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(_HEADER.pack(len(data)) + data)
+    while view:  # an unbuffered stream may take part of it
+        written = stream.write(view)
+        view = view[written if written is not None else len(view):]
+    stream.flush()
+
+
+def receive(stream: IO[bytes]) -> Any:
+    """The next message; EOFError at the end of the stream (also mid-message)."""
+    header = stream.read(_HEADER.size)
+    if len(header) < _HEADER.size:
+        raise EOFError
+    (size,) = _HEADER.unpack(header)
+    data = stream.read(size)
+    if len(data) < size:
+        raise EOFError
+    return pickle.loads(data)
+
+
+class NluWorker:
+    """The Understander port, answered by a SpacyUnderstander in a child process.
+
+    `start()` launches the child and returns at once; `setup()` waits until its pipeline is
+    loaded (starting it if need be), so an NluWorker is ready when `setup()` returns. Calls are
+    one at a time (a lock guards the pipes). `close()` ends the child; so does the parent's exit.
+    """
+
+    def __init__(self, model_path: Path | None = None, templates_dir: Path | None = None) -> None:
+        self.model_path = model_path
+        self.templates_dir = templates_dir
+        self._process: subprocess.Popen[bytes] | None = None
+        self._replies: queue.SimpleQueue[tuple[bool, Any] | None] = queue.SimpleQueue()
+        """Whole answers, read by a thread, so that Ctrl-C while waiting cannot cut one in half (None: EOF)."""
+        self._ready = False
+        self._closed = False
+        self._owed = 0
+        """Replies to calls the parent stopped waiting for (Ctrl-C): dropped before the next call's."""
+        self._lock = threading.Lock()
+
+    def start(self) -> None:
+        """Launch the child (idempotent); it loads the pipeline while the caller goes on."""
+        if self._closed:
+            raise WorkerError("the language worker has been closed")
+        if self._process is not None:
+            return
+        command = [sys.executable, "-m", "nlu.worker"]
+        if self.model_path is not None:
+            command += ["--model", str(self.model_path)]
+        if self.templates_dir is not None:
+            command += ["--templates", str(self.templates_dir)]
+        command += ["--log-level", str(logging.getLogger().getEffectiveLevel())]
+        # The child imports this very nlu package, wherever the parent found it.
+        root = str(Path(__file__).resolve().parent.parent)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+        self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, bufsize=0)
+        self._replies = queue.SimpleQueue()
+        threading.Thread(target=self._read, args=(self._process.stdout, self._replies), daemon=True,
+                         name=f"nlu-worker-{self._process.pid}").start()
+        logger.debug("nlu worker %d started", self._process.pid)
+
+    @staticmethod
+    def _read(stream: IO[bytes], replies: queue.SimpleQueue[tuple[bool, Any] | None]) -> None:
+        try:
+            while True:
+                replies.put(receive(stream))
+        except (EOFError, OSError, ValueError):  # the child ended, or close() closed the stream
+            replies.put(None)
+
+    @property
+    def pid(self) -> int | None:
+        return self._process.pid if self._process is not None else None
+
+    def setup(self) -> None:
+        """Start the child if need be and wait until it can answer; its setup's exception is raised here."""
+        if self._ready:
+            return
+        self.start()
+        with self._lock:
+            if not self._ready:
+                self._reply()
+                self._ready = True
+
+    def set_relations(self, relations: Iterable[RelationSpec]) -> None:
+        self._call("set_relations", list(relations))
+
+    def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
+        return self._call("understand", text, list(objects), context_target)  # type: ignore[no-any-return]
+
+    def close(self) -> None:
+        """End the child: the end of its stdin tells it to exit; it is killed if it does not."""
+        process, self._process = self._process, None
+        ready, self._ready, self._closed = self._ready, False, True
+        if process is None:
+            return
+        assert process.stdin is not None and process.stdout is not None
+        try:
+            process.stdin.close()
+        except OSError:  # it has gone already
+            pass
+        if not ready:  # still loading (start-up interrupted): nothing to finish
+            process.kill()
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        process.stdout.close()  # the reader thread sees it and ends
+
+    def __enter__(self) -> NluWorker:
+        self.setup()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _call(self, method: str, *args: object) -> Any:
+        self.setup()
+        with self._lock:
+            process = self._process
+            assert process is not None and process.stdin is not None
+            while self._owed:
+                self._next()
+                self._owed -= 1
+            try:
+                send(process.stdin, (method, args))
+            except OSError as e:
+                raise self._ended() from e
+            except BaseException:  # interrupted mid-message: the stream can no longer be trusted
+                self.close()
+                raise
+            self._owed += 1
+            ok, value = self._next()  # Ctrl-C while waiting leaves the reply owed
+            self._owed -= 1
+        if not ok:
+            raise value
+        return value
+
+    def _reply(self) -> Any:
+        """The child's next answer; an exception it sent is raised."""
+        ok, value = self._next()
+        if not ok:
+            raise value
+        return value
+
+    def _next(self) -> tuple[bool, Any]:
+        """(ok, result or exception): the child's next answer, whole."""
+        reply = self._replies.get()
+        if reply is None:
+            self._replies.put(None)  # every later call learns it too
+            raise self._ended()
+        return reply
+
+    def _ended(self) -> WorkerError:
+        code = self._process.wait() if self._process is not None else None
+        return WorkerError(f"the language worker process ended unexpectedly (exit code {code}); see its messages above")
+
+
+def _exception(error: BaseException) -> BaseException:
+    """`error` if it survives pickling, else a WorkerError carrying its type, message and traceback."""
+    text = "".join(traceback.format_exception(error))
+    try:
+        pickle.loads(pickle.dumps(error))
+    except Exception:
+        return WorkerError(f"{type(error).__name__} in the language worker: {error}\n{text}")
+    if hasattr(error, "add_note"):
+        error.add_note(f"(raised in the language worker process)\n{text}")
+    return error
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The child: load the pipeline, say it is ready, then answer requests until stdin ends."""
+    import argparse
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parser = argparse.ArgumentParser(prog="python -m nlu.worker", description=__doc__.splitlines()[0])
+    parser.add_argument("--model", type=Path)
+    parser.add_argument("--templates", type=Path)
+    parser.add_argument("--log-level", type=int, default=logging.WARNING)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level, format="nlu worker: %(name)s: %(message)s")
+    requests = sys.stdin.buffer
+    answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # a stray print must not corrupt the answers
+    sys.stdout = sys.stderr
+    try:
+        from nlu.understander import SpacyUnderstander
+
+        understander = SpacyUnderstander(model_path=args.model, templates_dir=args.templates)
+        understander.setup()
+    except Exception as e:
+        send(answers, (False, _exception(e)))
+        return 1
+    try:
+        send(answers, (True, None))
+        while True:
+            try:
+                method, call_args = receive(requests)
+            except EOFError:
+                return 0
+            try:
+                if method not in _METHODS:
+                    raise ValueError(f"the language worker has no method {method!r}")
+                answer = (True, getattr(understander, method)(*call_args))
+            except Exception as e:
+                answer = (False, _exception(e))
+            send(answers, answer)
+    except BrokenPipeError:  # the parent has gone
+        return 0
+
+
+if __name__ == "__main__":
+    code = main()
+    sys.stderr.flush()
+    os._exit(code)  # no interpreter teardown (~0.4 s with spaCy loaded): the parent may be waiting for it
