@@ -2,8 +2,14 @@
 
 Hypothesis drives the dialogue with random sequences of utterances and world actions (moves,
 drags off the table, cues, undo, forget, yes/no, cancel) and checks after every step: no
-exception, every utterance answered, the memory holds exactly the demonstrations the robot
-thanked for and has not taken back, and no stored demonstration is invalid.
+exception, exactly one reply per utterance and none to a world action, the memory holds
+exactly the demonstrations the robot thanked for and has not taken back, and no stored
+demonstration is invalid.
+
+A reply is one robot turn: what `respond` returns and `on_say` hears between the utterance and
+listening again. A turn may have several sentences ("OK, I will put ..." then "Done."; an answer
+then a reminder of the task it waits for), each said once and none blank. Generation is
+derandomized, so every run tries the same sessions.
 """
 
 from __future__ import annotations
@@ -42,19 +48,27 @@ def world():
     w.shutdown()
 
 
+ACKNOWLEDGEMENTS = (
+    ("learned", render("thanks", phrase="")[:20]), ("undone", "OK, I forgot the last demonstration"),
+    ("forgotten", "OK, I forgot everything"), ("restored", "OK, I remember"),
+)
+"""How the robot's sentence opens when the memory changed: a demonstration stored, undone, a relation forgotten, restored."""
+
+
 def _ids(memory: LongTermMemory) -> set[str]:
     return {d.id for d in memory.demonstrations()}
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                    HealthCheck.too_slow])
 @given(steps)
 def test_random_sessions_keep_memory_equal_to_the_acknowledged_valid_demonstrations(world, understander, actions) -> None:  # type: ignore[no-untyped-def]
     sim, scene = world
     sim.reset(scene)
     with LongTermMemory(":memory:") as memory:
-        understander.relations = memory.relations
-        dialogue = DialogueManager(understander=understander, world=sim, memory=memory)
+        understander.set_relations(memory.relations)  # the shared pipeline may know a relation taught earlier
+        said: list[str] = []
+        dialogue = DialogueManager(understander=understander, world=sim, memory=memory, on_say=said.append)
         expected: set[str] = set()
         lessons: list[tuple[str, set[str]]] = []
         for action in actions:
@@ -64,22 +78,29 @@ def test_random_sessions_keep_memory_equal_to_the_acknowledged_valid_demonstrati
             elif action[0] == "drag":
                 sim.move(action[1], action[2], action[3], 0.2)
             else:
+                said.clear()
                 replies = dialogue.respond(action[1])
+                # Exactly one reply: one turn, all the robot said, with sentences, none blank or repeated,
+                # and at most one change to the memory acknowledged.
+                assert said == replies, action
                 assert replies and all(r.strip() for r in replies), action
+                assert len(set(replies)) == len(replies), (action, replies)
+                acknowledged = [kind for r in replies for kind, opening in ACKNOWLEDGEMENTS if r.startswith(opening)]
+                assert len(acknowledged) <= 1, (action, replies)
                 after = _ids(memory)
-                if any(r.startswith(render("thanks", phrase="")[:20]) for r in replies):
+                if acknowledged == ["learned"]:
                     added = after - before
                     assert len(added) == 1
                     expected |= added
                     lessons.append(("demonstration", added))
-                elif any(r.startswith("OK, I forgot the last demonstration") for r in replies):
+                elif acknowledged == ["undone"]:
                     kind, ids = lessons.pop() if lessons else ("demonstration", before - after)
                     assert kind == "demonstration" and before - after == ids
                     expected -= ids
-                elif any(r.startswith("OK, I forgot everything") for r in replies):
+                elif acknowledged == ["forgotten"]:
                     expected -= before - after
                     lessons.append(("forget", before - after))
-                elif any(r.startswith("OK, I remember") for r in replies):
+                elif acknowledged == ["restored"]:
                     kind, ids = lessons.pop()
                     assert kind == "forget" and after - before == ids
                     expected |= ids
