@@ -8,16 +8,18 @@ dialogue and the session stay adapter-free and `spatial-teach --help` stays fast
 from __future__ import annotations
 
 import logging
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from agent import __version__
 from agent.core.ports import NullRecorder, Person, Recorder, Transcriber, Understander
 from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
+
+if TYPE_CHECKING:
+    from nlu.worker import NluWorker
 
 logger = logging.getLogger(__name__)
 
@@ -27,13 +29,21 @@ def open_session(
     *,
     on_say: Callable[[str], None] | None = None,
     understander: Understander | None = None,
+    worker: NluWorker | None = None,
 ) -> Session:
-    """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline."""
-    # The NLU pipeline (the slowest part of start-up) loads in a thread while the memory, the
-    # dialogue and the world are built; it is given the memory's relations once they are read.
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="nlu-load")
-    loading: Future[Understander] | None = pool.submit(_load_understander) if understander is None else None
+    """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline
+    (it stays yours), or `worker`, one started earlier with start_worker() (the session takes it over).
+
+    Otherwise the NLU runs in a worker process (nlu.worker) started first, so that spaCy loads on
+    another core while the memory, the dialogue and the world are built; the session owns it.
+    """
+    if understander is not None and worker is not None:
+        raise ValueError("open_session takes an understander or a worker, not both")
     closers: list[Callable[[], None]] = []
+    if understander is None:
+        worker = worker or start_worker()
+        understander = worker
+        closers.append(worker.close)
     try:
         from agent.core.paths import default_memory_path
         from agent.dialogue.manager import DialogueConfig, DialogueManager
@@ -53,9 +63,8 @@ def open_session(
         world.setup()
         closers.append(world.shutdown)
         world.reset(scene)
-        if loading is not None:
-            understander = loading.result()
-        assert understander is not None
+        if worker is not None:
+            worker.setup()  # ready to answer: the worker has loaded its pipeline
         # The pipeline must know this memory's relations, including those taught at run time.
         understander.set_relations(memory.relations)
         recorder: Recorder = NullRecorder()
@@ -76,24 +85,21 @@ def open_session(
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
                           options.image_size, closers=closers, recording_path=path)
     except BaseException:
-        if loading is not None:
-            loading.cancel()
         for close in reversed(closers):
             close()
         raise
-    finally:
-        pool.shutdown(wait=True)
     logger.debug("session: spatial-teach %s, scene %s, memory %s, recording %s", __version__, options.scene,
                  memory_path, path)
     return session
 
 
-def _load_understander() -> Understander:
-    from nlu import SpacyUnderstander
+def start_worker() -> NluWorker:
+    """The NLU worker process, started now (it returns at once); open_session waits until it is ready."""
+    from nlu.worker import NluWorker
 
-    understander = SpacyUnderstander()
-    understander.setup()
-    return understander
+    worker = NluWorker()
+    worker.start()
+    return worker
 
 
 def _simulated_person() -> Person | None:
@@ -111,7 +117,14 @@ class SessionDriver:
     def __init__(self, options: SessionOptions, *, understander: Understander | None = None,
                  asr: str = "pocketsphinx") -> None:
         self.options = options
-        self.session = open_session(options, understander=understander)
+        # The driver owns the worker it starts, so that /restart can reuse it.
+        self._worker = start_worker() if understander is None else None
+        try:
+            self.session = open_session(options, understander=understander or self._worker)
+        except BaseException:
+            if self._worker is not None:
+                self._worker.close()
+            raise
         self.understander = self.session.dialogue.understander
         self.asr = asr
         self._transcriber: Transcriber | None = None
@@ -152,4 +165,8 @@ class SessionDriver:
         return self.session.dialogue.last_grounding()
 
     def close(self) -> None:
-        self.session.close()
+        try:
+            self.session.close()
+        finally:
+            if self._worker is not None:
+                self._worker.close()

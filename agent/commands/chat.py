@@ -14,10 +14,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
 
 from agent.commands._options import add_session_arguments, add_viewer_arguments, program, session_options
 from agent.core.errors import RobotError
+
+if TYPE_CHECKING:
+    from nlu.worker import NluWorker
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,6 +36,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agent.compose import start_worker
+
+    worker = start_worker()  # first: spaCy loads in its own process while the rest starts; open_session waits
+    try:
+        return _run(args, worker)
+    finally:
+        worker.close()  # the session has closed it already, unless opening it failed
+
+
+def _run(args: argparse.Namespace, worker: NluWorker) -> int:
     from agent import __version__
     from agent.compose import open_session
     from agent.dialogue.session import world_action
@@ -64,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         options = replace(options, stream_to=viewer.grpc_url)
         print(render("chat_serving", url=viewer.url), file=sys.stderr, flush=True)
     try:
-        session = open_session(options, on_say=speak)
+        session = open_session(options, on_say=speak, worker=worker)
     except BaseException:
         if viewer is not None:
             viewer.close()
