@@ -37,7 +37,6 @@ from typing import Any, Mapping
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from scipy.special import i0e, i1e
 
 from agent import __version__
 from agent.core.audio import wav_bytes
@@ -98,6 +97,8 @@ def angular_spread_deg(kappa: float) -> float:
     sqrt(-2 ln R) with R = I1(kappa) / I0(kappa) the mean resultant length; about
     1/sqrt(kappa) radians when concentrated, and 180 degrees for no preferred direction.
     """
+    from scipy.special import i0e, i1e  # imported when first needed (~0.5 s)
+
     k = float(kappa)
     if not math.isfinite(k) or k <= 0.0:
         return 180.0 if not (math.isinf(k) and k > 0) else 0.0

@@ -19,10 +19,7 @@ import json
 import math
 from functools import cache
 from pathlib import Path
-from typing import Any, Iterable, Iterator
-
-from jsonschema import Draft202012Validator
-from jsonschema.exceptions import ValidationError, best_match
+from typing import TYPE_CHECKING, Any, Iterable, Iterator
 
 from agent.core.catalogue import lookup
 from agent.core.errors import FormatError, RobotError
@@ -36,6 +33,10 @@ from agent.core.world import (
     Scene,
     SceneObject,
 )
+
+if TYPE_CHECKING:  # jsonschema is imported where a record is first validated (~0.2 s at start-up)
+    from jsonschema import Draft202012Validator
+    from jsonschema.exceptions import ValidationError
 
 SCHEMA_DIR = Path(__file__).resolve().parent / "schemas"
 """The published schemas (docs/schemas links here, so the package ships them)."""
@@ -194,11 +195,15 @@ def _inlined(node: Any, doc: str) -> Any:
 @cache
 def validator(name: str) -> Draft202012Validator:
     """The jsonschema validator of one published schema."""
+    from jsonschema import Draft202012Validator
+
     return Draft202012Validator(_inlined(published(name), name))
 
 
 def check_schema(name: str, value: Any, where: Where | None = None, prefix: str = "") -> None:
     """Raise the most relevant schema error as a FormatError naming line and field."""
+    from jsonschema.exceptions import best_match
+
     error = best_match(validator(name).iter_errors(value))
     if error is not None:
         raise _translate(error, value, where or Where(), prefix)

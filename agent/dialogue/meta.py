@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from scipy import special
 
 from agent.core.paths import templates_dir
 from agent.core.relations import FrameMode, RelationSpec
@@ -43,6 +42,8 @@ def direction_words(mu_phi: float, kappa: float, mode: FrameMode) -> str:
 
 def angular_spread_degrees(kappa: float) -> float:
     """Circular standard deviation sqrt(-2 ln A(kappa)) of a von Mises, in degrees (Mardia & Jupp 2000)."""
+    from scipy import special  # imported when first needed: scipy.special costs ~0.5 s at start-up
+
     rbar = float(special.i1e(kappa) / special.i0e(kappa)) if kappa > 0 else 0.0
     if rbar <= 0.0:
         return 180.0
