@@ -5,7 +5,12 @@ fresh memory file each) and prints the median wall time and the median CPU time 
 child (user + system), with the load average, since wall time on a shared machine is noisy.
 The goal is a median of at most 2 s on this machine.
 
-    .venv/bin/python benchmarks/bench_startup.py [--runs 5]
+The child runs without PYTHONDONTWRITEBYTECODE (unset if set), so that it reads and writes
+.pyc files as on a person's machine; otherwise every module of ours compiles from source
+each run (about 0.25 s). With --tree DIR [DIR ...] it times checkouts side by side, the runs
+interleaved so that they share the machine's load, e.g. before and after a change:
+
+    .venv/bin/python benchmarks/bench_startup.py [--runs 5] [--tree . /tmp/baseline]
 """
 
 from __future__ import annotations
@@ -21,12 +26,15 @@ import time
 from pathlib import Path
 
 
-def one_start(memory: Path) -> tuple[float, float]:
-    """(wall, cpu) seconds of one chat process that quits at once."""
+def one_start(memory: Path, tree: Path | None = None) -> tuple[float, float]:
+    """(wall, cpu) seconds of one chat process that quits at once (run in `tree`, a checkout)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    if tree is not None:
+        env["PYTHONPATH"] = str(tree)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "agent", "chat", "--no-record", "--memory", str(memory)],
-                          input="/quit\n", capture_output=True, text=True, timeout=120)
+                          input="/quit\n", capture_output=True, text=True, timeout=120, cwd=tree, env=env)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
@@ -37,15 +45,24 @@ def one_start(memory: Path) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--tree", type=Path, nargs="+", help="checkouts to time side by side (default: this one)")
     args = parser.parse_args()
+    trees: list[Path | None] = [t.resolve() for t in args.tree] if args.tree else [None]
+    results: dict[Path | None, list[tuple[float, float]]] = {t: [] for t in trees}
     with tempfile.TemporaryDirectory() as tmp:
-        one_start(Path(tmp) / "warm.sqlite")  # the first start may fill the OS file cache (and the reach-map cache)
-        results = [one_start(Path(tmp) / f"m{k}.sqlite") for k in range(args.runs)]
-    walls, cpus = zip(*results)
+        for i, tree in enumerate(trees):  # the first start may fill the OS file cache (and the reach-map cache)
+            one_start(Path(tmp) / f"warm{i}.sqlite", tree)
+        for k in range(args.runs):
+            for i, tree in enumerate(trees):
+                results[tree].append(one_start(Path(tmp) / f"m{i}-{k}.sqlite", tree))
     load = os.getloadavg()[0]
     print(f"chat start-up, launch -> ready for the first line, {args.runs} runs (goal: median <= 2 s)")
-    print(f"  wall: median {statistics.median(walls):.2f} s   (min {min(walls):.2f}, max {max(walls):.2f})")
-    print(f"  cpu:  median {statistics.median(cpus):.2f} s   (user + system of the chat process)")
+    for tree, runs in results.items():
+        walls, cpus = zip(*runs)
+        if tree is not None:
+            print(f"{tree}:")
+        print(f"  wall: median {statistics.median(walls):.2f} s   (min {min(walls):.2f}, max {max(walls):.2f})")
+        print(f"  cpu:  median {statistics.median(cpus):.2f} s   (user + system of the chat process and its worker)")
     print(f"  load average while measuring: {load:.1f} on {os.cpu_count()} cores")
 
 
