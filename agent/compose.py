@@ -59,7 +59,8 @@ def open_session(
             memory_path.parent.mkdir(parents=True, exist_ok=True)  # the default folder; a given one must exist
         memory = LongTermMemory(memory_path, config=learner_config(options.learner))
         closers.append(memory.close)
-        world = PybulletWorld(SimConfig(gui=options.gui))
+        # The arm's meshes are for the eye: no window and no recording, no meshes (0.5 s).
+        world = PybulletWorld(SimConfig(gui=options.gui, arm_visuals=not options.no_record and bool(options.image_size)))
         world.setup()
         closers.append(world.shutdown)
         world.reset(scene)

@@ -36,18 +36,23 @@ DOWN_EULER = (math.pi, 0.0, math.pi / 2)
 MAX_FORCE = 87.0
 
 
-def load_panda(c: object, base: tuple[float, float, float]) -> int:
+def load_panda(c: object, base: tuple[float, float, float], visuals: bool = True) -> int:
     """A fixed-base Panda at `base`, at REST, that collides with nothing.
 
     Why no collisions: the paper's feasibility test does not model the hand; a hand that
     pushed neighbours aside would make results depend on gripper geometry it never checks.
     The carried object still collides with everything (it is held by a constraint).
+
+    `visuals=False` skips the visual meshes, which only the eye needs (the window, camera
+    images) and which are most of the loading time (0.5 s of 0.6 s for the first Panda of a
+    process); the kinematics and dynamics are the same.
     """
     robot = c.loadURDF(  # type: ignore[attr-defined]
         PANDA_URDF,
         basePosition=list(base),
         baseOrientation=c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW]),  # type: ignore[attr-defined]
         useFixedBase=True,
+        flags=0 if visuals else p.URDF_IGNORE_VISUAL_SHAPES,
     )
     for link in range(-1, c.getNumJoints(robot)):  # type: ignore[attr-defined]
         c.setCollisionFilterGroupMask(robot, link, 0, 0)  # type: ignore[attr-defined]
@@ -106,7 +111,7 @@ class IkSolver:
     def __init__(self, c: object, base: tuple[float, float, float]) -> None:
         self.c = c
         self.base = np.asarray(base, float)
-        self.robot = load_panda(c, base)
+        self.robot = load_panda(c, base, visuals=False)  # never seen
         self.down = down_quaternion(c)
         self.lower, self.upper = joint_limits(c, self.robot)
 

@@ -13,6 +13,9 @@ class SimConfig:
     """The pybullet window's camera (distance m, yaw deg, pitch deg, target): from behind the
     robot and a little to its left (yaw 0 would look straight along +y, the robot's forward, but
     the arm at rest stands in the middle of that view), so the robot's right is the screen's right."""
+    arm_visuals: bool = True
+    """Load the arm's meshes for the eye (the window, camera images). Without them (nothing will
+    look: no window, no recording) start-up is 0.5 s faster; a camera image loads them first."""
     camera_eye: tuple[float, float, float] = (0.55, -0.95, 1.2)
     """The recorded camera's eye: above, behind and right of the robot, looking past the arm at rest."""
     camera_target: tuple[float, float, float] = (0.0, 0.06, 0.0)

@@ -53,6 +53,7 @@ class PybulletWorld:
         self._table_size: tuple[float, float] | None = None
         self.robot: int = -1
         self.driver: arm.ArmDriver | None = None
+        self._arm_visuals = True
         self.sim_time = 0.0
         self._step_listeners: list[Callable[[], None]] = []
 
@@ -72,7 +73,8 @@ class PybulletWorld:
             c.resetDebugVisualizerCamera(distance, yaw, pitch, list(target))  # type: ignore[attr-defined]
         bodies.create_floor(c)
         self._build_table(DEFAULT_TABLE_SIZE)
-        self.robot = arm.load_panda(c, DEFAULT_ROBOT_BASE)
+        self._arm_visuals = self.gui or self.config.arm_visuals
+        self.robot = arm.load_panda(c, DEFAULT_ROBOT_BASE, visuals=self._arm_visuals)
         self.driver = arm.ArmDriver(c, self.robot, on_step=self._tick)
         self.driver.hold()
         self.checker.setup()
@@ -211,12 +213,30 @@ class PybulletWorld:
             out.append(LinkPose(link, tuple(s[4]), tuple(s[5])))  # type: ignore[arg-type]
         return out
 
+    def _load_arm_visuals(self) -> None:
+        """Replace the arm loaded without meshes (SimConfig.arm_visuals) by one with, in the same state."""
+        c = self.c
+        assert self.driver is not None
+        base = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
+        n = c.getNumJoints(self.robot)  # type: ignore[attr-defined]
+        joints = c.getJointStates(self.robot, list(range(n)))  # type: ignore[attr-defined]
+        robot = arm.load_panda(c, DEFAULT_ROBOT_BASE, visuals=True)
+        c.resetBasePositionAndOrientation(robot, *base)  # type: ignore[attr-defined]
+        for j, (position, velocity, *_) in enumerate(joints):
+            c.resetJointState(robot, j, position, velocity)  # type: ignore[attr-defined]
+        c.removeBody(self.robot)  # type: ignore[attr-defined]
+        self.robot = self.driver.robot = robot
+        self.driver.hold()
+        self._arm_visuals = True
+
     def camera_image(self, width: int = 480, height: int = 360) -> np.ndarray | None:
         """An RGB (height, width, 3) uint8 view of the table from above and behind the robot (CPU renderer).
 
         The eye (SimConfig.camera_eye) looks over the arm at rest, so the objects are not hidden by it.
         """
         self.setup()
+        if not self._arm_visuals:
+            self._load_arm_visuals()
         c = self.c
         cfg = self.config
         view = c.computeViewMatrix(  # type: ignore[attr-defined]

@@ -104,6 +104,23 @@ def test_camera_image_is_a_small_rgb_picture(world):
     assert image.shape == (48, 64, 3) and image.dtype == np.uint8 and image.std() > 5
 
 
+def test_a_world_loaded_without_arm_meshes_acts_and_looks_the_same():
+    """SimConfig(arm_visuals=False) skips the meshes (start-up); a camera image loads them first."""
+    scene = load_scene("breakfast")
+    world, bare = PybulletWorld(), PybulletWorld(SimConfig(arm_visuals=False))
+    try:
+        world.reset(scene)
+        bare.reset(scene)
+        done = [w.pick_and_place("cup", (0.1, -0.1, 0.05)) for w in (world, bare)]
+        assert done[1] == done[0] and done[0].position is not None
+        assert bare.arm_links() == world.arm_links()
+        np.testing.assert_array_equal(bare.camera_image(64, 48), world.camera_image(64, 48))
+        assert bare.arm_links() == world.arm_links()
+    finally:
+        world.shutdown()
+        bare.shutdown()
+
+
 def test_gui_without_a_display_falls_back_to_direct_and_says_why(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     w = PybulletWorld(SimConfig(gui=True))
