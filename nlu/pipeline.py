@@ -18,6 +18,7 @@ from nlu.train import DEFAULT_MODEL_DIR
 logger = logging.getLogger(__name__)
 
 RULER = "relation_ruler"
+BARE_TOKENIZER = "spatial_teach.BareTokenizer.v1"
 
 
 class ModelMissingError(RobotError):
@@ -33,10 +34,23 @@ def load(model_path: Path | None = None) -> Any:
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL_DIR
     if not (path / "meta.json").is_file():
         raise ModelMissingError(f"no trained language model at {path}; build it with `spatial-teach nlu train`")
-    nlp = spacy.load(path)
+    # The tokenizer's rules are all read from the model (Tokenizer.from_disk resets every one of
+    # them first), so building the language's default tokenizer beforehand, 2700 special cases
+    # and four regexes, is wasted start-up: it is built bare instead.
+    spacy.registry.tokenizers.register(BARE_TOKENIZER, func=_bare_tokenizer)
+    nlp = spacy.load(path, config={"nlp": {"tokenizer": {"@tokenizers": BARE_TOKENIZER}}})
     nlp.add_pipe("entity_ruler", name=RULER, before="ner", config={"phrase_matcher_attr": "LOWER"})
     logger.debug("loaded %s: %s", path, nlp.pipe_names)
     return nlp
+
+
+def _bare_tokenizer() -> Any:
+    from spacy.tokenizer import Tokenizer
+
+    def make(nlp: Any) -> Any:
+        return Tokenizer(nlp.vocab)
+
+    return make
 
 
 def set_relation_phrases(nlp: Any, phrases: Mapping[str, Sequence[str]]) -> None:

@@ -212,6 +212,30 @@ def _exception(error: BaseException) -> BaseException:
     return error
 
 
+def _without_spacy_cli() -> None:
+    """Let `import spacy` skip spaCy's command line, which this process never uses.
+
+    spacy/__init__.py imports `spacy.cli.info` only to re-export `spacy.info`, and with it the
+    whole of `spacy.cli` (typer, weasel, every command; a YAML file is read): about 0.3 s of
+    CPU, a sixth of the worker's start-up. Here `spacy.cli` is a package whose __init__ does not
+    run (any other submodule still imports) and `spacy.info` does nothing. Only the worker
+    process does this; spaCy in any other process is untouched.
+    """
+    import importlib.util
+    import types
+
+    if "spacy" in sys.modules:
+        return
+    spec = importlib.util.find_spec("spacy")
+    if spec is None or spec.origin is None:
+        return  # no spaCy: the import below says so
+    cli = types.ModuleType("spacy.cli", "spaCy's command line, not loaded in the language worker")
+    cli.__path__ = [str(Path(spec.origin).parent / "cli")]
+    info = types.ModuleType("spacy.cli.info")
+    info.info = lambda *args, **kwargs: None  # type: ignore[attr-defined]
+    sys.modules.update({"spacy.cli": cli, "spacy.cli.info": info})
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The child: load the pipeline, say it is ready, then answer requests until stdin ends."""
     import argparse
@@ -229,6 +253,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # a stray print must not corrupt the answers
     sys.stdout = sys.stderr
     try:
+        _without_spacy_cli()
         from nlu.understander import SpacyUnderstander
 
         understander = SpacyUnderstander(model_path=args.model, templates_dir=args.templates)
