@@ -10,7 +10,10 @@ before the arm moves; the arm motion is excluded by a world wrapper whose pick-a
 reports success without moving. Printed: medians (and 95th percentiles) with and without
 recording, plus where the time goes.
 
-    .venv/bin/python benchmarks/bench_turn.py [--turns 50]
+The NLU runs as in `chat`, in its worker process (nlu.worker), unless `--nlu process` (one
+pipeline in this process, as the tests share it).
+
+    .venv/bin/python benchmarks/bench_turn.py [--turns 50] [--nlu worker|process]
 """
 
 from __future__ import annotations
@@ -106,14 +109,19 @@ def ms(xs: list[float]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--turns", type=int, default=50)
+    parser.add_argument("--nlu", choices=("worker", "process"), default="worker",
+                        help="worker: the NLU in its own process, as chat runs it; process: in this one")
     args = parser.parse_args()
-    from nlu import SpacyUnderstander
+    understander = None  # each session starts its worker
+    if args.nlu == "process":
+        from nlu import SpacyUnderstander
 
-    understander = SpacyUnderstander()
-    understander.setup()
+        understander = SpacyUnderstander()
+        understander.setup()
     with tempfile.TemporaryDirectory() as tmp:
         results = {record: measure(record, args.turns, understander, Path(tmp)) for record in (False, True)}
-    print(f"one dialogue turn, {args.turns} turns each, 50 candidates, breakfast scene (goal: reply <= 20 ms, a /move between turns)")
+    print(f"one dialogue turn, {args.turns} turns each, 50 candidates, breakfast scene, NLU in the {args.nlu} "
+          f"(goal: reply <= 20 ms, a /move between turns)")
     for record, r in results.items():
         label = "with recording   " if record else "without recording"
         print(f"  {label}  utterance -> reply: {ms(r['reply'])}")
