@@ -25,10 +25,11 @@ import queue
 import threading
 import traceback
 from pathlib import Path
-from typing import IO, Any, Iterable, Sequence
+from typing import IO, TYPE_CHECKING, Any, Iterable, Sequence
 
-from agent.core.outcomes import Outcome
-from agent.core.relations import RelationSpec
+if TYPE_CHECKING:  # the parent starts the worker before it imports numpy & co
+    from agent.core.outcomes import Outcome
+    from agent.core.relations import RelationSpec
 
 logger = logging.getLogger(__name__)
 

@@ -6,8 +6,10 @@ import argparse
 import shutil
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from agent.dialogue.session import SessionOptions
+if TYPE_CHECKING:
+    from agent.dialogue.session import SessionOptions
 
 
 def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True, memory_help: str | None = None) -> None:
@@ -80,6 +82,7 @@ def check_recording(record: str | None, memory: str | None) -> None:
 
 
 def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:
+    from agent.dialogue.session import SessionOptions
     from agent.model.learning import default_candidates, learner_config
 
     learner = getattr(args, "learner", "default")

@@ -11,10 +11,12 @@ import argparse
 import queue
 import threading
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
 
 from agent.commands._voice_options import add_asr_argument
-from agent.core.ports import Heard
+
+if TYPE_CHECKING:
+    from agent.core.ports import Heard
 
 
 def add_voice_arguments(parser: argparse.ArgumentParser) -> None:

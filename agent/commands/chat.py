@@ -36,9 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.compose import start_worker
+    from nlu.worker import NluWorker
 
-    worker = start_worker()  # first: spaCy loads in its own process while the rest starts; open_session waits
+    worker = NluWorker()
+    worker.start()  # first: spaCy loads in its own process while the rest starts; open_session waits
     try:
         return _run(args, worker)
     finally:
