@@ -53,6 +53,11 @@ def send(stream: IO[bytes], message: object) -> None:
 
 def receive(stream: IO[bytes]) -> Any:
     """The next message; EOFError at the end of the stream (also mid-message)."""
+    return pickle.loads(receive_bytes(stream))
+
+
+def receive_bytes(stream: IO[bytes]) -> bytes:
+    """The next message, still pickled."""
     header = stream.read(_HEADER.size)
     if len(header) < _HEADER.size:
         raise EOFError
@@ -60,7 +65,7 @@ def receive(stream: IO[bytes]) -> Any:
     data = stream.read(size)
     if len(data) < size:
         raise EOFError
-    return pickle.loads(data)
+    return data
 
 
 class NluWorker:
@@ -108,7 +113,11 @@ class NluWorker:
     def _read(stream: IO[bytes], replies: queue.SimpleQueue[tuple[bool, Any] | None]) -> None:
         try:
             while True:
-                replies.put(receive(stream))
+                data = receive_bytes(stream)
+                try:
+                    replies.put(pickle.loads(data))
+                except Exception as e:  # e.g. an exception class this process cannot import: still an answer
+                    replies.put((False, WorkerError(f"an answer of the language worker could not be read: {e!r}")))
         except (EOFError, OSError, ValueError):  # the child ended, or close() closed the stream
             replies.put(None)
 
