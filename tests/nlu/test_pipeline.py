@@ -1,11 +1,13 @@
-"""The spaCy pipeline as loaded: the relation ruler and the direct token-vector pass."""
+"""The spaCy pipeline as loaded: the bare tokenizer, the relation ruler and the direct token-vector pass."""
 
 from __future__ import annotations
 
 import numpy
 import pytest
+import spacy
 
 from nlu import pipeline
+from nlu.train import DEFAULT_MODEL_DIR
 from nlu.understander import SpacyUnderstander
 
 from .conftest import SCENE
@@ -50,3 +52,20 @@ def test_a_clause_is_read_by_the_pipeline_once():
     u._nlp = counting
     u.understand("Slide the spoon to the left. Place it in front of the cup.", list(SCENE))
     assert sorted(read) == sorted(set(read)) and len(read) == 2
+
+
+
+def _settings(tokenizer) -> tuple[object, ...]:  # type: ignore[no-untyped-def]
+    def pattern(f):  # type: ignore[no-untyped-def]
+        return None if f is None else f.__self__.pattern
+
+    return (pattern(tokenizer.prefix_search), pattern(tokenizer.suffix_search), pattern(tokenizer.infix_finditer),
+            pattern(tokenizer.token_match), pattern(tokenizer.url_match), tokenizer.rules, tokenizer.faster_heuristics)
+
+
+def test_the_tokenizer_built_bare_has_every_rule_of_the_one_spacy_builds() -> None:
+    stock = spacy.load(DEFAULT_MODEL_DIR).tokenizer
+    ours = pipeline.load().tokenizer
+    assert _settings(ours) == _settings(stock)
+    text = "Put the cereal-box 3cm left of the plate, e.g. don't! (it's the U.S. mug) http://x.org :-)"
+    assert [t.text for t in ours(text)] == [t.text for t in stock(text)]
