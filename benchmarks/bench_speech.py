@@ -10,7 +10,8 @@ without confirmation (a heard command that is not the one meant, which the robot
 out); the same with confirmation (the robot reads the command back and the person answers
 with a recorded "no" of the same voice and condition: wrong only if that "no" is heard as
 yes); real-time factor (wall and CPU, summed over utterances) and the model's load time.
-Choices were made on voice "joe"; "joe-slow" is held out.
+Voices: "joe" and "joe-slow" (piper, one male speaker), "slt" (flite, a female speaker).
+Choices were made on voice "joe"; "joe-slow" and "slt" are held out.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def main() -> None:
     nlu = SpacyUnderstander()
     nlu.setup()
     print(f"spoken test set: {len(rows)} utterances ({sum(e.kind == 'command' for e in rows)} commands) per voice and "
-          "condition; voice 'joe' chosen on, 'joe-slow' held out")
+          "condition; voice 'joe' chosen on, 'joe-slow' and 'slt' held out")
     print(f"{'engine':<21}{'voice':<10}{'cond':<7}{'WER':>6}{'right':>8}{'cmds right':>12}{'wrong acted':>13}"
           f"{'w/ confirm':>12}{'RTF wall':>10}{'RTF cpu':>9}{'load s':>8}")
     for name in [n for n in args.engines.split(",") if n]:

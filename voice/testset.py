@@ -14,8 +14,9 @@ from agent.core.paths import ROOT
 from voice.errors import AudioError
 
 SET_DIR = ROOT / "tests" / "data" / "speech"
-VOICES = ("joe", "joe-slow")
-"""Choices (the language model, the confidence threshold) were made on "joe"; "joe-slow" is held out."""
+VOICES = ("joe", "joe-slow", "slt")
+"""Two speakers: piper's "joe" (and "joe-slow", the same speaker slower) and flite's "slt" (female).
+Choices (the language model, the confidence threshold) were made on "joe"; "joe-slow" and "slt" are held out."""
 CONDITIONS = ("clean", "snr20", "snr10")
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from voice.audio import read_wav, stream_frames
 from voice.errors import VoiceModelError
-from voice.testset import judge, load_set
+from voice.testset import VOICES, judge, load_set
 
 BREAKFAST = ["plate", "cup", "bowl", "milk", "cereal box", "spoon", "juice"]
 SET = load_set()
@@ -24,7 +24,8 @@ def test_the_spoken_set_has_every_relation_cues_corrections_requests_and_answers
     kinds = {e.kind for e in SET}
     assert len(SET) >= 60 and kinds == {"command", "cue", "correction", "meta", "yes", "no"}
     assert len({e.detail for e in SET if e.kind == "command"}) == 12
-    for voice in ("joe", "joe-slow"):
+    assert {"joe", "slt"} <= set(VOICES)  # two speakers
+    for voice in VOICES:
         for condition in ("clean", "snr20", "snr10"):
             assert all(e.recording(voice, condition).exists() for e in SET)
 
