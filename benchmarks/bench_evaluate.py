@@ -117,7 +117,7 @@ def ablate(demos: list[Any], config: EvaluationConfig, name: str) -> None:
     model_config = ablations()[name]
     LEARNERS[f"ablation:{name}"] = model_config
     config = replace(config, learner=f"ablation:{name}", candidates=default_candidates(model_config))
-    report = evaluate(demos, config, make_sim_parts)
+    report = evaluate(demos, config, make_sim_parts).to_dict()
     print(f"ablation {name}: {report['run']['total_seconds']:.1f} s")
     print_figures(report)
 
