@@ -137,12 +137,16 @@ def _one_decimal(x: float) -> str:
     return f"{round(float(x), 1) + 0.0:.1f}"
 
 
-def model_summary_markdown(relation: str, human: Mapping[str, float], where: str | None) -> str:
-    """The model panel's table: what the robot believes about one relation, in a person's units."""
+def model_summary_markdown(relation: str, human: Mapping[str, float], where: str | None,
+                           radius: str = "distance from the references' centre") -> str:
+    """The model panel's table: what the robot believes about one relation, in a person's units.
+
+    `radius` names what the radius measures: a size-aware gap frame measures the gap between the
+    objects, not the distance from the reference's centre."""
     cm = "cm" if where is not None else "× reference size"
     rows = [("demonstrations", f"{human.get('demonstrations', 0):.0f}")]
     if "radius" in human:
-        rows.append(("distance from the references' centre", f"{_one_decimal(human['radius'])} ± {_one_decimal(human.get('radius_spread', 0))} {cm}"))
+        rows.append((radius, f"{_one_decimal(human['radius'])} ± {_one_decimal(human.get('radius_spread', 0))} {cm}"))
     if "height" in human:
         rows.append(("height above their base", f"{_one_decimal(human['height'])} ± {_one_decimal(human.get('height_spread', 0))} {cm}"))
     if "direction" in human:
@@ -389,7 +393,9 @@ class RerunRecorder:
                     self.rec.log(f"{base}/{sub}/{name}", rr.SeriesLines(names=label), rr.SeriesPoints(names=label, marker_sizes=[4.0]),
                                  static=True)
             self.rec.send_blueprint(blueprint(self._relations, relation))
-        self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(relation, human, where),
+        radius = "gap between the objects" if frame is not None and frame.contact is not None else \
+            "distance from the references' centre"
+        self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(relation, human, where, radius),
                                                          media_type=rr.MediaType.MARKDOWN))
         for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
             for name in names:

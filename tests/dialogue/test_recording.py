@@ -234,3 +234,10 @@ def test_a_height_a_hair_below_the_table_reads_as_zero_not_minus_zero() -> None:
 
     table = model_summary_markdown("behind", {"demonstrations": 1, "height": -0.04, "height_spread": 0.0}, "the cup")
     assert "| height above their base | 0.0 ± 0.0 cm |" in table
+
+
+def test_a_gap_radius_is_labelled_as_the_gap_between_the_objects() -> None:
+    from agent.recording import model_summary_markdown
+
+    table = model_summary_markdown("right_of", {"radius": 5.0}, "the plate", radius="gap between the objects")
+    assert "| gap between the objects | 5.0 ± 0.0 cm |" in table
