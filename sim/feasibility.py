@@ -178,19 +178,25 @@ class FeasibilityChecker:
             near = sep < margin
         else:
             near = np.ones_like(sep, bool)
-        c = self.c
+        # pybullet's client wrapper builds a bound call at every attribute access: bind once.
+        place = self.c.resetBasePositionAndOrientation  # type: ignore[union-attr]
+        closest = self.c.getClosestPoints  # type: ignore[union-attr]
         target_body = prep.bodies[prep.target.name]
         other_bodies = [prep.bodies[prep.other_names[i]] for i in keep]
-        for n in np.flatnonzero(near.any(axis=(1, 2))):
-            for k in np.flatnonzero(near[n].any(axis=1)):
-                c.resetBasePositionAndOrientation(target_body, rest[n].tolist(), prep.quats[k])  # type: ignore[attr-defined]
-                for m in np.flatnonzero(near[n, k]):
-                    pts = c.getClosestPoints(target_body, other_bodies[m], margin)  # type: ignore[attr-defined]
+        rest_rows = rest.tolist()
+        for n in np.flatnonzero(near.any(axis=(1, 2))).tolist():
+            ks, ms = np.nonzero(near[n])  # the near (yaw, object) pairs of this candidate, yaw by yaw
+            ks, ms = ks.tolist(), ms.tolist()
+            i = 0
+            while i < len(ks) and not hit[n]:
+                k = ks[i]
+                place(target_body, rest_rows[n], prep.quats[k])
+                while i < len(ks) and ks[i] == k:
+                    pts = closest(target_body, other_bodies[ms[i]], margin)
+                    i += 1
                     if pts and min(pt[8] for pt in pts) < margin:
                         hit[n] = True
                         break
-                if hit[n]:
-                    break
         return hit
 
     # --- per-scene caching -------------------------------------------------------------------
