@@ -55,6 +55,7 @@ class _Prepared:
     extents: np.ndarray  # (K, 3) target half extents at each distinct yaw
     quats: list[tuple[float, float, float, float]]
     target_extent: np.ndarray  # (3,) at the original orientation
+    supports: geometry.Supports  # what each candidate would stand on (the target excluded)
     bodies: dict[str, int]  # name -> ghost body (assigned on activation)
 
 
@@ -118,7 +119,7 @@ class FeasibilityChecker:
 
         finite = np.isfinite(pos[:, :2]).all(axis=1)
         xy = np.where(finite[:, None], pos[:, :2], 0.0)  # a broken proposal is judged off the table below
-        support, height = geometry.supports(scene, xy, exclude=target.name)
+        support, height = prep.supports(xy)
         rest = np.column_stack([xy, height + prep.target_extent[2]])
         code = np.full(len(pos), _OK)
 
@@ -219,6 +220,7 @@ class FeasibilityChecker:
             extents=geometry.shape_half_extents(target, yaws),
             quats=_yaw_quaternions(target.orientation, yaws),
             target_extent=geometry.shape_half_extents(target),
+            supports=geometry.Supports(scene, exclude=target_name),
             bodies={},
         )
 

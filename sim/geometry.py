@@ -85,20 +85,33 @@ def contains_xy(obj: SceneObject, xy: np.ndarray) -> np.ndarray:
     Exact for upright boxes and cylinders; spheres have no flat top and support nothing;
     tilted objects use their AABB (documented approximation).
     """
-    xy = np.atleast_2d(np.asarray(xy, float))
-    centre = np.asarray(obj.position[:2], float)
-    size = np.asarray(obj.size, float)
-    if obj.shape == "sphere":
-        return np.zeros(len(xy), bool)
-    if not is_upright(obj):
-        lo, hi = aabb(obj)
-        return np.all((xy >= lo[:2]) & (xy <= hi[:2]), axis=1)
-    d = xy - centre
-    if obj.shape == "cylinder":
-        return np.einsum("ij,ij->i", d, d) <= (size[0] / 2.0) ** 2
-    rot = rotation(obj)[:2, :2]
-    local = d @ rot  # rows: d expressed in the object's x, y axes
-    return (np.abs(local[:, 0]) <= size[0] / 2.0) & (np.abs(local[:, 1]) <= size[1] / 2.0)
+    return TopFace(obj).contains(xy)
+
+
+class TopFace:
+    """An object's top face seen from above, with its pose worked out once (see `contains_xy`)."""
+
+    def __init__(self, obj: SceneObject) -> None:
+        self.centre = np.asarray(obj.position[:2], float)
+        self.size = np.asarray(obj.size, float)
+        self.kind = "none" if obj.shape == "sphere" else "aabb" if not is_upright(obj) else obj.shape
+        if self.kind == "aabb":
+            self.lo, self.hi = (b[:2] for b in aabb(obj))
+        elif self.kind == "box":
+            self.rot = rotation(obj)[:2, :2]
+        self.top = top_z(obj)
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.atleast_2d(np.asarray(xy, float))
+        if self.kind == "none":
+            return np.zeros(len(xy), bool)
+        if self.kind == "aabb":
+            return np.all((xy >= self.lo) & (xy <= self.hi), axis=1)
+        d = xy - self.centre
+        if self.kind == "cylinder":
+            return np.einsum("ij,ij->i", d, d) <= (self.size[0] / 2.0) ** 2
+        local = d @ self.rot  # rows: d expressed in the object's x, y axes
+        return (np.abs(local[:, 0]) <= self.size[0] / 2.0) & (np.abs(local[:, 1]) <= self.size[1] / 2.0)
 
 
 def top_z(obj: SceneObject) -> float:
@@ -108,17 +121,25 @@ def top_z(obj: SceneObject) -> float:
 def supports(scene: Scene, xy: np.ndarray, exclude: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """For each point (N, 2): the index of the highest object whose top is under it (-1 = the table)
     and that top's height (0 for the table)."""
-    xy = np.atleast_2d(np.asarray(xy, float))
-    index = np.full(len(xy), -1, int)
-    height = np.zeros(len(xy))
-    for i, obj in enumerate(scene.objects):
-        if obj.name == exclude:
-            continue
-        top = top_z(obj)
-        higher = contains_xy(obj, xy) & (top > height)
-        index[higher] = i
-        height[higher] = top
-    return index, height
+    return Supports(scene, exclude)(xy)
+
+
+class Supports:
+    """`supports` for one scene, its objects' top faces worked out once (the feasibility check
+    asks the same scene again and again)."""
+
+    def __init__(self, scene: Scene, exclude: str | None = None) -> None:
+        self.faces = [(i, TopFace(obj)) for i, obj in enumerate(scene.objects) if obj.name != exclude]
+
+    def __call__(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        xy = np.atleast_2d(np.asarray(xy, float))
+        index = np.full(len(xy), -1, int)
+        height = np.zeros(len(xy))
+        for i, face in self.faces:
+            higher = face.contains(xy) & (face.top > height)
+            index[higher] = i
+            height[higher] = face.top
+        return index, height
 
 
 def rest_z(obj: SceneObject, support_height: np.ndarray | float) -> np.ndarray:
