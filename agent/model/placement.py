@@ -88,8 +88,9 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
     resting position. Chunks grow geometrically (`first_chunk`, then x `chunk_growth`), because
     each call of the checker has a fixed cost that dwarfs a candidate's: a plan whose densest
     candidates are free costs one small call, one whose free space is far from the mode still
-    finds the densest free candidate of all n. With nothing acceptable, redraw with the spread
-    x growth**k.
+    finds the densest free candidate of all n. With nothing acceptable (or, without
+    `retry_untypical`, nothing feasible), redraw with the spread x growth**k; at most `budget`
+    candidates are checked in all.
     """
     checked: list[np.ndarray] = []
     reasons: list[Reason] = []
@@ -99,9 +100,9 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
         proposed = np.asarray(model.propose(task, n, rng, planning.growth**k), float).reshape(-1, 3)  # type: ignore[call-arg]
         order = np.argsort(-np.nan_to_num(model.log_density(task, proposed), nan=-np.inf), kind="stable")
         for chunk in _chunks(order, planning.first_chunk, planning.chunk_growth):
-            chunk = chunk[:max(int(min(budget, len(chunk))), 0)]
-            if len(chunk) == 0:
+            if budget <= 0:
                 break
+            chunk = chunk[:int(min(budget, len(chunk)))]
             budget -= len(chunk)
             verdict = checker.check(task, proposed[chunk])
             rest = np.asarray(verdict.positions, float).reshape(-1, 3)
