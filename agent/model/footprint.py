@@ -14,6 +14,8 @@ axis-aligned box. Pure numpy; metres; everything horizontal.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from agent.core.world import SceneObject, quat_to_matrix
@@ -70,30 +72,35 @@ class ContactDistance:
             t = np.where(along > 1e-12, self.offsets / np.where(along > 1e-12, along, 1.0), np.inf)
         return t.min(axis=1)
 
-    @property
+    @cached_property
     def polygon(self) -> np.ndarray:
         """(K, 2) corners of R ⊕ (−T), counter-clockwise: where consecutive facets meet."""
-        if not hasattr(self, "_polygon"):
-            angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
-            order = np.argsort(angles, kind="stable")
-            n, d, a = self.normals[order], self.offsets[order], angles[order]
-            keep = np.ones(len(a), bool)
-            keep[1:] = np.diff(a) > 1e-9  # parallel facets of R and −T are one facet of the sum
-            if keep.sum() > 1 and a[keep][-1] - a[keep][0] > 2 * np.pi - 1e-9:
-                keep[np.flatnonzero(keep)[-1]] = False
-            n, d = n[keep], d[keep]
-            n2, d2 = np.roll(n, -1, axis=0), np.roll(d, -1)
-            det = n[:, 0] * n2[:, 1] - n[:, 1] * n2[:, 0]
-            self._polygon = np.stack([(d * n2[:, 1] - d2 * n[:, 1]) / det, (n[:, 0] * d2 - n2[:, 0] * d) / det], axis=1)
-        return self._polygon
+        angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
+        order = np.argsort(angles, kind="stable")
+        n, d, a = self.normals[order], self.offsets[order], angles[order]
+        keep = np.ones(len(a), bool)
+        keep[1:] = np.diff(a) > 1e-9  # parallel facets of R and −T are one facet of the sum
+        if keep.sum() > 1 and a[keep][-1] - a[keep][0] > 2 * np.pi - 1e-9:
+            keep[np.flatnonzero(keep)[-1]] = False
+        n, d = n[keep], d[keep]
+        n2, d2 = np.roll(n, -1, axis=0), np.roll(d, -1)
+        det = n[:, 0] * n2[:, 1] - n[:, 1] * n2[:, 0]
+        return np.stack([(d * n2[:, 1] - d2 * n[:, 1]) / det, (n[:, 0] * d2 - n2[:, 0] * d) / det], axis=1)
+
+    @cached_property
+    def edges(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The polygon's edge vectors (K, 2), their outward unit normals (K, 2) and offsets (K,)."""
+        v = self.polygon
+        e = np.roll(v, -1, axis=0) - v
+        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
+        return e, normal, np.sum(normal * v, axis=1)
 
     def gap(self, xy: np.ndarray) -> np.ndarray:
         """(N,) metres between the footprints with the target's centre at xy (N, 2), relative to the
         reference's: the shortest distance (what a person means by the gap) when apart, minus the
         overlap along the ray from the reference's centre when they overlap."""
         p = np.atleast_2d(np.asarray(xy, float))
-        v = self.polygon
-        e = np.roll(v, -1, axis=0) - v  # (K, 2)
+        v, e = self.polygon, self.edges[0]
         w = p[:, None, :] - v[None, :, :]  # (N, K, 2)
         t = np.clip(np.sum(w * e, axis=2) / np.sum(e * e, axis=1), 0.0, 1.0)
         nearest = np.linalg.norm(w - t[..., None] * e, axis=2).min(axis=1)
@@ -114,9 +121,7 @@ class ContactDistance:
             return out
         u, g = u[apart], g[apart][:, None]
         v = self.polygon
-        e = np.roll(v, -1, axis=0) - v
-        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1, keepdims=True)
-        offset = np.sum(normal * v, axis=1)
+        e, normal, offset = self.edges
         along = u @ normal.T  # (N, K)
         with np.errstate(divide="ignore", invalid="ignore"):
             t_edge = (offset + g) / np.where(along > 1e-12, along, np.nan)
