@@ -6,9 +6,11 @@ and, for collisions, at `rotations` yaws about gravity, against every other obje
 any task scene whatever the world currently shows, and it never disturbs the world.
 
 Speed: a vectorised broad phase on bounding boxes settles most (candidate, rotation, object)
-triples; only pairs whose inflated boxes overlap go to pybullet's exact `getClosestPoints`.
-The broad phase is conservative (boxes enclose the shapes), so the verdicts equal those of
-querying pybullet for every pair (`SimConfig(broad_phase=False)`, tested).
+triples. The pairs whose inflated boxes overlap are measured, all at once, with the shapes
+Bullet itself collides (`sim.clearance`: exact for upright boxes, cylinders and spheres); only
+tilted objects, and distances within 0.1 mm of the margin, go to pybullet's `getClosestPoints`.
+Both steps are conservative, so the verdicts equal those of querying pybullet for every pair
+(`SimConfig(broad_phase=False)`, tested).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 
 from agent.core.ports import CandidateCheck, Reason
 from agent.core.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
-from sim import arm, bodies, geometry
+from sim import arm, bodies, clearance, geometry
 from sim import client as sim_client
 from sim.config import SimConfig
 
@@ -56,6 +58,9 @@ class _Prepared:
     quats: list[tuple[float, float, float, float]]
     target_extent: np.ndarray  # (3,) at the original orientation
     supports: geometry.Supports  # what each candidate would stand on (the target excluded)
+    modelled: np.ndarray  # (M,) bool: the other object is upright (sim.clearance measures it)
+    others: clearance.Prisms  # the other objects as Bullet's rounded prisms (rows where modelled)
+    turned: clearance.Prisms | None  # the target at each distinct yaw; None when it is not upright
     bodies: dict[str, int]  # name -> ghost body (assigned on activation)
 
 
@@ -175,10 +180,12 @@ class FeasibilityChecker:
         hi_t = rest[:, None, :] + prep.extents[None]
         # Separation along the best axis; boxes farther apart than the margin cannot be closer than it.
         sep = np.maximum(lo_o[None, None] - hi_t[:, :, None], lo_t[:, :, None] - hi_o[None, None]).max(-1)  # (n, K, M)
-        if self.config.broad_phase:
-            near = sep < margin
-        else:
+        if not self.config.broad_phase:
             near = np.ones_like(sep, bool)
+        else:
+            near = sep < margin
+            if prep.turned is not None:
+                near = self._measure(prep, rest, keep, near, hit)
         # pybullet's client wrapper builds a bound call at every attribute access: bind once.
         place = self.c.resetBasePositionAndOrientation  # type: ignore[union-attr]
         closest = self.c.getClosestPoints  # type: ignore[union-attr]
@@ -200,6 +207,25 @@ class FeasibilityChecker:
                         break
         return hit
 
+    def _measure(self, prep: _Prepared, rest: np.ndarray, keep: list[int], near: np.ndarray,
+                 hit: np.ndarray) -> np.ndarray:
+        """Settle the near pairs of upright objects by Bullet's own shapes (sim.clearance): mark the
+        candidates that surely collide in `hit`; return the pairs pybullet must still judge."""
+        assert prep.turned is not None
+        margin = self.config.margin
+        modelled = prep.modelled[keep]
+        n, k, m = np.nonzero(near & modelled[None, None])
+        if not len(n):
+            return near
+        objects = np.asarray(keep)[m]
+        d = clearance.distance(prep.turned[k], rest[n, 0], rest[n, 1], rest[n, 2], prep.others[objects])
+        hit[n[d < margin - clearance.BAND]] = True
+        ask = near & ~modelled[None, None]
+        unsure = np.abs(d - margin) <= clearance.BAND
+        ask[n[unsure], k[unsure], m[unsure]] = True
+        ask[hit] = False
+        return ask
+
     # --- per-scene caching -------------------------------------------------------------------
 
     def _prepare(self, scene: Scene, target_name: str) -> _Prepared:
@@ -211,6 +237,10 @@ class FeasibilityChecker:
         lo = np.array([b[0] for b in boxes]).reshape(-1, 3)
         hi = np.array([b[1] for b in boxes]).reshape(-1, 3)
         yaws = geometry.distinct_yaws(target, self.config.rotations)
+        modelled = np.array([clearance.upright(o) for o in others], bool)
+        turned = None
+        if clearance.upright(target):
+            turned = clearance.turned(clearance.prisms([target]), yaws)
         return _Prepared(
             scene=scene,
             target=target,
@@ -221,6 +251,9 @@ class FeasibilityChecker:
             quats=_yaw_quaternions(target.orientation, yaws),
             target_extent=geometry.shape_half_extents(target),
             supports=geometry.Supports(scene, exclude=target_name),
+            modelled=modelled,
+            others=clearance.prisms(others),
+            turned=turned,
             bodies={},
         )
 

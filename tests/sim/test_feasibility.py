@@ -131,6 +131,22 @@ def test_broad_phase_gives_the_verdicts_of_pybullet_for_every_pair(world):
         exact.shutdown()
 
 
+def test_a_tilted_object_is_judged_by_pybullet_with_the_same_verdicts(world):
+    lying = SceneObject("can", "cylinder", (0.06, 0.06, 0.16), (0.1, 0.0, 0.03), (0.0, 0.3826834, 0.0, 0.9238795))
+    scene = Scene((MILK.moved((-0.2, 0.0, 0.10)), lying, TEA))
+    exact = FeasibilityChecker(SimConfig(broad_phase=False))
+    try:
+        rng = np.random.default_rng(2)
+        angle = rng.uniform(0, 2 * np.pi, 120)
+        pos = np.array([0.1, 0.0, 0.0]) + np.column_stack([np.cos(angle), np.sin(angle), np.zeros(120)]) * rng.uniform(0.05, 0.2, (120, 1))
+        task = Task(scene, "close_to", "tea", ("can",))
+        fast, slow = world.check(task, pos), exact.check(task, pos)
+        assert fast.reasons == slow.reasons
+        assert 10 < slow.reasons.count(Reason.COLLISION) < 110
+    finally:
+        exact.shutdown()
+
+
 def test_check_judges_the_task_scene_not_the_scene_the_world_shows(world):
     a = Scene((MILK, CUP))
     b = Scene((MILK.moved((0.2, -0.05, 0.10)), CUP))
