@@ -165,8 +165,8 @@ class FeasibilityChecker:
         grasp[:, 2] = rest[:, 2] + extent[2] - depth
         approach = grasp.copy()
         approach[:, 2] += self.config.approach_height
-        base = np.asarray(scene.robot_base, float)
-        return self.reach.reachable(base, grasp) & self.reach.reachable(base, approach)
+        both = self.reach.reachable(np.asarray(scene.robot_base, float), np.vstack([grasp, approach]))
+        return both[: len(rest)] & both[len(rest):]
 
     def _collides(self, prep: _Prepared, rest: np.ndarray, skip: str | None) -> np.ndarray:
         """(n,) bool: within `margin` of another object at any of the distinct yaws."""

@@ -125,21 +125,46 @@ def supports(scene: Scene, xy: np.ndarray, exclude: str | None = None) -> tuple[
 
 
 class Supports:
-    """`supports` for one scene, its objects' top faces worked out once (the feasibility check
-    asks the same scene again and again)."""
+    """`supports` for one scene, its objects' top faces worked out once and tested all at once
+    (the feasibility check asks the same scene again and again, for many points)."""
 
     def __init__(self, scene: Scene, exclude: str | None = None) -> None:
-        self.faces = [(i, TopFace(obj)) for i, obj in enumerate(scene.objects) if obj.name != exclude]
+        faces = [(i, TopFace(obj)) for i, obj in enumerate(scene.objects) if obj.name != exclude]
+        faces = [(i, f) for i, f in faces if f.kind != "none"]
+        self.index = np.array([i for i, _ in faces], int)
+        self.top = np.array([f.top for _, f in faces], float)
+        self.kinds = [f.kind for _, f in faces]
+        self.centre = np.array([f.centre for _, f in faces], float).reshape(-1, 2)
+        half = np.array([f.size[:2] / 2.0 for _, f in faces], float).reshape(-1, 2)
+        self.half = half
+        self.radius2 = half[:, 0] ** 2
+        self.rot = np.array([f.rot if f.kind == "box" else np.eye(2) for _, f in faces], float).reshape(-1, 2, 2)
+        self.lo = np.array([f.lo if f.kind == "aabb" else np.zeros(2) for _, f in faces], float).reshape(-1, 2)
+        self.hi = np.array([f.hi if f.kind == "aabb" else np.zeros(2) for _, f in faces], float).reshape(-1, 2)
+        kinds = np.array(self.kinds, object)
+        self.is_box, self.is_round, self.is_aabb = kinds == "box", kinds == "cylinder", kinds == "aabb"
 
     def __call__(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For each point (N, 2): the highest top under it (index, height); ties: the first object."""
         xy = np.atleast_2d(np.asarray(xy, float))
-        index = np.full(len(xy), -1, int)
-        height = np.zeros(len(xy))
-        for i, face in self.faces:
-            higher = face.contains(xy) & (face.top > height)
-            index[higher] = i
-            height[higher] = face.top
-        return index, height
+        if not len(self.top):
+            return np.full(len(xy), -1, int), np.zeros(len(xy))
+        d = xy[:, None, :] - self.centre[None]  # (N, F, 2)
+        dx, dy = d[..., 0], d[..., 1]
+        inside = np.zeros(dx.shape, bool)
+        if self.is_box.any():
+            r = self.rot
+            lx = dx * r[:, 0, 0] + dy * r[:, 1, 0]
+            ly = dx * r[:, 0, 1] + dy * r[:, 1, 1]
+            inside |= self.is_box & (np.abs(lx) <= self.half[:, 0]) & (np.abs(ly) <= self.half[:, 1])
+        if self.is_round.any():
+            inside |= self.is_round & (dx * dx + dy * dy <= self.radius2)
+        if self.is_aabb.any():
+            inside |= self.is_aabb & np.all((xy[:, None] >= self.lo) & (xy[:, None] <= self.hi), axis=2)
+        tops = np.where(inside & (self.top > 0.0), self.top, -np.inf)
+        best = np.argmax(tops, axis=1)
+        found = np.isfinite(tops[np.arange(len(xy)), best])
+        return np.where(found, self.index[best], -1), np.where(found, self.top[best], 0.0)
 
 
 def rest_z(obj: SceneObject, support_height: np.ndarray | float) -> np.ndarray:

@@ -217,6 +217,29 @@ class LearnedModel:
             coords[:, 0] = np.maximum(coords[:, 0], 0.0)
         return frame.to_world(coords)
 
+    def propose_scored(self, task: Task, n: int, rng: np.random.Generator,
+                       spread: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """`propose`, with each proposal's log density (the planner's order), computed from the
+        drawn coordinates rather than mapped back from the world (the same numbers, bar
+        rounding and clipped radii, at a fraction of the cost)."""
+        frame = self.frame(task)
+        predictive = self.predictive(task)
+        coords = self.distribution.sample(n, rng) if predictive is None else predictive.sample(n, rng, spread)
+        if frame.contact is None:
+            coords[:, 0] = np.maximum(coords[:, 0], 0.0)
+        scores = self.distribution.logpdf(coords) if predictive is None else predictive.logpdf(coords)
+        return frame.to_world(coords), scores
+
+    def assess(self, task: Task, positions: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """(log density, inside the `level` region) of world positions, from one change of frame;
+        level None: every position counts as typical."""
+        coords = self.frame(task).to_cylindrical(positions)
+        predictive = self.predictive(task)
+        if predictive is None:
+            return self.distribution.logpdf(coords), np.ones(len(coords), bool)
+        typical = np.ones(len(coords), bool) if level is None else predictive.typical(coords, level)
+        return predictive.logpdf(coords), typical
+
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         """(N,) log p(r, phi, h) of world positions (e.g. resting positions from the simulator)."""
         coords = self.frame(task).to_cylindrical(positions)

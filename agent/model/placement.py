@@ -81,7 +81,7 @@ def plan(
     return Plan(OK, candidates[best].copy(), candidates, scores, list(verdict.reasons), best)
 
 
-def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: int, rng: np.random.Generator,
+def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np.random.Generator,
             planning: Any) -> Plan:
     """Check candidates in order of density and stop at the first chunk that has an acceptable one
     (feasible and, unless the gate is off, typical); in that chunk take the densest at its
@@ -91,14 +91,20 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
     finds the densest free candidate of all n. With nothing acceptable (or, without
     `retry_untypical`, nothing feasible), redraw with the spread x growth**k; at most `budget`
     candidates are checked in all.
+
+    The model is a LearnedModel (or alike): `propose_scored(task, n, rng, spread)` gives the
+    proposals with their log densities, `assess(task, positions, gate)` the log density and the
+    gate's verdict at the resting positions.
     """
     checked: list[np.ndarray] = []
+    scored: list[np.ndarray] = []
     reasons: list[Reason] = []
     feasible_seen = False
     budget = planning.budget if planning.budget is not None else np.inf
     for k in range(planning.retries + 1):
-        proposed = np.asarray(model.propose(task, n, rng, planning.growth**k), float).reshape(-1, 3)  # type: ignore[call-arg]
-        order = np.argsort(-np.nan_to_num(model.log_density(task, proposed), nan=-np.inf), kind="stable")
+        proposed, density = model.propose_scored(task, n, rng, planning.growth**k)
+        proposed = np.asarray(proposed, float).reshape(-1, 3)
+        order = np.argsort(-np.nan_to_num(np.asarray(density, float), nan=-np.inf), kind="stable")
         for chunk in _chunks(order, planning.first_chunk, planning.chunk_growth):
             if budget <= 0:
                 break
@@ -107,21 +113,23 @@ def _search(task: Task, model: PlacementModel, checker: FeasibilityChecker, n: i
             verdict = checker.check(task, proposed[chunk])
             rest = np.asarray(verdict.positions, float).reshape(-1, 3)
             offset = sum(len(c) for c in checked)
+            scores, typical = model.assess(task, rest, planning.gate)
+            scores = np.asarray(scores, float)
             checked.append(rest)
+            scored.append(scores)
             reasons += list(verdict.reasons)
             feasible = np.asarray(verdict.feasible, bool)
             if not feasible.any():
                 continue
             feasible_seen = True
-            ok = feasible if planning.gate is None else feasible & model.typical(task, rest, planning.gate)  # type: ignore[attr-defined]
+            ok = feasible & np.asarray(typical, bool)
             if ok.any():
-                scores = np.asarray(model.log_density(task, rest), float)
                 idx = np.flatnonzero(ok)
                 best = int(idx[int(np.argmax(np.where(np.isnan(scores[idx]), -np.inf, scores[idx])))])
-                return _finish(OK, model, task, checked, reasons, offset + best)
+                return _finish(OK, checked, scored, reasons, offset + best)
         if (feasible_seen and not planning.retry_untypical) or budget <= 0:
             break
-    return _finish(UNTYPICAL if feasible_seen else INSUFFICIENT_MODEL, model, task, checked, reasons, None)
+    return _finish(UNTYPICAL if feasible_seen else INSUFFICIENT_MODEL, checked, scored, reasons, None)
 
 
 def _chunks(order: np.ndarray, first: int, growth: int) -> list[np.ndarray]:
@@ -134,9 +142,9 @@ def _chunks(order: np.ndarray, first: int, growth: int) -> list[np.ndarray]:
     return pieces
 
 
-def _finish(status: str, model: PlacementModel, task: Task, checked: list[np.ndarray], reasons: list[Reason],
+def _finish(status: str, checked: list[np.ndarray], scored: list[np.ndarray], reasons: list[Reason],
             best: int | None) -> Plan:
     candidates = np.vstack(checked) if checked else np.zeros((0, 3))
-    scores = np.asarray(model.log_density(task, candidates), float).reshape(-1) if len(candidates) else np.zeros(0)
+    scores = np.concatenate(scored) if scored else np.zeros(0)
     position = None if best is None else candidates[best].copy()
     return Plan(status, position, candidates, scores, reasons, best)

@@ -25,6 +25,14 @@ class LineModel:
     def typical(self, task, positions, level):
         return np.abs(np.asarray(positions)[:, 0]) <= self.limit
 
+    def propose_scored(self, task, n, rng, spread=1.0):
+        positions = self.propose(task, n, rng, spread)
+        return positions, self.log_density(task, positions)
+
+    def assess(self, task, positions, level):
+        typical = np.ones(len(positions), bool) if level is None else self.typical(task, positions, level)
+        return self.log_density(task, positions), typical
+
 
 class XChecker:
     """Feasible where x >= x_min; counts how many candidates it was asked about."""
