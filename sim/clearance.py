@@ -92,11 +92,21 @@ def turned(target: Prisms, yaws: np.ndarray) -> Prisms:
     return Prisms(**rows)
 
 
-def distance(a: Prisms, x: np.ndarray, y: np.ndarray, z: np.ndarray, b: Prisms) -> np.ndarray:
+def core(prisms: Prisms) -> Prisms:
+    """The upright cylinders inside the prisms at any yaw about their centres: the inner
+    footprint's inscribed disk, same height, same growth."""
+    radius = np.minimum(prisms.half_x, prisms.half_y)
+    return Prisms(prisms.x, prisms.y, np.ones_like(prisms.cos), np.zeros_like(prisms.sin), radius, radius,
+                  np.ones_like(prisms.round), prisms.z, prisms.half_z, prisms.grow)
+
+
+def distance(a: Prisms, x: np.ndarray, y: np.ndarray, z: np.ndarray, b: Prisms,
+             cutoff: float = np.inf) -> np.ndarray:
     """Bullet's distance between pairs: prism a[i] moved to (x[i], y[i], z[i]), and prism b[i].
 
     All arguments are aligned over the pairs (P,); negative when they interpenetrate (then only
-    the sign is meaningful).
+    the sign is meaningful). A distance beyond `cutoff` may come back as a lower bound of it
+    (still beyond the cutoff), which spares the exact work for pairs that are clearly apart.
     """
     flat = np.zeros(len(x))
     # Everything in a's frame: b's centre at (dx, dy), b's x axis at angle phi.
@@ -116,8 +126,10 @@ def distance(a: Prisms, x: np.ndarray, y: np.ndarray, z: np.ndarray, b: Prisms) 
     if boxes.any():
         c = a.cos[boxes] * b.cos[boxes] + a.sin[boxes] * b.sin[boxes]
         s = a.cos[boxes] * b.sin[boxes] - a.sin[boxes] * b.cos[boxes]
+        gap_z = np.maximum(0.0, np.abs(z[boxes] - b.z[boxes]) - a.half_z[boxes] - b.half_z[boxes])
+        flat_cutoff = np.sqrt(np.maximum((cutoff + a.grow[boxes] + b.grow[boxes]) ** 2 - gap_z**2, 0.0))
         flat[boxes] = _rect_rect(dx[boxes], dy[boxes], c, s, a.half_x[boxes], a.half_y[boxes],
-                                 b.half_x[boxes], b.half_y[boxes])
+                                 b.half_x[boxes], b.half_y[boxes], flat_cutoff)
     gap_z = np.maximum(0.0, np.abs(z - b.z) - a.half_z - b.half_z)
     return np.hypot(flat, gap_z) - a.grow - b.grow
 
@@ -128,21 +140,28 @@ def _to_rect(px: np.ndarray, py: np.ndarray, hx: np.ndarray, hy: np.ndarray) -> 
 
 
 def _rect_rect(dx: np.ndarray, dy: np.ndarray, c: np.ndarray, s: np.ndarray, ax: np.ndarray, ay: np.ndarray,
-               bx: np.ndarray, by: np.ndarray) -> np.ndarray:
+               bx: np.ndarray, by: np.ndarray, cutoff: np.ndarray | float = np.inf) -> np.ndarray:
     """Distance between rectangle a (centred, axis-aligned, half sides ax, ay) and rectangle b
-    (centre dx, dy; x axis (c, s); half sides bx, by). 0 if no edge normal separates them,
-    else the nearest corner of either to the other: exact for disjoint convex polygons."""
+    (centre dx, dy; x axis (c, s); half sides bx, by). 0 if no edge normal separates them, else
+    the nearest corner of either to the other: exact for disjoint convex polygons. Pairs whose
+    widest separation along an edge normal (a lower bound) exceeds `cutoff` get that bound."""
     ac, as_ = np.abs(c), np.abs(s)
     # b's centre in b's frame, seen from a's centre: rotate (dx, dy) by -phi
     ux, uy = c * dx + s * dy, c * dy - s * dx
-    separated = (
-        (np.abs(dx) > ax + bx * ac + by * as_) | (np.abs(dy) > ay + bx * as_ + by * ac)
-        | (np.abs(ux) > bx + ax * ac + ay * as_) | (np.abs(uy) > by + ax * as_ + ay * ac)
+    apart = np.maximum(
+        np.maximum(np.abs(dx) - ax - bx * ac - by * as_, np.abs(dy) - ay - bx * as_ - by * ac),
+        np.maximum(np.abs(ux) - bx - ax * ac - ay * as_, np.abs(uy) - by - ax * as_ - ay * ac),
     )
+    out = np.maximum(apart, 0.0)
+    exact = (apart > 0.0) & (apart <= cutoff)
+    if not exact.any():
+        return out
+    dx, dy, c, s, ux, uy, ax, ay, bx, by = (v[exact] for v in np.broadcast_arrays(dx, dy, c, s, ux, uy, ax, ay, bx, by))
     best = np.full(len(dx), np.inf)
     for sx, sy in ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)):
         # a corner of b, in a's frame; a corner of a, in b's frame (a's centre is at (-ux, -uy) there)
         px, py = dx + sx * bx * c - sy * by * s, dy + sx * bx * s + sy * by * c
         qx, qy = -ux + sx * ax * c + sy * ay * s, -uy - sx * ax * s + sy * ay * c
         best = np.minimum(best, np.minimum(_to_rect(px, py, ax, ay), _to_rect(qx, qy, bx, by)))
-    return np.where(separated, best, 0.0)
+    out[exact] = best
+    return out

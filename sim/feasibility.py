@@ -61,6 +61,7 @@ class _Prepared:
     modelled: np.ndarray  # (M,) bool: the other object is upright (sim.clearance measures it)
     others: clearance.Prisms  # the other objects as Bullet's rounded prisms (rows where modelled)
     turned: clearance.Prisms | None  # the target at each distinct yaw; None when it is not upright
+    core: clearance.Prisms | None  # the upright cylinder inside the target at every yaw
     bodies: dict[str, int]  # name -> ghost body (assigned on activation)
 
 
@@ -155,7 +156,7 @@ class FeasibilityChecker:
             hit = self._collides(prep, rest[todo_idx], skip)
             code[todo_idx[hit]] = _COLLISION
         rest[~finite] = pos[~finite]
-        return CandidateCheck(rest, [_REASONS[k] for k in code])
+        return CandidateCheck(rest, [_REASONS[k] for k in code.tolist()])
 
     def _reachable(self, scene: Scene, rest: np.ndarray, extent: np.ndarray) -> np.ndarray:
         """Top-down grasp reachable at the placing pose and at the approach pose above it."""
@@ -169,15 +170,32 @@ class FeasibilityChecker:
         return both[: len(rest)] & both[len(rest):]
 
     def _collides(self, prep: _Prepared, rest: np.ndarray, skip: str | None) -> np.ndarray:
-        """(n,) bool: within `margin` of another object at any of the distinct yaws."""
+        """(n,) bool: within `margin` of another object at any of the distinct yaws.
+
+        In three steps, each settling what it can: the box enclosing the target at every yaw
+        rules out far objects; the target's core (the upright cylinder inside it at every yaw)
+        finds candidates that collide whatever the yaw; the rest are measured yaw by yaw.
+        """
         margin = self.config.margin
         keep = [i for i, name in enumerate(prep.other_names) if name != skip]
         hit = np.zeros(len(rest), bool)
         if not keep:
             return hit
         lo_o, hi_o = prep.lo[keep], prep.hi[keep]
-        lo_t = rest[:, None, :] - prep.extents[None]  # (n, K, 3)
-        hi_t = rest[:, None, :] + prep.extents[None]
+        if self.config.broad_phase:
+            reach = prep.extents.max(axis=0)  # the target at every yaw lies inside this box
+            apart = np.maximum(lo_o[None] - (rest[:, None] + reach), (rest[:, None] - reach) - hi_o[None]).max(-1)
+            near_any = apart < margin  # (n, M)
+            if prep.turned is not None:
+                self._core_hits(prep, rest, keep, near_any, hit)
+            todo = np.flatnonzero(near_any.any(axis=1) & ~hit)
+        else:
+            todo = np.arange(len(rest))
+        if not len(todo):
+            return hit
+        sub, sub_hit = rest[todo], np.zeros(len(todo), bool)
+        lo_t = sub[:, None, :] - prep.extents[None]  # (n, K, 3)
+        hi_t = sub[:, None, :] + prep.extents[None]
         # Separation along the best axis; boxes farther apart than the margin cannot be closer than it.
         sep = np.maximum(lo_o[None, None] - hi_t[:, :, None], lo_t[:, :, None] - hi_o[None, None]).max(-1)  # (n, K, M)
         if not self.config.broad_phase:
@@ -185,7 +203,15 @@ class FeasibilityChecker:
         else:
             near = sep < margin
             if prep.turned is not None:
-                near = self._measure(prep, rest, keep, near, hit)
+                near = self._measure(prep, sub, keep, near, sub_hit)
+        self._ask_pybullet(prep, sub, keep, near, sub_hit)
+        hit[todo] = sub_hit
+        return hit
+
+    def _ask_pybullet(self, prep: _Prepared, rest: np.ndarray, keep: list[int], near: np.ndarray,
+                      hit: np.ndarray) -> None:
+        """pybullet's verdict on the (candidate, yaw, object) pairs in `near`, into `hit`."""
+        margin = self.config.margin
         # pybullet's client wrapper builds a bound call at every attribute access: bind once.
         place = self.c.resetBasePositionAndOrientation  # type: ignore[union-attr]
         closest = self.c.getClosestPoints  # type: ignore[union-attr]
@@ -205,7 +231,18 @@ class FeasibilityChecker:
                     if pts and min(pt[8] for pt in pts) < margin:
                         hit[n] = True
                         break
-        return hit
+
+    def _core_hits(self, prep: _Prepared, rest: np.ndarray, keep: list[int], near: np.ndarray,
+                   hit: np.ndarray) -> None:
+        """Mark in `hit` the candidates whose core (inside the target at every yaw) is already
+        surely within the margin of an upright object."""
+        assert prep.core is not None
+        n, m = np.nonzero(near & prep.modelled[keep][None])
+        if len(n):
+            core = prep.core[np.zeros(len(n), int)]
+            d = clearance.distance(core, rest[n, 0], rest[n, 1], rest[n, 2], prep.others[np.asarray(keep)[m]],
+                                   cutoff=self.config.margin)
+            hit[n[d < self.config.margin - clearance.BAND]] = True
 
     def _measure(self, prep: _Prepared, rest: np.ndarray, keep: list[int], near: np.ndarray,
                  hit: np.ndarray) -> np.ndarray:
@@ -218,7 +255,8 @@ class FeasibilityChecker:
         if not len(n):
             return near
         objects = np.asarray(keep)[m]
-        d = clearance.distance(prep.turned[k], rest[n, 0], rest[n, 1], rest[n, 2], prep.others[objects])
+        d = clearance.distance(prep.turned[k], rest[n, 0], rest[n, 1], rest[n, 2], prep.others[objects],
+                               cutoff=margin + clearance.BAND)
         hit[n[d < margin - clearance.BAND]] = True
         ask = near & ~modelled[None, None]
         unsure = np.abs(d - margin) <= clearance.BAND
@@ -238,9 +276,10 @@ class FeasibilityChecker:
         hi = np.array([b[1] for b in boxes]).reshape(-1, 3)
         yaws = geometry.distinct_yaws(target, self.config.rotations)
         modelled = np.array([clearance.upright(o) for o in others], bool)
-        turned = None
+        turned = core = None
         if clearance.upright(target):
             turned = clearance.turned(clearance.prisms([target]), yaws)
+            core = clearance.core(clearance.prisms([target]))
         return _Prepared(
             scene=scene,
             target=target,
@@ -254,6 +293,7 @@ class FeasibilityChecker:
             modelled=modelled,
             others=clearance.prisms(others),
             turned=turned,
+            core=core,
             bodies={},
         )
 

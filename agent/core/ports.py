@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import Enum
 from typing import Callable, Iterable, Iterator, Protocol, Sequence
 
@@ -40,9 +41,10 @@ class CandidateCheck:
     positions: np.ndarray
     reasons: list[Reason]
 
-    @property
+    @cached_property
     def feasible(self) -> np.ndarray:
-        return np.array([r is Reason.OK for r in self.reasons], bool)
+        ok = Reason.OK
+        return np.array([r is ok for r in self.reasons], bool)
 
 
 class PlanLike(Protocol):

@@ -20,6 +20,11 @@ import numpy as np
 
 from agent.core.world import SceneObject, quat_to_matrix
 
+
+def wrap(a: np.ndarray) -> np.ndarray:
+    """Angles into [-pi, pi]."""
+    return np.arctan2(np.sin(a), np.cos(a))
+
 ROUND_SIDES = 32
 """Sides of the polygon standing in for a round footprint (circumscribed: never smaller)."""
 
@@ -64,17 +69,29 @@ class ContactDistance:
         self.offsets = (normals @ r.T).max(axis=1) + (normals @ t.T).max(axis=1)  # > 0: the origin is inside
 
     def __call__(self, azimuth: np.ndarray) -> np.ndarray:
-        """(N,) contact distances (metres) along world azimuths (N,)."""
+        """(N,) contact distances (metres) along world azimuths (N,): where the ray leaves the
+        facet whose corners' azimuths bracket it (the nearest of all facets, as the sum is
+        convex around the origin), found by bisection rather than by trying every facet."""
         a = np.asarray(azimuth, float).reshape(-1)
-        u = np.stack([np.cos(a), np.sin(a)], axis=1)
-        along = u @ self.normals.T  # (N, K)
-        with np.errstate(divide="ignore"):
-            t = np.where(along > 1e-12, self.offsets / np.where(along > 1e-12, along, 1.0), np.inf)
-        return t.min(axis=1)
+        corner_angles, facet_nx, facet_ny, facet_d = self._sectors
+        k = np.searchsorted(corner_angles, wrap(a), side="right")  # the facet after corner k - 1
+        return facet_d[k] / (np.cos(a) * facet_nx[k] + np.sin(a) * facet_ny[k])
 
     @cached_property
-    def polygon(self) -> np.ndarray:
-        """(K, 2) corners of R ⊕ (−T), counter-clockwise: where consecutive facets meet."""
+    def _sectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The corners' azimuths in ascending order, and for each gap between them (cyclic,
+        len + 1 entries) the facet there: its normal (x, y) and offset."""
+        n, d = self._facets
+        corners = self.polygon  # corner i joins facet i and facet i + 1
+        angles = np.arctan2(corners[:, 1], corners[:, 0])
+        order = np.argsort(angles, kind="stable")
+        after = (order + 1) % len(n)  # the facet that follows each corner, counter-clockwise
+        facet = np.concatenate([after[-1:], after])  # before the first corner: the last corner's facet
+        return angles[order], n[facet, 0], n[facet, 1], d[facet]
+
+    @cached_property
+    def _facets(self) -> tuple[np.ndarray, np.ndarray]:
+        """The distinct facets of R ⊕ (−T) by the azimuth of their normals: normals (K, 2), offsets (K,)."""
         angles = np.arctan2(self.normals[:, 1], self.normals[:, 0])
         order = np.argsort(angles, kind="stable")
         n, d, a = self.normals[order], self.offsets[order], angles[order]
@@ -82,7 +99,12 @@ class ContactDistance:
         keep[1:] = np.diff(a) > 1e-9  # parallel facets of R and −T are one facet of the sum
         if keep.sum() > 1 and a[keep][-1] - a[keep][0] > 2 * np.pi - 1e-9:
             keep[np.flatnonzero(keep)[-1]] = False
-        n, d = n[keep], d[keep]
+        return n[keep], d[keep]
+
+    @cached_property
+    def polygon(self) -> np.ndarray:
+        """(K, 2) corners of R ⊕ (−T), counter-clockwise: where consecutive facets meet."""
+        n, d = self._facets
         n2, d2 = np.roll(n, -1, axis=0), np.roll(d, -1)
         det = n[:, 0] * n2[:, 1] - n[:, 1] * n2[:, 0]
         return np.stack([(d * n2[:, 1] - d2 * n[:, 1]) / det, (n[:, 0] * d2 - n2[:, 0] * d) / det], axis=1)

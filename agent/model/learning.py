@@ -237,8 +237,7 @@ class LearnedModel:
         predictive = self.predictive(task)
         if predictive is None:
             return self.distribution.logpdf(coords), np.ones(len(coords), bool)
-        typical = np.ones(len(coords), bool) if level is None else predictive.typical(coords, level)
-        return predictive.logpdf(coords), typical
+        return predictive.logpdf_and_typical(coords, level)
 
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         """(N,) log p(r, phi, h) of world positions (e.g. resting positions from the simulator)."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -83,26 +83,47 @@ class Predictive:
         phi_var = (n / max(dist.kappa, 1e-12) + w * prior.azimuth_sd**2) / (n + w) * widen
         return cls(np.asarray(dist.mean, float), cov, dist.mu_phi, 1.0 / max(phi_var, 1.0 / dist.kappa_max))
 
+    @cached_property
+    def _precision(self) -> tuple[float, float, float, float]:
+        """(a, b, c, log normaliser): the inverse covariance [[a, b], [b, c]] of (r, h) and the
+        Gaussian's log normalising constant, worked out once (the planner asks thousands of times)."""
+        (s00, s01), (_, s11) = np.asarray(self.cov, float)
+        det = s00 * s11 - s01 * s01
+        return s11 / det, -s01 / det, s00 / det, -0.5 * math.log(det) - math.log(2 * math.pi)
+
+    def _quadratic(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Mahalanobis distance² of (r, h), cos of the azimuth's offset from the mean)."""
+        c = np.atleast_2d(np.asarray(coords, float))
+        a, b, cc, _ = self._precision
+        dr, dh = c[:, 0] - self.mean[0], c[:, 2] - self.mean[1]
+        return a * dr * dr + 2.0 * b * dr * dh + cc * dh * dh, np.cos(c[:, 1] - self.mu_phi)
+
     def squared_distance(self, coords: np.ndarray) -> np.ndarray:
         """(N,) Mahalanobis distance² of (r, h) plus 2κ(1 − cos Δφ): ~χ²(3) under the predictive."""
-        c = np.atleast_2d(np.asarray(coords, float))
-        d = c[:, [0, 2]] - self.mean
-        z2 = np.sum(d * np.linalg.solve(self.cov, d.T).T, axis=1)
-        return z2 + 2.0 * self.kappa * (1.0 - np.cos(c[:, 1] - self.mu_phi))
+        z2, cos = self._quadratic(coords)
+        return z2 + 2.0 * self.kappa * (1.0 - cos)
 
     def typical(self, coords: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: inside the `level` (e.g. 0.99) region of the predictive."""
         return self.squared_distance(coords) <= _chi2_3(level)
 
     def logpdf(self, coords: np.ndarray) -> np.ndarray:
-        c = np.atleast_2d(np.asarray(coords, float))
-        d = c[:, [0, 2]] - self.mean
-        chol = np.linalg.cholesky(self.cov)
-        z = np.linalg.solve(chol, d.T)
-        log_gauss = -0.5 * np.sum(z * z, axis=0) - np.log(np.diag(chol)).sum() - math.log(2 * math.pi)
+        z2, cos = self._quadratic(coords)
+        return self._log_density(z2, cos)
+
+    def logpdf_and_typical(self, coords: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """`logpdf` and `typical` from one pass (level None: all typical)."""
+        z2, cos = self._quadratic(coords)
+        typical = np.ones(len(z2), bool) if level is None else z2 + 2.0 * self.kappa * (1.0 - cos) <= _chi2_3(level)
+        return self._log_density(z2, cos), typical
+
+    def _log_density(self, z2: np.ndarray, cos: np.ndarray) -> np.ndarray:
         k = self.kappa
-        log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - log_vonmises_norm(k)
-        return log_gauss + log_vm
+        return -0.5 * z2 + self._precision[3] + k * (cos - 1.0) - self._log_vm_norm
+
+    @cached_property
+    def _log_vm_norm(self) -> float:
+        return float(log_vonmises_norm(self.kappa))
 
     def sample(self, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
         """(n, 3) samples of (r, phi, h), every standard deviation times `spread`."""

@@ -96,3 +96,29 @@ def test_tilted_objects_are_left_to_pybullet():
     lying = SceneObject("can", "cylinder", (0.06, 0.06, 0.12), (0.0, 0.0, 0.03), (0.0, 0.7071068, 0.0, 0.7071068))
     assert not clearance.upright(lying)
     assert clearance.upright(SceneObject("ball", "sphere", (0.07,) * 3, (0.0, 0.0, 0.035), (0.3, 0.1, 0.2, 0.93)))
+
+
+def test_with_a_cutoff_near_pairs_stay_exact_and_far_ones_stay_beyond_it():
+    rng = np.random.default_rng(5)
+    objects = [_random_object(rng, f"o{i}") for i in range(400)]
+    a, b = clearance.prisms(objects[:200]), clearance.prisms(objects[200:])
+    x, y, z = (np.array([o.position[i] for o in objects[:200]]) for i in range(3))
+    exact = clearance.distance(a, x, y, z, b)
+    cut = clearance.distance(a, x, y, z, b, cutoff=0.05)
+    near = exact <= 0.05
+    assert 20 < near.sum() < 180
+    np.testing.assert_array_equal(cut[near], exact[near])
+    assert (cut[~near] > 0.05).all() and (cut[~near] <= exact[~near] + 1e-15).all()
+
+
+def test_the_core_is_inside_the_target_at_every_yaw():
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        target, other = _random_object(rng, "t"), _random_object(rng, "o")
+        yaws = rng.uniform(-np.pi, np.pi, 8)
+        prism = clearance.prisms([target])
+        x, y, z = (np.full(8, v) for v in target.position)
+        others = clearance.prisms([other] * 8)
+        at_yaws = clearance.distance(clearance.turned(prism, yaws), x, y, z, others)
+        core = clearance.distance(clearance.core(prism)[np.zeros(8, int)], x, y, z, others)
+        assert (core >= at_yaws - 1e-12).all()
