@@ -100,7 +100,7 @@ def ablations() -> dict[str, Any]:
         "no_gate": replace(full, planning=replace(full.planning, gate=None)),
         "candidates_50": replace(full, planning=replace(full.planning, candidates=50)),
         "candidates_200": replace(full, planning=replace(full.planning, candidates=200)),
-        "two_chunks": replace(full, planning=replace(full.planning, chunk_growth=1)),
+        "chunks_x4": replace(full, planning=replace(full.planning, chunk_growth=4)),
         "no_retry_untypical": replace(full, planning=replace(full.planning, retry_untypical=False)),
         "gate_99": replace(full, planning=replace(full.planning, gate=0.99)),
         "footprint_gap": replace(full, frame=replace(full.frame, gap="footprint")),

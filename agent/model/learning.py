@@ -40,8 +40,10 @@ class PlanningConfig:
     None: always place the best feasible one."""
     first_chunk: int = 16
     """Candidates checked first, in density order."""
-    chunk_growth: int = 4
-    """Each later chunk is this many times the one before (16, 64, 256, ...); 1: all the rest at once."""
+    chunk_growth: int = 1
+    """Each later chunk is this many times the one before (e.g. 4: 16, 64, 256, ...); 1: all the
+    rest at once (the default: with the checker's near pairs settled in numpy, a call's fixed
+    cost no longer outweighs checking the rest together, docs/model.md)."""
     budget: int | None = None
     """At most this many candidates checked per plan, over all rounds (None: no limit)."""
     retry_untypical: bool = True

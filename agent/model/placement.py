@@ -85,10 +85,10 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
             planning: Any) -> Plan:
     """Check candidates in order of density and stop at the first chunk that has an acceptable one
     (feasible and, unless the gate is off, typical); in that chunk take the densest at its
-    resting position. Chunks grow geometrically (`first_chunk`, then x `chunk_growth`), because
-    each call of the checker has a fixed cost that dwarfs a candidate's: a plan whose densest
-    candidates are free costs one small call, one whose free space is far from the mode still
-    finds the densest free candidate of all n. With nothing acceptable (or, without
+    resting position. The first chunk is small (`first_chunk`), so a plan whose densest
+    candidates are free costs one small call; later chunks grow by `chunk_growth` (1: all the
+    rest at once), so one whose free space is far from the mode still finds the densest free
+    candidate of all n. With nothing acceptable (or, without
     `retry_untypical`, nothing feasible), redraw with the spread x growth**k; at most `budget`
     candidates are checked in all.
 
