@@ -184,7 +184,7 @@ class FeasibilityChecker:
         lo_o, hi_o = prep.lo[keep], prep.hi[keep]
         if self.config.broad_phase:
             reach = prep.extents.max(axis=0)  # the target at every yaw lies inside this box
-            apart = np.maximum(lo_o[None] - (rest[:, None] + reach), (rest[:, None] - reach) - hi_o[None]).max(-1)
+            apart = np.maximum((lo_o - reach)[None] - rest[:, None], rest[:, None] - (hi_o + reach)[None]).max(-1)
             near_any = apart < margin  # (n, M)
             if prep.turned is not None:
                 self._core_hits(prep, rest, keep, near_any, hit)
