@@ -57,8 +57,12 @@ _FIELDS = tuple(Prisms.__dataclass_fields__)
 
 
 def upright(obj: SceneObject) -> bool:
-    """Modelled exactly here (else pybullet decides): upright boxes and cylinders, and spheres."""
-    return obj.shape == "sphere" or abs(quat_to_matrix(obj.orientation)[2, 2]) >= 1.0 - UPRIGHT
+    """Modelled exactly here (else pybullet decides): spheres, and upright boxes and cylinders
+    thick enough for Bullet's margin in every direction (no side under 2 mm, where the inner
+    shape this module assumes would vanish)."""
+    if obj.shape == "sphere":
+        return True
+    return min(float(v) for v in obj.size) > 2 * BULLET_MARGIN and abs(quat_to_matrix(obj.orientation)[2, 2]) >= 1.0 - UPRIGHT
 
 
 def prisms(objects: list[SceneObject]) -> Prisms:

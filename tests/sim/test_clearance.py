@@ -122,3 +122,8 @@ def test_the_core_is_inside_the_target_at_every_yaw():
         at_yaws = clearance.distance(clearance.turned(prism, yaws), x, y, z, others)
         core = clearance.distance(clearance.core(prism)[np.zeros(8, int)], x, y, z, others)
         assert (core >= at_yaws - 1e-12).all()
+
+
+def test_objects_too_thin_for_the_bullet_margin_are_left_to_pybullet():
+    foil = SceneObject("foil", "box", (0.1, 0.1, 0.0015), (0.0, 0.0, 0.00075))
+    assert not clearance.upright(foil)
