@@ -42,6 +42,7 @@ HOMES = {
     "jsonschema": ("agent/core/formats.py",),
     "pocketsphinx": ("voice/",),
     "faster_whisper": ("voice/",),
+    "sounddevice": ("voice/microphone.py",),
 }
 
 

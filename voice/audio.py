@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
-from scipy.signal import resample_poly
 
 from agent.core.audio import SAMPLE_RATE, wav_bytes
 from voice.errors import AudioError
@@ -46,6 +45,8 @@ def resample(x: np.ndarray, rate: int, target: int = SAMPLE_RATE) -> np.ndarray:
     """Polyphase resampling of a float signal from `rate` to `target` Hz."""
     if rate == target:
         return x
+    from scipy.signal import resample_poly  # here: importing scipy.signal takes seconds on a loaded machine
+
     g = np.gcd(rate, target)
     return resample_poly(x, target // g, rate // g)
 

@@ -1,8 +1,11 @@
-"""Voice for `spatial-teach chat`: --listen FILE.wav|mic, --asr, --speak, --speak-to DIR (issue 13).
+"""Voice for `spatial-teach chat`: --listen FILE.wav|mic[:DEVICE], --asr, --speak, --speak-to DIR (issue 13).
 
 Heard utterances and typed lines arrive on one queue, each from its own thread, so a person
 can speak and still type `/move` lines alongside; every heard utterance is printed as
 `you (heard): ...` and handled as if typed, except that a command is read back first.
+
+A recording ends; a microphone does not. A chat that listens to one ends with /quit, Ctrl-C,
+SIGTERM, or (on a terminal) Ctrl-D; piped typed input may end and the microphone goes on.
 """
 
 from __future__ import annotations
@@ -21,8 +24,9 @@ if TYPE_CHECKING:
 
 def add_voice_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("voice (needs the 'speech' extra; docs/speech.md)")
-    group.add_argument("--listen", metavar="FILE.wav|mic", default=None,
-                       help="hear the person: a recording (cut into utterances) or the microphone")
+    group.add_argument("--listen", metavar="FILE.wav|mic[:DEVICE]", default=None,
+                       help="hear the person: a recording (cut into utterances), or the microphone "
+                            "(the default input device, or DEVICE: a PortAudio device name or index)")
     add_asr_argument(group)  # type: ignore[arg-type]
     out = group.add_mutually_exclusive_group()
     out.add_argument("--speak", action="store_true", help="say the robot's replies aloud (espeak-ng)")
@@ -38,9 +42,21 @@ class Voice:
     speaker: Any = None
     recorder: Any = None
     """The session's recorder, once the session is open: replies' audio goes there."""
+    microphone: Any = None
+    """The open sound input device of `--listen mic`, capturing from setup() until close()."""
     errors: list[str] = field(default_factory=list)
 
+    @property
+    def listens_to_microphone(self) -> bool:
+        listen = self.args.listen
+        return listen is not None and (listen == "mic" or listen.startswith("mic:"))
+
     def setup(self) -> None:
+        if self.listens_to_microphone:  # first: no device is said at once; from now on, speech is kept
+            from voice.microphone import Microphone
+
+            device = self.args.listen.partition(":")[2] or None
+            self.microphone = Microphone(device).open()
         if self.args.listen is not None:
             from voice import open_transcriber
 
@@ -61,42 +77,60 @@ class Voice:
 
     def heard(self) -> Iterator[Heard]:
         from voice.audio import read_wav, stream_frames
-        from voice.microphone import microphone_frames
 
         frames: Iterable[Any]
-        if self.args.listen == "mic":
-            frames = microphone_frames()
+        if self.microphone is not None:
+            frames = self.microphone.frames()
         else:
             frames = stream_frames(read_wav(self.args.listen))
         yield from self.transcriber.utterances(frames)
 
+    def close(self) -> None:
+        """Stop listening (the microphone's stream is closed, its thread ends)."""
+        if self.microphone is not None:
+            self.microphone.close()
 
-def merged(lines: Iterable[str], heard: Iterable[Heard] | None) -> Iterator[str | Heard]:
-    """Typed lines and heard utterances in the order they arrive; ends when both sources have."""
+
+WAKE = 0.25
+"""Seconds the chat waits for a line at most before it looks again. A process's signal (Ctrl-C,
+SIGTERM) may be delivered to any of its threads (PortAudio's, the sound server client's, BLAS's);
+a wait without a timeout in the main thread would then never return to run its handler."""
+
+
+def merged(lines: Iterable[str], heard: Iterable[Heard] | None, *, typing_ends: bool = False) -> Iterator[str | Heard]:
+    """Typed lines and heard utterances in the order they arrive.
+
+    Ends when both sources have, or, with `typing_ends`, when the typed lines end.
+    """
     if heard is None:
         yield from lines
         return
     q: queue.Queue[Any] = queue.Queue()
-    done = object()
+    heard_done, typed_done = object(), object()
 
-    def pump(source: Iterable[Any], daemon_note: Callable[[BaseException], None]) -> None:
+    def pump(source: Iterable[Any], daemon_note: Callable[[BaseException], None], end: object) -> None:
         try:
             for item in source:
                 q.put(item)
-        except BaseException as e:  # a missing microphone: the main loop raises it
+        except BaseException as e:  # a microphone that stopped: the main loop raises it
             daemon_note(e)
         finally:
-            q.put(done)
+            q.put(end)
 
     failures: list[BaseException] = []
-    threading.Thread(target=pump, args=(heard, failures.append), daemon=True).start()
-    threading.Thread(target=pump, args=(lines, failures.append), daemon=True).start()
+    threading.Thread(target=pump, args=(heard, failures.append, heard_done), daemon=True).start()
+    threading.Thread(target=pump, args=(lines, failures.append, typed_done), daemon=True).start()
     open_sources = 2
     while open_sources:
-        item = q.get()
-        if item is done:
+        try:
+            item = q.get(timeout=WAKE)
+        except queue.Empty:
+            continue
+        if item is heard_done or item is typed_done:
             open_sources -= 1
             if failures:
                 raise failures.pop()
+            if item is typed_done and typing_ends:
+                return
             continue
         yield item

@@ -20,6 +20,7 @@ from agent.commands._options import add_session_arguments, add_viewer_arguments,
 from agent.core.errors import RobotError
 
 if TYPE_CHECKING:
+    from agent.commands._voice_chat import Voice
     from nlu.worker import NluWorker
 
 
@@ -36,17 +37,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agent.commands._voice_chat import Voice
     from nlu.worker import NluWorker
 
     worker = NluWorker()
     worker.start()  # first: spaCy loads in its own process while the rest starts; open_session waits
+    voice = Voice(args)  # voice (issue 13)
     try:
-        return _run(args, worker)
+        return _run(args, worker, voice)
     finally:
+        voice.close()  # voice (issue 13): the microphone's stream stops, whatever ended the chat
         worker.close()  # the session has closed it already, unless opening it failed
 
 
-def _run(args: argparse.Namespace, worker: NluWorker) -> int:
+def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     from agent import __version__
     from agent.compose import open_session
     from agent.dialogue.session import world_action
@@ -54,9 +58,8 @@ def _run(args: argparse.Namespace, worker: NluWorker) -> int:
 
     interactive = sys.stdin.isatty()
     # --- voice (issue 13): ears and mouth, both optional ---
-    from agent.commands._voice_chat import Voice, merged
+    from agent.commands._voice_chat import merged
 
-    voice = Voice(args)
     voice.setup()
     # --- end voice ---
 
@@ -91,8 +94,12 @@ def _run(args: argparse.Namespace, worker: NluWorker) -> int:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
                 print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
+        if voice.microphone is not None:  # voice (issue 13)
+            print(render("chat_listening", device=voice.microphone.description), file=sys.stderr, flush=True)
         try:
-            for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None):
+            # voice (issue 13): a microphone never ends; on a terminal, Ctrl-D ends the chat all the same
+            for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None,
+                               typing_ends=interactive and voice.microphone is not None):
                 # --- voice (issue 13): a heard utterance is shown, then handled as if typed ---
                 if not isinstance(line, str):
                     print(f"you (heard): {line.text or '(nothing I could make out)'}", flush=True)
