@@ -148,9 +148,9 @@ class Microphone:
     @property
     def description(self) -> str:
         d = self.device or {}
-        converted = "" if (self.rate, self.channels) == (SAMPLE_RATE, 1) else \
-            f", {self.channels} channel(s) mixed down, resampled to {SAMPLE_RATE} Hz"
-        return f"'{d.get('name', '?')}' ({self.rate} Hz{converted})"
+        done = ([f"{self.channels} channels mixed down"] if self.channels > 1 else []) + \
+            ([f"resampled to {SAMPLE_RATE} Hz"] if self.rate != SAMPLE_RATE else [])
+        return f"'{d.get('name', '?')}' ({', '.join([f'{self.rate} Hz', *done])})"
 
     def open(self) -> Microphone:
         """Choose the device and start capturing; NoMicrophone in one sentence if that cannot be done."""
@@ -211,8 +211,10 @@ class Microphone:
                 if self._stopped.is_set():
                     raise NoMicrophone(f"the sound input device {self.description} stopped delivering audio; {INSTEAD}")
                 continue
-            x = block.astype(np.float64).mean(axis=1) if block.shape[1] > 1 else block[:, 0]
-            out = to_int16(resample(x)) if self.rate != SAMPLE_RATE else x.astype(np.int16)
+            if (self.rate, self.channels) == (SAMPLE_RATE, 1):
+                out = block[:, 0]
+            else:
+                out = to_int16(resample(block.astype(np.float64).mean(axis=1)))
             if out.size:
                 yield out
 
