@@ -5,7 +5,8 @@ shape (half extents, radius and half height each shrunk by the margin) grown by 
 margin's radius, so edges and corners are rounded; a sphere is a point grown by its radius.
 For an upright object the inner shape is a vertical prism (footprint x height interval), and the
 distance between two such prisms is sqrt(footprint distance² + height gap²). So the distance
-pybullet's `getClosestPoints` reports is that, minus both margins — to ~1e-12 m, measured.
+pybullet's `getClosestPoints` reports is that, minus both margins: to 1e-12 m for flat faces and
+spheres, and within 2.4e-5 m on a cylinder's curved side, where its GJK stops early (measured).
 
 The feasibility check uses this to settle the (candidate, yaw, object) pairs its bounding boxes
 leave open, and asks pybullet only about pairs that are not upright or whose distance lies
