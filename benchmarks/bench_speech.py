@@ -3,6 +3,9 @@
     .venv/bin/python benchmarks/bench_speech.py                               # every engine installed
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --voices joe --conditions clean
     .venv/bin/python benchmarks/bench_speech.py --engines whisper --every 2   # every 2nd utterance (whisper is slow)
+    .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --front-end none --warps 1.0   # the plain decoder
+    .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --set lw=8 --set wip=0.2     # decoder options
+    .venv/bin/python benchmarks/bench_speech.py --engines whisper --whisper-set beam_size=5         # transcribe() options
 
 Per engine, voice and condition it prints: WER; utterances understood as meant through the NLU
 (the dialogue's reading: meta question, command, cue, yes/no); commands *wrongly acted on*
@@ -17,6 +20,7 @@ Choices were made on voice "joe"; "joe-slow" and "slt" are held out.
 from __future__ import annotations
 
 import argparse
+import ast
 import statistics
 import sys
 import time
@@ -77,16 +81,43 @@ def measure(engine, voice: str, condition: str, rows: list[Expected], nlu: Spacy
     return row
 
 
-def open_engine(name: str):  # type: ignore[no-untyped-def]
-    from voice.sphinx import PocketsphinxTranscriber
+def value(text: str):  # type: ignore[no-untyped-def]
+    """A --set value as Python reads it (8, 1e-30, True, [0.0, 0.2]), else the string itself."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
 
-    if name == "pocketsphinx":
-        return PocketsphinxTranscriber()
-    if name == "pocketsphinx-general":
-        return PocketsphinxTranscriber(general=True)
+
+def options(pairs: list[str]) -> dict:  # type: ignore[type-arg]
+    out = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep:
+            raise SystemExit(f"--set expects KEY=VALUE, got {pair!r}")
+        out[key] = value(text)
+    return out
+
+
+def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    from voice.sphinx import DECODER, DENOISER, WARPS, PocketsphinxTranscriber
+
+    if name.startswith("pocketsphinx"):
+        warps = tuple(float(a) for a in args.warps.split(",")) if args.warps else WARPS
+        front_end = DENOISER if args.front_end == "denoise" else None
+        return PocketsphinxTranscriber(general=name == "pocketsphinx-general", settings={**DECODER, **options(args.set)},
+                                       warps=warps, front_end=front_end)
     from voice.whisper import WhisperTranscriber
 
-    return WhisperTranscriber()
+    return WhisperTranscriber(settings=options(args.whisper_set), prompt=not args.no_prompt)
+
+
+def describe(engine) -> str:  # type: ignore[no-untyped-def]
+    """The settings a row was measured with, so that a printed figure names its variant."""
+    if engine.name == "pocketsphinx":
+        return (f"front end {type(engine.front_end).__name__ if engine.front_end else 'none'}, "
+                f"warps {','.join(f'{a:g}' for a in engine.warps)}, options {engine.settings or 'defaults'}")
+    return f"options {engine.settings}, prompt {'on' if engine.prompted else 'off'}"
 
 
 def installed(name: str) -> bool:
@@ -110,6 +141,13 @@ def main() -> None:
     p.add_argument("--failures", action="store_true",
                    help="list each utterance not understood as meant, with its cause: ASR (heard otherwise) or NLU "
                         "(the words said, typed, are not understood as meant either)")
+    p.add_argument("--front-end", choices=("denoise", "none"), default="denoise",
+                   help="pocketsphinx: take steady noise out before decoding (voice.denoise), or not")
+    p.add_argument("--warps", default="", help="pocketsphinx: comma-separated warp factors (default voice.sphinx.WARPS; 1.0 = none)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a pocketsphinx decoder option")
+    p.add_argument("--whisper-set", action="append", default=[], metavar="KEY=VALUE",
+                   help="an option of faster-whisper's transcribe() over voice.whisper.DECODING")
+    p.add_argument("--no-prompt", action="store_true", help="whisper without the domain prompt")
     args = p.parse_args()
     rows = load_set()[:: args.every]
     nlu = SpacyUnderstander()
@@ -124,10 +162,11 @@ def main() -> None:
             continue
         loads = []
         for _ in range(3):  # load time: median of three fresh loads
-            fresh = open_engine(name)
+            fresh = open_engine(name, args)
             fresh.setup()
             loads.append(fresh.load_seconds or 0.0)
         engine = fresh
+        print(f"{name}: {describe(engine)}")
         for voice in args.voices.split(","):
             for condition in args.conditions.split(","):
                 r = measure(engine, voice, condition, rows, nlu)

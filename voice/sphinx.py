@@ -13,12 +13,13 @@ import json
 import logging
 import time
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
 from agent.core.ports import Heard
 from voice.audio import SAMPLE_RATE
+from voice.denoise import Denoiser
 from voice.errors import VoiceModelError
 from voice.corpus import corpus_hash, normalise, sentences
 from voice.language_model import arpa
@@ -29,6 +30,12 @@ MODEL_DIR = Path(__file__).resolve().parent / "model"
 SILENCE = 300
 """Peak amplitude (of 32767) below which a recording is silence: the decoder would make up a word."""
 LM_FILE, DICT_FILE, RECORD_FILE = "domain.lm", "domain.dict", "record.json"
+DECODER: dict[str, Any] = {}
+"""Decoder options over pocketsphinx's defaults: none (language weight, insertion penalty, beams, filler and
+silence probabilities were measured on voice "joe" and left as they are: docs/speech.md)."""
+WARPS = (0.8, 0.9, 1.0, 1.1, 1.2)
+"""Vocal-tract-length warp factors, symmetric about 1 (chosen on voice "joe": docs/speech.md)."""
+DENOISER = Denoiser()
 
 
 def _pocketsphinx() -> Any:
@@ -39,19 +46,29 @@ def _pocketsphinx() -> Any:
     return pocketsphinx
 
 
-def pronunciations() -> dict[str, str]:
-    """The wheel's pronouncing dictionary: word -> phones (first pronunciation only)."""
+def pronunciations() -> dict[str, list[str]]:
+    """The wheel's pronouncing dictionary: word -> its pronunciations (phone strings), the first the usual one."""
     ps = _pocketsphinx()
-    out: dict[str, str] = {}
+    out: dict[str, list[str]] = {}
     with open(Path(ps.get_model_path()) / "en-us" / "cmudict-en-us.dict", encoding="utf-8") as fh:
         for line in fh:
             word, _, phones = line.strip().partition(" ")
-            if word and "(" not in word:
-                out.setdefault(word, phones.strip())
+            if word:
+                out.setdefault(word.split("(")[0], []).append(phones.strip())
     return out
 
 
-def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 20_000, seed: int = 0) -> dict[str, Any]:
+def dictionary(words: Iterable[str], lexicon: dict[str, list[str]], variants: bool = True) -> str:
+    """The pronouncing dictionary of `words` in pocketsphinx's format ("to(2) T IH"): every variant, or the first."""
+    lines = []
+    for w in words:
+        for k, phones in enumerate(lexicon[w] if variants else lexicon[w][:1]):
+            lines.append(f"{w} {phones}\n" if k == 0 else f"{w}({k + 1}) {phones}\n")
+    return "".join(lines)
+
+
+def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 20_000, seed: int = 0,
+          variants: bool = True) -> dict[str, Any]:
     """Write the domain language model, its dictionary and a record of what it was built from."""
     t0 = time.perf_counter()
     lexicon = pronunciations()
@@ -65,7 +82,7 @@ def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 2
     words = sorted({w for s in kept for w in s})
     model_dir.mkdir(parents=True, exist_ok=True)
     (model_dir / LM_FILE).write_text(arpa(kept), encoding="utf-8")
-    (model_dir / DICT_FILE).write_text("".join(f"{w} {lexicon[w]}\n" for w in words), encoding="utf-8")
+    (model_dir / DICT_FILE).write_text(dictionary(words, lexicon, variants), encoding="utf-8")
     record = {"corpus_sha256": corpus_hash(templates), "sentences": len(kept), "words": len(words),
               "unpronounceable": sorted(oov), "seed": seed, "seconds": round(time.perf_counter() - t0, 2)}
     (model_dir / RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
@@ -86,15 +103,29 @@ def is_stale(model_dir: Path = MODEL_DIR, templates: Path | None = None) -> bool
 
 
 class PocketsphinxTranscriber:
-    """A Transcriber (agent.core.ports): pocketsphinx decoding with the domain model."""
+    """A Transcriber (agent.core.ports): pocketsphinx decoding with the domain model.
+
+    Before decoding, steady noise is taken out (`front_end`, voice.denoise). Each utterance is
+    then decoded once per vocal-tract-length warp of the frequency axis (`warps`) and the decode
+    the decoder itself scores best is kept: a speaker with a longer or shorter vocal tract than
+    the acoustic model's average is heard as if nearer to it. Both were chosen on voice "joe"
+    (docs/speech.md); `front_end=None, warps=(1.0,)` is the plain decoder.
+    """
 
     name = "pocketsphinx"
     sample_rate = SAMPLE_RATE
 
-    def __init__(self, model_dir: Path = MODEL_DIR, *, general: bool = False) -> None:
+    def __init__(self, model_dir: Path = MODEL_DIR, *, general: bool = False,
+                 settings: dict[str, Any] | None = None, warps: Iterable[float] = WARPS,
+                 front_end: Callable[[np.ndarray], np.ndarray] | None = DENOISER) -> None:
         self.model_dir = Path(model_dir)
         self.general = general
         """Use the wheel's general English model instead of ours (for comparison)."""
+        self.settings = dict(DECODER if settings is None else settings)
+        """pocketsphinx decoder options (its -name without the dash: lw, wip, beam, ...) over its defaults."""
+        self.warps = tuple(sorted(set(warps), key=lambda a: (abs(a - 1.0), a)))
+        """Frequency warp factors tried (pocketsphinx's inverse_linear warp), the unwarped first: it wins ties."""
+        self.front_end = front_end
         self._decoder: Any = None
         self.load_seconds: float | None = None
 
@@ -103,41 +134,50 @@ class PocketsphinxTranscriber:
             return
         ps = _pocketsphinx()
         t0 = time.perf_counter()
-        if self.general:
-            self._decoder = ps.Decoder(loglevel="FATAL", samprate=SAMPLE_RATE, cmn="batch")
-        else:
+        options = dict(loglevel="FATAL", samprate=SAMPLE_RATE, cmn="batch", **self.settings)
+        if not self.general:
             if read_record(self.model_dir) is None:
                 raise VoiceModelError(f"no speech model in {self.model_dir}: build it with `python -m voice.build`")
             if is_stale(self.model_dir):
                 logger.warning("the speech model in %s is older than templates/: rebuild it with `python -m voice.build`",
                                self.model_dir)
-            self._decoder = ps.Decoder(lm=str(self.model_dir / LM_FILE), dict=str(self.model_dir / DICT_FILE),
-                                       loglevel="FATAL", samprate=SAMPLE_RATE, cmn="batch")
+            options.update(lm=str(self.model_dir / LM_FILE), dict=str(self.model_dir / DICT_FILE))
+        self._decoder = ps.Decoder(**options, warp_type="inverse_linear")
         self.load_seconds = time.perf_counter() - t0
 
     def transcribe(self, pcm: np.ndarray) -> Heard:
         self.setup()
-        d = self._decoder
         samples = np.asarray(pcm, dtype=np.int16)
         if samples.size == 0 or int(np.abs(samples.astype(np.int32)).max()) < SILENCE:
             return Heard("", 0.0, samples)
-        d.reinit_feat()  # forget the feature state of earlier utterances: the same audio, the same transcript
+        raw = (self.front_end(samples) if self.front_end is not None else samples).tobytes()
+        best = max((self.decode(raw, a) for a in self.warps), key=lambda r: r[0])  # the first of equals: unwarped
+        return Heard(best[1], best[2], samples)
+
+    def decode(self, raw: bytes, warp: float = 1.0) -> tuple[int, str, float]:
+        """(path score in the decoder's log units, transcript, confidence) of 16-bit PCM bytes at one warp."""
+        self.setup()
+        d = self._decoder
+        d.config["warp_params"] = f"{warp:g}"
+        d.reinit_feat()  # this warp; and no feature state of earlier utterances: the same audio, the same transcript
         d.start_utt()
-        d.process_raw(samples.tobytes(), full_utt=True)
+        d.process_raw(raw, full_utt=True)
         d.end_utt()
         hyp = d.hyp()
-        text = normalise(hyp.hypstr) if hyp is not None else ""
-        return Heard(text, self._confidence(hyp), samples)
+        if hyp is None:
+            return d.get_logmath().get_zero(), "", 0.0
+        return d.get_logmath().log(hyp.score), normalise(hyp.hypstr), self._confidence(d, hyp)
 
-    def _confidence(self, hyp: Any) -> float:
+    @staticmethod
+    def _confidence(decoder: Any, hyp: Any) -> float:
         """The lowest posterior probability of a word in the best path (0..1).
 
         One doubtful word ("bowl" or "ball") is what makes a command wrong, so the weakest
         word, not the sentence's product (which shrinks with length), is the confidence.
         """
-        if hyp is None or not hyp.hypstr.strip():
+        if not hyp.hypstr.strip():
             return 0.0
-        posts = [float(s.prob) for s in self._decoder.seg() if not s.word.startswith(("<", "[", "++"))]
+        posts = [float(s.prob) for s in decoder.seg() if not s.word.startswith(("<", "[", "++"))]
         return float(min(max(min(posts, default=0.0), 0.0), 1.0))
 
     def utterances(self, frames: Iterable[np.ndarray]) -> Iterator[Heard]:

@@ -8,7 +8,7 @@ import pytest
 
 from voice.corpus import answers, corpus_hash, normalise, sentences
 from voice.language_model import arpa
-from voice.sphinx import MODEL_DIR, is_stale, read_record
+from voice.sphinx import DICT_FILE, MODEL_DIR, dictionary, is_stale, read_record
 
 
 def parse(text: str) -> tuple[list[dict[tuple[str, ...], float]], list[dict[tuple[str, ...], float]]]:
@@ -53,6 +53,16 @@ def test_the_shipped_model_was_built_from_these_templates() -> None:
     record = read_record(MODEL_DIR)
     assert record is not None and record["corpus_sha256"] == corpus_hash()
     assert not is_stale()
+
+
+def test_the_dictionary_gives_every_pronunciation_of_a_word_the_usual_one_first() -> None:
+    text = dictionary(["to", "cup"], {"to": ["T UW", "T IH", "T AH"], "cup": ["K AH P"]})
+    assert text.splitlines() == ["to T UW", "to(2) T IH", "to(3) T AH", "cup K AH P"]
+
+
+def test_the_shipped_dictionary_has_the_variants_of_the_domain_s_words() -> None:
+    lines = (MODEL_DIR / DICT_FILE).read_text(encoding="utf-8").splitlines()
+    assert {"the DH AH", "the(2) DH IY", "between B IH T W IY N", "between(2) B IY T W IY N"} <= set(lines)
 
 
 def test_the_corpus_says_every_relation_and_the_answers() -> None:
