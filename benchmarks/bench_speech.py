@@ -5,7 +5,7 @@
     .venv/bin/python benchmarks/bench_speech.py --engines whisper --every 2   # every 2nd utterance (whisper is slow)
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --front-end none --warps 1.0   # the plain decoder
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --set lw=8 --set wip=0.2     # decoder options
-    .venv/bin/python benchmarks/bench_speech.py --engines whisper --whisper-set beam_size=5         # transcribe() options
+    .venv/bin/python benchmarks/bench_speech.py --engines whisper --lm-weight 0 --whisper-set beam_size=5   # no re-ranking
 
 Per engine, voice and condition it prints: WER; utterances understood as meant through the NLU
 (the dialogue's reading: meta question, command, cue, yes/no); commands *wrongly acted on*
@@ -13,8 +13,8 @@ without confirmation (a heard command that is not the one meant, which the robot
 out); the same with confirmation (the robot reads the command back and the person answers
 with a recorded "no" of the same voice and condition: wrong only if that "no" is heard as
 yes); real-time factor (wall and CPU, summed over utterances) and the model's load time.
-Voices: "joe" and "joe-slow" (piper, one male speaker), "slt" (flite, a female speaker).
-Choices were made on voice "joe"; "joe-slow" and "slt" are held out.
+Voices: "joe" and "joe-slow" (piper, one male speaker), "slt" and "rms" (flite, a female and a male
+speaker). Choices were made on voice "joe"; "joe-slow", "slt" and "rms" are held out.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from nlu import SpacyUnderstander  # noqa: E402
 from voice.audio import duration, read_wav  # noqa: E402
 from voice.scoring import wer  # noqa: E402
 from agent.core.outcomes import Request  # noqa: E402
-from voice.testset import CONDITIONS, VOICES, Expected, judge, load_set, would_move  # noqa: E402
+from voice.testset import CONDITIONS, HELD_OUT, VOICES, Expected, judge, load_set, would_move  # noqa: E402
 
 OBJECTS = ["plate", "cup", "bowl", "milk", "cereal box", "spoon", "juice"]
 
@@ -109,7 +109,10 @@ def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped
                                        warps=warps, front_end=front_end)
     from voice.whisper import WhisperTranscriber
 
-    return WhisperTranscriber(settings=options(args.whisper_set), prompt=not args.no_prompt)
+    from voice.whisper import LM_WEIGHT
+
+    return WhisperTranscriber(settings=options(args.whisper_set), prompt=not args.no_prompt,
+                              lm_weight=LM_WEIGHT if args.lm_weight is None else args.lm_weight)
 
 
 def describe(engine) -> str:  # type: ignore[no-untyped-def]
@@ -117,7 +120,12 @@ def describe(engine) -> str:  # type: ignore[no-untyped-def]
     if engine.name == "pocketsphinx":
         return (f"front end {type(engine.front_end).__name__ if engine.front_end else 'none'}, "
                 f"warps {','.join(f'{a:g}' for a in engine.warps)}, options {engine.settings or 'defaults'}")
-    return f"options {engine.settings}, prompt {'on' if engine.prompted else 'off'}"
+    if engine.lm_weight:
+        from voice.whisper import BEAM, HYPOTHESES, PATIENCE
+
+        return (f"{HYPOTHESES} best (beam {BEAM}, patience {PATIENCE:g}) re-ranked with the domain language model at "
+                f"weight {engine.lm_weight:g}, prompt {'on' if engine.prompted else 'off'}")
+    return f"transcribe() options {engine.settings}, prompt {'on' if engine.prompted else 'off'}"
 
 
 def installed(name: str) -> bool:
@@ -148,12 +156,15 @@ def main() -> None:
     p.add_argument("--whisper-set", action="append", default=[], metavar="KEY=VALUE",
                    help="an option of faster-whisper's transcribe() over voice.whisper.DECODING")
     p.add_argument("--no-prompt", action="store_true", help="whisper without the domain prompt")
+    p.add_argument("--lm-weight", type=float, default=None,
+                   help="whisper: weight of the domain language model in re-ranking its n best (default "
+                        "voice.whisper.LM_WEIGHT; 0 = no re-ranking, faster-whisper's transcribe() with --whisper-set)")
     args = p.parse_args()
     rows = load_set()[:: args.every]
     nlu = SpacyUnderstander()
     nlu.setup()
     print(f"spoken test set: {len(rows)} utterances ({sum(e.kind == 'command' for e in rows)} commands) per voice and "
-          "condition; voice 'joe' chosen on, 'joe-slow' and 'slt' held out")
+          f"condition; voice 'joe' chosen on, {', '.join(repr(v) for v in HELD_OUT)} held out")
     print(f"{'engine':<21}{'voice':<10}{'cond':<7}{'WER':>6}{'right':>8}{'cmds right':>12}{'wrong acted':>13}"
           f"{'w/ confirm':>12}{'RTF wall':>10}{'RTF cpu':>9}{'load s':>8}")
     for name in [n for n in args.engines.split(",") if n]:

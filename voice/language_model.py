@@ -79,3 +79,39 @@ def _lower(probs: list[dict[tuple[str, ...], float]], backoff: list[dict[tuple[s
     if order == 1:
         return 1e-12
     return backoff[order - 2].get(gram[:-1], 1.0) * _lower(probs, backoff, gram[1:])
+
+
+class BackoffModel:
+    """An ARPA back-off model read back, to score word sequences (what whisper's n-best is re-ranked with)."""
+
+    def __init__(self, text: str) -> None:
+        self.logp: dict[tuple[str, ...], float] = {}
+        self.backoff: dict[tuple[str, ...], float] = {}
+        order = 0
+        for line in text.splitlines():
+            if line.startswith("\\") and line.endswith("-grams:"):
+                order = int(line[1])
+            elif order and line and not line.startswith("\\"):
+                cols = line.split("\t")
+                gram = tuple(cols[1].split())
+                self.logp[gram] = float(cols[0])
+                if len(cols) > 2:
+                    self.backoff[gram] = float(cols[2])
+        self.order = max((len(g) for g in self.logp), default=1)
+        self.unknown = min((p for g, p in self.logp.items() if len(g) == 1 and g != (START,)), default=-99.0)
+        """log10 probability given to a word the model does not know: its least likely word's."""
+
+    def word_log10(self, history: tuple[str, ...], word: str) -> float:
+        """log10 p(word | history) through the back-off chain (the history cut to the model's order)."""
+        history = history[len(history) - min(len(history), self.order - 1):]
+        gram = (*history, word)
+        if gram in self.logp:
+            return self.logp[gram]
+        if not history:
+            return self.unknown
+        return self.backoff.get(history, 0.0) + self.word_log10(history[1:], word)
+
+    def log10(self, words: list[str]) -> float:
+        """log10 p(<s> words </s>)."""
+        toks = [START, *words, END]
+        return sum(self.word_log10(tuple(toks[max(0, i - self.order + 1):i]), toks[i]) for i in range(1, len(toks)))

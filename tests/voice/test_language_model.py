@@ -7,7 +7,7 @@ import math
 import pytest
 
 from voice.corpus import answers, corpus_hash, normalise, sentences
-from voice.language_model import arpa
+from voice.language_model import BackoffModel, arpa
 from voice.sphinx import DICT_FILE, MODEL_DIR, dictionary, is_stale, read_record
 
 
@@ -46,6 +46,22 @@ def test_every_history_s_next_word_probabilities_sum_to_one(history: tuple[str, 
 def test_a_seen_continuation_is_likelier_than_an_unseen_one() -> None:
     probs, bows = parse(arpa(CORPUS))
     assert p(probs, bows, ("the", "cup", "here")) > p(probs, bows, ("the", "cup", "yes"))
+
+
+@pytest.mark.parametrize("sentence", ["put the cup here", "move the cup there", "yes", "put the bowl"])
+def test_a_sentence_read_back_from_the_arpa_text_scores_as_its_back_off_arithmetic_says(sentence: str) -> None:
+    text = arpa(CORPUS)
+    probs, bows = parse(text)
+    toks = ["<s>", *sentence.split(), "</s>"]
+    expected = sum(math.log10(p(probs, bows, tuple(toks[max(0, i - 2):i + 1]))) for i in range(1, len(toks)))
+    assert BackoffModel(text).log10(sentence.split()) == pytest.approx(expected, abs=1e-3)
+
+
+def test_a_word_the_model_does_not_know_costs_as_much_as_its_least_likely_word() -> None:
+    model = BackoffModel(arpa(CORPUS))
+    least = min(model.word_log10((), w) for w in ("put", "the", "cup", "here", "there", "move", "bowl", "yes", "no"))
+    assert model.word_log10((), "spin") == least
+    assert model.log10("put the cup here".split()) > model.log10("put the spin here".split())
 
 
 def test_the_shipped_model_was_built_from_these_templates() -> None:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from voice.audio import read_wav, stream_frames
+from voice.corpus import normalise
 from voice.errors import VoiceModelError
 from voice.testset import VOICES, judge, load_set
 
@@ -24,7 +25,7 @@ def test_the_spoken_set_has_every_relation_cues_corrections_requests_and_answers
     kinds = {e.kind for e in SET}
     assert len(SET) >= 60 and kinds == {"command", "cue", "correction", "meta", "yes", "no"}
     assert len({e.detail for e in SET if e.kind == "command"}) == 12
-    assert {"joe", "slt"} <= set(VOICES)  # two speakers
+    assert {"joe", "slt", "rms"} <= set(VOICES)  # three speakers, two synthesisers
     for voice in VOICES:
         for condition in ("clean", "snr20", "snr10"):
             assert all(e.recording(voice, condition).exists() for e in SET)
@@ -89,6 +90,16 @@ def test_a_missing_domain_model_is_one_sentence_on_how_to_build_it(tmp_path: Pat
 def test_whisper_understands_speech_in_10_db_noise(whisper, nlu, uid: str) -> None:
     e = BY_ID[uid]
     assert understood(e, whisper.transcribe(read_wav(e.recording("joe", "snr10"))).text, nlu)
+
+
+@pytest.mark.slow
+def test_whisper_s_n_best_are_re_ranked_with_the_domain_language_model(whisper, nlu) -> None:
+    """Whisper's own first choice is "put the spin closer to the bowl"; "spoon", a few places down, is the domain's word."""
+    e = BY_ID["c29"]
+    pcm = read_wav(e.recording("joe", "clean"))
+    ranked = [normalise(text) for _, _, text in whisper.nbest(pcm.astype(np.float32) / 32768.0)]
+    assert ranked[0] != e.text and e.text in ranked
+    assert whisper.transcribe(pcm).text == e.text
 
 
 def test_whisper_refuses_a_model_file_other_than_the_pinned_one(tmp_path: Path, monkeypatch) -> None:
