@@ -14,9 +14,11 @@ from agent.core.paths import ROOT
 from voice.errors import AudioError
 
 SET_DIR = ROOT / "tests" / "data" / "speech"
-VOICES = ("joe", "joe-slow", "slt")
-"""Two speakers: piper's "joe" (and "joe-slow", the same speaker slower) and flite's "slt" (female).
-Choices (the language model, the confidence threshold) were made on "joe"; "joe-slow" and "slt" are held out."""
+VOICES = ("joe", "joe-slow", "slt", "rms")
+"""Three speakers: piper's "joe" (and "joe-slow", the same speaker slower), flite's "slt" (female) and
+"rms" (male). Choices (the language model, the confidence threshold, the front end, the warps, the
+decoding settings) were made on "joe"; "joe-slow", "slt" and "rms" are held out."""
+HELD_OUT = ("joe-slow", "slt", "rms")
 CONDITIONS = ("clean", "snr20", "snr10")
 
 

@@ -1,6 +1,6 @@
 """Make the spoken test set's clean recordings (tools only, never imported by the package).
 
-    python3 tests/data/speech/synthesise.py /tmp/speech-raw slt             # one voice (flite)
+    python3 tests/data/speech/synthesise.py /tmp/speech-raw slt rms         # flite's voices
     /tmp/piper-venv/bin/python tests/data/speech/synthesise.py /tmp/speech-raw joe joe-slow
 
 Voices (two speakers, two synthesisers):
@@ -16,7 +16,9 @@ Voices (two speakers, two synthesisers):
   licence: use, copy, modify, distribute without restriction, keep the notice). flite is run
   as a program; without root, unpack it instead of installing it:
       apt-get download flite libflite1 && dpkg -x flite_*.deb /tmp/flite && dpkg -x libflite1_*.deb /tmp/flite
-      FLITE=/tmp/flite/usr/bin/flite python3 tests/data/speech/synthesise.py /tmp/speech-raw slt
+      FLITE=/tmp/flite/usr/bin/flite python3 tests/data/speech/synthesise.py /tmp/speech-raw slt rms
+- "rms": a male US English speaker, flite's cmu_us_rms (CMU ARCTIC's "rms", the same licence and
+  the same kind of voice as slt): with joe it separates the speaker from the synthesiser.
   (the libraries beside the program are found by itself: LD_LIBRARY_PATH is set from FLITE).
 
 Both synthesisers are deterministic for the settings below. Then `mix.py` resamples to 16 kHz,
@@ -37,7 +39,7 @@ PIPER_VOICES = {  # name: (length_scale, noise_scale, noise_w_scale)
     "joe": (1.0, 0.667, 0.8),
     "joe-slow": (1.25, 0.9, 1.0),
 }
-FLITE_VOICES = {"slt": "slt"}  # name: flite's -voice
+FLITE_VOICES = {"slt": "slt", "rms": "rms"}  # name: flite's -voice
 VOICES = (*PIPER_VOICES, *FLITE_VOICES)
 
 
