@@ -6,6 +6,7 @@
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --front-end none --warps 1.0   # the plain decoder
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --set lw=8 --set wip=0.2     # decoder options
     .venv/bin/python benchmarks/bench_speech.py --engines whisper --lm-weight 0 --whisper-set beam_size=5   # no re-ranking
+    .venv/bin/python benchmarks/bench_speech.py --engines whisper --lm-weight 0.1 --nbest 5,5,1         # another n-best
 
 Per engine, voice and condition it prints: WER; utterances understood as meant through the NLU
 (the dialogue's reading: meta question, command, cue, yes/no); commands *wrongly acted on*
@@ -109,10 +110,12 @@ def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped
                                        warps=warps, front_end=front_end)
     from voice.whisper import WhisperTranscriber
 
-    from voice.whisper import LM_WEIGHT
+    from voice.whisper import BEAM, HYPOTHESES, LM_WEIGHT, PATIENCE
 
+    beam, hypotheses, patience = args.nbest.split(",") if args.nbest else (BEAM, HYPOTHESES, PATIENCE)
     return WhisperTranscriber(settings=options(args.whisper_set), prompt=not args.no_prompt,
-                              lm_weight=LM_WEIGHT if args.lm_weight is None else args.lm_weight)
+                              lm_weight=LM_WEIGHT if args.lm_weight is None else args.lm_weight,
+                              search=(int(beam), int(hypotheses), float(patience)))
 
 
 def describe(engine) -> str:  # type: ignore[no-untyped-def]
@@ -121,9 +124,8 @@ def describe(engine) -> str:  # type: ignore[no-untyped-def]
         return (f"front end {type(engine.front_end).__name__ if engine.front_end else 'none'}, "
                 f"warps {','.join(f'{a:g}' for a in engine.warps)}, options {engine.settings or 'defaults'}")
     if engine.lm_weight:
-        from voice.whisper import BEAM, HYPOTHESES, PATIENCE
-
-        return (f"{HYPOTHESES} best (beam {BEAM}, patience {PATIENCE:g}) re-ranked with the domain language model at "
+        beam, hypotheses, patience = engine.search
+        return (f"{hypotheses} best (beam {beam}, patience {patience:g}) re-ranked with the domain language model at "
                 f"weight {engine.lm_weight:g}, prompt {'on' if engine.prompted else 'off'}")
     return f"transcribe() options {engine.settings}, prompt {'on' if engine.prompted else 'off'}"
 
@@ -159,6 +161,8 @@ def main() -> None:
     p.add_argument("--lm-weight", type=float, default=None,
                    help="whisper: weight of the domain language model in re-ranking its n best (default "
                         "voice.whisper.LM_WEIGHT; 0 = no re-ranking, faster-whisper's transcribe() with --whisper-set)")
+    p.add_argument("--nbest", default="", metavar="BEAM,N,PATIENCE",
+                   help="whisper: the n-best search that is re-ranked (default voice.whisper's BEAM, HYPOTHESES, PATIENCE)")
     args = p.parse_args()
     rows = load_set()[:: args.every]
     nlu = SpacyUnderstander()

@@ -71,7 +71,8 @@ class WhisperTranscriber:
     sample_rate = SAMPLE_RATE
 
     def __init__(self, *, threads: int = 2, verify: bool = True, settings: dict[str, Any] | None = None,
-                 prompt: bool = True, lm_weight: float = LM_WEIGHT) -> None:
+                 prompt: bool = True, lm_weight: float = LM_WEIGHT,
+                 search: tuple[int, int, float] = (BEAM, HYPOTHESES, PATIENCE)) -> None:
         self.threads = threads
         self.verify = verify
         self.settings = {**DECODING, **(settings or {})}
@@ -80,6 +81,8 @@ class WhisperTranscriber:
         """Prime the decoder with domain sentences and the object names (voice.corpus.prompt)."""
         self.lm_weight = lm_weight
         """Weight of the domain language model's log-probability when whisper's n best are re-ranked; 0: not re-ranked."""
+        self.search = search
+        """The n-best search: (beam, hypotheses, patience)."""
         self._lm: BackoffModel | None = None
         self._model: Any = None
         self._prompt = ""
@@ -154,8 +157,9 @@ class WhisperTranscriber:
         encoded = m.encode(pad_or_trim(features[:, : features.shape[-1] - 1]))
         tokenizer = Tokenizer(m.hf_tokenizer, m.model.is_multilingual, task="transcribe", language="en")
         previous = tokenizer.encode(" " + self._prompt.strip()) if self._prompt else []
+        beam, hypotheses, patience = self.search
         result = m.model.generate(encoded, [m.get_prompt(tokenizer, previous, without_timestamps=True)],
-                                  beam_size=BEAM, num_hypotheses=HYPOTHESES, patience=PATIENCE, length_penalty=1.0,
+                                  beam_size=beam, num_hypotheses=hypotheses, patience=patience, length_penalty=1.0,
                                   max_length=m.max_length, return_scores=True, return_no_speech_prob=True,
                                   suppress_blank=True, suppress_tokens=get_suppressed_tokens(tokenizer, [-1]))[0]
         out = [(float(score) * len(ids), len(ids), tokenizer.decode(ids)) for ids, score in
