@@ -33,9 +33,9 @@ def test_the_spoken_set_has_every_relation_cues_corrections_requests_and_answers
 
 @pytest.mark.slow
 def test_clean_speech_is_understood_through_the_default_engine_and_the_nlu(sphinx, nlu) -> None:
-    """Figures per condition: benchmarks/bench_speech.py. Here: no regression below 90 % (measured 92.5 %)."""
+    """Figures per condition: benchmarks/bench_speech.py. Here: no regression below the goal, 95 % (measured 100 %)."""
     right = [understood(e, sphinx.transcribe(read_wav(e.recording("joe", "clean"))).text, nlu) for e in SET]
-    assert sum(right) / len(right) >= 0.90
+    assert sum(right) / len(right) >= 0.95
 
 
 def test_the_default_engine_is_deterministic(sphinx) -> None:
