@@ -62,7 +62,7 @@ class _Prepared:
     others: clearance.Prisms  # the other objects as Bullet's rounded prisms (rows where modelled)
     turned: clearance.Prisms | None  # the target at each distinct yaw; None when it is not upright
     core: clearance.Prisms | None  # the upright cylinder inside the target at every yaw
-    bodies: dict[str, int]  # name -> ghost body (assigned on activation)
+    bodies: dict[str, int]  # name -> ghost body (assigned when pybullet is first asked about this scene)
 
 
 class FeasibilityChecker:
@@ -74,6 +74,8 @@ class FeasibilityChecker:
         self._pool: dict[tuple[str, tuple[float, ...]], list[int]] = {}
         self._cache: dict[tuple[Scene, str], _Prepared] = {}
         self._active: _Prepared | None = None
+        self._by_id: dict[tuple[int, str], _Prepared] = {}
+        self._shown: _Prepared | None = None
         self._solver: arm.IkSolver | None = None
         self.reach: arm.ReachMap | None = None
 
@@ -95,9 +97,10 @@ class FeasibilityChecker:
 
     def shutdown(self) -> None:
         sim_client.disconnect(self.c)  # type: ignore[arg-type]
-        self.c, self._solver, self._active = None, None, None
+        self.c, self._solver, self._active, self._shown = None, None, None, None
         self._pool.clear()
         self._cache.clear()
+        self._by_id.clear()
 
     # --- the check ---------------------------------------------------------------------------
 
@@ -156,7 +159,9 @@ class FeasibilityChecker:
             hit = self._collides(prep, rest[todo_idx], skip)
             code[todo_idx[hit]] = _COLLISION
         rest[~finite] = pos[~finite]
-        return CandidateCheck(rest, [_REASONS[k] for k in code.tolist()])
+        verdict = CandidateCheck(rest, [_REASONS[k] for k in code.tolist()])
+        verdict.__dict__["feasible"] = code == _OK  # the cached property, without a pass over the enums
+        return verdict
 
     def _reachable(self, scene: Scene, rest: np.ndarray, extent: np.ndarray) -> np.ndarray:
         """Top-down grasp reachable at the placing pose and at the approach pose above it."""
@@ -215,6 +220,8 @@ class FeasibilityChecker:
         # pybullet's client wrapper builds a bound call at every attribute access: bind once.
         place = self.c.resetBasePositionAndOrientation  # type: ignore[union-attr]
         closest = self.c.getClosestPoints  # type: ignore[union-attr]
+        if self._shown is not prep:
+            self._show(prep)
         target_body = prep.bodies[prep.target.name]
         other_bodies = [prep.bodies[prep.other_names[i]] for i in keep]
         rest_rows = rest.tolist()
@@ -298,23 +305,32 @@ class FeasibilityChecker:
         )
 
     def _activate(self, scene: Scene, target_name: str) -> _Prepared:
-        """Make the ghost bodies show `scene` (reusing pooled bodies of the same shape and size)."""
+        """What checking against `scene` needs, prepared once per (scene, target) and found again
+        by identity first (hashing a scene costs more than most checks)."""
         active = self._active
         if active is not None and active.target.name == target_name and (active.scene is scene or active.scene == scene):
             return active
-        key = (scene, target_name)
-        prep = self._cache.get(key)
-        if prep is None:
-            if len(self._cache) > 512:
-                self._cache.clear()
-            prep = self._prepare(scene, target_name)
-            self._cache[key] = prep
-        assert self.solver is not None
-        self.solver.move_base(scene.robot_base)
+        prep = self._by_id.get((id(scene), target_name))
+        if prep is None or prep.scene is not scene:  # the prepared entry keeps its scene alive, so ids are not reused
+            key = (scene, target_name)
+            prep = self._cache.get(key)
+            if prep is None:
+                if len(self._cache) > 512:
+                    self._cache.clear()
+                    self._by_id.clear()
+                prep = self._prepare(scene, target_name)
+                self._cache[key] = prep
+            self._by_id[(id(scene), target_name)] = prep
+        self._active = prep
+        return prep
+
+    def _show(self, prep: _Prepared) -> None:
+        """Make the ghost bodies show `prep.scene` (reusing pooled bodies of the same shape and
+        size); only pybullet's own distance queries need them, so most checks never do this."""
         used: dict[tuple[str, tuple[float, ...]], int] = {}
         prep.bodies = {}
         c = self.c
-        for obj in scene.objects:
+        for obj in prep.scene.objects:
             k = _shape_key(obj)
             pool = self._pool.setdefault(k, [])
             i = used.get(k, 0)
@@ -324,5 +340,4 @@ class FeasibilityChecker:
             used[k] = i + 1
             c.resetBasePositionAndOrientation(body, list(obj.position), list(obj.orientation))  # type: ignore[attr-defined]
             prep.bodies[obj.name] = body
-        self._active = prep
-        return prep
+        self._shown = prep
