@@ -97,6 +97,7 @@ def ablations() -> dict[str, Any]:
         "no_size_aware": replace(full, frame=FrameConfig()),
         "no_prior": replace(full, prior=PriorConfig(weight=0.0), augment_copies=2),
         "no_retry": replace(full, planning=replace(full.planning, retries=0)),
+        "typical_redraw": replace(full, planning=replace(full.planning, redraw="typical", retries=2)),
         "no_gate": replace(full, planning=replace(full.planning, gate=None)),
         "candidates_50": replace(full, planning=replace(full.planning, candidates=50)),
         "candidates_200": replace(full, planning=replace(full.planning, candidates=200)),

@@ -25,6 +25,9 @@ from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
 
+REDRAWS = ("typical", "widen")
+
+
 @dataclass(frozen=True)
 class PlanningConfig:
     """How a learner's planner searches (agent.model.placement); None in ModelConfig: the paper's."""
@@ -33,7 +36,11 @@ class PlanningConfig:
     """Candidates drawn per round (the CLI's default --candidates for this learner). Drawing and
     scoring are cheap; only the checked ones cost, and most plans check only the first chunk."""
     retries: int = 3
-    """Rounds redrawn, spread x growth**k, while no candidate is acceptable."""
+    """Rounds redrawn while no candidate is acceptable."""
+    redraw: str = "widen"
+    """How a round is redrawn: "widen", from the predictive with the spread x growth**k;
+    "typical", evenly over the gate's region, where an acceptable candidate must lie (with a
+    gate only; docs/model.md says why it is not the default)."""
     growth: float = 1.25
     gate: float | None = 0.995
     """Accept only feasible candidates inside this region of the (un-widened) predictive;
@@ -52,6 +59,8 @@ class PlanningConfig:
     def __post_init__(self) -> None:
         if self.candidates < 1 or self.retries < 0 or self.first_chunk < 1 or self.chunk_growth < 1:
             raise ValueError("candidates, first_chunk and chunk_growth must be >= 1, retries >= 0")
+        if self.redraw not in REDRAWS:
+            raise ValueError(f"redraw must be one of {REDRAWS}, got {self.redraw!r}")
         if not self.growth >= 1.0:
             raise ValueError(f"growth must be >= 1, got {self.growth!r}")
         if self.gate is not None and not 0.0 < self.gate < 1.0:
@@ -219,14 +228,20 @@ class LearnedModel:
             coords[:, 0] = np.maximum(coords[:, 0], 0.0)
         return frame.to_world(coords)
 
-    def propose_scored(self, task: Task, n: int, rng: np.random.Generator,
-                       spread: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    def propose_scored(self, task: Task, n: int, rng: np.random.Generator, spread: float = 1.0,
+                       within: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """`propose`, with each proposal's log density (the planner's order), computed from the
         drawn coordinates rather than mapped back from the world (the same numbers, bar
-        rounding and clipped radii, at a fraction of the cost)."""
+        rounding and clipped radii, at a fraction of the cost). `within` a level (e.g. the
+        gate's 0.995): drawn evenly over that region of the predictive instead (the redraws)."""
         frame = self.frame(task)
         predictive = self.predictive(task)
-        coords = self.distribution.sample(n, rng) if predictive is None else predictive.sample(n, rng, spread)
+        if predictive is None:
+            coords = self.distribution.sample(n, rng)
+        elif within is not None:
+            coords = predictive.sample_within(n, rng, within)
+        else:
+            coords = predictive.sample(n, rng, spread)
         if frame.contact is None:
             coords[:, 0] = np.maximum(coords[:, 0], 0.0)
         scores = self.distribution.logpdf(coords) if predictive is None else predictive.logpdf(coords)

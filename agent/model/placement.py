@@ -89,11 +89,12 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
     candidates are free costs one small call; later chunks grow by `chunk_growth` (1: all the
     rest at once), so one whose free space is far from the mode still finds the densest free
     candidate of all n. With nothing acceptable (or, without
-    `retry_untypical`, nothing feasible), redraw with the spread x growth**k; at most `budget`
-    candidates are checked in all.
+    `retry_untypical`, nothing feasible), redraw: evenly over the gate's region (`redraw`
+    "typical"), or with the spread x growth**k ("widen", and always without a gate); at most
+    `budget` candidates are checked in all.
 
-    The model is a LearnedModel (or alike): `propose_scored(task, n, rng, spread)` gives the
-    proposals with their log densities, `assess(task, positions, gate)` the log density and the
+    The model is a LearnedModel (or alike): `propose_scored(task, n, rng, spread, within)` gives
+    the proposals with their log densities, `assess(task, positions, gate)` the log density and the
     gate's verdict at the resting positions.
     """
     checked: list[np.ndarray] = []
@@ -102,7 +103,10 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
     feasible_seen = False
     budget = planning.budget if planning.budget is not None else np.inf
     for k in range(planning.retries + 1):
-        proposed, density = model.propose_scored(task, n, rng, planning.growth**k)
+        if k and planning.redraw == "typical" and planning.gate is not None:
+            proposed, density = model.propose_scored(task, n, rng, within=planning.gate)
+        else:
+            proposed, density = model.propose_scored(task, n, rng, planning.growth**k)
         proposed = np.asarray(proposed, float).reshape(-1, 3)
         order = np.argsort(-np.nan_to_num(np.asarray(density, float), nan=-np.inf), kind="stable")
         for chunk in _chunks(order, planning.first_chunk, planning.chunk_growth):

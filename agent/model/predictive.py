@@ -125,6 +125,31 @@ class Predictive:
     def _log_vm_norm(self) -> float:
         return float(log_vonmises_norm(self.kappa))
 
+    def sample_within(self, n: int, rng: np.random.Generator, level: float) -> np.ndarray:
+        """(n, 3) samples of (r, phi, h) spread evenly over the `level` region (`typical`).
+
+        Uniform in the whitened (r, h) disc times the azimuth's offset, kept where the two
+        together stay inside (about 2/3 of the draws for a concentrated azimuth). The planner's
+        redraws use it: an acceptable candidate must lie in this region, and a widened Gaussian
+        spends most of its extra draws outside it and few near its edge.
+        """
+        c = _chi2_3(level)
+        chol = np.linalg.cholesky(self.cov)
+        k = self.kappa
+        widest = math.pi if 4.0 * k <= c else math.acos(1.0 - c / (2.0 * k))
+        parts, have = [], 0
+        while have < n:
+            m = 2 * (n - have) + 16
+            radius = np.sqrt(c * rng.random(m))
+            angle = rng.uniform(-math.pi, math.pi, m)
+            dphi = rng.uniform(-widest, widest, m)
+            keep = radius**2 + 2.0 * k * (1.0 - np.cos(dphi)) <= c
+            w = np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=1)[keep]
+            rh = self.mean + w @ chol.T
+            parts.append(np.stack([rh[:, 0], wrap_angle(self.mu_phi + dphi[keep]), rh[:, 1]], axis=1))
+            have += len(w)
+        return np.vstack(parts)[:n]
+
     def sample(self, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
         """(n, 3) samples of (r, phi, h), every standard deviation times `spread`."""
         chol = np.linalg.cholesky(self.cov) * spread

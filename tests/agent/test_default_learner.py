@@ -10,7 +10,7 @@ from agent.memory.long_term import LongTermMemory
 from agent.model.cylindrical import CylindricalDistribution
 from agent.model.frame import FrameConfig, frame_case, frame_for
 from agent.model.learning import LEARNERS, LearnedModel, demonstration_coords, learner_config
-from agent.model.predictive import Predictive, PriorConfig
+from agent.model.predictive import Predictive, PriorConfig, _chi2_3
 from tests.agent.helpers import box, demo, table_scene, task
 
 REL = RelationRegistry()
@@ -101,6 +101,27 @@ def test_the_typical_region_holds_99_percent_of_the_predictives_samples():
     p = Predictive.of(one_sample(), PriorConfig(), "gap")
     inside = p.typical(p.sample(20000, np.random.default_rng(1)), 0.99)
     assert inside.mean() == pytest.approx(0.99, abs=0.005)
+
+
+def test_a_redraw_within_the_typical_region_stays_inside_it():
+    p = Predictive.of(one_sample(), PriorConfig(), "gap")
+    draws = p.sample_within(5000, np.random.default_rng(3), 0.995)
+    assert draws.shape == (5000, 3) and p.typical(draws, 0.995).all()
+
+
+def test_a_redraw_within_the_typical_region_reaches_its_edge_as_often_as_its_middle():
+    """Evenly over the region, most of it lies in its outer part; the predictive's own draws seldom go there."""
+    p = Predictive.of(one_sample(), PriorConfig(), "gap")
+    edge = _chi2_3(0.995) / 2
+    within = p.squared_distance(p.sample_within(5000, np.random.default_rng(4), 0.995))
+    own = p.squared_distance(p.sample(5000, np.random.default_rng(4)))
+    assert (within > edge).mean() > 0.5 > 0.1 > (own > edge).mean()
+
+
+def test_a_redraw_within_the_typical_region_is_the_same_for_the_same_seed():
+    p = Predictive.of(one_sample(), PriorConfig(), "gap")
+    a, b = (p.sample_within(100, np.random.default_rng(5), 0.995) for _ in range(2))
+    assert np.array_equal(a, b)
 
 
 def test_one_demonstration_proposes_around_it_not_on_it():

@@ -1,4 +1,4 @@
-"""The default learner's planner: density order with early stop, widen-and-retry, typicality gate."""
+"""The default learner's planner: density order with early stop, redraw-and-retry, typicality gate."""
 
 import numpy as np
 
@@ -9,7 +9,8 @@ from tests.agent.test_placement import TASK
 
 
 class LineModel:
-    """Proposes points along x, denser near 0; typical within |x| <= limit; records spreads asked for."""
+    """Proposes points along x, denser near 0; typical within |x| <= limit; records the draws asked
+    for (a spread, or "within" for a draw evenly over the typical region)."""
 
     def __init__(self, planning, limit=1.0):
         self.planning, self.limit, self.spreads = planning, limit, []
@@ -25,8 +26,12 @@ class LineModel:
     def typical(self, task, positions, level):
         return np.abs(np.asarray(positions)[:, 0]) <= self.limit
 
-    def propose_scored(self, task, n, rng, spread=1.0):
-        positions = self.propose(task, n, rng, spread)
+    def propose_scored(self, task, n, rng, spread=1.0, within=None):
+        if within is None:
+            positions = self.propose(task, n, rng, spread)
+        else:
+            self.spreads.append("within")
+            positions = np.column_stack([np.linspace(-self.limit, self.limit, n), np.zeros(n), np.zeros(n)])
         return positions, self.log_density(task, positions)
 
     def assess(self, task, positions, level):
@@ -64,6 +69,19 @@ def test_when_nothing_is_feasible_it_widens_and_retries():
     assert model.spreads == [1.0, 1.25]
 
 
+def test_redraw_typical_redraws_evenly_over_the_typical_region():
+    model = LineModel(PlanningConfig(retries=3, redraw="typical"), limit=2.0)
+    result = run(model, XChecker(1.2))
+    assert result.status == OK and 1.2 <= result.position[0] <= 2.0
+    assert model.spreads == [1.0, "within"]
+
+
+def test_without_a_gate_even_typical_redraws_widen():
+    model = LineModel(PlanningConfig(retries=3, gate=None, redraw="typical"), limit=2.0)
+    run(model, XChecker(5.0), n=20)
+    assert model.spreads == [1.0, 1.25, 1.25**2, 1.25**3]
+
+
 def test_nothing_feasible_after_every_retry_is_an_insufficient_model_with_every_reason():
     model = LineModel(PlanningConfig(retries=3))
     result = run(model, XChecker(5.0), n=20)
@@ -75,7 +93,7 @@ def test_feasible_but_untypical_candidates_make_the_robot_ask_after_every_retry(
     model = LineModel(PlanningConfig(retries=3), limit=0.5)
     result = run(model, XChecker(0.6))
     assert result.status == UNTYPICAL and result.position is None and Reason.OK in result.reasons
-    assert len(model.spreads) == 4  # a wider draw may hold a typical candidate the first one missed
+    assert len(model.spreads) == 4  # a redraw may hold a typical candidate the first one missed
 
 
 def test_without_retry_untypical_the_first_feasible_round_decides():
