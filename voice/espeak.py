@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from voice.audio import read_wav, wav_bytes, write_wav
+from voice.audio import SAMPLE_RATE, read_wav, wav_bytes, write_wav
 from voice.errors import AudioError, SpeakerError
 
 
@@ -63,11 +63,24 @@ class EspeakSpeaker:
         return write_wav(path, self.synthesise(text))
 
 
-def play(pcm: np.ndarray) -> None:
-    """Play samples on the default sound device with aplay; SpeakerError if there is none."""
+def player() -> str:
+    """The audio player, aplay; SpeakerError if it is not installed."""
     exe = shutil.which("aplay")
     if exe is None:
-        raise SpeakerError("no audio player (aplay) here: use --speak-to DIR to write the replies instead")
-    done = subprocess.run([exe, "-q", "-"], input=wav_bytes(pcm), capture_output=True, timeout=60, check=False)
+        raise SpeakerError("there is no audio player (aplay) here (apt-get install alsa-utils)")
+    return exe
+
+
+def play(pcm: np.ndarray) -> None:
+    """Play samples on the default sound device with aplay; returns once they have been played.
+
+    SpeakerError (the reason, for the caller to add what to do instead) if they cannot be.
+    """
+    exe = player()
+    try:
+        done = subprocess.run([exe, "-q", "-"], input=wav_bytes(pcm), capture_output=True,
+                              timeout=len(pcm) / SAMPLE_RATE + 30, check=False)
+    except subprocess.TimeoutExpired:
+        raise SpeakerError("the sound device stopped playing") from None
     if done.returncode != 0:
-        raise SpeakerError("no sound device to play on: use --speak-to DIR to write the replies instead")
+        raise SpeakerError("there is no sound device to play on")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import queue
+import sys
 import threading
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
@@ -66,12 +67,32 @@ class Voice:
 
             self.speaker = EspeakSpeaker(out_dir=self.args.speak_to)
             self.speaker.setup()
+        if self.args.speak:  # a player that is not installed never will be: said before the chat starts
+            from voice.errors import SpeakerError
+            from voice.espeak import player
+
+            try:
+                player()
+            except SpeakerError as e:
+                raise SpeakerError(f"{e}; use --speak-to DIR to write the replies instead") from None
 
     def reply(self, text: str) -> None:
-        """Say a robot reply (if speaking) and record its audio."""
+        """Say a robot reply (if speaking) and record its audio.
+
+        A reply that cannot be played (no sound device, or it went away) is said once on stderr;
+        the chat goes on with its replies printed only, in the middle of a turn as anywhere.
+        """
         if self.speaker is None:
             return
-        pcm = self.speaker.speak(text)
+        from voice.errors import SpeakerError
+
+        try:
+            pcm = self.speaker.speak(text)
+        except SpeakerError as e:
+            self.speaker = None
+            print(f"spatial-teach: {e}, so the robot's replies are only printed from now on "
+                  "(--speak-to DIR writes them as WAV files instead)", file=sys.stderr, flush=True)
+            return
         if self.recorder is not None:
             self.recorder.log_audio("robot", text, pcm)
 

@@ -11,6 +11,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from voice.errors import SpeakerError
     from voice.espeak import EspeakSpeaker
 
     speaker = EspeakSpeaker()
@@ -18,5 +19,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         print(f"wrote {speaker.write(args.text, args.out)}")
     else:
-        speaker.speak(args.text)
+        try:
+            speaker.speak(args.text)
+        except SpeakerError as e:
+            raise SpeakerError(f"{e}; use --out FILE.wav to write it instead") from None
     return 0
