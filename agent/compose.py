@@ -137,8 +137,11 @@ class SessionDriver:
         """A script's `~ FILE.wav`: transcribe the whole file as one utterance and say it as heard."""
         from voice import open_transcriber, read_wav
 
+        from agent.core.ports import tell_scene
+
         if self._transcriber is None:
             self._transcriber = open_transcriber(self.asr)
+        tell_scene(self._transcriber, self.session.world.observe().names)  # the recogniser knows the table
         heard = self._transcriber.transcribe(read_wav(recording))
         return heard.text, (self.session.say(heard.text, heard=heard) if heard.text else [])
 

@@ -7,6 +7,8 @@
     .venv/bin/python benchmarks/bench_speech.py --engines pocketsphinx --set lw=8 --set wip=0.2     # decoder options
     .venv/bin/python benchmarks/bench_speech.py --engines whisper --lm-weight 0 --whisper-set beam_size=5   # no re-ranking
     .venv/bin/python benchmarks/bench_speech.py --engines whisper --lm-weight 0.1 --nbest 5,5,1         # another n-best
+    .venv/bin/python benchmarks/bench_speech.py --engines whisper --no-scene                  # not told the table's objects
+    .venv/bin/python benchmarks/bench_speech.py --engines whisper --absent-penalty 1 --present-bonus 0.5
 
 Per engine, voice and condition it prints: WER; utterances understood as meant through the NLU
 (the dialogue's reading: meta question, command, cue, yes/no); commands *wrongly acted on*
@@ -14,6 +16,8 @@ without confirmation (a heard command that is not the one meant, which the robot
 out); the same with confirmation (the robot reads the command back and the person answers
 with a recorded "no" of the same voice and condition: wrong only if that "no" is heard as
 yes); real-time factor (wall and CPU, summed over utterances) and the model's load time.
+The recogniser is told the scene, OBJECTS, as the chat tells it the table's objects (--no-scene: not);
+every object the test set's utterances name is in it.
 Voices: "joe" and "joe-slow" (piper, one male speaker), "slt" and "rms" (flite, a female and a male
 speaker). Choices were made on voice "joe"; "joe-slow", "slt" and "rms" are held out.
 """
@@ -34,6 +38,7 @@ from nlu import SpacyUnderstander  # noqa: E402
 from voice.audio import duration, read_wav  # noqa: E402
 from voice.scoring import wer  # noqa: E402
 from agent.core.outcomes import Request  # noqa: E402
+from agent.core.ports import tell_scene  # noqa: E402
 from voice.testset import CONDITIONS, HELD_OUT, VOICES, Expected, judge, load_set, would_move  # noqa: E402
 
 OBJECTS = ["plate", "cup", "bowl", "milk", "cereal box", "spoon", "juice"]
@@ -110,16 +115,31 @@ def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped
                                        warps=warps, front_end=front_end)
     from voice.whisper import WhisperTranscriber
 
-    from voice.whisper import BEAM, HYPOTHESES, LM_WEIGHT, PATIENCE
+    from voice.whisper import ABSENT_PENALTY, BEAM, HYPOTHESES, LM_WEIGHT, PATIENCE, PRESENT_BONUS
 
     beam, hypotheses, patience = args.nbest.split(",") if args.nbest else (BEAM, HYPOTHESES, PATIENCE)
     return WhisperTranscriber(settings=options(args.whisper_set), prompt=not args.no_prompt,
                               lm_weight=LM_WEIGHT if args.lm_weight is None else args.lm_weight,
-                              search=(int(beam), int(hypotheses), float(patience)))
+                              search=(int(beam), int(hypotheses), float(patience)),
+                              absent_penalty=ABSENT_PENALTY if args.absent_penalty is None else args.absent_penalty,
+                              present_bonus=PRESENT_BONUS if args.present_bonus is None else args.present_bonus,
+                              scene_prompt=not args.no_scene_prompt)
 
 
-def describe(engine) -> str:  # type: ignore[no-untyped-def]
+def describe(engine, scene: bool) -> str:  # type: ignore[no-untyped-def]
     """The settings a row was measured with, so that a printed figure names its variant."""
+    told = (f"; told the scene {OBJECTS}" if scene else "; not told the scene")
+    return _describe(engine) + told + (_scene_settings(engine) if scene else "")
+
+
+def _scene_settings(engine) -> str:  # type: ignore[no-untyped-def]
+    if engine.name != "whisper":
+        return " (ignored)" if not hasattr(engine, "hear_scene") else ""
+    return (f" (absent object -{engine.absent_penalty:g}, present +{engine.present_bonus:g}, "
+            f"scene prompt {'on' if engine.scene_prompt else 'off'})")
+
+
+def _describe(engine) -> str:  # type: ignore[no-untyped-def]
     if engine.name == "pocketsphinx":
         return (f"front end {type(engine.front_end).__name__ if engine.front_end else 'none'}, "
                 f"warps {','.join(f'{a:g}' for a in engine.warps)}, options {engine.settings or 'defaults'}")
@@ -161,10 +181,20 @@ def main() -> None:
     p.add_argument("--lm-weight", type=float, default=None,
                    help="whisper: weight of the domain language model in re-ranking its n best (default "
                         "voice.whisper.LM_WEIGHT; 0 = no re-ranking, faster-whisper's transcribe() with --whisper-set)")
+    p.add_argument("--no-scene", action="store_true", help="do not tell the recogniser the scene's objects (OBJECTS)")
+    p.add_argument("--absent-penalty", type=float, default=None,
+                   help="whisper: log-penalty per catalogue object named that is not in the scene (default voice.whisper.ABSENT_PENALTY)")
+    p.add_argument("--present-bonus", type=float, default=None,
+                   help="whisper: log-bonus per object named that is in the scene (default voice.whisper.PRESENT_BONUS)")
+    p.add_argument("--no-scene-prompt", action="store_true",
+                   help="whisper: keep the catalogue prompt when told the scene (only the re-ranking uses it)")
     p.add_argument("--nbest", default="", metavar="BEAM,N,PATIENCE",
                    help="whisper: the n-best search that is re-ranked (default voice.whisper's BEAM, HYPOTHESES, PATIENCE)")
     args = p.parse_args()
     rows = load_set()[:: args.every]
+    off_table = sorted({o for e in load_set() for o in (e.target, *e.references) if o and o not in OBJECTS})
+    if off_table:  # the scene penalises an object not on the table (it is not forbidden): say so next to the figures
+        print(f"note: the test set names objects not in the scene: {', '.join(off_table)}")
     nlu = SpacyUnderstander()
     nlu.setup()
     print(f"spoken test set: {len(rows)} utterances ({sum(e.kind == 'command' for e in rows)} commands) per voice and "
@@ -181,7 +211,9 @@ def main() -> None:
             fresh.setup()
             loads.append(fresh.load_seconds or 0.0)
         engine = fresh
-        print(f"{name}: {describe(engine)}")
+        if not args.no_scene:
+            tell_scene(engine, OBJECTS)
+        print(f"{name}: {describe(engine, not args.no_scene)}")
         for voice in args.voices.split(","):
             for condition in args.conditions.split(","):
                 r = measure(engine, voice, condition, rows, nlu)

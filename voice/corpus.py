@@ -11,8 +11,9 @@ model built from older templates is known to be stale.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -96,10 +97,16 @@ FIXED_WEIGHT = 100
 commands, so a model of 20,000 commands and one copy of "what do you know" would hardly expect it."""
 
 
-def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None) -> list[str]:
-    """`n` sampled command sentences (every relation equally often) plus FIXED_WEIGHT copies of each fixed one."""
+def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None,
+              objects: Sequence[str] | None = None) -> list[str]:
+    """`n` sampled command sentences (every relation equally often) plus FIXED_WEIGHT copies of each fixed one.
+
+    `objects`: the object names the commands use (default: the catalogue's names and aliases).
+    """
     d = Path(directory) if directory is not None else templates_dir()
     p = _parts(d)
+    if objects:
+        p = replace(p, objects=tuple(dict.fromkeys(normalise(o) for o in objects)))
     rng = np.random.default_rng(seed)
     refs_of = {s.id: (s.min_references, s.max_references or s.min_references + 2) for s in DEFAULT_RELATIONS}
     rel_ids = sorted(p.relations)
@@ -129,9 +136,13 @@ def sentences(n: int = 20_000, seed: int = 0, directory: Path | None = None) -> 
     return out + list(p.fixed) * FIXED_WEIGHT
 
 
-def prompt(directory: Path | None = None, seed: int = 0) -> str:
-    """A short text in the domain's words: what a whisper recogniser is primed with (its initial prompt)."""
+def prompt(directory: Path | None = None, seed: int = 0, objects: Sequence[str] | None = None) -> str:
+    """A short text in the domain's words: what a whisper recogniser is primed with (its initial prompt).
+
+    `objects`: the names of the objects on the table; the sentences then name only them, and so
+    does the closing list (default: the whole catalogue).
+    """
     d = Path(directory) if directory is not None else templates_dir()
-    names = sorted({e.name for e in CATALOGUE.values()})
-    lines = sentences(12, seed, d)[:12]
+    names = list(dict.fromkeys(normalise(o) for o in objects)) if objects else sorted({e.name for e in CATALOGUE.values()})
+    lines = sentences(12, seed, d, objects=objects)[:12]
     return ". ".join(s.capitalize() for s in lines) + ". Objects: " + ", ".join(names) + "."

@@ -14,7 +14,7 @@ import argparse
 import queue
 import threading
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Sequence
 
 from agent.commands._voice_options import add_asr_argument
 
@@ -66,6 +66,18 @@ class Voice:
 
             self.speaker = EspeakSpeaker(out_dir=self.args.speak_to)
             self.speaker.setup()
+
+    def hear_scene(self, names: Sequence[str]) -> None:
+        """Tell the recogniser the objects on the table (if it listens to them: agent.core.ports.HearsScene).
+
+        The chat calls this before it listens and after every turn, so each utterance is
+        transcribed knowing the scene as the last turn left it (utterances are transcribed on
+        their own thread while the chat handles the one before).
+        """
+        if self.transcriber is not None:
+            from agent.core.ports import tell_scene
+
+            tell_scene(self.transcriber, names)
 
     def reply(self, text: str) -> None:
         """Say a robot reply (if speaking) and record its audio."""

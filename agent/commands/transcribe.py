@@ -1,7 +1,8 @@
 """`spatial-teach transcribe FILE.wav`: what the robot hears in a recording, one line per utterance.
 
 A long recording is cut into utterances by the endpointer. With --parse, each transcript is
-also grounded by the NLU (formats.md "Grounded command", one JSON line each) against --objects.
+also grounded by the NLU (formats.md "Grounded command", one JSON line each) against --objects,
+which the recogniser is told as the scene too (unless --no-scene).
 """
 
 from __future__ import annotations
@@ -18,15 +19,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--whole", action="store_true", help="treat the file as one utterance (no endpointing)")
     parser.add_argument("--parse", action="store_true", help="also ground each transcript with the NLU (JSON lines)")
     parser.add_argument("--objects", default="plate,cup,bowl,milk,cereal box,spoon,juice",
-                        help="with --parse: comma-separated object names in the scene (default: the breakfast scene)")
+                        help="comma-separated object names in the scene (default: the breakfast scene): the "
+                             "recogniser prefers them (whisper), and --parse grounds against them")
+    parser.add_argument("--no-scene", action="store_true", help="do not tell the recogniser the scene's objects")
 
 
 def run(args: argparse.Namespace) -> int:
     from voice import open_transcriber, read_wav
     from voice.audio import LEAD, stream_frames
 
+    from agent.core.ports import tell_scene
+
     pcm = read_wav(args.wav)
+    objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     transcriber = open_transcriber(args.asr)
+    if not args.no_scene:
+        tell_scene(transcriber, objects)
     heard = [transcriber.transcribe(pcm)] if args.whole else list(transcriber.utterances(stream_frames(pcm)))
     understander = None
     if args.parse:
@@ -34,7 +42,6 @@ def run(args: argparse.Namespace) -> int:
 
         understander = SpacyUnderstander()
         understander.setup()
-    objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     for h in heard:
         if understander is None:
             print(f"{max(h.start - LEAD, 0):7.2f}s  {h.confidence:.2f}  {h.text}")

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 from enum import Enum
-from typing import Callable, Iterable, Iterator, Protocol, Sequence
+from typing import Callable, Iterable, Iterator, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -172,6 +172,26 @@ class Transcriber(Protocol):
     def utterances(self, frames: Iterable[np.ndarray]) -> Iterator[Heard]:
         """A stream of frames (int16, any length) -> each utterance as its end is heard."""
         ...
+
+
+@runtime_checkable
+class HearsScene(Protocol):
+    """A Transcriber that can be told which objects are on the table (optional: others ignore the scene).
+
+    A person names the objects in front of them far more often than the rest of the catalogue,
+    so a recogniser that knows them can prefer them ("cup" over "coke" in noise). An object that
+    is not on the table may still be heard; it is only less likely.
+    """
+
+    def hear_scene(self, names: Sequence[str]) -> None:
+        """The names of the objects on the table now; used for every utterance transcribed until the next call."""
+        ...
+
+
+def tell_scene(transcriber: object, names: Sequence[str]) -> None:
+    """Tell a transcriber the scene's object names, if it listens to them (HearsScene); otherwise nothing."""
+    if isinstance(transcriber, HearsScene):
+        transcriber.hear_scene(list(names))
 
 
 class Speaker(Protocol):
