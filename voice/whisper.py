@@ -5,7 +5,9 @@ The model hub is unreachable, so the model is the one shipped in the PyPI packag
 model.bin is checked against the sha256 below before it is loaded, so a different file
 under the same name is refused. A prompt of domain sentences (voice.corpus.prompt) primes
 the decoder with our words, and its n best transcripts are re-ranked with the domain language
-model; whisper is slower than pocketsphinx but far steadier in noise.
+model; whisper is slower than pocketsphinx but far steadier in noise. Told the scene
+(`hear_scene`, agent.core.ports.HearsScene), the prompt names the objects on the table and the
+re-ranking penalises a catalogue object that is not there (voice.scene).
 """
 
 from __future__ import annotations
@@ -39,9 +41,11 @@ prompt are set apart). Beam search (5) and temperature fallback were measured on
 LM_WEIGHT = 0.3
 """Weight of the domain language model's log-probability when whisper's n best are re-ranked (chosen on voice "joe";
 0.2-0.5 measured alike: docs/speech.md)."""
-ABSENT_PENALTY, PRESENT_BONUS = 2.0, 0.0
+ABSENT_PENALTY, PRESENT_BONUS = 1.0, 0.0
 """Told the scene (hear_scene), the re-ranking adds these to a transcript's score per object it names: a catalogue
-object not on the table costs ABSENT_PENALTY (nats), one on it gains PRESENT_BONUS (chosen on voice "joe": docs/speech.md)."""
+object not on the table costs ABSENT_PENALTY (nats), one on it gains PRESENT_BONUS. Chosen on voice "joe": no penalty
+or bonus from 0 to 10 changed a figure there; 1 is the largest with which every command whose target was taken off the
+table was still heard (clean and 20 dB; 1.5-4 lost one, 10 lost 10-12 of 40): docs/speech.md."""
 BEAM, HYPOTHESES, PATIENCE = 8, 8, 2.0
 """The n-best search: beam width, transcripts kept, and patience (the search goes on until BEAM * PATIENCE
 transcripts have ended; with patience 1 the short ones that end first fill the list)."""

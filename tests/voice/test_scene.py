@@ -10,6 +10,7 @@ import pytest
 
 from agent.core.ports import HearsScene, Heard, tell_scene
 from voice.audio import read_wav
+from voice.corpus import normalise
 from voice.language_model import BackoffModel
 from voice.scene import SceneWords
 from voice.sphinx import LM_FILE, MODEL_DIR
@@ -105,20 +106,21 @@ def test_the_chat_tells_the_recogniser_the_scene_before_it_transcribes(tmp_path:
 
 @pytest.mark.slow
 def test_whisper_told_the_scene_hears_a_present_object_it_heard_as_an_absent_one(whisper) -> None:
-    e = BY_ID["c28"]
+    """joe at 10 dB, "place the spoon among the cup, ...": with the catalogue's prompt whisper hears "the coke"."""
+    e = BY_ID["c26"]
     pcm = read_wav(e.recording("joe", "snr10"))
     whisper.hear_scene([])
-    before = whisper.transcribe(pcm).text
-    whisper.hear_scene(BREAKFAST)
     try:
-        assert "cup" not in before.split() and whisper.transcribe(pcm).text == e.text
+        assert "coke" in whisper.transcribe(pcm).text.split()
+        whisper.hear_scene(BREAKFAST)
+        assert whisper.transcribe(pcm).text == normalise(e.text)
     finally:
         whisper.hear_scene([])
 
 
 @pytest.mark.slow
 def test_whisper_still_hears_a_clearly_said_object_that_is_not_on_the_table(whisper) -> None:
-    e = BY_ID["c01"]  # "put the cup to the right of the plate", clean; the table has no cup
+    e = BY_ID["c28"]  # "move the cup closer to the plate", clean, on a table with no cup ("cop" once the penalty is 6)
     whisper.hear_scene([o for o in BREAKFAST if o != "cup"])
     try:
         assert whisper.transcribe(read_wav(e.recording("joe", "clean"))).text == e.text
