@@ -126,3 +126,9 @@ def test_whisper_still_hears_a_clearly_said_object_that_is_not_on_the_table(whis
         assert whisper.transcribe(read_wav(e.recording("joe", "clean"))).text == e.text
     finally:
         whisper.hear_scene([])
+
+
+def test_every_object_the_spoken_set_names_is_on_the_benchmark_s_table() -> None:
+    """bench_speech tells the recogniser this table; an utterance naming another object would be penalised, not lost."""
+    named = {o for e in load_set() for o in (e.target, *e.references) if o}
+    assert named <= set(BREAKFAST)  # BREAKFAST is bench_speech.OBJECTS and sim/scenes/breakfast.json
