@@ -667,6 +667,30 @@ class DialogueManager:
         self._say(key, **fields)
 
     def _answer_undo(self, request: Request) -> None:
+        if self._turn.heard:  # a misheard "undo" must not take a lesson back unasked (issue 13)
+            self._ask_before_undo()
+        else:
+            self._undo()
+
+    def _ask_before_undo(self) -> None:
+        """Say what undo would take back and wait for yes or no; nothing to take back is said at once."""
+        if self.lessons:
+            lesson = self.lessons[-1]
+            relation, kind = lesson.relation, lesson.kind
+        else:
+            demo = self.memory.newest()  # a demonstration from an earlier session
+            if demo is None:
+                self._say("nothing_to_undo")
+                return
+            relation, kind = demo.relation, "demonstration"
+        fields = {"phrase": self._spoken(relation)}
+        kept = "undo_kept_forgotten" if kind == "forget" else "undo_kept"
+        self.question = Question(on_yes=self._undo, on_no=lambda: self._say(kept, **fields),
+                                 dropped=lambda: self._say(kept, **fields), resume=self._turn.after)
+        self._turn.after = State.CONFIRM
+        self._say("undo_sure_forget" if kind == "forget" else "undo_sure", **fields)
+
+    def _undo(self) -> None:
         if not self.lessons:
             demo = self.memory.undo_last()  # a demonstration from an earlier session
             if demo is None:

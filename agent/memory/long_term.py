@@ -354,6 +354,12 @@ class LongTermMemory:
             self._refit(row[1])
         return self._parse_demo(row[2])
 
+    def newest(self) -> Demonstration | None:
+        """The newest demonstration of any relation, what `undo_last()` would remove; None if there is none."""
+        self._sync()
+        row = self._query("SELECT demonstration FROM samples ORDER BY seq DESC LIMIT 1").fetchone()
+        return None if row is None else self._parse_demo(row[0])
+
     def remove(self, demo_id: str) -> Demonstration | None:
         """Remove one demonstration by id and refit its relation exactly; None if it is not stored
         (another session may have removed it)."""

@@ -80,3 +80,54 @@ def test_a_heard_cue_is_taken_as_it_is(dialogue, world) -> None:
     dialogue.respond(COMMAND)
     world.move("cup", 0.25, 0.05)
     assert dialogue.respond("here", heard=True) == [render("thanks", phrase="to the right of")]
+
+
+RIGHT_OF = "to the right of"
+
+
+def test_a_heard_undo_asks_before_it_forgets_a_demonstration(dialogue, world) -> None:
+    taught(dialogue, world)
+    assert dialogue.respond("undo", heard=True) == [render("undo_sure", phrase=RIGHT_OF)]
+    assert dialogue.current is State.CONFIRM and len(dialogue.memory.demonstrations("right_of")) == 1
+
+
+def test_yes_to_a_heard_undo_forgets_the_last_demonstration(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond("undo", heard=True)
+    assert dialogue.respond("yes", heard=True) == [render("undone_all", phrase=RIGHT_OF)]
+    assert dialogue.memory.demonstrations("right_of") == [] and dialogue.current is State.IDLE
+
+
+def test_no_to_a_heard_undo_keeps_the_demonstration(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond("undo", heard=True)
+    assert dialogue.respond("no", heard=True) == [render("undo_kept", phrase=RIGHT_OF)]
+    assert len(dialogue.memory.demonstrations("right_of")) == 1
+
+
+def test_a_heard_undo_of_a_demonstration_from_an_earlier_session_names_it(world) -> None:
+    with LongTermMemory(":memory:") as memory:
+        first = DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, rng=np.random.default_rng(0))
+        taught(first, world)
+        later = DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, rng=np.random.default_rng(0))
+        assert later.respond("undo", heard=True) == [render("undo_sure", phrase=RIGHT_OF)]
+
+
+def test_a_heard_undo_with_nothing_to_take_back_says_so_at_once(dialogue) -> None:
+    assert dialogue.respond("undo", heard=True) == [render("nothing_to_undo")]
+    assert dialogue.current is State.IDLE
+
+
+def test_a_typed_undo_is_done_at_once(dialogue, world) -> None:
+    taught(dialogue, world)
+    assert dialogue.respond("undo") == [render("undone_all", phrase=RIGHT_OF)]
+    assert dialogue.memory.demonstrations("right_of") == []
+
+
+def test_a_heard_undo_of_a_forget_asks_before_bringing_the_relation_back(dialogue, world) -> None:
+    taught(dialogue, world)
+    dialogue.respond("forget 'right of'")
+    dialogue.respond("yes")
+    assert dialogue.respond("undo", heard=True) == [render("undo_sure_forget", phrase=RIGHT_OF)]
+    assert dialogue.respond("no", heard=True) == [render("undo_kept_forgotten", phrase=RIGHT_OF)]
+    assert dialogue.memory.demonstrations("right_of") == []
