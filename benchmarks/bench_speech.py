@@ -17,7 +17,7 @@ out); the same with confirmation (the robot reads the command back and the perso
 with a recorded "no" of the same voice and condition: wrong only if that "no" is heard as
 yes); real-time factor (wall and CPU, summed over utterances) and the model's load time.
 The recogniser is told the scene, OBJECTS, as the chat tells it the table's objects (--no-scene: not);
-every object the test set's utterances name is in it.
+every object the test set's utterances name is in it (tests/voice/test_scene.py checks).
 Voices: "joe" and "joe-slow" (piper, one male speaker), "slt" and "rms" (flite, a female and a male
 speaker). Choices were made on voice "joe"; "joe-slow", "slt" and "rms" are held out.
 """
@@ -192,9 +192,6 @@ def main() -> None:
                    help="whisper: the n-best search that is re-ranked (default voice.whisper's BEAM, HYPOTHESES, PATIENCE)")
     args = p.parse_args()
     rows = load_set()[:: args.every]
-    off_table = sorted({o for e in load_set() for o in (e.target, *e.references) if o and o not in OBJECTS})
-    if off_table:  # the scene penalises an object not on the table (it is not forbidden): say so next to the figures
-        print(f"note: the test set names objects not in the scene: {', '.join(off_table)}")
     nlu = SpacyUnderstander()
     nlu.setup()
     print(f"spoken test set: {len(rows)} utterances ({sum(e.kind == 'command' for e in rows)} commands) per voice and "

@@ -311,15 +311,15 @@ class FeasibilityChecker:
         if active is not None and active.target.name == target_name and (active.scene is scene or active.scene == scene):
             return active
         prep = self._by_id.get((id(scene), target_name))
-        if prep is None or prep.scene is not scene:  # the prepared entry keeps its scene alive, so ids are not reused
+        if prep is None or prep.scene is not scene:  # an id is trusted only while its scene is the one prepared
             key = (scene, target_name)
             prep = self._cache.get(key)
             if prep is None:
-                if len(self._cache) > 512:
-                    self._cache.clear()
-                    self._by_id.clear()
                 prep = self._prepare(scene, target_name)
-                self._cache[key] = prep
+            if len(self._by_id) > 512:  # equal scenes of other identities add ids, not preparations
+                self._cache.clear()
+                self._by_id.clear()
+            self._cache[key] = prep
             self._by_id[(id(scene), target_name)] = prep
         self._active = prep
         return prep

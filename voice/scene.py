@@ -10,6 +10,7 @@ objects that are often not there. An object is named by a noun phrase, so a cata
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 from typing import Iterable
 
 from agent.core.catalogue import CATALOGUE, CatalogueEntry, lookup
@@ -20,6 +21,7 @@ from agent.core.template_files import read_lines as _lines
 DETERMINERS = frozenset({"the", "a", "an", "this", "that"})
 
 
+@lru_cache(maxsize=1)
 def _adjectives() -> frozenset[str]:
     return frozenset(normalise(a) for a in _lines(templates_dir() / "adjectives.txt"))
 
@@ -54,10 +56,17 @@ class SceneWords:
         absent = {p for k, e in CATALOGUE.items() if k not in entries for p in _phrases(e)} - present
         return cls(frozenset(present), frozenset(absent), _adjectives())
 
+    @cached_property
+    def _every_phrase(self) -> frozenset[str]:
+        return self.present | self.absent
+
+    @cached_property
+    def _longest(self) -> int:
+        return max((len(p.split()) for p in self._every_phrase), default=0)
+
     def mentions(self, words: list[str]) -> list[tuple[str, bool]]:
         """(phrase, present) for each object phrase the words name after a determiner, longest phrase first."""
-        phrases = self.present | self.absent
-        longest = max((len(p.split()) for p in phrases), default=0)
+        phrases, longest = self._every_phrase, self._longest
         out: list[tuple[str, bool]] = []
         i = 0
         while i < len(words):

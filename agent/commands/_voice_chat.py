@@ -15,7 +15,7 @@ import queue
 import sys
 import threading
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
 
 from agent.commands._voice_options import add_asr_argument
 
@@ -76,17 +76,18 @@ class Voice:
             except SpeakerError as e:
                 raise SpeakerError(f"{e}; use --speak-to DIR to write the replies instead") from None
 
-    def hear_scene(self, names: Sequence[str]) -> None:
-        """Tell the recogniser the objects on the table (if it listens to them: agent.core.ports.HearsScene).
+    def hear_scene(self, world: Any) -> None:
+        """Tell the recogniser the objects on `world`'s table (if it listens to them: agent.core.ports.HearsScene).
 
         The chat calls this before it listens and after every turn, so each utterance is
         transcribed knowing the scene as the last turn left it (utterances are transcribed on
-        their own thread while the chat handles the one before).
+        their own thread while the chat handles the one before). Without a recogniser the
+        world is not even observed.
         """
         if self.transcriber is not None:
             from agent.core.ports import tell_scene
 
-            tell_scene(self.transcriber, names)
+            tell_scene(self.transcriber, world.observe().names)
 
     def reply(self, text: str) -> None:
         """Say a robot reply (if speaking) and record its audio.

@@ -96,12 +96,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                 print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
         if voice.microphone is not None:  # voice (issue 13)
             print(render("chat_listening", device=voice.microphone.description), file=sys.stderr, flush=True)
-
-        def hear_scene() -> None:  # voice (issue 13): the recogniser knows the objects on the table
-            if voice.transcriber is not None:
-                voice.hear_scene(session.world.observe().names)
-
-        hear_scene()
+        voice.hear_scene(session.world)  # voice (issue 13): the recogniser knows the objects on the table
         try:
             # voice (issue 13): a microphone never ends; on a terminal, Ctrl-D ends the chat all the same
             for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None,
@@ -111,7 +106,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                     print(f"you (heard): {line.text or '(nothing I could make out)'}", flush=True)
                     if line.text:
                         session.say(line.text, heard=line)
-                        hear_scene()
+                        voice.hear_scene(session.world)
                     continue
                 # --- end voice ---
                 text = line.strip()
@@ -124,7 +119,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                         print(out, flush=True)
                 else:
                     session.say(text)  # replies are printed by `speak` as they are said
-                hear_scene()  # voice (issue 13): the scene as this turn left it
+                voice.hear_scene(session.world)  # voice (issue 13): the scene as this turn left it
         except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
             from agent.cli import Terminated
 

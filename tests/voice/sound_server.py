@@ -45,15 +45,18 @@ INSTALL = "apt-get install pulseaudio libportaudio2; .ci/run installs them"
 PLAYER = "aplay is not installed (apt-get install alsa-utils; .ci/run installs it)"
 
 
-def missing_player() -> str | None:
-    """Why a test cannot play into a sound server here (one line), or None."""
+def _missing_server() -> str | None:
+    """Why there can be no test sound server here (one line), or None."""
     if shutil.which("pulseaudio") is None:
         return f"pulseaudio is not installed ({INSTALL})"
     if not any(glob.glob(f"{d}/alsa-lib/libasound_module_pcm_pulse.so") for d in ("/usr/lib/*", "/usr/lib", "/usr/lib64")):
         return f"ALSA's pulse plugin is not installed (apt-get install libasound2-plugins; {INSTALL})"
-    if shutil.which("aplay") is None:
-        return PLAYER
     return None
+
+
+def missing_player() -> str | None:
+    """Why a test cannot play into a sound server here (one line), or None."""
+    return _missing_server() or (PLAYER if shutil.which("aplay") is None else None)
 
 
 def missing() -> str | None:
@@ -62,11 +65,7 @@ def missing() -> str | None:
         return 'sounddevice is not installed (pip install -e ".[speech]")'
     if ctypes.util.find_library("portaudio") is None:
         return f"PortAudio is not installed ({INSTALL})"
-    if shutil.which("pulseaudio") is None:
-        return f"pulseaudio is not installed ({INSTALL})"
-    if not any(glob.glob(f"{d}/alsa-lib/libasound_module_pcm_pulse.so") for d in ("/usr/lib/*", "/usr/lib", "/usr/lib64")):
-        return f"ALSA's pulse plugin is not installed (apt-get install libasound2-plugins; {INSTALL})"
-    return None
+    return _missing_server()
 
 
 def own_capture_devices() -> list[str]:
