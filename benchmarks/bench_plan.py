@@ -3,10 +3,12 @@
 A plan = the learner's candidates from a learned model (fitted to the committed
 demonstrations), checked at 8 rotations against a 10-object cluttered scene, then ranked. Tasks
 cycle through scenes, so scene switching (the evaluation's pattern) is included. The default
-learner draws 1,000 candidates but checks them in density order, in chunks of 16, 64, 256, ...,
-and stops at the first chunk with an acceptable one (targets: median <= 2 ms, p95 <= 6 ms); the paper learner checks its 50 at once.
+learner draws 1,000 candidates but checks them in density order, the 16 densest first and then
+all the rest, and stops at the first chunk with an acceptable one (targets: median <= 2 ms, p95 <= 6 ms); the paper learner checks its 50 at once.
+Upright targets are checked by the compiled pass (sim/_native.c); --numpy checks them with its
+numpy reference instead, --exact with pybullet for every pair.
 
-    .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--exact]
+    .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--numpy | --exact]
 """
 
 from __future__ import annotations
@@ -54,7 +56,9 @@ def main() -> None:
     ap.add_argument("--candidates", type=int, default=None, help="default: the learner's (1000 or the paper's 50)")
     ap.add_argument("--learner", choices=("default", "paper"), default="default")
     ap.add_argument("--scenes", type=int, default=60)
-    ap.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
+    path = ap.add_mutually_exclusive_group()
+    path.add_argument("--numpy", action="store_true", help="the numpy path instead of the compiled pass (its reference)")
+    path.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
     args = ap.parse_args()
     config = learner_config(args.learner)
     args.candidates = args.candidates or default_candidates(config)
@@ -69,7 +73,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     tasks = tasks_in_cluttered_scenes(args.scenes, rng)
     t0 = time.perf_counter()
-    world = PybulletWorld(SimConfig(broad_phase=not args.exact))
+    world = PybulletWorld(SimConfig(broad_phase=not args.exact, native=not args.numpy))
     world.setup()
     print(f"world setup (incl. reachability map): {time.perf_counter() - t0:.2f} s")
 
@@ -98,7 +102,8 @@ def main() -> None:
         world.check(task, one)
         single.append(time.perf_counter() - t)
 
-    mode = "exact (pybullet for every pair)" if args.exact else "broad phase + pybullet"
+    mode = ("exact (pybullet for every pair)" if args.exact else
+            "numpy broad phase + pybullet" if args.numpy else "compiled broad phase + pybullet")
     print(f"learner {args.learner}; mode: {mode}; {args.candidates} candidates x 8 rotations; 10-object scenes; {len(tasks)} scenes cycled")
     print(f"one plan:                      {percentiles(plan_times)}")
     print(f"one check of {args.candidates} candidates:     {percentiles(check_times)}")

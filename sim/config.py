@@ -31,6 +31,9 @@ class SimConfig:
     """Yaw rotations of the target (about gravity) at which collisions are checked."""
     broad_phase: bool = True
     """Decide easy pairs with vectorised bounding-box tests; False = pybullet for every pair (reference)."""
+    native: bool = True
+    """Check upright targets with the compiled pass (sim/_native.c); False: the numpy path (its
+    reference; the verdicts are the same)."""
     stack_relations: tuple[str, ...] = ("on_top_of",)
     """Relations whose target must rest on the (first) reference's top rather than on the table."""
     reach_tolerance: float = 0.01

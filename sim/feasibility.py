@@ -11,6 +11,11 @@ Bullet itself collides (`sim.clearance`: exact for upright boxes, cylinders and 
 tilted objects, and distances within 0.1 mm of the margin, go to pybullet's `getClosestPoints`.
 Both steps are conservative, so the verdicts equal those of querying pybullet for every pair
 (`SimConfig(broad_phase=False)`, tested).
+
+With an upright target, all of it runs in one compiled pass per candidate (`sim/_native.c`,
+`SimConfig(native=True)`): the same arithmetic as the numpy path, which stays as its reference
+and for tilted targets, but with no fixed cost per array operation and stopping at a
+candidate's first collision. pybullet is still asked about the pairs numpy would ask it about.
 """
 
 from __future__ import annotations
@@ -21,13 +26,14 @@ import numpy as np
 
 from agent.core.ports import CandidateCheck, Reason
 from agent.core.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
-from sim import arm, bodies, clearance, geometry
+from sim import _native, arm, bodies, clearance, geometry
 from sim import client as sim_client
 from sim.config import SimConfig
 
 _OK, _COLLISION, _OFF_TABLE, _UNREACHABLE, _UNSTABLE = range(5)
 _REASONS = (Reason.OK, Reason.COLLISION, Reason.OFF_TABLE, Reason.UNREACHABLE, Reason.UNSTABLE)
 _EPS = 1e-9
+_S_STACK, _S_REFERENCE, _S_SKIP = 6, 7, 10  # the scalars sim/_native.c reads that depend on the task
 
 
 def _shape_key(obj: SceneObject) -> tuple[str, tuple[float, ...]]:
@@ -63,6 +69,21 @@ class _Prepared:
     turned: clearance.Prisms | None  # the target at each distinct yaw; None when it is not upright
     core: clearance.Prisms | None  # the upright cylinder inside the target at every yaw
     bodies: dict[str, int]  # name -> ghost body (assigned when pybullet is first asked about this scene)
+    native: "_Packed | None" = None  # the same, packed for sim/_native.c (upright targets)
+
+
+@dataclass(frozen=True)
+class _Packed:
+    """A prepared scene as the compiled check reads it: contiguous float64 rows (sim/_native.c
+    names the columns)."""
+
+    faces: np.ndarray  # (F, 16) the top faces of `Supports`
+    reach: np.ndarray  # (16,) the robot base, the reachability grid's axes and the grasp
+    others: np.ndarray  # (M, 17) each other object's AABB, whether it is modelled, its prism
+    extents: np.ndarray  # (K, 3) the target's half extents at each distinct yaw
+    turned: np.ndarray  # (K, 10) the target's prism at each distinct yaw
+    core: np.ndarray  # (10,) its core
+    scalars: np.ndarray  # (14,) the table, the target's extent, the margin; a task sets the stacking entries
 
 
 class FeasibilityChecker:
@@ -78,6 +99,7 @@ class FeasibilityChecker:
         self._shown: _Prepared | None = None
         self._solver: arm.IkSolver | None = None
         self.reach: arm.ReachMap | None = None
+        self._reach_ok = np.zeros(0, np.uint8)  # the map's grid as sim/_native.c reads it
 
     # --- lifecycle ---------------------------------------------------------------------------
 
@@ -86,6 +108,7 @@ class FeasibilityChecker:
             return
         self.c, _ = sim_client.connect(gui=False)
         self.reach = arm.reach_map(self.config.reach_tolerance)
+        self._reach_ok = np.ascontiguousarray(self.reach.ok, np.uint8)
 
     @property
     def solver(self) -> arm.IkSolver | None:
@@ -126,6 +149,9 @@ class FeasibilityChecker:
             if ref not in scene:
                 raise ValueError(f"reference {ref!r} is not an object of the scene")
 
+        if prep.native is not None:
+            return self._check_native(task, prep, pos, stack)
+
         finite = np.isfinite(pos[:, :2]).all(axis=1)
         xy = np.where(finite[:, None], pos[:, :2], 0.0)  # a broken proposal is judged off the table below
         support, height = prep.supports(xy)
@@ -161,6 +187,32 @@ class FeasibilityChecker:
         rest[~finite] = pos[~finite]
         verdict = CandidateCheck(rest, [_REASONS[k] for k in code.tolist()])
         verdict.__dict__["feasible"] = code == _OK  # the cached property, without a pass over the enums
+        return verdict
+
+    def _check_native(self, task: Task, prep: _Prepared, pos: np.ndarray, stack: bool) -> CandidateCheck:
+        """`check` by the compiled pass (sim/_native.c); pybullet for the pairs it leaves open."""
+        packed = prep.native
+        assert packed is not None
+        scalars = packed.scalars.copy()
+        if stack:
+            ref = task.references[0]
+            scalars[_S_STACK], scalars[_S_REFERENCE] = 1.0, prep.scene.names.index(ref)
+            scalars[_S_SKIP] = prep.other_names.index(ref) if ref in prep.other_names else -1
+        pos = np.ascontiguousarray(pos, float)
+        codes = np.empty(len(pos), np.int32)
+        rest = np.empty_like(pos)
+        asks = _native.check(scalars, packed.faces, packed.reach, self._reach_ok, packed.others, packed.extents,
+                             packed.turned, packed.core, pos, codes, rest)
+        if asks:
+            ask = np.array(asks, int)
+            unsure = np.unique(ask[:, 0])
+            near = np.zeros((len(unsure), len(prep.extents), len(prep.other_names)), bool)
+            near[np.searchsorted(unsure, ask[:, 0]), ask[:, 1], ask[:, 2]] = True
+            hit = np.zeros(len(unsure), bool)
+            self._ask_pybullet(prep, rest[unsure], list(range(len(prep.other_names))), near, hit)
+            codes[unsure[hit]] = _COLLISION
+        verdict = CandidateCheck(rest, _native.lookup(codes, _REASONS))
+        verdict.__dict__["feasible"] = codes == _OK
         return verdict
 
     def _reachable(self, scene: Scene, rest: np.ndarray, extent: np.ndarray) -> np.ndarray:
@@ -287,7 +339,7 @@ class FeasibilityChecker:
         if clearance.upright(target):
             turned = clearance.turned(clearance.prisms([target]), yaws)
             core = clearance.core(clearance.prisms([target]))
-        return _Prepared(
+        prep = _Prepared(
             scene=scene,
             target=target,
             other_names=[o.name for o in others],
@@ -303,6 +355,27 @@ class FeasibilityChecker:
             core=core,
             bodies={},
         )
+        if self.config.native and self.config.broad_phase and turned is not None:
+            prep.native = self._pack(prep)
+        return prep
+
+    def _pack(self, prep: _Prepared) -> _Packed:
+        assert self.reach is not None and prep.turned is not None and prep.core is not None
+        s = prep.supports
+        kind = np.select([s.is_box, s.is_round], [0.0, 1.0], 2.0) if len(s.top) else np.zeros(0)
+        faces = np.column_stack([kind, s.index, s.top, s.centre, s.half, s.radius2, s.rot.reshape(-1, 4), s.lo, s.hi])
+        r = self.reach
+        depth = min(self.config.grasp_depth, float(prep.target_extent[2]))
+        reach = np.array([*np.asarray(prep.scene.robot_base, float), r.r[0], r.r[1] - r.r[0], r.r[-1], r.z[0],
+                          r.z[1] - r.z[0], r.z[-1], r.azimuth[0], r.azimuth[1], arm.BASE_YAW, depth,
+                          self.config.approach_height, len(r.r), len(r.z)], float)
+        others = np.column_stack([prep.lo, prep.hi, prep.modelled, _columns(prep.others)])
+        sx, sy = prep.scene.table_size
+        scalars = np.array([sx / 2, sy / 2, *prep.target_extent, _EPS, 0.0, -2, self.config.margin, clearance.BAND,
+                            -1, *prep.extents.max(axis=0)], float)
+        return _Packed(*(np.ascontiguousarray(a, float) for a in (
+            faces.reshape(-1, 16), reach, others.reshape(-1, 17), prep.extents.reshape(-1, 3),
+            _columns(prep.turned), _columns(prep.core)[0], scalars)))
 
     def _activate(self, scene: Scene, target_name: str) -> _Prepared:
         """What checking against `scene` needs, prepared once per (scene, target) and found again
@@ -341,3 +414,8 @@ class FeasibilityChecker:
             c.resetBasePositionAndOrientation(body, list(obj.position), list(obj.orientation))  # type: ignore[attr-defined]
             prep.bodies[obj.name] = body
         self._shown = prep
+
+
+def _columns(prisms: clearance.Prisms) -> np.ndarray:
+    """(M, 10) the prisms' fields, in their order."""
+    return np.column_stack([np.asarray(getattr(prisms, f), float) for f in clearance.Prisms.__dataclass_fields__])

@@ -73,9 +73,13 @@ class ContactDistance:
         facet whose corners' azimuths bracket it (the nearest of all facets, as the sum is
         convex around the origin), found by bisection rather than by trying every facet."""
         a = np.asarray(azimuth, float).reshape(-1)
+        return self.along(np.cos(a), np.sin(a))
+
+    def along(self, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+        """`self(a)` from cos(a) and sin(a), which a caller that maps to the world has anyway."""
         corner_angles, facet_nx, facet_ny, facet_d = self._sectors
-        k = np.searchsorted(corner_angles, wrap(a), side="right")  # the facet after corner k - 1
-        return facet_d[k] / (np.cos(a) * facet_nx[k] + np.sin(a) * facet_ny[k])
+        k = np.searchsorted(corner_angles, np.arctan2(sin, cos), side="right")  # the facet after corner k - 1
+        return facet_d[k] / (cos * facet_nx[k] + sin * facet_ny[k])
 
     @cached_property
     def _sectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -108,12 +108,17 @@ class CylindricalFrame:
         c = np.atleast_2d(np.asarray(coords, float))
         rho = c[:, 0] * self.radius_scale
         a = c[:, 1] + self.azimuth_offset
+        cos, sin = np.cos(a), np.sin(a)
         if self.contact is not None and self.footprint_gap:
             rho = self.contact.centre_distance(a, rho)
         elif self.contact is not None:  # a gap beyond the overlap would cross the centre: stop there
-            rho = np.maximum(rho + self.contact(a), 0.0)
-        z = c[:, 2] * self.height_scale + self.lift if self.lift else c[:, 2] * self.height_scale
-        return self.origin + np.stack([rho * np.cos(a), rho * np.sin(a), z], axis=1)
+            rho = np.maximum(rho + self.contact.along(cos, sin), 0.0)
+        out = np.empty((len(c), 3))
+        out[:, 0] = rho * cos + self.origin[0]
+        out[:, 1] = rho * sin + self.origin[1]
+        out[:, 2] = c[:, 2] * self.height_scale + self.lift if self.lift else c[:, 2] * self.height_scale
+        out[:, 2] += self.origin[2]
+        return out
 
 
 def frame_for(task: Task, spec: RelationSpec, config: FrameConfig = FrameConfig()) -> CylindricalFrame:

@@ -27,6 +27,10 @@ from agent.core.world import Demonstration, Task
 
 REDRAWS = ("typical", "widen")
 
+_FRAMES: dict[tuple[int, int, FrameConfig], tuple[Task, RelationSpec, CylindricalFrame]] = {}
+"""Frames by task object: the evaluation plans each task again with every new model, and a
+size-aware frame (footprints, their Minkowski sum) costs about half a millisecond to build."""
+
 
 @dataclass(frozen=True)
 class PlanningConfig:
@@ -190,13 +194,18 @@ class LearnedModel:
         self.config = config
         self.planning = config.planning
         self._predictive: dict[str, Predictive] = {}
-        self._last: tuple[Task, CylindricalFrame] | None = None
 
     def frame(self, task: Task) -> CylindricalFrame:
-        """The task's frame; the last one is kept, as a plan asks for it several times."""
-        if self._last is None or self._last[0] is not task:
-            self._last = (task, frame_for(task, self.spec, self.config.frame))
-        return self._last[1]
+        """The task's frame, built once per task object (for every model of this relation)."""
+        key = (id(task), id(self.spec), self.config.frame)
+        hit = _FRAMES.get(key)
+        if hit is not None and hit[0] is task and hit[1] is self.spec:  # an id counts only while its object lives
+            return hit[2]
+        if len(_FRAMES) >= 256:
+            _FRAMES.clear()
+        frame = frame_for(task, self.spec, self.config.frame)
+        _FRAMES[key] = (task, self.spec, frame)
+        return frame
 
     def predictive(self, task: Task) -> Predictive | None:
         """The prior-widened predictive for this task's frame case; None for the paper's MLE.

@@ -29,7 +29,8 @@ class Plan:
     candidates: np.ndarray
     """(N, 3) resting positions as checked; (0, 3) with no model."""
     scores: np.ndarray
-    """(N,) log density of each candidate (at its resting position)."""
+    """(N,) log density of each candidate (at its resting position); the default learner's search
+    leaves it NaN for an infeasible candidate, which it never ranks."""
     reasons: list[Reason]
     """Feasibility verdict per candidate."""
     best: int | None
@@ -108,7 +109,8 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
         else:
             proposed, density = model.propose_scored(task, n, rng, planning.growth**k)
         proposed = np.asarray(proposed, float).reshape(-1, 3)
-        order = np.argsort(-np.nan_to_num(np.asarray(density, float), nan=-np.inf), kind="stable")
+        density = np.asarray(density, float)
+        order = np.argsort(-np.where(np.isnan(density), -np.inf, density), kind="stable")
         for chunk in _chunks(order, planning.first_chunk, planning.chunk_growth):
             if budget <= 0:
                 break
@@ -117,16 +119,19 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
             verdict = checker.check(task, proposed[chunk])
             rest = np.asarray(verdict.positions, float).reshape(-1, 3)
             offset = sum(len(c) for c in checked)
-            scores, typical = model.assess(task, rest, planning.gate)
-            scores = np.asarray(scores, float)
+            feasible = np.asarray(verdict.feasible, bool)
+            scores = np.full(len(rest), np.nan)  # an infeasible candidate's density is never used
+            typical = np.zeros(len(rest), bool)
+            if feasible.any():
+                s, t = model.assess(task, rest[feasible], planning.gate)
+                scores[feasible], typical[feasible] = s, t
             checked.append(rest)
             scored.append(scores)
             reasons += list(verdict.reasons)
-            feasible = np.asarray(verdict.feasible, bool)
             if not feasible.any():
                 continue
             feasible_seen = True
-            ok = feasible & np.asarray(typical, bool)
+            ok = feasible & typical
             if ok.any():
                 idx = np.flatnonzero(ok)
                 best = int(idx[int(np.argmax(np.where(np.isnan(scores[idx]), -np.inf, scores[idx])))])

@@ -134,7 +134,7 @@ class Predictive:
         spends most of its extra draws outside it and few near its edge.
         """
         c = _chi2_3(level)
-        chol = np.linalg.cholesky(self.cov)
+        chol = self._chol
         k = self.kappa
         widest = math.pi if 4.0 * k <= c else math.acos(1.0 - c / (2.0 * k))
         parts, have = [], 0
@@ -150,9 +150,15 @@ class Predictive:
             have += len(w)
         return np.vstack(parts)[:n]
 
+    @cached_property
+    def _chol(self) -> np.ndarray:
+        return np.linalg.cholesky(self.cov)
+
     def sample(self, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
         """(n, 3) samples of (r, phi, h), every standard deviation times `spread`."""
-        chol = np.linalg.cholesky(self.cov) * spread
+        chol = self._chol * spread
         rh = self.mean + rng.standard_normal((n, 2)) @ chol.T
-        phi = wrap_angle(rng.vonmises(self.mu_phi, self.kappa / spread**2, n))
-        return np.stack([rh[:, 0], phi, rh[:, 1]], axis=1)
+        out = np.empty((n, 3))
+        out[:, 0], out[:, 2] = rh[:, 0], rh[:, 1]
+        out[:, 1] = wrap_angle(rng.vonmises(self.mu_phi, self.kappa / spread**2, n))
+        return out

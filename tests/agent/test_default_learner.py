@@ -153,3 +153,13 @@ def test_a_gap_radius_is_never_in_the_middle_of_the_references():
     assert scaled_radius(0.1, REL["right_of"], DEFAULT) is None
     assert scaled_radius(0.1, REL["among"], DEFAULT) == 0.1
     assert scaled_radius(0.1, REL["right_of"], learner_config("paper")) == 0.1
+
+
+def test_a_tasks_frame_is_built_once_for_every_model_of_its_relation():
+    d = demo("right_of", (0.07, 0.10))
+    x = demonstration_coords(d, REL["right_of"], DEFAULT)
+    first = LearnedModel(one_sample(x), REL["right_of"], DEFAULT)
+    second = LearnedModel(one_sample(x).update(np.array(x) + 0.01), REL["right_of"], DEFAULT)
+    t = d.task
+    assert first.frame(t) is second.frame(t)
+    assert LearnedModel(one_sample(x), REL["right_of"], LEARNERS["paper"]).frame(t) is not first.frame(t)

@@ -125,3 +125,10 @@ def test_a_budget_caps_the_candidates_checked_over_all_rounds():
     checker = XChecker(5.0)
     result = run(LineModel(PlanningConfig(retries=3, budget=250)), checker)
     assert result.status == INSUFFICIENT_MODEL and checker.checked == 250
+
+
+def test_only_feasible_candidates_are_scored():
+    result = run(LineModel(PlanningConfig()), XChecker(0.5))
+    feasible = np.array([r is Reason.OK for r in result.reasons])
+    assert result.status == OK and feasible.any() and not feasible.all()
+    assert np.isnan(result.scores[~feasible]).all() and np.isfinite(result.scores[feasible]).all()
