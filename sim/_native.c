@@ -10,7 +10,10 @@
    verdicts are those of the numpy path (tests/sim/test_native.py).
 
    Built by setup.py without -ffast-math and with -ffp-contract=off, so no multiply-add is fused
-   and every double is the one numpy computes. */
+   and every double is the one numpy computes. One caveat: on a CPU with AVX-512, numpy may take
+   arctan2 from its own vector library rather than the C library's atan2 used here; the two can
+   differ in the last bit, which matters only for an azimuth within ~1e-16 rad of the reach
+   map's limits. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -36,7 +39,10 @@ enum { P_X, P_Y, P_COS, P_SIN, P_HX, P_HY, P_ROUND, P_Z, P_HZ, P_GROW, P_COUNT }
 /* another object: its AABB, whether clearance models it, its prism */
 enum { O_LO = 0, O_HI = 3, O_MODELLED = 6, O_PRISM = 7, O_COUNT = 7 + P_COUNT };
 
-static double maxd(double a, double b) { return a > b ? a : b; } /* np.maximum on finite values */
+/* np.maximum and np.minimum on finite values: sim/feasibility.py packs only scenes whose numbers
+   are all finite (a NaN would be dropped here where numpy keeps it), and a candidate reaches
+   these only once it is on the table. */
+static double maxd(double a, double b) { return a > b ? a : b; }
 static double mind(double a, double b) { return a < b ? a : b; }
 
 static double to_rect(double px, double py, double hx, double hy) {
@@ -167,7 +173,7 @@ static int collides(const double *S, const double *O, Py_ssize_t no, const doubl
             if (o[O_MODELLED] != 0.0) {
                 double d = distance(turned + k * P_COUNT, p[0], p[1], p[2], o + O_PRISM, margin + band);
                 if (d < margin - band) {
-                    PyList_SetSlice(asks, start, PyList_GET_SIZE(asks), NULL);
+                    if (PyList_SetSlice(asks, start, PyList_GET_SIZE(asks), NULL) < 0) return -1;
                     return 1;
                 }
                 ask = fabs(d - margin) <= band;
@@ -218,8 +224,13 @@ static PyObject *check(PyObject *self, PyObject *args) {
         !need(&b[6], P_COUNT * 8, "turned") || !need(&b[8], 3 * 8, "positions"))
         goto done;
     Py_ssize_t nf = b[1].len / (F_COUNT * 8), no = b[4].len / (O_COUNT * 8), nk = b[5].len / 24, n = b[8].len / 24;
+    double nr = R[R_NR], nz = R[R_NZ]; /* the grid's nodes: at least 2 x 2, and reach_ok holds them all */
+    if (!(nr >= 2 && nz >= 2 && nr <= 1 << 20 && nz <= 1 << 20 && nr == floor(nr) && nz == floor(nz))) {
+        PyErr_SetString(PyExc_ValueError, "reach: the grid must have 2 to 2**20 whole nodes along each axis");
+        goto done;
+    }
     if (b[6].len / (P_COUNT * 8) != nk || b[9].len != n * 4 || b[10].len != n * 24 ||
-        b[3].len != (Py_ssize_t)R[R_NR] * (Py_ssize_t)R[R_NZ]) {
+        b[3].len != (Py_ssize_t)nr * (Py_ssize_t)nz) {
         PyErr_SetString(PyExc_ValueError, "turned, codes, rest or reach_ok does not match the others");
         goto done;
     }

@@ -138,7 +138,7 @@ class FeasibilityChecker:
         pos = np.atleast_2d(np.asarray(positions, float))
         if pos.size == 0:
             return CandidateCheck(np.zeros((0, 3)), [])
-        if pos.shape[1] != 3:
+        if pos.ndim != 2 or pos.shape[1] != 3:
             raise ValueError(f"positions must be (N, 3), got {pos.shape}")
         prep = self._activate(task.scene, task.target)
         scene, target = prep.scene, prep.target
@@ -356,7 +356,11 @@ class FeasibilityChecker:
             bodies={},
         )
         if self.config.native and self.config.broad_phase and turned is not None:
-            prep.native = self._pack(prep)
+            packed = self._pack(prep)
+            # sim/_native.c's arithmetic is the numpy path's for finite numbers; a scene with a
+            # non-finite coordinate or size stays on the numpy path.
+            if all(np.isfinite(a).all() for a in vars(packed).values()):
+                prep.native = packed
         return prep
 
     def _pack(self, prep: _Prepared) -> _Packed:

@@ -7,6 +7,7 @@ from agent.core.ports import Reason
 from agent.core.world import Scene, SceneObject, Task, yaw_quat
 from sim import SimConfig, random_scene
 from sim.feasibility import FeasibilityChecker
+from tests.sim.points import around
 
 MILK = SceneObject("milk", "box", (0.07, 0.07, 0.20), (0.0, -0.05, 0.10))
 CUP = SceneObject("cup", "cylinder", (0.08, 0.08, 0.10), (-0.3, -0.2, 0.05))
@@ -118,8 +119,7 @@ def test_broad_phase_gives_the_verdicts_of_pybullet_for_every_pair(world):
             # half anywhere within reach, half just around other objects, where the margin decides
             anywhere = np.column_stack([rng.uniform(-0.45, 0.45, 40), rng.uniform(-0.3, 0.25, 40), np.zeros(40)])
             anchors = np.array([o.position for o in scene.objects[1:]])[rng.integers(0, len(scene) - 1, 40)]
-            angle = rng.uniform(0, 2 * np.pi, 40)
-            ring = anchors + np.column_stack([np.cos(angle), np.sin(angle), np.zeros(40)]) * rng.uniform(0.08, 0.2, (40, 1))
+            ring = around(rng, anchors, (0.08, 0.2))
             pos = np.vstack([anywhere, ring])
             task = Task(scene, "close_to", target, (scene.objects[1].name,))
             fast, slow = world.check(task, pos), exact.check(task, pos)
@@ -131,14 +131,15 @@ def test_broad_phase_gives_the_verdicts_of_pybullet_for_every_pair(world):
         exact.shutdown()
 
 
-def test_a_tilted_object_is_judged_by_pybullet_with_the_same_verdicts(world):
+@pytest.mark.parametrize("reference", [SimConfig(broad_phase=False), SimConfig(native=False)],
+                         ids=["pybullet for every pair", "the numpy path"])
+def test_a_tilted_object_is_judged_by_pybullet_with_the_same_verdicts(world, reference):
     lying = SceneObject("can", "cylinder", (0.06, 0.06, 0.16), (0.1, 0.0, 0.03), (0.0, 0.3826834, 0.0, 0.9238795))
     scene = Scene((MILK.moved((-0.2, 0.0, 0.10)), lying, TEA))
-    exact = FeasibilityChecker(SimConfig(broad_phase=False))
+    exact = FeasibilityChecker(reference)
     try:
         rng = np.random.default_rng(2)
-        angle = rng.uniform(0, 2 * np.pi, 120)
-        pos = np.array([0.1, 0.0, 0.0]) + np.column_stack([np.cos(angle), np.sin(angle), np.zeros(120)]) * rng.uniform(0.05, 0.2, (120, 1))
+        pos = around(rng, np.tile([0.1, 0.0, 0.0], (120, 1)), (0.05, 0.2))
         task = Task(scene, "close_to", "tea", ("can",))
         fast, slow = world.check(task, pos), exact.check(task, pos)
         assert fast.reasons == slow.reasons
