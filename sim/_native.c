@@ -314,6 +314,7 @@ static PyMethodDef methods[] = {{"check", check, METH_VARARGS, check_doc},
                                 {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "sim._native",
-                                    "The feasibility check's inner loop, compiled (sim/_native.c).", -1, methods};
+                                    "The feasibility check's inner loop, compiled (sim/_native.c).", -1, methods,
+                                    NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__native(void) { return PyModule_Create(&module); }

@@ -29,7 +29,8 @@ REDRAWS = ("typical", "widen")
 
 _FRAMES: dict[tuple[int, int, FrameConfig], tuple[Task, RelationSpec, CylindricalFrame]] = {}
 """Frames by task object: the evaluation plans each task again with every new model, and a
-size-aware frame (footprints, their Minkowski sum) costs about half a millisecond to build."""
+size-aware frame (footprints, their Minkowski sum) costs about half a millisecond to build.
+An entry holds its task and spec, so their ids cannot be reused while it is there."""
 
 
 @dataclass(frozen=True)
@@ -199,7 +200,7 @@ class LearnedModel:
         """The task's frame, built once per task object (for every model of this relation)."""
         key = (id(task), id(self.spec), self.config.frame)
         hit = _FRAMES.get(key)
-        if hit is not None and hit[0] is task and hit[1] is self.spec:  # an id counts only while its object lives
+        if hit is not None:
             return hit[2]
         if len(_FRAMES) >= 256:
             _FRAMES.clear()

@@ -121,16 +121,14 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
             offset = sum(len(c) for c in checked)
             feasible = np.asarray(verdict.feasible, bool)
             scores = np.full(len(rest), np.nan)  # an infeasible candidate's density is never used
-            typical = np.zeros(len(rest), bool)
-            if feasible.any():
-                s, t = model.assess(task, rest[feasible], planning.gate)
-                scores[feasible], typical[feasible] = s, t
             checked.append(rest)
             scored.append(scores)
             reasons += list(verdict.reasons)
             if not feasible.any():
                 continue
             feasible_seen = True
+            typical = np.zeros(len(rest), bool)
+            scores[feasible], typical[feasible] = model.assess(task, rest[feasible], planning.gate)
             ok = feasible & typical
             if ok.any():
                 idx = np.flatnonzero(ok)
