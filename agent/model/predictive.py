@@ -3,7 +3,7 @@
 The paper gives its first sample variance by adding two noisy copies (σ = 1e-3), so a
 one-demonstration model proposes one point. Here the stored statistics stay the plain MLE of
 the samples and a prior is applied at prediction time instead: one pseudo-observation
-(`PriorConfig.weight`) of spread `sd_rh` for (r, h) and `sd_phi` for the azimuth, pooled with
+(`PriorConfig.weight`) of spread `sd_rh` for (r, h) and `sd_phi` for the azimuth (each set per frame case), pooled with
 the samples' scatter, then widened by the posterior-predictive factor (1 + 1/n) for the
 uncertainty of the mean. With many samples the data win; with one the prior sets the spread.
 
@@ -51,15 +51,23 @@ class PriorConfig:
     """Units of the references' height."""
     azimuth_sd: float = 0.25
     """Radians."""
+    several_azimuth_sd: float = 2.0
+    """Radians, two or more references (between, among). Their demonstrations lie near the
+    centroid, where a centimetre's offset swings the azimuth about it anywhere; so this prior
+    is nearly uniform (one demonstration: κ ≈ 0.25), and the azimuth barely gates."""
 
     def __post_init__(self) -> None:
-        for name in ("weight", "gap_sd", "several_sd", "relative_sd", "stacked_sd", "height_sd", "azimuth_sd"):
+        for name in ("weight", "gap_sd", "several_sd", "relative_sd", "stacked_sd", "height_sd", "azimuth_sd",
+                     "several_azimuth_sd"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
 
     def radius_sd(self, case: str) -> float:
         return {"gap": self.gap_sd, "several": self.several_sd, "relative": self.relative_sd,
                 "stacked": self.stacked_sd}[case]
+
+    def azimuth(self, case: str) -> float:
+        return self.several_azimuth_sd if case == "several" else self.azimuth_sd
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +88,7 @@ class Predictive:
         widen = 1.0 + 1.0 / n
         prior_cov = np.diag([prior.radius_sd(case) ** 2, prior.height_sd**2])
         cov = (np.asarray(dist.m2) + w * prior_cov) / (n + w) * widen + 1e-12 * np.eye(2)
-        phi_var = (n / max(dist.kappa, 1e-12) + w * prior.azimuth_sd**2) / (n + w) * widen
+        phi_var = (n / max(dist.kappa, 1e-12) + w * prior.azimuth(case) ** 2) / (n + w) * widen
         return cls(np.asarray(dist.mean, float), cov, dist.mu_phi, 1.0 / max(phi_var, 1.0 / dist.kappa_max))
 
     @cached_property

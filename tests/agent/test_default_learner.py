@@ -92,6 +92,18 @@ def test_one_demonstration_predicts_the_priors_spread():
     assert 1 / math.sqrt(p.kappa) == pytest.approx(0.25, rel=1e-3)
 
 
+def test_with_several_references_one_demonstration_leaves_the_azimuth_almost_free():
+    """Around the references' centroid a small offset swings the azimuth anywhere."""
+    assert Predictive.of(one_sample((0.1, 0.0, 0.0)), PriorConfig(), "several").kappa < 0.5
+    assert Predictive.of(one_sample(), PriorConfig(), "gap").kappa == pytest.approx(1 / 0.25**2, rel=1e-3)
+
+
+def test_with_several_references_the_gate_accepts_the_far_side_of_the_centroid():
+    opposite = np.array([[0.1, math.pi, 0.0]])
+    assert Predictive.of(one_sample((0.1, 0.0, 0.0)), PriorConfig(), "several").typical(opposite, 0.995)[0]
+    assert not Predictive.of(one_sample((0.1, 0.0, 0.0)), PriorConfig(), "gap").typical(opposite, 0.995)[0]
+
+
 def test_the_prior_fades_as_demonstrations_agree():
     xs = np.tile([0.06, 0.0, 0.0], (20, 1))
     assert Predictive.of(CylindricalDistribution.fit(xs), PriorConfig(), "gap").cov[0, 0] < 0.02**2 / 15
