@@ -3,9 +3,10 @@
 The paper gives its first sample variance by adding two noisy copies (σ = 1e-3), so a
 one-demonstration model proposes one point. Here the stored statistics stay the plain MLE of
 the samples and a prior is applied at prediction time instead: one pseudo-observation
-(`PriorConfig.weight`) of spread `sd_rh` for (r, h) and `sd_phi` for the azimuth (each set per frame case), pooled with
-the samples' scatter, then widened by the posterior-predictive factor (1 + 1/n) for the
-uncertainty of the mean. With many samples the data win; with one the prior sets the spread.
+(`PriorConfig.weight`) of spread `sd_rh` for (r, h) and `sd_phi` for the azimuth (the radius's
+and the azimuth's depend on the frame case), pooled with the samples' scatter, then widened by
+the posterior-predictive factor (1 + 1/n) for the uncertainty of the mean. With many samples
+the data win; with one the prior sets the spread.
 
     cov  = (M2 + w diag(sd_rh²)) / (n + w) · (1 + 1/n)
     1/κ  = (n/κ_mle + w sd_phi²) / (n + w) · (1 + 1/n)

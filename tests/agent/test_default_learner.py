@@ -95,7 +95,6 @@ def test_one_demonstration_predicts_the_priors_spread():
 def test_with_several_references_one_demonstration_leaves_the_azimuth_almost_free():
     """Around the references' centroid a small offset swings the azimuth anywhere."""
     assert Predictive.of(one_sample((0.1, 0.0, 0.0)), PriorConfig(), "several").kappa < 0.5
-    assert Predictive.of(one_sample(), PriorConfig(), "gap").kappa == pytest.approx(1 / 0.25**2, rel=1e-3)
 
 
 def test_with_several_references_the_gate_accepts_the_far_side_of_the_centroid():

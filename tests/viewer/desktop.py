@@ -120,14 +120,34 @@ def iter_until(timeout: float, every: float) -> Iterator[float]:
 
 
 class Browser:
-    """Chromium showing one URL full-screen on a desktop (software WebGL, a throw-away profile)."""
+    """Chromium showing one URL full-screen on a desktop (software WebGL, a throw-away profile).
+
+    Chromium has been seen to exit at start-up in a long CI run (a blank screen for the whole
+    wait), though never when the test ran alone; `keep_alive` starts it again, at most
+    `RESTARTS` times, and its messages go to chromium.log beside the profile.
+    """
+
+    RESTARTS = 2
 
     def __init__(self, desktop: Desktop, url: str, profile: Path) -> None:
-        self.process = subprocess.Popen(
-            ["chromium", "--no-sandbox", "--no-first-run", "--no-default-browser-check", "--disable-dev-shm-usage",
-             f"--user-data-dir={profile}", "--window-position=0,0", f"--window-size={desktop.width},{desktop.height}",
-             "--kiosk", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", url],
-            env=desktop.env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.args = ["chromium", "--no-sandbox", "--no-first-run", "--no-default-browser-check", "--disable-dev-shm-usage",
+                     f"--user-data-dir={profile}", "--window-position=0,0", f"--window-size={desktop.width},{desktop.height}",
+                     "--kiosk", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist", url]
+        self.env = desktop.env
+        self.log = profile.parent / "chromium.log"
+        self.exits: list[int] = []
+        self.process = self._start()
+
+    def _start(self) -> subprocess.Popen[bytes]:
+        with open(self.log, "ab") as log:
+            return subprocess.Popen(self.args, env=self.env, stdout=log, stderr=subprocess.STDOUT)
+
+    def keep_alive(self) -> None:
+        """Start Chromium again if it has exited (what it printed is in `self.log`)."""
+        code = self.process.poll()
+        if code is not None and len(self.exits) < self.RESTARTS:
+            self.exits.append(code)
+            self.process = self._start()
 
     def close(self) -> None:
         self.process.terminate()
@@ -144,10 +164,14 @@ class Browser:
         self.close()
 
 
-def wait_for_text(desktop: Desktop, phrase: str, shots: Path, timeout: float, every: float = 10.0) -> tuple[np.ndarray, str]:
-    """Screenshots until OCR reads `phrase` on the screen (or the time is up): the last picture and its text."""
+def wait_for_text(desktop: Desktop, phrase: str, shots: Path, timeout: float, every: float = 10.0,
+                  browser: Browser | None = None) -> tuple[np.ndarray, str]:
+    """Screenshots until OCR reads `phrase` on the screen (or the time is up): the last picture
+    and its text. With a `browser`, it is kept running meanwhile."""
     img, text = np.zeros((1, 1, 3), np.uint8), ""
     for k, _ in enumerate(iter_until(timeout, every)):
+        if browser is not None:
+            browser.keep_alive()
         path = shots / f"screen-{k:02d}.png"
         img = desktop.screenshot(path)
         text = words(path)

@@ -62,9 +62,9 @@ def test_view_serves_a_recording_that_a_browser_shows_with_its_dialogue(desktop:
         line = server.stdout.readline()
         url = re.search(r"http://127\.0\.0\.1:\d+/\S+", line)
         assert url, f"{line!r}; stderr: {server.stderr.read() if server.poll() is not None else ''}"  # type: ignore[union-attr]
-        with Browser(desktop, url.group(0), tmp_path / "profile"):
-            img, text = wait_for_text(desktop, "person: put the cup right of the plate", tmp_path, LOAD_TIMEOUT)
-        assert img.astype(float).std() > 20, "the screenshot is blank"
+        with Browser(desktop, url.group(0), tmp_path / "profile") as browser:
+            img, text = wait_for_text(desktop, "person: put the cup right of the plate", tmp_path, LOAD_TIMEOUT, browser=browser)
+        assert img.astype(float).std() > 20, f"the screenshot is blank (chromium exits: {browser.exits}, see {browser.log})"
         assert "person: put the cup right of the plate" in " ".join(text.split()), text
         # The browser is gone; the server is not: the same URL can be opened again.
         assert server.poll() is None and page_is_served(url.group(0))
@@ -82,9 +82,9 @@ def test_chat_serve_streams_the_live_session_to_the_browser(desktop: Desktop, tm
         url = re.search(r"http://127\.0\.0\.1:\d+/\S+", line)
         assert url, line
         assert chat.say("put the cup to the right of the plate", first_timeout=600)
-        with Browser(desktop, url.group(0), tmp_path / "profile"):
-            img, text = wait_for_text(desktop, "person: put the cup to the right of the plate", tmp_path, LOAD_TIMEOUT)
-        assert img.astype(float).std() > 20, "the screenshot is blank"
+        with Browser(desktop, url.group(0), tmp_path / "profile") as browser:
+            img, text = wait_for_text(desktop, "person: put the cup to the right of the plate", tmp_path, LOAD_TIMEOUT, browser=browser)
+        assert img.astype(float).std() > 20, f"the screenshot is blank (chromium exits: {browser.exits}, see {browser.log})"
         assert "person: put the cup to the right of the plate" in " ".join(text.split()), text
         assert page_is_served(url.group(0))  # still serving after the browser closed
     finally:
