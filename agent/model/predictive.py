@@ -17,7 +17,7 @@ Pure maths; takes its generator as an argument.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import cached_property, lru_cache
 
 import numpy as np
@@ -58,10 +58,9 @@ class PriorConfig:
     is nearly uniform (one demonstration: κ ≈ 0.25), and the azimuth barely gates."""
 
     def __post_init__(self) -> None:
-        for name in ("weight", "gap_sd", "several_sd", "relative_sd", "stacked_sd", "height_sd", "azimuth_sd",
-                     "several_azimuth_sd"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        for f in fields(self):  # every field is a weight or a spread
+            if not getattr(self, f.name) >= 0:
+                raise ValueError(f"{f.name} must be >= 0, got {getattr(self, f.name)!r}")
 
     def radius_sd(self, case: str) -> float:
         return {"gap": self.gap_sd, "several": self.several_sd, "relative": self.relative_sd,
