@@ -6,6 +6,7 @@
     .venv/bin/python benchmarks/bench_evaluate.py --radius-scale none  # ablation: the paper frame's radius in metres
     .venv/bin/python benchmarks/bench_evaluate.py --ablate no_gate     # ablation: the default learner less one mechanism
     .venv/bin/python benchmarks/bench_evaluate.py --ceiling            # grid ceiling of "feasible and correct"
+    .venv/bin/python benchmarks/bench_evaluate.py --ceiling --areas 4 9 25  # ... counting only tasks with that many cm2 correct
 
 Prints the total wall time per worker count, the number of plans and the median and 95th
 percentile time of one plan; with --profile, the time spent in each part. --learner picks the
@@ -123,19 +124,31 @@ def ablate(demos: list[Any], config: EvaluationConfig, name: str) -> None:
     print_figures(report)
 
 
-def ceiling(demos: list[Any], step: float) -> None:
-    from agent.evaluation.ceiling import grid_ceiling
+def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None) -> None:
+    from agent.evaluation.ceiling import ceilings_by_area, correct_area, grid_ceiling
 
     parts = make_sim_parts()
     try:
         start = time.perf_counter()
-        per_relation = grid_ceiling(demos, parts.checker, parts.judge, step)
+        if areas_cm2:
+            areas = {d.id: correct_area(d.task, parts.checker, parts.judge, step) for d in demos}
+        else:
+            per_relation = grid_ceiling(demos, parts.checker, parts.judge, step)
     finally:
         parts.close()
+    seconds = time.perf_counter() - start
+    if areas_cm2:
+        total = len(areas)
+        print(f"grid ceiling ({step * 100:g} cm) by the area where a placement is feasible and correct ({seconds:.1f} s):")
+        for t, good in ceilings_by_area(list(areas.values()), [a * 1e-4 for a in [0.0, *areas_cm2]]):
+            label = "any cell" if t == 0 else f">= {t * 1e4:g} cm2"
+            print(f"  {label:12s} {good}/{total} tasks = {100 * good / total:.1f} %")
+        small = sorted((a, i) for i, a in areas.items() if 0.0 < a < max(areas_cm2) * 1e-4)
+        print("  attainable tasks under the largest area: " + (", ".join(f"{i} {a * 1e4:g} cm2" for a, i in small) or "none"))
+        return
     good = sum(g for g, _ in per_relation.values())
     total = sum(t for _, t in per_relation.values())
-    print(f"grid ceiling ({step * 100:g} cm): {good}/{total} tasks = {100 * good / total:.1f} % "
-          f"({time.perf_counter() - start:.1f} s)")
+    print(f"grid ceiling ({step * 100:g} cm): {good}/{total} tasks = {100 * good / total:.1f} % ({seconds:.1f} s)")
     for rel, (g, t) in per_relation.items():
         print(f"  {rel:12s} {g}/{t}")
 
@@ -169,6 +182,8 @@ def main() -> None:
     ap.add_argument("--ablate", choices=tuple(ablations()), help="ablation of the default learner, in-process")
     ap.add_argument("--ceiling", action="store_true", help="the grid ceiling of feasible and correct")
     ap.add_argument("--step", type=float, default=0.01, help="grid step of --ceiling, metres")
+    ap.add_argument("--areas", type=float, nargs="+", metavar="CM2",
+                    help="with --ceiling: also the ceiling counting only tasks whose correct area reaches each of these")
     args = ap.parse_args()
     demos = read_demonstrations(args.demos)
     from agent.model.learning import default_candidates, learner_config
@@ -177,7 +192,7 @@ def main() -> None:
     base = dict(repetitions=args.repetitions, candidates=candidates, learner=args.learner,
                 relations=tuple(args.relations) if args.relations else None)
     if args.ceiling:
-        ceiling(demos, args.step)
+        ceiling(demos, args.step, args.areas)
         return
     if args.ablate:
         ablate(demos, EvaluationConfig(**base, workers=1), args.ablate)
