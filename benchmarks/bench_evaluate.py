@@ -124,8 +124,23 @@ def ablate(demos: list[Any], config: EvaluationConfig, name: str) -> None:
     print_figures(report)
 
 
-def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None) -> None:
-    from agent.evaluation.ceiling import ceilings_by_area, correct_area, grid_ceiling
+def final_correct(report_path: Path) -> tuple[dict[str, int], int]:
+    """(per task, how many repetitions' last interaction placed it correctly; repetitions) of an
+    evaluation report."""
+    import json
+
+    counts: dict[str, int] = defaultdict(int)
+    report = json.loads(report_path.read_text())
+    for relation in report["relations"].values():
+        for repetition in relation["repetitions"]:
+            for task_id, outcome in repetition["interactions"][-1]["tasks"].items():
+                counts[task_id] += bool(outcome.get("correct"))
+    return counts, int(report["config"]["repetitions"])
+
+
+def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None,
+            report_path: Path | None = None) -> None:
+    from agent.evaluation.ceiling import AREA_TOLERANCE, ceilings_by_area, correct_area, grid_ceiling
 
     parts = make_sim_parts()
     try:
@@ -140,11 +155,21 @@ def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None)
     if areas_cm2:
         total = len(areas)
         print(f"grid ceiling ({step * 100:g} cm) by the area where a placement is feasible and correct ({seconds:.1f} s):")
+        correct, repetitions = final_correct(report_path) if report_path else (None, 0)
+        if correct is not None and set(correct) != set(areas):
+            raise SystemExit(f"{report_path}: its tasks are not those of {len(areas)} demonstrations given")
         for t, good in ceilings_by_area(list(areas.values()), [a * 1e-4 for a in [0.0, *areas_cm2]]):
             label = "any cell" if t == 0 else f">= {t * 1e4:g} cm2"
-            print(f"  {label:12s} {good}/{total} tasks = {100 * good / total:.1f} %")
-        small = sorted((a, i) for i, a in areas.items() if 0.0 < a < max(areas_cm2) * 1e-4)
-        print("  attainable tasks under the largest area: " + (", ".join(f"{i} {a * 1e4:g} cm2" for a, i in small) or "none"))
+            line = f"  {label:12s} {good}/{total} tasks = {100 * good / total:.1f} %"
+            if correct is not None:
+                kept = [i for i, a in areas.items() if a > 0.0 and a >= t - AREA_TOLERANCE]
+                placed = sum(correct.get(i, 0) for i in kept)
+                line += f"; the report's correct placements in these tasks: {placed}/{total * repetitions} = {100 * placed / (total * repetitions):.1f} %"
+            print(line)
+        largest = max(areas_cm2)
+        small = sorted((a, i) for i, a in areas.items() if 0.0 < a < largest * 1e-4 - AREA_TOLERANCE)
+        print(f"  tasks with some but less than {largest:g} cm2 of room: "
+              + (", ".join(f"{i} {a * 1e4:.0f} cm2" for a, i in small) or "none"))
         return
     good = sum(g for g, _ in per_relation.values())
     total = sum(t for _, t in per_relation.values())
@@ -183,8 +208,13 @@ def main() -> None:
     ap.add_argument("--ceiling", action="store_true", help="the grid ceiling of feasible and correct")
     ap.add_argument("--step", type=float, default=0.01, help="grid step of --ceiling, metres")
     ap.add_argument("--areas", type=float, nargs="+", metavar="CM2",
-                    help="with --ceiling: also the ceiling counting only tasks whose correct area reaches each of these")
+                    help="with --ceiling: instead of the per-relation listing, the ceiling counting only the tasks "
+                         "whose feasible and correct area reaches each of these (positive, cm2)")
+    ap.add_argument("--report", type=Path, help="with --ceiling --areas: an evaluation report of the same demonstrations, "
+                    "whose correct placements are counted in the same tasks as each ceiling")
     args = ap.parse_args()
+    if args.areas is not None and (not args.ceiling or min(args.areas) <= 0):
+        ap.error("--areas takes positive areas in cm2, and goes with --ceiling")
     demos = read_demonstrations(args.demos)
     from agent.model.learning import default_candidates, learner_config
 
@@ -192,7 +222,7 @@ def main() -> None:
     base = dict(repetitions=args.repetitions, candidates=candidates, learner=args.learner,
                 relations=tuple(args.relations) if args.relations else None)
     if args.ceiling:
-        ceiling(demos, args.step, args.areas)
+        ceiling(demos, args.step, args.areas, args.report)
         return
     if args.ablate:
         ablate(demos, EvaluationConfig(**base, workers=1), args.ablate)

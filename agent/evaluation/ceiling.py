@@ -33,12 +33,17 @@ def table_grid(task: Task, step: float) -> np.ndarray:
     return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
 
 
+AREA_TOLERANCE = 1e-9
+"""Square metres: an area within this of a threshold reaches it (9 cells of 1 cm² come to
+8.999...e-4 m² in floating point)."""
+
+
 def attainable(task: Task, checker: FeasibilityChecker, judge: Judge, step: float = 0.01,
                min_area: float = 0.0) -> bool:
     """True if some grid point is feasible and, at its resting position, correct; with `min_area`
     (square metres), if such points cover at least that much (`correct_area`)."""
     if min_area > 0.0:
-        return correct_area(task, checker, judge, step) >= min_area
+        return correct_area(task, checker, judge, step) >= min_area - AREA_TOLERANCE
     verdict = checker.check(task, table_grid(task, step))
     rest = np.asarray(verdict.positions, float)
     return any(judge(task, rest[i].tolist()) for i in np.flatnonzero(verdict.feasible))
@@ -66,4 +71,4 @@ def grid_ceiling(demos: Sequence[Demonstration], checker: FeasibilityChecker, ju
 def ceilings_by_area(areas: Sequence[float], thresholds: Sequence[float]) -> list[tuple[float, int]]:
     """(threshold, tasks whose correct area reaches it) for each threshold in square metres; a
     threshold of 0 counts the tasks with any correct cell, as `attainable` does."""
-    return [(t, sum(a >= t and a > 0.0 for a in areas)) for t in thresholds]
+    return [(t, sum(a >= t - AREA_TOLERANCE and a > 0.0 for a in areas)) for t in thresholds]
