@@ -19,7 +19,7 @@ from scipy import ndimage
 
 from agent.memory.long_term import LongTermMemory
 from tests.viewer.chat import Chat
-from tests.viewer.desktop import Desktop, missing
+from tests.viewer.desktop import Desktop, iter_until, missing
 
 pytestmark = [
     pytest.mark.slow,
@@ -151,14 +151,39 @@ def test_the_stored_sample_has_the_cup_right_of_the_plate(gui: Gui) -> None:
     assert demo.target_final_position[:2] == pytest.approx(where["cup"][:2], abs=0.01)
 
 
+def past_the_edge(img: np.ndarray, start: np.ndarray, direction: np.ndarray, margin: float = 80.0) -> np.ndarray:
+    """The pixel `margin` beyond where the table top ends, going from `start` along `direction`."""
+    top = ndimage.binary_fill_holes(ndimage.binary_closing(table(img), iterations=2))
+    step = direction / np.linalg.norm(direction)
+    p = np.array(start, float)
+    h, w = top.shape
+    while 0 <= p[0] < w and 0 <= p[1] < h and top[int(p[1]), int(p[0])]:
+        p += 2.0 * step
+    return p + margin * step
+
+
+def cup_height(gui: Gui, timeout: float = 15.0) -> float:
+    """The cup's z once it has stopped falling (or after `timeout`), from /scene."""
+    z = positions(gui)["cup"][2]
+    for _ in iter_until(timeout, 1.0):
+        if z < 0.0:
+            break
+        z = positions(gui)["cup"][2]
+    return float(z)
+
+
 def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
     reply = gui.chat.say("put the cup to the left of the plate")
     assert reply, gui.chat.err
-    plate, cup = plate_and_cup(gui.look())
-    goal = plate + 3.0 * (plate - cup)  # three times as far out on the other (left) side: past the table's edge
+    img = gui.look()
+    plate, cup = plate_and_cup(img)
+    # Straight on from the plate through the cup (it stands right of the plate since the first
+    # demonstration), past the table's edge: away from the robot, which stands at the other end
+    # and could catch a cup carried towards it.
+    goal = past_the_edge(img, cup, cup - plate)
     gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
     gui.look()
-    assert positions(gui)["cup"][2] < 0.0  # it fell to the floor
+    assert cup_height(gui) < 0.0  # it fell to the floor
     reply = gui.chat.say("put it here")
     assert not any("Thanks" in line for line in reply), reply
     assert gui.demonstrations() == 1  # still only the right-of sample
