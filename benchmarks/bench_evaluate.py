@@ -140,7 +140,7 @@ def final_correct(report_path: Path) -> tuple[dict[str, int], int]:
 
 def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None,
             report_path: Path | None = None) -> None:
-    from agent.evaluation.ceiling import AREA_TOLERANCE, ceilings_by_area, correct_area, grid_ceiling
+    from agent.evaluation.ceiling import ceilings_by_area, correct_area, grid_ceiling, reaches
 
     parts = make_sim_parts()
     try:
@@ -162,12 +162,11 @@ def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None,
             label = "any cell" if t == 0 else f">= {t * 1e4:g} cm2"
             line = f"  {label:12s} {good}/{total} tasks = {100 * good / total:.1f} %"
             if correct is not None:
-                kept = [i for i, a in areas.items() if a > 0.0 and a >= t - AREA_TOLERANCE]
-                placed = sum(correct.get(i, 0) for i in kept)
+                placed = sum(correct[i] for i, a in areas.items() if reaches(a, t))
                 line += f"; the report's correct placements in these tasks: {placed}/{total * repetitions} = {100 * placed / (total * repetitions):.1f} %"
             print(line)
         largest = max(areas_cm2)
-        small = sorted((a, i) for i, a in areas.items() if 0.0 < a < largest * 1e-4 - AREA_TOLERANCE)
+        small = sorted((a, i) for i, a in areas.items() if a > 0.0 and not reaches(a, largest * 1e-4))
         print(f"  tasks with some but less than {largest:g} cm2 of room: "
               + (", ".join(f"{i} {a * 1e4:.0f} cm2" for a, i in small) or "none"))
         return

@@ -14,7 +14,7 @@ The checker and the judge arrive as ports, as in agent.evaluation.scenarios.
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -38,24 +38,31 @@ AREA_TOLERANCE = 1e-9
 8.999...e-4 m² in floating point)."""
 
 
+def _verdicts(task: Task, checker: FeasibilityChecker, judge: Judge, step: float) -> Iterator[bool]:
+    """The judge's verdict at each feasible grid point's resting position, lazily (so `any` stops early)."""
+    verdict = checker.check(task, table_grid(task, step))
+    rest = np.asarray(verdict.positions, float)
+    return (bool(judge(task, rest[i].tolist())) for i in np.flatnonzero(verdict.feasible))
+
+
+def reaches(area: float, threshold: float) -> bool:
+    """Some correct cell, and at least `threshold` square metres of them (0: any cell)."""
+    return area > 0.0 and area >= threshold - AREA_TOLERANCE
+
+
 def attainable(task: Task, checker: FeasibilityChecker, judge: Judge, step: float = 0.01,
                min_area: float = 0.0) -> bool:
     """True if some grid point is feasible and, at its resting position, correct; with `min_area`
     (square metres), if such points cover at least that much (`correct_area`)."""
     if min_area > 0.0:
-        return correct_area(task, checker, judge, step) >= min_area - AREA_TOLERANCE
-    verdict = checker.check(task, table_grid(task, step))
-    rest = np.asarray(verdict.positions, float)
-    return any(judge(task, rest[i].tolist()) for i in np.flatnonzero(verdict.feasible))
+        return reaches(correct_area(task, checker, judge, step), min_area)
+    return any(_verdicts(task, checker, judge, step))
 
 
 def correct_area(task: Task, checker: FeasibilityChecker, judge: Judge, step: float = 0.01) -> float:
     """Square metres of table where the target could be put and be judged correct: the grid
     cells (step x step) whose point is feasible and correct at its resting position."""
-    verdict = checker.check(task, table_grid(task, step))
-    rest = np.asarray(verdict.positions, float)
-    cells = sum(bool(judge(task, rest[i].tolist())) for i in np.flatnonzero(verdict.feasible))
-    return cells * step * step
+    return sum(_verdicts(task, checker, judge, step)) * step * step
 
 
 def grid_ceiling(demos: Sequence[Demonstration], checker: FeasibilityChecker, judge: Judge,
@@ -71,4 +78,4 @@ def grid_ceiling(demos: Sequence[Demonstration], checker: FeasibilityChecker, ju
 def ceilings_by_area(areas: Sequence[float], thresholds: Sequence[float]) -> list[tuple[float, int]]:
     """(threshold, tasks whose correct area reaches it) for each threshold in square metres; a
     threshold of 0 counts the tasks with any correct cell, as `attainable` does."""
-    return [(t, sum(a >= t - AREA_TOLERANCE and a > 0.0 for a in areas)) for t in thresholds]
+    return [(t, sum(reaches(a, t) for a in areas)) for t in thresholds]
