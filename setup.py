@@ -10,7 +10,7 @@ from setuptools import Extension, find_packages, setup
 RESOURCES = {"agent.templates": "templates", "agent.templates.commands": "templates/commands", "agent.data": "data"}
 
 setup(
-    packages=find_packages(include=["agent*", "nlu*", "sim*", "voice*"]) + list(RESOURCES),
+    packages=find_packages(include=["agent*", "app*", "nlu*", "recorder*", "sim*", "voice*"]) + list(RESOURCES),
     package_dir=RESOURCES,
     # No -ffast-math, no fused multiply-add: the kernel must compute the doubles numpy computes.
     ext_modules=[Extension("sim._native", ["sim/_native.c"], extra_compile_args=["-O2", "-ffp-contract=off"])],

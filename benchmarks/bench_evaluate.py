@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.evaluation.scenarios import EvaluationConfig, Parts, evaluate, results_part
 from agent.core.formats import read_demonstrations
 

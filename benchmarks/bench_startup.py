@@ -33,7 +33,7 @@ def one_start(memory: Path, tree: Path | None = None) -> tuple[float, float]:
         env["PYTHONPATH"] = str(tree)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "agent", "chat", "--no-record", "--memory", str(memory)],
+    done = subprocess.run([sys.executable, "-m", "app", "chat", "--no-record", "--memory", str(memory)],
                           input="/quit\n", capture_output=True, text=True, timeout=120, cwd=tree, env=env)
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)

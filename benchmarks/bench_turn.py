@@ -28,7 +28,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from agent.core.ports import ExecutionResult
-from agent.compose import open_session
+from app.compose import open_session
 from agent.dialogue.session import SessionOptions
 
 COMMAND = "put the cup to the right of the plate"

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("agent", "nlu", "sim", "voice")
+PACKAGES = ("agent", "app", "nlu", "recorder", "sim", "voice")
 
 
 def imported_roots(path: Path) -> set[str]:
@@ -36,7 +36,7 @@ HOMES = {
     "pybullet": ("sim/",),
     "pybullet_data": ("sim/",),
     "pybullet_utils": ("sim/",),
-    "rerun": ("agent/recording.py",),
+    "rerun": ("recorder/recording.py",),
     "transitions": ("agent/dialogue/manager.py",),
     "matplotlib": ("agent/evaluation/plots.py",),
     "jsonschema": ("agent/core/formats.py",),
@@ -83,15 +83,21 @@ def test_each_agent_package_imports_only_the_layers_below_it(package):
     assert not strays, f"agent/{package} may import only {sorted(MAY_IMPORT[package])}: {strays}"
 
 
-COMPOSITION_ROOT = ("agent/cli.py", "agent/commands/", "agent/compose.py")
-ADAPTERS = ("nlu", "sim", "voice", "agent.recording")
+ADAPTERS = ("nlu", "recorder", "sim", "voice")
 
 
-def test_only_commands_and_compose_import_the_adapters():
+def test_the_domain_imports_no_adapter_and_not_the_composition_root():
+    """agent/ is the bottom floor: no arrow runs from it up to an adapter or to app/."""
+    strays = [(rel(p), m) for p in (ROOT / "agent").rglob("*.py") for m in imported_roots(p)
+              if any(m == a or m.startswith(a + ".") for a in (*ADAPTERS, "app"))]
+    assert not strays, f"agent/ imports adapters or app/: {strays}"
+
+
+def test_only_the_composition_root_imports_the_adapters():
     strays = []
     for p in sources():
         r = rel(p)
-        if r.startswith(("nlu/", "sim/", "voice/")) or r.startswith(COMPOSITION_ROOT):
+        if r.startswith(tuple(f"{a}/" for a in ADAPTERS)) or r.startswith("app/"):
             continue
         bad = [m for m in imported_roots(p) if any(m == a or m.startswith(a + ".") for a in ADAPTERS)]
         if bad:
@@ -99,7 +105,13 @@ def test_only_commands_and_compose_import_the_adapters():
     assert not strays
 
 
-@pytest.mark.parametrize("package", ["nlu", "sim", "voice"])
+def test_nothing_imports_the_composition_root():
+    strays = [(rel(p), m) for p in sources() if not rel(p).startswith("app/")
+              for m in imported_roots(p) if m == "app" or m.startswith("app.")]
+    assert not strays
+
+
+@pytest.mark.parametrize("package", ["nlu", pytest.param("recorder", marks=pytest.mark.xfail(strict=True, reason="the recorder still computes frames itself (issue 24, ports)")), "sim", "voice"])
 def test_adapters_import_only_agent_core(package):
     strays = [(rel(p), m) for p in (ROOT / package).rglob("*.py") for m in imported_roots(p)
               if m.startswith("agent") and m != "agent" and not m.startswith("agent.core")]

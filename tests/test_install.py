@@ -32,7 +32,7 @@ def installed(tmp_path_factory) -> Path:
 def _run(site: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("SPATIAL_TEACH_")}
     env["PYTHONPATH"] = str(site)
-    return subprocess.run([sys.executable, "-c", "import sys; from agent.cli import main; sys.exit(main())", *args],
+    return subprocess.run([sys.executable, "-c", "import sys; from app.cli import main; sys.exit(main())", *args],
                           cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
 

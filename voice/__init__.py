@@ -2,7 +2,7 @@
 
 An adapter like nlu/ and sim/: it imports only agent.core, and it is the one home of
 pocketsphinx and faster_whisper. `open_transcriber(name)` and `EspeakSpeaker` are what the
-composition root (agent/commands, agent/compose.py) builds; both satisfy the ports
+composition root (app/commands, app/compose.py) builds; both satisfy the ports
 `agent.core.ports.Transcriber` and `Speaker`.
 """
 

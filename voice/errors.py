@@ -1,4 +1,4 @@
-"""What can go wrong with voice, as one sentence each (rendered by agent/cli.py like every RobotError)."""
+"""What can go wrong with voice, as one sentence each (rendered by app/cli.py like every RobotError)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The small interfaces the dialogue and the evaluation depend on.
 
-.. tip:: Adapters (``sim.*``, ``nlu.*``, ``agent.recording``) satisfy these structurally;
+.. tip:: Adapters (``sim.*``, ``nlu.*``, ``recorder.recording``) satisfy these structurally;
    they need not import this module. Constructing an adapter only stores its configuration;
    ``setup()`` connects to physics, loads a pipeline or opens a file, ``shutdown()`` releases
    it. So adapters can be built and handed around (tests, configuration) for free.
@@ -207,7 +207,7 @@ class Speaker(Protocol):
 
 
 class Recorder(Protocol):
-    """Structured logging of a session (implemented by agent.recording with rerun)."""
+    """Structured logging of a session (implemented by recorder.recording with rerun)."""
 
     def set_step(self, step: int) -> None: ...
     def log_state(self, source: str, dest: str, trigger: str) -> None: ...

@@ -2,7 +2,7 @@
 
 `Session` is what `chat`, `run` and `demo` drive: each utterance or world action is one
 dialogue step (the recording's "step" timeline), after which the scene and a small camera
-image are logged. It talks to its parts through the ports only; `agent.compose` builds the real adapters.
+image are logged. It talks to its parts through the ports only; `app.compose` builds the real adapters.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from agent.dialogue.free_spot import free_spot
 from agent.dialogue.replies import render, spoken_phrase
 from agent.core.world import Scene
 
-if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see agent.compose
+if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see app.compose
     from agent.dialogue.manager import DialogueManager
 
 logger = logging.getLogger(__name__)
@@ -47,7 +47,7 @@ class SessionOptions:
     image_size: tuple[int, int] = (480, 360)
     """Width and height of the camera image logged at each step (rendered on the CPU, stored as JPEG)."""
     stream_to: str | None = None
-    """Also stream the recording to this rerun server (chat --serve: agent.viewer.WebViewer.grpc_url)."""
+    """Also stream the recording to this rerun server (chat --serve: app.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
 

@@ -499,7 +499,7 @@ def _connect(path: str, read_only: bool) -> sqlite3.Connection:
     """An autocommit connection (we issue BEGIN/COMMIT ourselves) with a durable rollback journal.
 
     Never creates folders: a memory path in a folder that does not exist is a typo far more
-    often than a wish (agent.compose creates the default folder).
+    often than a wish (app.compose creates the default folder).
     """
     target = path
     if path != ":memory:":

@@ -2,7 +2,7 @@
 
 import pytest
 
-from agent.cli import main
+from app.cli import main
 from agent.core.formats import read_demonstrations
 from agent.memory.long_term import LongTermMemory
 from tests.agent.helpers import taught_memory

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from agent.cli import main
-from agent.commands.diagram import embed
+from app.cli import main
+from app.commands.diagram import embed
 from agent.dialogue.manager import mermaid
 from agent.core.paths import ROOT
 from tests.dialogue.conftest import SCRIPTS
@@ -19,12 +19,12 @@ TRANSCRIPTS = Path(__file__).parent / "transcripts"
 
 def chat(transcript: Path, memory: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "agent", "chat", "--scene", str(SCRIPTS / "scene.json"), "--memory", str(memory),
+        [sys.executable, "-m", "app", "chat", "--scene", str(SCRIPTS / "scene.json"), "--memory", str(memory),
          "--no-record"], input=transcript.read_text(), capture_output=True, text=True, timeout=120)
 
 
 def test_a_piped_chat_prints_the_golden_transcript(tmp_path: Path) -> None:
-    """Regenerate after review: python -m agent chat --scene tests/dialogue/scripts/scene.json --memory /tmp/x.sqlite
+    """Regenerate after review: python -m app chat --scene tests/dialogue/scripts/scene.json --memory /tmp/x.sqlite
     --no-record < tests/dialogue/transcripts/teach_and_perform.in > tests/dialogue/transcripts/teach_and_perform.out"""
     done = chat(TRANSCRIPTS / "teach_and_perform.in", tmp_path / "memory.sqlite")
     assert done.returncode == 0, done.stderr
@@ -67,7 +67,7 @@ def test_the_diagram_command_writes_the_machine_and_refreshes_the_doc(tmp_path: 
 
 def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) -> None:
     rrd = tmp_path / "demo.rrd"
-    done = subprocess.run([sys.executable, "-m", "agent", "demo", "--record", str(rrd), "--memory",
+    done = subprocess.run([sys.executable, "-m", "app", "demo", "--record", str(rrd), "--memory",
                            str(tmp_path / "m.sqlite")], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
@@ -97,7 +97,7 @@ def test_ctrl_c_ends_chat_cleanly_with_the_memory_intact(tmp_path: Path) -> None
     from agent.memory.long_term import LongTermMemory
 
     memory = tmp_path / "memory.sqlite"
-    proc = subprocess.Popen([sys.executable, "-m", "agent", "chat", "--scene", str(SCRIPTS / "scene.json"),
+    proc = subprocess.Popen([sys.executable, "-m", "app", "chat", "--scene", str(SCRIPTS / "scene.json"),
                              "--memory", str(memory), "--no-record"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdin is not None and proc.stdout is not None

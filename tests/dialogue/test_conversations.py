@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from agent.commands.run import resolve_scene
+from app.commands.run import resolve_scene
 from agent.dialogue.script import read_script, run_script
-from agent.compose import SessionDriver
+from app.compose import SessionDriver
 from agent.dialogue.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 
@@ -42,6 +42,6 @@ def test_a_restarted_robot_performs_what_it_was_taught(tmp_path: Path) -> None:
     """Two processes, one memory file: taught in the first, performed without asking in the second."""
     memory = tmp_path / "memory.sqlite"
     for name in ("1_teach.txt", "2_perform.txt"):
-        done = subprocess.run([sys.executable, "-m", "agent", "run", str(SCRIPTS / "two_sessions" / name),
+        done = subprocess.run([sys.executable, "-m", "app", "run", str(SCRIPTS / "two_sessions" / name),
                                "--memory", str(memory), "--no-record"], capture_output=True, text=True, timeout=120)
         assert done.returncode == 0, f"{name}:\n{done.stdout}\n{done.stderr}"

@@ -12,7 +12,7 @@ import pytest
 import rerun as rr
 
 from agent.dialogue.script import read_script, run_script
-from agent.compose import SessionDriver
+from app.compose import SessionDriver
 from agent.dialogue.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 from tests.dialogue.rrd import columns, scalars, texts

@@ -17,7 +17,7 @@ from agent import __version__
 from agent.core.outcomes import GroundedCommand, NluError
 from agent.model.placement import Plan
 from agent.core.ports import LinkPose, Reason
-from agent.recording import RerunRecorder, angular_spread_deg, density_colors, entity_name, human_units
+from recorder.recording import RerunRecorder, angular_spread_deg, density_colors, entity_name, human_units
 from agent.core.world import Scene, SceneObject, Task
 from scipy.special import i0, i1
 
@@ -230,14 +230,14 @@ def test_object_names_become_safe_entity_paths() -> None:
 
 
 def test_a_height_a_hair_below_the_table_reads_as_zero_not_minus_zero() -> None:
-    from agent.recording import model_summary_markdown
+    from recorder.recording import model_summary_markdown
 
     table = model_summary_markdown("behind", {"demonstrations": 1, "height": -0.04, "height_spread": 0.0}, "the cup")
     assert "| height above their base | 0.0 ± 0.0 cm |" in table
 
 
 def test_a_gap_radius_is_labelled_as_the_gap_between_the_objects() -> None:
-    from agent.recording import model_summary_markdown
+    from recorder.recording import model_summary_markdown
 
     table = model_summary_markdown("right_of", {"radius": 5.0}, "the plate", radius="gap between the objects")
     assert "| gap between the objects | 5.0 ± 0.0 cm |" in table

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agent.compose import open_session
+from app.compose import open_session
 from agent.dialogue.session import SessionOptions, world_action
 from tests.dialogue.conftest import SCRIPTS
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.core.formats import read_demonstrations
 from agent.core.ports import CandidateCheck, Reason
 from agent.evaluation.ceiling import attainable, ceilings_by_area, correct_area, grid_ceiling

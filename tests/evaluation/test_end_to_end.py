@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from agent.cli import main
-from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from app.cli import main
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part
 from agent.core.formats import read_demonstrations
 from agent.evaluation.report import validate_report

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.core.formats import read_demonstrations
 from agent.evaluation.report import validate_report
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part

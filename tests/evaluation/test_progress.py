@@ -2,7 +2,7 @@
 
 import io
 
-from agent.commands.evaluate import ProgressBar
+from app.commands.evaluate import ProgressBar
 
 
 class Tty(io.StringIO):

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 
-from agent.cli import main
+from app.cli import main
 
 
 def test_parse_prints_the_grounded_command_as_json(capsys):

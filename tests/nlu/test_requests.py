@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from agent.cli import main
+from app.cli import main
 from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Request
 from agent.core.paths import templates_dir
 from nlu.requests import RequestGrammar

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agent.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.core.formats import read_demonstrations
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part
 from agent.model.learning import LEARNERS, default_candidates, learner_config

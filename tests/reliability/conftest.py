@@ -41,12 +41,12 @@ def cli_env(tmp_path: Path, **extra: str) -> dict[str, str]:
 def spatial_teach(tmp_path: Path, *args: str, input: bytes | None = None, timeout: float = 120,
                   **env: str) -> subprocess.CompletedProcess[bytes]:
     """Run the real CLI in a child process (bytes in and out: nothing is decoded for it)."""
-    return subprocess.run([sys.executable, "-m", "agent", *args], input=input, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "app", *args], input=input, capture_output=True,
                           timeout=timeout, cwd=tmp_path, env=cli_env(tmp_path, **env))
 
 
 def popen(tmp_path: Path, *args: str, **env: str) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([sys.executable, "-m", "agent", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+    return subprocess.Popen([sys.executable, "-m", "app", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, cwd=tmp_path, env=cli_env(tmp_path, **env))
 
 

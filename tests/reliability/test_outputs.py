@@ -66,7 +66,7 @@ def _limit_file_size():  # runs in the child: a "full disk" after 512 bytes writ
 def test_export_on_a_full_disk_keeps_the_old_export_and_says_so(tmp_path, memory_file):
     out = tmp_path / "export.jsonl"
     out.write_text("")
-    run = subprocess.run([sys.executable, "-m", "agent", "memory", "--memory", str(memory_file), "export", str(out)],
+    run = subprocess.run([sys.executable, "-m", "app", "memory", "--memory", str(memory_file), "export", str(out)],
                          capture_output=True, cwd=tmp_path, env=cli_env(tmp_path), preexec_fn=_limit_file_size,
                          timeout=60)
     assert run.returncode != 0

@@ -92,7 +92,7 @@ def test_parse_text_with_invalid_bytes_answers(tmp_path):
 
     from tests.reliability.conftest import cli_env
 
-    run = subprocess.run([sys.executable.encode(), b"-m", b"agent", b"parse", b"put the \xff cup left of the plate",
+    run = subprocess.run([sys.executable.encode(), b"-m", b"app", b"parse", b"put the \xff cup left of the plate",
                           b"--objects", b"cup,plate"], capture_output=True, cwd=tmp_path, env=cli_env(tmp_path),
                          timeout=120)
     assert run.returncode == 0, run.stderr

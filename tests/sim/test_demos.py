@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from agent.cli import main
+from app.cli import main
 from agent.core.formats import read_demonstrations
 from agent.core.relations import RelationRegistry
 from sim.demos import DemoValidator, command_text, generate

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agent.cli import main
+from app.cli import main
 from agent.core.paths import ROOT
 from voice.audio import write_wav
 
@@ -60,7 +60,7 @@ def test_a_script_names_a_wav_file_to_be_heard() -> None:
 def test_the_recording_holds_heard_and_spoken_audio_with_transcripts(tmp_path: Path) -> None:
     from rerun.chunk import RrdReader
 
-    from agent.recording import RerunRecorder
+    from recorder.recording import RerunRecorder
 
     path = tmp_path / "s.rrd"
     with RerunRecorder(path) as rec:

@@ -202,7 +202,7 @@ def interrupt(signum: int, frame: object) -> None:
 def test_a_signal_that_lands_on_another_thread_still_reaches_the_chat_waiting_for_a_line() -> None:
     """Ctrl-C goes to the process; the kernel may hand it to any thread (PortAudio's, the sound
     server client's). The chat's main thread, waiting for the next line, must still act on it."""
-    from agent.commands._voice_chat import WAKE, merged
+    from app.commands._voice_chat import WAKE, merged
 
     quiet = threading.Event()
 

@@ -87,7 +87,7 @@ class SceneRecorder:
 
 
 def test_the_chat_tells_the_recogniser_the_scene_before_it_transcribes(tmp_path: Path, capsys, monkeypatch) -> None:
-    from agent.cli import main
+    from app.cli import main
     from sim.scenes import load_scene
     from voice.audio import write_wav
 

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from agent.commands._options import add_viewer_arguments, program
+from app.commands._options import add_viewer_arguments, program
 from agent.core.errors import RobotError
 
 
@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.viewer import WebViewer, check_recording, stop_on_sigterm
+    from app.viewer import WebViewer, check_recording, stop_on_sigterm
 
     path = Path(args.file)
     check_recording(path)

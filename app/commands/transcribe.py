@@ -12,7 +12,7 @@ import json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from agent.commands._voice_options import add_asr_argument
+    from app.commands._voice_options import add_asr_argument
 
     parser.add_argument("wav", metavar="FILE.wav", help="a WAV recording (any rate; mixed down to 16 kHz mono)")
     add_asr_argument(parser)

@@ -1,7 +1,7 @@
 """The composition root for sessions: builds the real adapters and hands them to a Session.
 
 The pybullet world, the spaCy NLU, the rerun recorder and the SQLite memory are imported only
-here (and in agent/cli.py, agent/commands/*), and only when a session is opened, so that the
+here (and in app/cli.py, app/commands/*), and only when a session is opened, so that the
 dialogue and the session stay adapter-free and `spatial-teach --help` stays fast.
 """
 
@@ -71,7 +71,7 @@ def open_session(
         recorder: Recorder = NullRecorder()
         path: Path | None = None
         if not options.no_record:
-            from agent.recording import RerunRecorder
+            from recorder.recording import RerunRecorder
 
             path = Path(options.record) if options.record else default_recording_path()
             config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}

@@ -16,11 +16,11 @@ import argparse
 import sys
 from typing import TYPE_CHECKING, Iterator
 
-from agent.commands._options import add_session_arguments, add_viewer_arguments, program, session_options
+from app.commands._options import add_session_arguments, add_viewer_arguments, program, session_options
 from agent.core.errors import RobotError
 
 if TYPE_CHECKING:
-    from agent.commands._voice_chat import Voice
+    from app.commands._voice_chat import Voice
     from nlu.worker import NluWorker
 
 
@@ -30,14 +30,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="show the session live in rerun's web viewer on localhost (prints the URL)")
     add_viewer_arguments(parser)
     # --- voice (issue 13) ---
-    from agent.commands._voice_chat import add_voice_arguments
+    from app.commands._voice_chat import add_voice_arguments
 
     add_voice_arguments(parser)
     # --- end voice ---
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.commands._voice_chat import Voice
+    from app.commands._voice_chat import Voice
     from nlu.worker import NluWorker
 
     worker = NluWorker()
@@ -52,13 +52,13 @@ def run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     from agent import __version__
-    from agent.compose import open_session
+    from app.compose import open_session
     from agent.dialogue.session import world_action
     from agent.dialogue.replies import render
 
     interactive = sys.stdin.isatty()
     # --- voice (issue 13): ears and mouth, both optional ---
-    from agent.commands._voice_chat import merged
+    from app.commands._voice_chat import merged
 
     voice.setup()
     # --- end voice ---
@@ -72,7 +72,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     if args.serve:
         from dataclasses import replace
 
-        from agent.viewer import WebViewer, stop_on_sigterm
+        from app.viewer import WebViewer, stop_on_sigterm
 
         if args.no_record:
             raise RobotError("--serve shows the session's recording; it cannot be combined with --no-record")
@@ -121,7 +121,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                     session.say(text)  # replies are printed by `speak` as they are said
                 voice.hear_scene(session.world)  # voice (issue 13): the scene as this turn left it
         except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
-            from agent.cli import Terminated
+            from app.cli import Terminated
 
             if isinstance(e, Terminated):  # SIGTERM ends the program (exit 143) once the session is closed
                 raise

@@ -249,7 +249,7 @@ class RerunRecorder:
         self.image_quality = image_quality
         self.distribution_points = distribution_points
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
-        if stream_to:  # also to a rerun server (chat --serve, agent.viewer.WebViewer.grpc_url)
+        if stream_to:  # also to a rerun server (chat --serve, app.viewer.WebViewer.grpc_url)
             self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(stream_to))
         else:
             self.rec.save(str(self.path))

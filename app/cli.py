@@ -1,6 +1,6 @@
 """The composition root: `spatial-teach SUBCOMMAND ...`.
 
-Each subcommand lives in `agent/commands/<name>.py` with `add_arguments(parser)` and
+Each subcommand lives in `app/commands/<name>.py` with `add_arguments(parser)` and
 `run(args) -> int`; they import heavy libraries inside `run`, so `--help` stays fast.
 Errors raised anywhere are rendered here, and only here.
 """
@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="developer logging to stderr")
     sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
     for name, help_text in SUBCOMMANDS.items():
-        module = importlib.import_module(f"agent.commands.{name}")
+        module = importlib.import_module(f"app.commands.{name}")
         p = sub.add_parser(name, help=help_text, description=help_text)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)

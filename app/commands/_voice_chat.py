@@ -17,7 +17,7 @@ import threading
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Iterator
 
-from agent.commands._voice_options import add_asr_argument
+from app.commands._voice_options import add_asr_argument
 
 if TYPE_CHECKING:
     from agent.core.ports import Heard

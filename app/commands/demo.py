@@ -38,14 +38,14 @@ MAX_DEMONSTRATIONS = 3
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from agent.commands._options import add_session_arguments
+    from app.commands._options import add_session_arguments
 
     add_session_arguments(parser, scene=False, memory_help="long-term memory file (default: a fresh one in logs/)")
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.commands._options import program, session_options
-    from agent.compose import open_session
+    from app.commands._options import program, session_options
+    from app.compose import open_session
     from agent.dialogue.session import default_recording_path, rounded_mm, world_action
     from agent.dialogue.replies import render
 

@@ -14,20 +14,20 @@ from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from agent.commands._options import add_session_arguments
+    from app.commands._options import add_session_arguments
 
     parser.add_argument("script", metavar="SCRIPT", help="the conversation script (format: docs/dialogue.md)")
     add_session_arguments(parser, memory_help="long-term memory file (default: a fresh, empty one)")
     parser.add_argument("-q", "--quiet", action="store_true", help="print only the verdict, not the transcript")
-    from agent.commands._voice_options import add_asr_argument
+    from app.commands._voice_options import add_asr_argument
 
     add_asr_argument(parser)  # for '~ FILE.wav' lines (issue 13)
 
 
 def run(args: argparse.Namespace) -> int:
-    from agent.commands._options import program, session_options
+    from app.commands._options import program, session_options
     from agent.dialogue.script import read_script, run_script
-    from agent.compose import SessionDriver
+    from app.compose import SessionDriver
     from agent.dialogue.replies import render
 
     script = read_script(args.script)
