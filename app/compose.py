@@ -113,7 +113,7 @@ def _simulated_person() -> Person | None:
 
 
 class SessionDriver:
-    """Runs scripts on real sessions (agent.dialogue.script.ScriptSession), and can restart on the same memory."""
+    """Runs scripts on real sessions (app.script.ScriptSession), and can restart on the same memory."""
 
     def __init__(self, options: SessionOptions, *, understander: Understander | None = None,
                  asr: str = "pocketsphinx") -> None:

@@ -38,7 +38,7 @@ HOMES = {
     "pybullet_utils": ("sim/",),
     "rerun": ("recorder/recording.py",),
     "transitions": ("agent/dialogue/manager.py",),
-    "matplotlib": ("agent/evaluation/plots.py",),
+    "matplotlib": ("app/plots.py",),
     "jsonschema": ("agent/core/formats.py",),
     "pocketsphinx": ("voice/",),
     "faster_whisper": ("voice/",),

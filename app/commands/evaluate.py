@@ -110,7 +110,7 @@ def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
     write_atomically(paths[0], lambda fh: fh.write(json.dumps(report.to_dict(), separators=(",", ":")) + "\n"))
     write_atomically(paths[1], lambda fh: fh.write(markdown_summary(report)))
     if plots:
-        from agent.evaluation.plots import plot_summary
+        from app.plots import plot_summary
 
         paths += plot_summary(report.summary, out)
     return paths

@@ -1,4 +1,4 @@
-"""`spatial-teach run SCRIPT`: play a scripted conversation and check its expectations (agent.dialogue.script).
+"""`spatial-teach run SCRIPT`: play a scripted conversation and check its expectations (app.script).
 
 Unless --memory is given, the robot starts from a fresh, empty memory in a temporary
 directory, so a script always means the same thing. Exits 1 with a diff at the first
@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from app.commands._options import program, session_options
-    from agent.dialogue.script import read_script, run_script
+    from app.script import read_script, run_script
     from app.compose import SessionDriver
     from agent.dialogue.replies import render
 

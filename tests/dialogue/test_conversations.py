@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from app.commands.run import resolve_scene
-from agent.dialogue.script import read_script, run_script
+from app.script import read_script, run_script
 from app.compose import SessionDriver
 from agent.dialogue.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS

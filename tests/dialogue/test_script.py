@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from agent.core.errors import FormatError
-from agent.dialogue.script import Step, parse_script, run_script
+from app.script import Step, parse_script, run_script
 
 
 def test_every_kind_of_line_is_parsed() -> None:

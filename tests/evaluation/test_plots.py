@@ -1,6 +1,6 @@
 """The figures are written as PNG files."""
 
-from agent.evaluation.plots import plot_summary
+from app.plots import plot_summary
 
 from .test_report import hand_made_report
 

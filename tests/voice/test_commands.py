@@ -50,7 +50,7 @@ def test_a_spoken_script_reads_back_heard_commands_and_learns_from_a_heard_cue(s
 
 def test_a_script_names_a_wav_file_to_be_heard() -> None:
     from agent.core.errors import FormatError
-    from agent.dialogue.script import parse_script
+    from app.script import parse_script
 
     assert parse_script("~ speech/c01.wav\n").steps[0].kind == "hear"
     with pytest.raises(FormatError, match="line 1|:1"):
