@@ -33,6 +33,8 @@ class Annotated:
 
 
 _SLOT = re.compile(r"\{(\w+)\}")
+_MORE_REFERENCES = (0, 1, 1, 1, 2)
+"""References beyond the least a relation with a range of counts is said with ("among": 2-4, mostly 3)."""
 _SYLLABLES = ("ba", "ko", "mi", "lu", "te", "za", "ro", "pi", "nu", "ve", "do", "sha", "gri", "fen", "tor", "wim",
               "qua", "bel", "dax", "zor", "pim", "lok", "sni", "bru", "tal", "mek")
 
@@ -173,8 +175,13 @@ class Synthesiser:
             return self._pick(self.t.novel_relations), 1
         rid = self._pick(sorted(self.t.relations))
         phrase = self._pick(self.t.relations[rid].phrases)
-        n = 2 if rid == "between" else int(self.rng.choice([2, 3, 3, 3, 4])) if rid == "among" else 1
-        return phrase, n
+        return phrase, self._reference_count(*self.t.relations[rid].references)
+
+    def _reference_count(self, least: int, most: int | None) -> int:
+        """A fixed count as it is; else mostly one more than the least, now and then the least or two more."""
+        if most == least:
+            return least
+        return least + int(self.rng.choice([k for k in _MORE_REFERENCES if most is None or least + k <= most]))
 
     def _phrase_of(self, rid: str) -> str:
         return self._pick(self.t.relations[rid].phrases)

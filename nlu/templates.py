@@ -55,6 +55,8 @@ class RelationPhrases:
     moved: tuple[str, ...] = ()
     """Phrasings of other relations that mean this one after a verb of moving ("move it away from")."""
     moving_verbs: tuple[str, ...] = ()
+    references: tuple[int, int | None] = (1, 1)
+    """How many references it is said with, [min, max] of its record (max None: any number from min on)."""
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,9 @@ class Templates:
     def load(cls, directory: Path | None = None) -> Templates:
         d = Path(directory) if directory is not None else templates_dir()
         relations: dict[str, RelationPhrases] = {}
+        records = {r.id: r.spec for r in load_definitions(d)}
         for f in command_files(d):
+            spec = records[f.stem]
             lines = _lines(f)
             keywords = tuple(w for line in _tagged(lines, "keywords") for w in line.split())
             phrases = tuple(line.lower() for line in lines if not _TAG.match(line))
@@ -97,7 +101,8 @@ class Templates:
                 tuple(w for line in _tagged(lines, "gap_words") for w in line.split()),
                 tuple(w for line in _tagged(lines, "gap_nouns") for w in line.split()), more[0] if more else None,
                 tuple(line.lower() for line in _tagged(lines, "moved")),
-                tuple(w for line in _tagged(lines, "moving_verbs") for w in line.split()))
+                tuple(w for line in _tagged(lines, "moving_verbs") for w in line.split()),
+                (spec.min_references, spec.max_references))
         polite = _lines(d / "polite.txt")
         cues = _lines(d / "cues.txt")
         places = _lines(d / "places.txt")

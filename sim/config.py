@@ -34,8 +34,6 @@ class SimConfig:
     native: bool = True
     """Check upright targets with the compiled pass (sim/_native.c); False: the numpy path (its
     reference; the verdicts are the same)."""
-    stack_relations: tuple[str, ...] = ("on_top_of",)
-    """Relations whose target must rest on the (first) reference's top rather than on the table."""
     reach_tolerance: float = 0.01
     """IK solutions whose end effector misses the goal by more than this (metres) count as unreachable."""
 

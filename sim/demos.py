@@ -10,14 +10,15 @@ from __future__ import annotations
 import logging
 import zlib
 from dataclasses import dataclass
-from typing import Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 
 from agent.core.formats import dump_demonstration, parse_demonstration
 from agent.core.ports import Reason
-from agent.core.relations import DEFAULT_RELATIONS, RelationSpec, definition
-from agent.core.world import Demonstration, Scene, Task
+from agent.core.relations import (DEFAULT_RELATIONS, RelationDefinition, RelationSpec, command_phrase, definition,
+                                  load_definitions)
+from agent.core.world import Demonstration, Scene, SceneObject, Task
 from sim import geometry
 from sim.config import SimConfig
 from sim.feasibility import FeasibilityChecker
@@ -31,19 +32,56 @@ def command_text(spec: RelationSpec, target: str, references: Iterable[str]) -> 
     """ "Put the cup to the right of the plate." / "... between the milk and the bowl." """
     refs = [f"the {r}" for r in references]
     names = refs[0] if len(refs) == 1 else ", ".join(refs[:-1]) + " and " + refs[-1]
-    record = definition(spec.id)
-    return f"Put the {target} {record.command if record else spec.phrase} {names}."
+    return f"Put the {target} {command_phrase(spec)} {names}."
 
 
 def _distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:
     return float(np.hypot(a[0] - b[0], a[1] - b[1]))
 
 
+def _supports(target: SceneObject, refs: list[SceneObject], ratio: float) -> bool:
+    """The reference can carry the target: no sphere, its narrower side at least `ratio` × the target's wider."""
+    return refs[0].shape != "sphere" and min(refs[0].size[:2]) >= ratio * max(target.size[:2])
+
+
+def _footprint_gap(target: SceneObject, refs: list[SceneObject]) -> float:
+    return geometry.footprint_distance(target, refs[0])
+
+
+def _reference_spread(refs: list[SceneObject]) -> float:
+    centres = np.array([r.position[:2] for r in refs])
+    return float(np.linalg.norm(centres - centres.mean(axis=0), axis=1).mean())
+
+
+TASK_CONDITIONS: dict[str, Callable[[SceneObject, list[SceneObject], float], bool]] = {
+    "support_ratio": _supports,
+    "min_distance": lambda t, refs, v: _distance(t.position, refs[0].position) >= v,
+    "max_distance": lambda t, refs, v: _distance(t.position, refs[0].position) <= v,
+    "min_gap": lambda t, refs, v: _footprint_gap(t, refs) > v,
+    "min_reference_distance": lambda t, refs, v: _distance(refs[0].position, refs[1].position) >= v,
+    "min_reference_spread": lambda t, refs, v: _reference_spread(refs) >= v,
+}
+"""What each condition a record's `task` table may name asks of a task (templates/relations.toml)."""
+
+
+def check_task_conditions(definitions: Iterable[RelationDefinition]) -> None:
+    """ValueError naming the relation and the condition if a record's `task` names one not above."""
+    for d in definitions:
+        unknown = sorted(set(d.task) - set(TASK_CONDITIONS))
+        if unknown:
+            raise ValueError(f"relation {d.id!r}: unknown task condition {unknown[0]!r} "
+                             f"(one of {', '.join(TASK_CONDITIONS)})")
+
+
+check_task_conditions(load_definitions())
+
+
 def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np.random.Generator) -> Task | None:
     """A sensible task for `spec` among the scene's active objects, or None if this scene has none.
 
     "Sensible": the target does not satisfy the relation already, and the relation is not
-    degenerate here (e.g. "closer" from a target that is already next to the reference).
+    degenerate here (e.g. "closer" from a target that is already next to the reference): the
+    record's `task` conditions hold.
     """
     active = [o for o in scene.objects if o.active]
     most = spec.max_references if spec.max_references is not None else 3
@@ -52,29 +90,10 @@ def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np
         return None
     picks = [active[i] for i in rng.permutation(len(active))[: n_refs + 1]]
     target, refs = picks[0], picks[1:]
-    d0 = _distance(target.position, refs[0].position)
-    rid = spec.id
-    if rid == "on_top_of":
-        ref = refs[0]
-        if ref.shape == "sphere" or min(ref.size[:2]) < 0.8 * max(target.size[:2]):
-            return None
-    elif rid == "closer" and d0 < 0.25:
+    record = definition(spec.id)
+    if record is not None and not all(TASK_CONDITIONS[k](target, refs, v) for k, v in record.task.items()):
         return None
-    elif rid == "farther" and d0 > 0.30:
-        return None
-    elif rid == "other_side" and not 0.12 <= d0 <= 0.35:
-        return None
-    elif rid == "far_from" and d0 >= 0.35:
-        return None
-    elif rid == "close_to" and geometry.footprint_distance(target, refs[0]) <= 0.10:
-        return None
-    elif rid == "between" and _distance(refs[0].position, refs[1].position) < 0.25:
-        return None
-    elif rid == "among":
-        centres = np.array([r.position[:2] for r in refs])
-        if np.linalg.norm(centres - centres.mean(axis=0), axis=1).mean() < 0.12:
-            return None
-    task = Task(scene, rid, target.name, tuple(r.name for r in refs))
+    task = Task(scene, spec.id, target.name, tuple(r.name for r in refs))
     if person.judge(task, target.position):
         return None
     return task

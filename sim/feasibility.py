@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agent.core.ports import CandidateCheck, Reason
+from agent.core.relations import stacks
 from agent.core.world import DEFAULT_ROBOT_BASE, Scene, SceneObject, Task
 from sim import _native, arm, bodies, clearance, geometry
 from sim import client as sim_client
@@ -142,7 +143,7 @@ class FeasibilityChecker:
             raise ValueError(f"positions must be (N, 3), got {pos.shape}")
         prep = self._activate(task.scene, task.target)
         scene, target = prep.scene, prep.target
-        stack = task.relation in self.config.stack_relations
+        stack = stacks(task.relation)  # the record says whether the target rests on its reference
         if stack and not task.references:
             raise ValueError(f"relation {task.relation!r} needs a reference to stand on")
         for ref in task.references:

@@ -16,12 +16,12 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from agent.core.ports import Simulator
-from agent.core.relations import RelationDefinition, load_definitions
+from agent.core.relations import RelationDefinition, load_definitions, stacks
 from agent.core.world import Scene, SceneObject, Task
 from sim import geometry
 
@@ -32,6 +32,8 @@ RULES = {d.id: str(d.judge["rule"]) for d in DEFINITIONS}
 """Which of the person's tests judges each relation."""
 DIRECTIONS = {d.id: math.radians(d.judge["azimuth_deg"]) for d in DEFINITIONS if d.judge["rule"] == "directional"}
 """Azimuth of each directional relation in the world frame (formats.md: +x right, +y behind)."""
+NEAR_RULES = frozenset({"close_to", "on_top_of"})
+"""Tests that ask for the target near (or on) its references: being close to them is no discomfort."""
 
 
 def judge_thresholds(definitions: tuple[RelationDefinition, ...]) -> dict[str, object]:
@@ -50,6 +52,18 @@ def judge_thresholds(definitions: tuple[RelationDefinition, ...]) -> dict[str, o
                 raise ValueError(f"relation {d.id!r}: judge threshold {key} disagrees with another relation's")
             out[name] = v
     return out
+
+
+def check_judge_rules(definitions: tuple[RelationDefinition, ...], tests: Iterable[str]) -> None:
+    """ValueError naming the relation if its judge rule is none of the person's `tests`, or is
+    "on_top_of" for a relation that does not stack (the target could never be on the table and on top)."""
+    names = list(tests)
+    for d in definitions:
+        rule = str(d.judge["rule"])
+        if rule not in names:
+            raise ValueError(f"relation {d.id!r}: the person has no test {rule!r} (one of {', '.join(names)})")
+        if rule == "on_top_of" and not d.stacks:
+            raise ValueError(f"relation {d.id!r}: the judge rule 'on_top_of' needs stacks = true")
 
 
 _T = judge_thresholds(DEFINITIONS)
@@ -116,6 +130,7 @@ class SimulatedPerson:
             "farther": self._farther,
             "other_side": self._other_side,
         }
+        check_judge_rules(DEFINITIONS, tests)
         self._judges = {rid: tests[rule] for rid, rule in RULES.items()}
 
     def knows(self, relation: str) -> bool:
@@ -133,7 +148,7 @@ class SimulatedPerson:
         if judge is None:
             return False
         p = np.asarray(position, float)
-        if RULES[task.relation] != "on_top_of" and not self._on_table(task, p):
+        if not stacks(task.relation) and not self._on_table(task, p):
             return False
         return bool(judge(task, p))
 
@@ -241,10 +256,10 @@ class SimulatedPerson:
 
     def _clearance(self, task: Task, scene: Scene, p: np.ndarray) -> float:
         """Distance from the target at `p` to the nearest other object whose nearness the relation
-        does not ask for (every object but the target; not the reference for close_to and on_top_of)."""
+        does not ask for (every object but the target; not the references for the NEAR_RULES)."""
         target = self._target_at(task, p)
         exempt = {task.target}
-        if task.relation in ("close_to", "on_top_of"):
+        if RULES.get(task.relation) in NEAR_RULES:
             exempt |= set(task.references)
         return min(
             (geometry.object_distance(target, o) for o in scene.objects if o.name not in exempt), default=np.inf
@@ -281,12 +296,13 @@ class SimulatedPerson:
         target = self._target_at(task, p)
         lo, hi = geometry.aabb(target)
         sx, sy = scene.table_size
-        if task.relation == "on_top_of":
+        stacked = stacks(task.relation)
+        if stacked:
             if abs(p[0]) > sx / 2 or abs(p[1]) > sy / 2:
                 return False
         elif lo[0] < -sx / 2 or hi[0] > sx / 2 or lo[1] < -sy / 2 or hi[1] > sy / 2:
             return False
-        support = task.references[0] if task.relation == "on_top_of" else None
+        support = task.references[0] if stacked else None
         for other in scene.objects:
             if other.name in (task.target, support):
                 continue

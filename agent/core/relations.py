@@ -6,8 +6,10 @@ relations ("closer", "on the other side of") only mean something relative to whe
 target started.
 
 The twelve relations of formats.md are defined once, in templates/relations.toml: one record
-per relation that this registry, the NLU's templates, the Table 1 baselines and the simulated
-person's judge all read (`RelationDefinition`).
+per relation (`RelationDefinition`), read here and only here. Every other part asks this module:
+the registry, the NLU's templates, the Table 1 baselines, the frames and the validity check
+(`stacks`), the simulator's feasibility check and the simulated person. A thirteenth relation is
+one more record plus its templates/commands/<id>.txt.
 """
 
 from __future__ import annotations
@@ -82,6 +84,8 @@ RELATION_ID = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
 DEFINITIONS_FILE = "relations.toml"
+RECORD_KEYS = frozenset({"phrase", "command", "references", "frame", "stacks", "baseline", "judge", "task"})
+"""The keys a record may have (a misspelt one is an error, not silently a default)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +99,10 @@ class RelationDefinition:
     """Table 1's fixed-offset model: {"rule": offset|toward_target|scaled|midpoint, parameters...}."""
     judge: dict[str, Any] = field(default_factory=dict)
     """The simulated person's ground truth: {"rule": test name, PersonConfig thresholds...}."""
+    stacks: bool = False
+    """The target rests on its (first) reference, not on the table ("on top of")."""
+    task: dict[str, Any] = field(default_factory=dict)
+    """Which random tasks are worth demonstrating (sim/demos.py): {condition: threshold}."""
 
     @property
     def id(self) -> str:
@@ -111,16 +119,22 @@ def parse_definitions(data: dict[str, Any], source: str = DEFINITIONS_FILE) -> t
                 raise ValueError("references must be [min] or [min, max]")
             spec = RelationSpec(rid, str(rec["phrase"]), int(refs[0]), int(refs[1]) if len(refs) == 2 else None,
                                 FrameMode(rec["frame"]))
-            baseline, judge = dict(rec.get("baseline", {})), dict(rec["judge"])
+            baseline, judge, task = dict(rec.get("baseline", {})), dict(rec["judge"]), dict(rec.get("task", {}))
             if "rule" not in judge or (baseline and "rule" not in baseline):
                 raise ValueError("judge and baseline need a rule")
+            unknown = sorted(set(rec) - RECORD_KEYS)
+            if unknown:
+                raise ValueError(f"unknown key {unknown[0]!r} (a record has {', '.join(sorted(RECORD_KEYS))})")
+            stacks = rec.get("stacks", False)
+            if not isinstance(stacks, bool):
+                raise ValueError(f"stacks must be true or false, got {stacks!r}")
         except KeyError as e:
             raise ValueError(f"{source}: relation {rid!r}: missing key {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:
             raise ValueError(f"{source}: relation {rid!r}: {e}") from None
         if not RELATION_ID.match(rid):
             raise ValueError(f"{source}: relation id must be lower_snake_case: {rid!r}")
-        out.append(RelationDefinition(spec, str(rec.get("command", spec.phrase)), baseline, judge))
+        out.append(RelationDefinition(spec, str(rec.get("command", spec.phrase)), baseline, judge, stacks, task))
     return tuple(out)
 
 
@@ -134,11 +148,33 @@ def load_definitions(directory: Path | None = None) -> tuple[RelationDefinition,
 
 def definition(relation_id: str) -> RelationDefinition | None:
     """The record of one of the twelve relations, or None for one taught at run time."""
-    return next((d for d in load_definitions() if d.id == relation_id), None)
+    return _records_by_id().get(relation_id)
+
+
+@cache
+def _records_by_id() -> dict[str, RelationDefinition]:
+    return {d.id: d for d in load_definitions()}
+
+
+def stacks(relation_id: str) -> bool:
+    """Does the relation's target rest on its first reference rather than on the table?
+
+    The record says so (`stacks = true`); a relation taught at run time never stacks.
+    """
+    record = definition(relation_id)
+    return record is not None and record.stacks
+
+
+def command_phrase(spec: RelationSpec) -> str:
+    """How a command says the relation after "put the X" ("to the right of"): the record's, else the phrase."""
+    record = definition(spec.id)
+    return record.command if record is not None else spec.phrase
 
 
 DEFAULT_RELATIONS: tuple[RelationSpec, ...] = tuple(d.spec for d in load_definitions())
 """The twelve relations of formats.md, as templates/relations.toml defines them."""
+STACKING: tuple[str, ...] = tuple(d.id for d in load_definitions() if d.stacks)
+"""The relations whose target rests on its reference (`stacks = true`), in record order."""
 
 
 class RelationRegistry:

@@ -14,7 +14,7 @@ from typing import Sequence
 
 from agent.core.errors import FormatError
 from agent.core.paths import templates_dir
-from agent.core.relations import RelationSpec
+from agent.core.relations import RelationSpec, command_phrase
 
 
 @lru_cache(maxsize=4)
@@ -65,8 +65,12 @@ def objects_phrase(names: Sequence[str]) -> str:
 
 
 def spoken_phrase(spec: RelationSpec) -> str:
-    """A relation as a person says it: "to the right of", "on top of" (templates: spoken_<id>), else its phrase."""
+    """A relation as a person says it: "to the right of", "on top of".
+
+    A spoken_<id> response (a translation, say) if there is one, else how its record's command says
+    it (templates/relations.toml `command`), else its phrase.
+    """
     try:
         return render(f"spoken_{spec.id}")
     except KeyError:
-        return spec.phrase
+        return command_phrase(spec)

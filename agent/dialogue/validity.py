@@ -14,11 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agent.core.relations import stacks
 from agent.core.world import Scene, SceneObject, quat_to_matrix, references_aabb
 
 _ROUND = frozenset({"cylinder", "sphere"})
-STACKING = frozenset({"on_top_of"})
-"""Relations whose target rests on its (first) reference rather than on the table."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +93,7 @@ def _tilt(a: SceneObject, b: SceneObject) -> float:
 
 
 def _support(scene: Scene, relation: str, target: str, references: tuple[str, ...]) -> SceneObject | None:
-    return scene.get(references[0]) if relation in STACKING and references else None
+    return scene.get(references[0]) if stacks(relation) and references else None
 
 
 def _over(support: SceneObject, obj: SceneObject) -> bool:

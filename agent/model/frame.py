@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agent.core.relations import FrameMode, RelationSpec
+from agent.core.relations import STACKING, FrameMode, RelationSpec
 from agent.core.world import Task, references_aabb
 from agent.model.footprint import ContactDistance
 
@@ -45,8 +45,9 @@ class FrameConfig:
     kind: str = "paper"
     """"paper": the frame above (§4.1); "size_aware": gap radius in metres, height at the
     target's bottom, centroid origin for several references (`size_aware_frame`)."""
-    stacking: tuple[str, ...] = ("on_top_of",)
-    """Relations whose target rests on its reference: the size-aware frame keeps their box radius."""
+    stacking: tuple[str, ...] = STACKING
+    """Relations whose target rests on its reference: the size-aware frame keeps their box radius.
+    The records' (`stacks = true`); a field because the memory stores the configuration it learned under."""
     gap: str = "ray"
     """Size-aware gap frames: "ray", the centre distance less the contact distance along the
     azimuth; "footprint", the shortest distance between the footprints (what a person means by

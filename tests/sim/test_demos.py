@@ -9,7 +9,8 @@ import pytest
 from app.cli import main
 from agent.core.formats import read_demonstrations
 from agent.core.relations import RelationRegistry
-from sim.demos import DemoValidator, command_text, generate
+from agent.core.world import SceneObject
+from sim.demos import TASK_CONDITIONS, DemoValidator, command_text, generate
 from sim.person import SimulatedPerson
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "demos.jsonl"
@@ -28,6 +29,17 @@ def test_commands_read_as_english():
     assert command_text(REGISTRY["between"], "cup", ["milk", "bowl"]) == "Put the cup between the milk and the bowl."
     assert command_text(REGISTRY["among"], "cup", ["a", "b", "c"]) == "Put the cup among the a, the b and the c."
     assert command_text(REGISTRY["other_side"], "tea", ["jar"]) == "Put the tea on the other side of the jar."
+
+
+def test_the_records_task_conditions_say_which_tasks_are_worth_demonstrating():
+    plate = SceneObject("plate", "cylinder", (0.22, 0.22, 0.02), (0.0, 0.0, 0.01))
+    ball = SceneObject("ball", "sphere", (0.3, 0.3, 0.3), (0.0, 0.0, 0.15))
+    cup = SceneObject("cup", "cylinder", (0.08, 0.08, 0.1), (0.2, 0.0, 0.05))
+    holds = TASK_CONDITIONS
+    assert holds["min_distance"](cup, [plate], 0.15) and not holds["min_distance"](cup, [plate], 0.25)
+    assert holds["max_distance"](cup, [plate], 0.30) and not holds["max_distance"](cup, [plate], 0.1)
+    assert holds["support_ratio"](cup, [plate], 0.8) and not holds["support_ratio"](cup, [ball], 0.8)
+    assert not holds["min_gap"](cup, [plate], 0.10)  # 5 cm apart: already close to it
 
 
 def test_the_same_seed_gives_the_same_demonstrations(world):
