@@ -109,7 +109,7 @@ def _simulated_person() -> Person | None:
     except ImportError:  # the simulated person is optional for typed chats
         logger.warning("no simulated person available: /demo is disabled")
         return None
-    return SimulatedPerson()  # type: ignore[no-any-return]
+    return SimulatedPerson()
 
 
 class SessionDriver:

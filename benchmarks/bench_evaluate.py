@@ -69,7 +69,6 @@ def ablation(demos: list[Any], config: EvaluationConfig, radius_scale: str) -> N
     from agent.model.frame import FrameConfig
     from agent.model.learning import ModelConfig
     from agent.memory.long_term import LongTermMemory
-    from agent.evaluation.report import comparison_rows
 
     model_config = ModelConfig(frame=FrameConfig(radius_scale=radius_scale))
 

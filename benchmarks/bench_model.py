@@ -125,8 +125,9 @@ def model_layer(sizes: list[int], repeats: int, rng: np.random.Generator) -> Non
         stream = np.column_stack([rng.normal(1.2, 0.1, n), rng.vonmises(0.0, 50.0, n), rng.normal(2.5, 0.05, n)])
         dist = CylindricalDistribution.fit(stream)
         x = stream[0]
-        print(f"{n:>9} | {fmt(median_seconds(lambda: dist.update(x), repeats * 20)):>12} | "
-              f"{fmt(median_seconds(lambda: CylindricalDistribution.fit(stream), repeats)):>12}")
+        # The lambdas run inside this iteration (median_seconds calls them): no late binding.
+        print(f"{n:>9} | {fmt(median_seconds(lambda: dist.update(x), repeats * 20)):>12} | "  # noqa: B023
+              f"{fmt(median_seconds(lambda: CylindricalDistribution.fit(stream), repeats)):>12}")  # noqa: B023
 
 
 def memory_layer(sizes: list[int], repeats: int, rng: np.random.Generator) -> None:
@@ -142,7 +143,7 @@ def memory_layer(sizes: list[int], repeats: int, rng: np.random.Generator) -> No
                 fill(m, n, rng)
                 inc_file = add_cost(m, "incremental", n, repeats, rng)
                 batch_file = add_cost(m, "batch", n, slow, rng)
-            opened = median_seconds(lambda: LongTermMemory(path).close(), 5)
+            opened = median_seconds(lambda: LongTermMemory(path).close(), 5)  # noqa: B023  # called right here
             size = path.stat().st_size / 1e6
             with LongTermMemory(":memory:") as m:
                 fill(m, n, rng)

@@ -57,11 +57,11 @@ class Row:
     audio: float = 0.0
 
 
-def understood(text: str, nlu: SpacyUnderstander):  # type: ignore[no-untyped-def]
+def understood(text: str, nlu: SpacyUnderstander):
     return nlu.understand(text, OBJECTS)
 
 
-def measure(engine, voice: str, condition: str, rows: list[Expected], nlu: SpacyUnderstander) -> Row:  # type: ignore[no-untyped-def]
+def measure(engine, voice: str, condition: str, rows: list[Expected], nlu: SpacyUnderstander) -> Row:
     row = Row()
     noes = [e for e in load_set() if e.kind == "no"]
     heard_no: list[str] = []
@@ -87,7 +87,7 @@ def measure(engine, voice: str, condition: str, rows: list[Expected], nlu: Spacy
     return row
 
 
-def value(text: str):  # type: ignore[no-untyped-def]
+def value(text: str):
     """A --set value as Python reads it (8, 1e-30, True, [0.0, 0.2]), else the string itself."""
     try:
         return ast.literal_eval(text)
@@ -95,7 +95,7 @@ def value(text: str):  # type: ignore[no-untyped-def]
         return text
 
 
-def options(pairs: list[str]) -> dict:  # type: ignore[type-arg]
+def options(pairs: list[str]) -> dict:
     out = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
@@ -105,7 +105,7 @@ def options(pairs: list[str]) -> dict:  # type: ignore[type-arg]
     return out
 
 
-def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def open_engine(name: str, args: argparse.Namespace):
     from voice.sphinx import DECODER, DENOISER, WARPS, PocketsphinxTranscriber
 
     if name.startswith("pocketsphinx"):
@@ -126,20 +126,20 @@ def open_engine(name: str, args: argparse.Namespace):  # type: ignore[no-untyped
                               scene_prompt=not args.no_scene_prompt)
 
 
-def describe(engine, scene: bool) -> str:  # type: ignore[no-untyped-def]
+def describe(engine, scene: bool) -> str:
     """The settings a row was measured with, so that a printed figure names its variant."""
     told = (f"; told the scene {OBJECTS}" if scene else "; not told the scene")
     return _describe(engine) + told + (_scene_settings(engine) if scene else "")
 
 
-def _scene_settings(engine) -> str:  # type: ignore[no-untyped-def]
+def _scene_settings(engine) -> str:
     if engine.name != "whisper":
         return " (ignored)" if not hasattr(engine, "hear_scene") else ""
     return (f" (absent object -{engine.absent_penalty:g}, present +{engine.present_bonus:g}, "
             f"scene prompt {'on' if engine.scene_prompt else 'off'})")
 
 
-def _describe(engine) -> str:  # type: ignore[no-untyped-def]
+def _describe(engine) -> str:
     if engine.name == "pocketsphinx":
         return (f"front end {type(engine.front_end).__name__ if engine.front_end else 'none'}, "
                 f"warps {','.join(f'{a:g}' for a in engine.warps)}, options {engine.settings or 'defaults'}")

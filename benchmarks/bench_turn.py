@@ -44,7 +44,7 @@ class NoMotion:
         return getattr(self._world, name)
 
     def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult:
-        return ExecutionResult(True, "ok", tuple(float(v) for v in position), 0.0)  # type: ignore[arg-type]
+        return ExecutionResult(True, "ok", tuple(float(v) for v in position), 0.0)  # type: ignore[arg-type]  # a 3-vector
 
 
 class Timed:
@@ -76,13 +76,13 @@ def measure(record: bool, turns: int, understander: Any, tmp: Path) -> dict[str,
         session.say(COMMAND)
         session.move("cup", 0.27, -0.10)
         session.say("no, put it here")
-        assert session.dialogue.memory.entry("right_of").n_demonstrations == 2  # type: ignore[union-attr]
+        assert session.dialogue.memory.entry("right_of").n_demonstrations == 2  # type: ignore[union-attr]  # taught above
         session.move("cup", -0.10, 0.12)
-        session.dialogue.world = NoMotion(session.world)  # type: ignore[assignment]
+        session.dialogue.world = NoMotion(session.world)
         nlu = Timed(session.dialogue.understander.understand)
-        session.dialogue.understander.understand = nlu  # type: ignore[method-assign]
+        session.dialogue.understander.understand = nlu  # type: ignore[method-assign]  # a timed stand-in
         planner = Timed(session.dialogue.planner)
-        session.dialogue.planner = planner  # type: ignore[assignment]
+        session.dialogue.planner = planner
         camera = Timed(session.world.camera_image)
         for _ in range(10):
             camera(*options.image_size)

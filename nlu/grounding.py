@@ -12,9 +12,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Sequence
+from typing import Sequence, cast
 
-from agent.core.outcomes import GroundedCommand, NluError, Outcome
+from agent.core.outcomes import GroundedCommand, NluError
 from agent.core.relations import RelationRegistry, RelationSpec
 from nlu.mentions import Parsed
 from nlu.names import (ARTICLES, DETERMINERS, PRONOUNS, SEPARATORS, Match, SceneNames, find_objects, is_word, word_distance,
@@ -326,13 +326,13 @@ def _find_objects_in_sentence(parsed: Parsed, scene: SceneNames, lex: Lexicon) -
             in_relation[i] = m.label == "RELATION"
         if m.label in ("TARGET", "REFERENCE"):
             objs += _object_phrase(words, m.start, m.end, m.label, scene, lex)
-    for m in find_objects(words, scene, fuzzy=False):
-        span = range(m.start, m.end)
-        single_common = m.end - m.start == 1 and words[m.start] in lex.skippable  # "can you ..."
+    for f in find_objects(words, scene, fuzzy=False):
+        span = range(f.start, f.end)
+        single_common = f.end - f.start == 1 and words[f.start] in lex.skippable  # "can you ..."
         # A relation mention may have swallowed the reference ("to the cup"), never a relation word.
         free = all(not covered[i] or (in_relation[i] and words[i] not in lex.relation_vocabulary) for i in span)
         if free and not single_common:
-            objs.append(_Obj(m.start, m.end, None, name=m.name))
+            objs.append(_Obj(f.start, f.end, None, name=f.name))
     for i, w in enumerate(words):
         if w == "it" and not covered[i]:
             objs.append(_Obj(i, i + 1, None, pronoun=w))
@@ -529,7 +529,7 @@ def says_relation(parsed: Parsed, lex: Lexicon) -> bool:
 
 
 def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str | None = None,
-           implied_target: str | None = None, earlier_reference: str | None = None) -> Outcome:
+           implied_target: str | None = None, earlier_reference: str | None = None) -> GroundedCommand | NluError:
     """Turn recognised mentions into a command, or the error a person should hear about first.
 
     `implied_target` is the object of an earlier clause of the same utterance, meant when this one
@@ -612,7 +612,7 @@ _UNKNOWN_MAY_EXPLAIN = frozenset({"missing_target", "missing_reference", "not_un
 
 def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneNames,
              lex: Lexicon, context_target: str | None, antecedent: str | None = None,
-             implied_target: str | None = None) -> Outcome:
+             implied_target: str | None = None) -> GroundedCommand | NluError:
     objects_text = _join(scene.names)
     rid, r_at, said = choice.rid, choice.at, choice.said
     if rid is None:
@@ -659,7 +659,7 @@ def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneName
     target = next((o for o in targets if o.name), None)
     pronoun = next((o for o in targets if o.pronoun), None)
     if target is not None:
-        target_name: str = target.name  # type: ignore[assignment]
+        target_name = cast(str, target.name)  # picked for having a name
     elif pronoun is not None and context_target is not None and context_target in scene.names:
         target_name = context_target
     elif pronoun is not None:

@@ -147,8 +147,8 @@ class SceneNames:
         for position, priority in ((-1, 2), (0, 3)):
             owners: dict[str, set[str]] = {}
             for n in names:
-                for w in words_of(n):
-                    owners.setdefault(w, set()).add(n)
+                for word in words_of(n):
+                    owners.setdefault(word, set()).add(n)
             for n in names:
                 w = words_of(n)
                 part = w[position] if len(w) > 1 else None

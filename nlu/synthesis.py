@@ -12,11 +12,14 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Sequence, TypeVar
 
 import numpy as np
 
 from agent.core.catalogue import CATALOGUE
 from nlu.templates import Templates
+
+T = TypeVar("T")
 
 TARGET, RELATION, REFERENCE = "TARGET", "RELATION", "REFERENCE"
 LABELS = (TARGET, RELATION, REFERENCE)
@@ -104,7 +107,7 @@ class Synthesiser:
         self.rng = rng
         self.vocabulary = object_vocabulary(templates)
 
-    def _pick(self, seq: tuple[str, ...] | list[str]) -> str:
+    def _pick(self, seq: Sequence[T]) -> T:
         return seq[int(self.rng.integers(len(seq)))]
 
     def _chance(self, p: float) -> bool:

@@ -117,7 +117,7 @@ class Templates:
             correction_patterns=tuple(_tagged(cues, "correction")),
             cue_examples=tuple(_tagged(cues, "example")),
             messages=messages,
-            homophones=dict(tuple(w.strip().lower() for w in line.split(":", 1))  # type: ignore[misc]
+            homophones=dict(tuple(w.strip().lower() for w in line.split(":", 1))  # type: ignore[misc]  # two parts: the line has a ":"
                             for line in _lines(d / "homophones.txt") if ":" in line),
             sides=tuple((rid.strip(), words.strip()) for rid, words in
                         (line.split(":", 1) for line in _lines(d / "sides.txt") if ":" in line)

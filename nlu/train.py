@@ -17,7 +17,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -47,7 +47,7 @@ def _sha256(path: Path) -> str:
 
 def _docbin(sentences: list[Annotated], path: Path) -> None:
     import spacy
-    from spacy.tokens import DocBin
+    from spacy.tokens import DocBin, Span
 
     nlp = spacy.blank("en")
     db = DocBin()
@@ -56,7 +56,7 @@ def _docbin(sentences: list[Annotated], path: Path) -> None:
         spans = [doc.char_span(s, e, label=lab) for s, e, lab in a.spans]
         if any(s is None for s in spans):  # misaligned spans are silently ignored by spaCy: refuse them
             raise ValueError(f"span not on token boundaries in synthesised sentence {a.text!r}")
-        doc.ents = spans
+        doc.ents = cast("list[Span]", spans)  # none is None: checked just above
         db.add(doc)
     db.to_disk(path)
 

@@ -139,7 +139,7 @@ class NluWorker:
         self._call("set_relations", list(relations))
 
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
-        return self._call("understand", text, list(objects), context_target)  # type: ignore[no-any-return]
+        return self._call("understand", text, list(objects), context_target)
 
     def close(self) -> None:
         """End the child: the end of its stdin tells it to exit; it is killed if it does not."""
@@ -242,7 +242,7 @@ def _without_spacy_cli() -> None:
     cli = types.ModuleType("spacy.cli", "spaCy's command line, not loaded in the language worker")
     cli.__path__ = [str(Path(spec.origin).parent / "cli")]
     info = types.ModuleType("spacy.cli.info")
-    info.info = lambda *args, **kwargs: None  # type: ignore[attr-defined]
+    info.info = lambda *args, **kwargs: None  # type: ignore[attr-defined]  # a stand-in module, its function set by hand
     sys.modules.update({"spacy.cli": cli, "spacy.cli.info": info})
 
 

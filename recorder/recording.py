@@ -32,7 +32,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Literal, Mapping, cast
 
 import numpy as np
 import rerun as rr
@@ -160,7 +160,7 @@ def model_summary_markdown(relation: str, human: Mapping[str, float], where: str
 def _rgb(color: tuple[float, float, float] | None) -> tuple[int, int, int]:
     if color is None:
         return (180, 180, 180)
-    return tuple(int(round(255 * min(max(c, 0.0), 1.0))) for c in color)  # type: ignore[return-value]
+    return cast("tuple[int, int, int]", tuple(int(round(255 * min(max(c, 0.0), 1.0))) for c in color))
 
 
 def _model_view(relation: str) -> rrb.Container:
@@ -179,7 +179,8 @@ def _model_view(relation: str) -> rrb.Container:
 
 def _text_columns(*, entity: bool, level: bool) -> rrb.TextLogColumns:
     """The dialogue step, then (optionally) the entity and level, then the text: room for the text."""
-    kinds = [("EntityPath", entity), ("LogLevel", level), ("Body", True)]
+    kinds: list[tuple[Literal["EntityPath", "LogLevel", "Body"], bool]] = [
+        ("EntityPath", entity), ("LogLevel", level), ("Body", True)]
     return rrb.TextLogColumns(timeline_columns=[rrb.encodings.TimelineColumn("step")],
                               text_log_columns=[rrb.encodings.TextLogColumn(k, visible=v) for k, v in kinds])
 
@@ -193,7 +194,7 @@ def blueprint(relations: list[str] | None = None, active: str | None = None) -> 
     if relations:
         tabs = [_model_view(r) for r in relations]
         index = relations.index(active) if active in relations else len(relations) - 1
-        model: rrb.Container | rrb.SpaceView = rrb.Tabs(*tabs, active_tab=index, name="Model")
+        model: rrb.Container | rrb.View = rrb.Tabs(*tabs, active_tab=index, name="Model")
     else:
         model = rrb.TextDocumentView(origin="/model", name="Model (nothing learned yet)")
     return rrb.Blueprint(
@@ -452,8 +453,8 @@ def _changed(old: SceneObject | None, new: SceneObject) -> bool:
 def _shape(obj: SceneObject) -> Any:
     """The rerun archetype of one object: a box, an upright cylinder or a sphere, with its name."""
     size = np.asarray(obj.size, float)
-    common = dict(centers=[obj.position], quaternions=[rr.Quaternion(xyzw=obj.orientation)],
-                  colors=[_rgb(obj.color)], labels=[obj.name], fill_mode="solid")
+    common: dict[str, Any] = dict(centers=[obj.position], quaternions=[rr.Quaternion(xyzw=obj.orientation)],
+                                  colors=[_rgb(obj.color)], labels=[obj.name], fill_mode="solid")
     if obj.shape == "cylinder":
         return rr.Cylinders3D(lengths=[size[2]], radii=[size[0] / 2], **common)
     if obj.shape == "sphere":

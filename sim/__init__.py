@@ -4,7 +4,7 @@ pybullet stays inside this package (architecture.md); the rest of the project se
 `Simulator` and `Person` ports of agent.core.ports.
 """
 
-from sim import client as _client  # first: it imports pybullet quietly
+from sim import client as _client  # noqa: F401  # first: it imports pybullet quietly
 from sim.config import SimConfig
 from sim.person import PersonConfig, SimulatedPerson
 from sim.scenes import SCENE_NAMES, load_scene, random_scene, validate_scene

@@ -15,11 +15,13 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, cast
 
 import numpy as np
 import pybullet as p
 
 from sim import client as sim_client
+from sim.client import BulletClient
 
 logger = logging.getLogger(__name__)
 
@@ -36,7 +38,7 @@ DOWN_EULER = (math.pi, 0.0, math.pi / 2)
 MAX_FORCE = 87.0
 
 
-def load_panda(c: object, base: tuple[float, float, float], visuals: bool = True) -> int:
+def load_panda(c: BulletClient, base: tuple[float, float, float], visuals: bool = True) -> int:
     """A fixed-base Panda at `base`, at REST, that collides with nothing.
 
     Why no collisions: the paper's feasibility test does not model the hand; a hand that
@@ -47,45 +49,45 @@ def load_panda(c: object, base: tuple[float, float, float], visuals: bool = True
     images) and which are most of the loading time (0.5 s of 0.6 s for the first Panda of a
     process); the kinematics and dynamics are the same.
     """
-    robot = c.loadURDF(  # type: ignore[attr-defined]
+    robot = c.loadURDF(
         PANDA_URDF,
         basePosition=list(base),
-        baseOrientation=c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW]),  # type: ignore[attr-defined]
+        baseOrientation=c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW]),
         useFixedBase=True,
         flags=0 if visuals else p.URDF_IGNORE_VISUAL_SHAPES,
     )
-    for link in range(-1, c.getNumJoints(robot)):  # type: ignore[attr-defined]
-        c.setCollisionFilterGroupMask(robot, link, 0, 0)  # type: ignore[attr-defined]
+    for link in range(-1, c.getNumJoints(robot)):
+        c.setCollisionFilterGroupMask(robot, link, 0, 0)
     set_joints(c, robot, REST)
     for j in FINGER_JOINTS:
-        c.resetJointState(robot, j, 0.04)  # type: ignore[attr-defined]
+        c.resetJointState(robot, j, 0.04)
     return robot
 
 
-def place_base(c: object, robot: int, base: tuple[float, float, float] | list[float] | np.ndarray) -> None:
+def place_base(c: BulletClient, robot: int, base: tuple[float, float, float] | list[float] | np.ndarray) -> None:
     """Put the URDF base frame at `base`, facing +y.
 
     Why not plain `resetBasePositionAndOrientation(robot, base)`: that places the base link's
     centre of mass, which sits 5 cm off the URDF frame for the Panda; `loadURDF` places the frame.
     """
-    orn = c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW])  # type: ignore[attr-defined]
-    info = c.getDynamicsInfo(robot, -1)  # type: ignore[attr-defined]
-    com, com_orn = c.multiplyTransforms(list(map(float, base)), orn, info[3], info[4])  # type: ignore[attr-defined]
-    c.resetBasePositionAndOrientation(robot, com, com_orn)  # type: ignore[attr-defined]
+    orn = c.getQuaternionFromEuler([0.0, 0.0, BASE_YAW])
+    info = c.getDynamicsInfo(robot, -1)
+    com, com_orn = c.multiplyTransforms(list(map(float, base)), orn, info[3], info[4])
+    c.resetBasePositionAndOrientation(robot, com, com_orn)
 
 
-def joint_limits(c: object, robot: int) -> tuple[np.ndarray, np.ndarray]:
-    infos = [c.getJointInfo(robot, j) for j in ARM_JOINTS]  # type: ignore[attr-defined]
+def joint_limits(c: BulletClient, robot: int) -> tuple[np.ndarray, np.ndarray]:
+    infos = [c.getJointInfo(robot, j) for j in ARM_JOINTS]
     return np.array([i[8] for i in infos]), np.array([i[9] for i in infos])
 
 
-def set_joints(c: object, robot: int, q: tuple[float, ...] | list[float] | np.ndarray) -> None:
+def set_joints(c: BulletClient, robot: int, q: tuple[float, ...] | list[float] | np.ndarray) -> None:
     for j, v in zip(ARM_JOINTS, q):
-        c.resetJointState(robot, j, float(v))  # type: ignore[attr-defined]
+        c.resetJointState(robot, j, float(v))
 
 
-def down_quaternion(c: object) -> tuple[float, float, float, float]:
-    return tuple(c.getQuaternionFromEuler(list(DOWN_EULER)))  # type: ignore[attr-defined,return-value]
+def down_quaternion(c: BulletClient) -> tuple[float, float, float, float]:
+    return tuple(c.getQuaternionFromEuler(list(DOWN_EULER)))
 
 
 def seed_for(base: np.ndarray, goal: np.ndarray) -> list[float]:
@@ -108,7 +110,7 @@ class IkSolver:
     It lives in the feasibility client, so solving never teleports the arm the world shows.
     """
 
-    def __init__(self, c: object, base: tuple[float, float, float]) -> None:
+    def __init__(self, c: BulletClient, base: tuple[float, float, float]) -> None:
         self.c = c
         self.base = np.asarray(base, float)
         self.robot = load_panda(c, base, visuals=False)  # never seen
@@ -134,12 +136,12 @@ class IkSolver:
         q = np.zeros(7)
         err = np.inf
         for _ in range(refine):
-            sol = c.calculateInverseKinematics(  # type: ignore[attr-defined]
+            sol = c.calculateInverseKinematics(
                 self.robot, EE_LINK, list(goal), list(self.down), maxNumIterations=100, residualThreshold=1e-5
             )
             q = np.clip(np.asarray(sol[:7], float), self.lower, self.upper)
             set_joints(c, self.robot, q)
-            ee = c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)[4]  # type: ignore[attr-defined]
+            ee = c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)[4]
             err = float(np.linalg.norm(np.subtract(ee, goal)))
             if err < 1e-3:
                 break
@@ -268,7 +270,8 @@ def _read_reach_map(path: Path, key: str) -> ReachMap | None:
             if str(data["key"]) != key:
                 logger.debug("%s is for another arm or grid (key %s, need %s)", path, data["key"], key)
                 return None
-            return ReachMap(data["r"].copy(), data["z"].copy(), data["ok"].astype(bool), tuple(map(float, data["azimuth"])))  # type: ignore[arg-type]
+            return ReachMap(data["r"].copy(), data["z"].copy(), data["ok"].astype(bool),
+                            cast(tuple[float, float], tuple(map(float, data["azimuth"]))))
     except (OSError, KeyError, ValueError) as e:
         if path.exists():
             logger.warning("ignoring the unreadable reachability map %s: %s", path, e)
@@ -278,23 +281,23 @@ def _read_reach_map(path: Path, key: str) -> ReachMap | None:
 class ArmDriver:
     """Drives the world's Panda with position-controlled motors, stepping physics as it goes."""
 
-    def __init__(self, c: object, robot: int, on_step: object = None) -> None:
+    def __init__(self, c: BulletClient, robot: int, on_step: Callable[[], None] | None = None) -> None:
         self.c = c
         self.robot = robot
         self.on_step = on_step
 
     def joints(self) -> np.ndarray:
-        return np.array([s[0] for s in self.c.getJointStates(self.robot, list(ARM_JOINTS))])  # type: ignore[attr-defined]
+        return np.array([s[0] for s in self.c.getJointStates(self.robot, list(ARM_JOINTS))])
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
-            self.c.stepSimulation()  # type: ignore[attr-defined]
+            self.c.stepSimulation()
             if self.on_step is not None:
-                self.on_step()  # type: ignore[operator]
+                self.on_step()
 
     def move_to(self, q: np.ndarray, max_steps: int = 480, tol: float = 2e-3) -> bool:
         """Servo the arm to joint angles `q`; True if it arrived within `tol` radians."""
-        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+        self.c.setJointMotorControlArray(
             self.robot, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=list(map(float, q)), forces=[MAX_FORCE] * 7
         )
         for _ in range(max_steps):
@@ -304,18 +307,18 @@ class ArmDriver:
         return False
 
     def gripper(self, width: float, settle: int = 0) -> None:
-        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+        self.c.setJointMotorControlArray(
             self.robot, list(FINGER_JOINTS), p.POSITION_CONTROL, targetPositions=[width] * 2, forces=[20.0] * 2
         )
         self.step(settle)
 
     def ee_pose(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
-        s = self.c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)  # type: ignore[attr-defined]
-        return tuple(s[4]), tuple(s[5])  # type: ignore[return-value]
+        s = self.c.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)
+        return tuple(s[4]), tuple(s[5])
 
     def hold(self) -> None:
         """Hold the current joint angles (motors on), e.g. after a reset."""
         q = self.joints()
-        self.c.setJointMotorControlArray(  # type: ignore[attr-defined]
+        self.c.setJointMotorControlArray(
             self.robot, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=list(map(float, q)), forces=[MAX_FORCE] * 7
         )

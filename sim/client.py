@@ -13,7 +13,7 @@ import contextlib
 import io
 import os
 import sys
-from typing import Iterator
+from typing import IO, Iterator, TypeAlias
 
 logger = logging.getLogger(__name__)
 
@@ -22,18 +22,18 @@ _LIBC = ctypes.CDLL(None)
 
 
 @contextlib.contextmanager
-def _quiet_fd(stream: object) -> Iterator[None]:
+def _quiet_fd(stream: IO[str]) -> Iterator[None]:
     """Silence C-level prints to a standard stream's file descriptor.
 
     pybullet prints "pybullet build time" (stderr) on import and "argv[0]=" (stdout) on
     connect; on stdout that would corrupt transcripts and JSON Lines the CLI writes.
     """
     try:
-        fd = stream.fileno()  # type: ignore[attr-defined]
+        fd = stream.fileno()
     except (AttributeError, OSError, ValueError):  # captured or replaced stream: nothing to guard
         yield
         return
-    stream.flush()  # type: ignore[attr-defined]
+    stream.flush()
     saved = os.dup(fd)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
@@ -78,6 +78,10 @@ with _quiet_fd(sys.stderr):
     import pybullet_data
     from pybullet_utils import bullet_client as bc
 
+BulletClient: TypeAlias = bc.BulletClient
+"""A physics client. pybullet ships no type information, so for mypy this is Any: the client's
+methods are checked by the tests, not by the type checker."""
+
 
 def display_available() -> bool:
     """True when an X display can really be opened.
@@ -99,7 +103,7 @@ def display_available() -> bool:
     return bool(handle)
 
 
-def connect(gui: bool = False) -> tuple[bc.BulletClient, str | None]:
+def connect(gui: bool = False) -> tuple[BulletClient, str | None]:
     """A new physics client (DIRECT, or GUI when asked and possible) and why GUI was refused, if it was."""
     refused = None
     mode = p.DIRECT
@@ -119,7 +123,7 @@ def connect(gui: bool = False) -> tuple[bc.BulletClient, str | None]:
     return client, refused
 
 
-def disconnect(client: bc.BulletClient | None) -> None:
+def disconnect(client: BulletClient | None) -> None:
     if client is None:
         return
     try:

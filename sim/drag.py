@@ -28,6 +28,7 @@ import numpy as np
 import pybullet as p
 
 from agent.core.world import Quat, Scene
+from sim.client import BulletClient
 from sim import drag_geometry as dg
 
 logger = logging.getLogger(__name__)
@@ -64,7 +65,7 @@ class _Grab:
 class MouseDrag:
     """Polls the window's mouse in a thread and carries what the person drags (see the module docstring)."""
 
-    def __init__(self, c: object, lock: threading.RLock, bodies: Callable[[], dict[str, int]],
+    def __init__(self, c: BulletClient, lock: threading.RLock, bodies: Callable[[], dict[str, int]],
                  observe: Callable[[], Scene], reference: Callable[[str], Quat]) -> None:
         self.c = c
         self.lock = lock
@@ -83,7 +84,7 @@ class MouseDrag:
         return self._grab.name if self._grab is not None else None
 
     def start(self) -> None:
-        self.c.configureDebugVisualizer(p.COV_ENABLE_MOUSE_PICKING, 0)  # type: ignore[attr-defined]
+        self.c.configureDebugVisualizer(p.COV_ENABLE_MOUSE_PICKING, 0)
         self._thread = threading.Thread(target=self._run, name="gui-mouse", daemon=True)
         self._thread.start()
 
@@ -100,7 +101,7 @@ class MouseDrag:
         grab, self._grab = self._grab, None
         if grab is not None:
             try:
-                self.c.removeConstraint(grab.constraint)  # type: ignore[attr-defined]
+                self.c.removeConstraint(grab.constraint)
             except p.error:  # the body (and its constraint) is already gone
                 pass
 
@@ -120,7 +121,7 @@ class MouseDrag:
     def poll(self) -> None:
         """Handle the mouse events since the last poll (call with the lock held)."""
         moved: tuple[float, float] | None = None
-        for kind, x, y, button, state in self.c.getMouseEvents():  # type: ignore[attr-defined]
+        for kind, x, y, button, state in self.c.getMouseEvents():
             if kind == MOUSE_MOVE:
                 moved = (x, y)
             elif kind == MOUSE_BUTTON and button == LEFT:
@@ -137,27 +138,27 @@ class MouseDrag:
 
     def _press(self, x: float, y: float) -> None:
         c = self.c
-        keys = c.getKeyboardEvents()  # type: ignore[attr-defined]
+        keys = c.getKeyboardEvents()
         if any(keys.get(k, 0) & p.KEY_IS_DOWN for k in (p.B3G_CONTROL, p.B3G_ALT)):
             return  # pybullet turns or moves the camera
-        w, h, view, projection = c.getDebugVisualizerCamera()[:4]  # type: ignore[attr-defined]
+        w, h, view, projection = c.getDebugVisualizerCamera()[:4]
         origin, direction = dg.pixel_ray((x, y), (w, h), view, projection)
-        hit_body, _, _, hit, _ = c.rayTest(origin.tolist(), (origin + 20.0 * direction).tolist())[0]  # type: ignore[attr-defined]
+        hit_body, _, _, hit, _ = c.rayTest(origin.tolist(), (origin + 20.0 * direction).tolist())[0]
         names = {body: name for name, body in self.bodies().items()}
         if hit_body not in names:
             return
         name = names[hit_body]
-        pos, orn = c.getBasePositionAndOrientation(hit_body)  # type: ignore[attr-defined]
+        pos, orn = c.getBasePositionAndOrientation(hit_body)
         carried = dg.upright(orn, self.reference(name))
         scene = self.observe()
         scene = scene.with_pose(name, tuple(pos), carried)
         z = dg.carry_height(scene, name, pos[:2])
-        mass = float(c.getDynamicsInfo(hit_body, -1)[0])  # type: ignore[attr-defined]
+        mass = float(c.getDynamicsInfo(hit_body, -1)[0])
         force = FORCE_PER_WEIGHT * mass * 9.81
         target = [float(pos[0]), float(pos[1]), z]
-        constraint = c.createConstraint(  # type: ignore[attr-defined]
+        constraint = c.createConstraint(
             hit_body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], target, childFrameOrientation=list(carried))
-        c.changeConstraint(constraint, target, jointChildFrameOrientation=list(carried), maxForce=force)  # type: ignore[attr-defined]
+        c.changeConstraint(constraint, target, jointChildFrameOrientation=list(carried), maxForce=force)
         self._grab = _Grab(name, hit_body, constraint, carried, np.asarray(hit[:2], float) - np.asarray(pos[:2], float),
                            float(hit[2]) + z - float(pos[2]), scene, ((w, h), list(view), list(projection)), force, (x, y))
         logger.debug("grabbed %s at %s", name, np.round(hit, 3))
@@ -175,12 +176,12 @@ class MouseDrag:
             return
         xy = point[:2] - grab.offset
         z = dg.carry_height(grab.scene, grab.name, xy)
-        self.c.changeConstraint(grab.constraint, [float(xy[0]), float(xy[1]), z],  # type: ignore[attr-defined]
+        self.c.changeConstraint(grab.constraint, [float(xy[0]), float(xy[1]), z],
                                 jointChildFrameOrientation=list(grab.orientation), maxForce=grab.force)
 
     def _release(self) -> None:
         grab = self._grab
         assert grab is not None
         self.cancel()
-        self.c.resetBaseVelocity(grab.body, [0, 0, 0], [0, 0, 0])  # type: ignore[attr-defined]
+        self.c.resetBaseVelocity(grab.body, [0, 0, 0], [0, 0, 0])
         logger.debug("let go of %s", grab.name)

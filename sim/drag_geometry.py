@@ -8,11 +8,11 @@ pybullet here.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Sequence, cast
 
 import numpy as np
 
-from agent.core.world import Scene, SceneObject, quat_to_matrix
+from agent.core.world import Quat, Scene, SceneObject, quat_to_matrix
 from sim import geometry
 
 LIFT = 0.02
@@ -64,8 +64,8 @@ def _quat_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
         s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
         q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
         q[i], q[j], q[k] = s / 4, (r[j, i] + r[i, j]) / s, (r[k, i] + r[i, k]) / s
-    q = np.asarray(q, float)
-    return tuple(float(v) for v in q / np.linalg.norm(q))  # type: ignore[return-value]
+    u = np.asarray(q, float)
+    return cast(Quat, tuple(float(v) for v in u / np.linalg.norm(u)))
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -82,11 +82,11 @@ def upright(current: Sequence[float], reference: Sequence[float]) -> tuple[float
     scene, standing as the person set it up). An object upside down (that axis within ~8° of
     straight down) has no smallest turn; it is given `reference` itself.
     """
-    up = quat_to_matrix(tuple(reference)).T @ np.array([0.0, 0.0, 1.0])  # type: ignore[arg-type]
-    rot = quat_to_matrix(tuple(current))  # type: ignore[arg-type]
+    up = quat_to_matrix(cast(Quat, tuple(reference))).T @ np.array([0.0, 0.0, 1.0])
+    rot = quat_to_matrix(cast(Quat, tuple(current)))
     now = rot @ up
     if now[2] < -0.99:
-        return tuple(float(v) for v in reference)  # type: ignore[return-value]
+        return cast(Quat, tuple(float(v) for v in reference))
     return _quat_from_matrix(_rotation_between(now / np.linalg.norm(now), np.array([0.0, 0.0, 1.0])) @ rot)
 
 

@@ -10,13 +10,13 @@ left the hand or fell off the table), "off_target" (it came to rest too far from
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, cast
 
 import numpy as np
 import pybullet as p
 
 from agent.core.ports import ExecutionResult
-from agent.core.world import Scene
+from agent.core.world import Scene, Vec3
 from sim import arm, geometry
 from sim.config import SimConfig
 
@@ -156,34 +156,34 @@ def pick_and_place(ctx: ArmContext, target: str, goal: np.ndarray) -> ExecutionR
         return _unreachable(ctx, target, goal)
     driver.gripper(0.0, settle=10)
     ee_pos, ee_orn = driver.ee_pose()
-    obj_pos, obj_orn = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
-    inv_pos, inv_orn = c.invertTransform(ee_pos, ee_orn)  # type: ignore[attr-defined]
-    rel_pos, rel_orn = c.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)  # type: ignore[attr-defined]
-    grasp = c.createConstraint(  # type: ignore[attr-defined]
+    obj_pos, obj_orn = c.getBasePositionAndOrientation(body)
+    inv_pos, inv_orn = c.invertTransform(ee_pos, ee_orn)
+    rel_pos, rel_orn = c.multiplyTransforms(inv_pos, inv_orn, obj_pos, obj_orn)
+    grasp = c.createConstraint(
         ctx.robot, arm.EE_LINK, body, -1, p.JOINT_FIXED, [0, 0, 0],
         parentFramePosition=rel_pos, childFramePosition=[0, 0, 0], parentFrameOrientation=rel_orn,
     )
-    c.changeConstraint(grasp, maxForce=500)  # type: ignore[attr-defined]
+    c.changeConstraint(grasp, maxForce=500)
     held = True
     try:
         for name in ("lift", "above_place", "place"):
             _follow(driver, plan[name])
             ee_now, ee_orn_now = driver.ee_pose()
-            obj_now, _ = c.getBasePositionAndOrientation(body)  # type: ignore[attr-defined]
-            expected = np.asarray(c.multiplyTransforms(ee_now, ee_orn_now, rel_pos, rel_orn)[0])  # type: ignore[attr-defined]
+            obj_now, _ = c.getBasePositionAndOrientation(body)
+            expected = np.asarray(c.multiplyTransforms(ee_now, ee_orn_now, rel_pos, rel_orn)[0])
             if np.linalg.norm(np.asarray(obj_now) - expected) > 0.03:
                 held = False
                 break
     finally:
-        c.removeConstraint(grasp)  # type: ignore[attr-defined]
+        c.removeConstraint(grasp)
     driver.gripper(0.04, settle=ctx.config.settle_steps)
     _follow(driver, plan["retreat"])
     driver.move_to(np.asarray(arm.REST))
-    final = np.asarray(c.getBasePositionAndOrientation(body)[0], float)  # type: ignore[attr-defined]
+    final = np.asarray(c.getBasePositionAndOrientation(body)[0], float)
     error = float(np.linalg.norm(final - goal))
-    position = tuple(float(v) for v in final)
+    position = cast(Vec3, tuple(float(v) for v in final))
     if not held or final[2] < -0.05:
-        return ExecutionResult(False, "dropped", position, error)  # type: ignore[arg-type]
+        return ExecutionResult(False, "dropped", position, error)
     if error > ctx.config.place_tolerance:
-        return ExecutionResult(False, "off_target", position, error)  # type: ignore[arg-type]
-    return ExecutionResult(True, "ok", position, error)  # type: ignore[arg-type]
+        return ExecutionResult(False, "off_target", position, error)
+    return ExecutionResult(True, "ok", position, error)

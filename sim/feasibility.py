@@ -91,7 +91,7 @@ class FeasibilityChecker:
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config or SimConfig()
-        self.c: object | None = None
+        self.c: sim_client.BulletClient | None = None
         self._pool: dict[tuple[str, tuple[float, ...]], list[int]] = {}
         self._cache: dict[tuple[Scene, str], _Prepared] = {}
         self._active: _Prepared | None = None
@@ -119,7 +119,7 @@ class FeasibilityChecker:
         return self._solver
 
     def shutdown(self) -> None:
-        sim_client.disconnect(self.c)  # type: ignore[arg-type]
+        sim_client.disconnect(self.c)
         self.c, self._solver, self._active, self._shown = None, None, None, None
         self._pool.clear()
         self._cache.clear()
@@ -141,7 +141,7 @@ class FeasibilityChecker:
         if pos.ndim != 2 or pos.shape[1] != 3:
             raise ValueError(f"positions must be (N, 3), got {pos.shape}")
         prep = self._activate(task.scene, task.target)
-        scene, target = prep.scene, prep.target
+        scene = prep.scene
         stack = task.relation in self.config.stack_relations
         if stack and not task.references:
             raise ValueError(f"relation {task.relation!r} needs a reference to stand on")
@@ -270,16 +270,17 @@ class FeasibilityChecker:
         """pybullet's verdict on the (candidate, yaw, object) pairs in `near`, into `hit`."""
         margin = self.config.margin
         # pybullet's client wrapper builds a bound call at every attribute access: bind once.
-        place = self.c.resetBasePositionAndOrientation  # type: ignore[union-attr]
-        closest = self.c.getClosestPoints  # type: ignore[union-attr]
+        assert self.c is not None  # setup() connected
+        place = self.c.resetBasePositionAndOrientation
+        closest = self.c.getClosestPoints
         if self._shown is not prep:
             self._show(prep)
         target_body = prep.bodies[prep.target.name]
         other_bodies = [prep.bodies[prep.other_names[i]] for i in keep]
         rest_rows = rest.tolist()
         for n in np.flatnonzero(near.any(axis=(1, 2))).tolist():
-            ks, ms = np.nonzero(near[n])  # the near (yaw, object) pairs of this candidate, yaw by yaw
-            ks, ms = ks.tolist(), ms.tolist()
+            yaws, objects = np.nonzero(near[n])  # the near (yaw, object) pairs of this candidate, yaw by yaw
+            ks, ms = yaws.tolist(), objects.tolist()
             i = 0
             while i < len(ks) and not hit[n]:
                 k = ks[i]
@@ -407,6 +408,7 @@ class FeasibilityChecker:
         used: dict[tuple[str, tuple[float, ...]], int] = {}
         prep.bodies = {}
         c = self.c
+        assert c is not None  # setup() connected
         for obj in prep.scene.objects:
             k = _shape_key(obj)
             pool = self._pool.setdefault(k, [])
@@ -415,7 +417,7 @@ class FeasibilityChecker:
                 pool.append(bodies.create_object(c, obj, static=True, visual=False))
             body = pool[i]
             used[k] = i + 1
-            c.resetBasePositionAndOrientation(body, list(obj.position), list(obj.orientation))  # type: ignore[attr-defined]
+            c.resetBasePositionAndOrientation(body, list(obj.position), list(obj.orientation))
             prep.bodies[obj.name] = body
         self._shown = prep
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -34,7 +34,7 @@ DIRECTIONS = {d.id: math.radians(d.judge["azimuth_deg"]) for d in DEFINITIONS if
 """Azimuth of each directional relation in the world frame (formats.md: +x right, +y behind)."""
 
 
-def judge_thresholds(definitions: tuple[RelationDefinition, ...]) -> dict[str, object]:
+def judge_thresholds(definitions: tuple[RelationDefinition, ...]) -> dict[str, Any]:
     """PersonConfig's thresholds from the records' judge tables (degrees -> radians, lists -> tuples).
 
     A threshold several relations share (the directional ones) must have one value.
@@ -61,27 +61,27 @@ class PersonConfig:
 
     The judge's thresholds default to the relation records (templates/relations.toml)."""
 
-    direction_tolerance: float = _T["direction_tolerance"]  # type: ignore[assignment]
+    direction_tolerance: float = _T["direction_tolerance"]
     """Directional relations: the target lies within this angle of the direction, seen from the reference."""
-    max_gap: float = _T["max_gap"]  # type: ignore[assignment]
+    max_gap: float = _T["max_gap"]
     """Directional relations: the footprints are at most this far apart."""
-    close_gap: float = _T["close_gap"]  # type: ignore[assignment]
+    close_gap: float = _T["close_gap"]
     """close_to: the footprints are at most this far apart."""
-    far_distance: float = _T["far_distance"]  # type: ignore[assignment]
-    far_gap: float = _T["far_gap"]  # type: ignore[assignment]
+    far_distance: float = _T["far_distance"]
+    far_gap: float = _T["far_gap"]
     """far_from: centre distance at least far_distance and footprint gap at least far_gap."""
-    between_t: tuple[float, float] = _T["between_t"]  # type: ignore[assignment]
+    between_t: tuple[float, float] = _T["between_t"]
     """between: the projection onto the segment joining the references lies in this range..."""
-    between_lateral: float = _T["between_lateral"]  # type: ignore[assignment]
-    between_lateral_max: float = _T["between_lateral_max"]  # type: ignore[assignment]
+    between_lateral: float = _T["between_lateral"]
+    between_lateral_max: float = _T["between_lateral_max"]
     """...and the offset from it is at most min(between_lateral × segment length, between_lateral_max)."""
-    among_fraction: float = _T["among_fraction"]  # type: ignore[assignment]
+    among_fraction: float = _T["among_fraction"]
     """among: within this fraction of the references' mean distance from their centroid."""
-    closer_factor: float = _T["closer_factor"]  # type: ignore[assignment]
-    farther_factor: float = _T["farther_factor"]  # type: ignore[assignment]
+    closer_factor: float = _T["closer_factor"]
+    farther_factor: float = _T["farther_factor"]
     """closer / farther: the distance to the reference shrinks below / grows above this × the initial one."""
-    other_side_tolerance: float = _T["other_side_tolerance"]  # type: ignore[assignment]
-    other_side_range: tuple[float, float] = _T["other_side_range"]  # type: ignore[assignment]
+    other_side_tolerance: float = _T["other_side_tolerance"]
+    other_side_range: tuple[float, float] = _T["other_side_range"]
     """other_side: direction flipped (within tolerance) and distance within this range × the initial one."""
     height_tolerance: float = 0.02
     """How far above its resting height the target may be and still count as placed there."""
@@ -123,7 +123,7 @@ class SimulatedPerson:
 
     # --- judging -------------------------------------------------------------------------------
 
-    def judge(self, task: Task, position: Sequence[float]) -> bool:
+    def judge(self, task: Task, position: Sequence[float] | np.ndarray) -> bool:
         """Does putting the target's centre at `position` satisfy the relation in `task.scene`?
 
         A relation the person has no sense of (one taught at run time under a new name) is
@@ -138,7 +138,7 @@ class SimulatedPerson:
         return bool(judge(task, p))
 
     def _target_at(self, task: Task, p: np.ndarray) -> SceneObject:
-        return task.scene.get(task.target).moved(tuple(p))  # type: ignore[arg-type]
+        return task.scene.get(task.target).moved(tuple(p))
 
     def _on_table(self, task: Task, p: np.ndarray) -> bool:
         """Standing on the table (not on an object, not hovering), footprint centre over the table."""
@@ -353,7 +353,7 @@ def _angle(a: np.ndarray, b: np.ndarray) -> float:
     return math.acos(float(np.clip((a @ b) / (na * nb), -1.0, 1.0)))
 
 
-def _distance(a: Sequence[float], b: Sequence[float]) -> float:
+def _distance(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> float:
     return float(math.hypot(a[0] - b[0], a[1] - b[1]))
 
 

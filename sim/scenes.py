@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
 from agent.core.catalogue import CATALOGUE
 from agent.core.errors import FormatError
 from agent.core.formats import Where, parse_scene, read_json
-from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, SceneObject, yaw_quat
+from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Quat, Scene, SceneObject, Vec3, yaw_quat
 from sim import geometry
 
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
@@ -123,9 +124,9 @@ def _try_random_scene(
             # Rounded as a scene file would store them, so generated scenes round-trip exactly.
             x = round(float(rng.uniform(-sx / 2, sx / 2)), 4)
             y = round(float(rng.uniform(-sy / 2, sy / 2)), 4)
-            orientation = tuple(round(v, 8) for v in yaw_quat(yaw))
+            orientation = cast(Quat, tuple(round(v, 8) for v in yaw_quat(yaw)))
             obj = SceneObject(
-                name, entry.shape, entry.size, (x, y, round(entry.size[2] / 2.0, 6)), orientation,  # type: ignore[arg-type]
+                name, entry.shape, entry.size, (x, y, round(entry.size[2] / 2.0, 6)), orientation,
                 entry.color, name not in inactive,
             )
             lo, hi = geometry.aabb(obj)
@@ -136,4 +137,4 @@ def _try_random_scene(
             if all(geometry.footprint_distance(obj, other) >= CLUTTER_GAP for other in placed):
                 placed.append(obj)
                 break
-    return Scene(tuple(placed), tuple(table_size), tuple(robot_base))  # type: ignore[arg-type]
+    return Scene(tuple(placed), cast(tuple[float, float], tuple(table_size)), cast(Vec3, tuple(robot_base)))

@@ -12,13 +12,13 @@ import logging
 import math
 import threading
 from dataclasses import replace
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Iterator, Sequence, cast
 
 import numpy as np
 import pybullet as p
 
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose
-from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Scene, Task, quat_to_matrix
+from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Quat, Scene, Task, quat_to_matrix
 from sim import arm, bodies, geometry
 from sim.drag import MouseDrag
 from sim import client as sim_client
@@ -34,7 +34,7 @@ UPRIGHT_TOLERANCE = math.radians(10)
 
 
 def _tilt(a: Sequence[float], b: Sequence[float]) -> float:
-    za, zb = quat_to_matrix(tuple(a))[:, 2], quat_to_matrix(tuple(b))[:, 2]  # type: ignore[arg-type]
+    za, zb = quat_to_matrix(cast(Quat, tuple(a)))[:, 2], quat_to_matrix(cast(Quat, tuple(b)))[:, 2]
     return math.acos(float(np.clip(za @ zb, -1.0, 1.0)))
 
 
@@ -43,7 +43,7 @@ class PybulletWorld:
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config or SimConfig()
-        self.c: object | None = None
+        self.c: sim_client.BulletClient | None = None
         self.gui = False
         """True when a pybullet window is really open."""
         self.gui_message: str | None = None
@@ -71,12 +71,12 @@ class PybulletWorld:
         self.c, self.gui_message = sim_client.connect(self.config.gui)
         c = self.c
         self.gui = self.gui_message is None and self.config.gui
-        c.setGravity(0, 0, -9.81)  # type: ignore[attr-defined]
-        c.setTimeStep(self.config.time_step)  # type: ignore[attr-defined]
+        c.setGravity(0, 0, -9.81)
+        c.setTimeStep(self.config.time_step)
         if self.gui:
-            c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)  # type: ignore[attr-defined]
+            c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
             distance, yaw, pitch, target = self.config.gui_camera
-            c.resetDebugVisualizerCamera(distance, yaw, pitch, list(target))  # type: ignore[attr-defined]
+            c.resetDebugVisualizerCamera(distance, yaw, pitch, list(target))
         bodies.create_floor(c)
         self._build_table(DEFAULT_TABLE_SIZE)
         self._arm_visuals = self.gui or self.config.arm_visuals
@@ -91,7 +91,7 @@ class PybulletWorld:
             self.mouse = MouseDrag(c, self._lock, lambda: dict(self._bodies), self.observe,
                                    lambda name: self._scene.get(name).orientation)
             self.mouse.start()
-            c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
+            c.setRealTimeSimulation(1)
 
     @contextlib.contextmanager
     def _stepping(self) -> Iterator[None]:
@@ -103,19 +103,21 @@ class PybulletWorld:
             if self.mouse is not None:
                 self.mouse.cancel()
             if self.gui:
-                self.c.setRealTimeSimulation(0)  # type: ignore[attr-defined]
+                assert self.c is not None  # a window means a connected client
+                self.c.setRealTimeSimulation(0)
             try:
                 yield
             finally:
                 if self.gui:
-                    self.c.setRealTimeSimulation(1)  # type: ignore[attr-defined]
+                    assert self.c is not None
+                    self.c.setRealTimeSimulation(1)
 
     def shutdown(self) -> None:
         if self.mouse is not None:
             self.mouse.stop()
             self.mouse = None
         self.checker.shutdown()
-        sim_client.disconnect(self.c)  # type: ignore[arg-type]
+        sim_client.disconnect(self.c)
         self.c = None
         self._bodies = {}
 
@@ -136,10 +138,11 @@ class PybulletWorld:
         self._step_listeners.append(listener)
 
     def _build_table(self, size: tuple[float, float]) -> None:
+        assert self.c is not None  # setup() connected
         for body in self._table:
-            self.c.removeBody(body)  # type: ignore[attr-defined]
+            self.c.removeBody(body)
         self._table = bodies.create_table(self.c, size)
-        self._table_size = tuple(size)  # type: ignore[assignment]
+        self._table_size = cast(tuple[float, float], tuple(size))
 
     # --- scenes ------------------------------------------------------------------------------
 
@@ -147,11 +150,12 @@ class PybulletWorld:
         """Show `scene`: objects at their poses (at rest), the arm at REST at the scene's base."""
         self.setup()
         c = self.c
+        assert c is not None
         with self._lock:
             if self.mouse is not None:
                 self.mouse.cancel()  # what it carries is about to go
             for body in self._bodies.values():
-                c.removeBody(body)  # type: ignore[attr-defined]
+                c.removeBody(body)
             if tuple(scene.table_size) != self._table_size:
                 self._build_table(scene.table_size)
             arm.place_base(c, self.robot, scene.robot_base)
@@ -201,8 +205,9 @@ class PybulletWorld:
                 _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
                 z = float(geometry.rest_z(obj, height)[0]) + 5e-4
             body = self._bodies[name]
-            self.c.resetBasePositionAndOrientation(body, [float(x), float(y), float(z)], list(obj.orientation))  # type: ignore[attr-defined]
-            self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])  # type: ignore[attr-defined]
+            assert self.c is not None  # it has bodies: setup() connected
+            self.c.resetBasePositionAndOrientation(body, [float(x), float(y), float(z)], list(obj.orientation))
+            self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
             self.step(self.config.settle_steps)
             return self.observe()
 
@@ -229,27 +234,28 @@ class PybulletWorld:
         """World poses of the Panda's base and links (URDF link frames), for the recorder."""
         self.setup()
         c = self.c
-        pos, orn = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
-        out = [LinkPose("panda_link0", tuple(pos), tuple(orn))]  # type: ignore[arg-type]
-        n = c.getNumJoints(self.robot)  # type: ignore[attr-defined]
-        states = c.getLinkStates(self.robot, list(range(n)), computeForwardKinematics=True)  # type: ignore[attr-defined]
+        assert c is not None
+        pos, orn = c.getBasePositionAndOrientation(self.robot)
+        out = [LinkPose("panda_link0", tuple(pos), tuple(orn))]
+        n = c.getNumJoints(self.robot)
+        states = c.getLinkStates(self.robot, list(range(n)), computeForwardKinematics=True)
         for j, s in enumerate(states):
-            link = c.getJointInfo(self.robot, j)[12].decode()  # type: ignore[attr-defined]
-            out.append(LinkPose(link, tuple(s[4]), tuple(s[5])))  # type: ignore[arg-type]
+            link = c.getJointInfo(self.robot, j)[12].decode()
+            out.append(LinkPose(link, tuple(s[4]), tuple(s[5])))
         return out
 
     def _load_arm_visuals(self) -> None:
         """Replace the arm loaded without meshes (SimConfig.arm_visuals) by one with, in the same state."""
         c = self.c
-        assert self.driver is not None
-        base = c.getBasePositionAndOrientation(self.robot)  # type: ignore[attr-defined]
-        n = c.getNumJoints(self.robot)  # type: ignore[attr-defined]
-        joints = c.getJointStates(self.robot, list(range(n)))  # type: ignore[attr-defined]
+        assert c is not None and self.driver is not None
+        base = c.getBasePositionAndOrientation(self.robot)
+        n = c.getNumJoints(self.robot)
+        joints = c.getJointStates(self.robot, list(range(n)))
         robot = arm.load_panda(c, DEFAULT_ROBOT_BASE, visuals=True)
-        c.resetBasePositionAndOrientation(robot, *base)  # type: ignore[attr-defined]
+        c.resetBasePositionAndOrientation(robot, *base)
         for j, (position, velocity, *_) in enumerate(joints):
-            c.resetJointState(robot, j, position, velocity)  # type: ignore[attr-defined]
-        c.removeBody(self.robot)  # type: ignore[attr-defined]
+            c.resetJointState(robot, j, position, velocity)
+        c.removeBody(self.robot)
         self.robot = self.driver.robot = robot
         self.driver.hold()
         self._arm_visuals = True
@@ -263,10 +269,11 @@ class PybulletWorld:
         if not self._arm_visuals:
             self._load_arm_visuals()
         c = self.c
+        assert c is not None
         cfg = self.config
-        view = c.computeViewMatrix(  # type: ignore[attr-defined]
+        view = c.computeViewMatrix(
             cameraEyePosition=list(cfg.camera_eye), cameraTargetPosition=list(cfg.camera_target), cameraUpVector=[0, 0, 1]
         )
-        proj = c.computeProjectionMatrixFOV(fov=cfg.camera_fov, aspect=width / height, nearVal=0.05, farVal=5.0)  # type: ignore[attr-defined]
-        w, h, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)  # type: ignore[attr-defined]
+        proj = c.computeProjectionMatrixFOV(fov=cfg.camera_fov, aspect=width / height, nearVal=0.05, farVal=5.0)
+        w, h, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)
         return np.reshape(np.asarray(rgba, np.uint8), (h, w, 4))[:, :, :3].copy()

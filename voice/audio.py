@@ -21,7 +21,7 @@ __all__ = ["SAMPLE_RATE", "LEAD", "duration", "frames", "mix_at_snr", "read_wav"
 def read_wav(path: str | Path | BinaryIO) -> np.ndarray:
     """The file's audio as 16 kHz mono int16 (channels mixed down, other rates resampled)."""
     try:
-        with wave.open(path if hasattr(path, "read") else str(path), "rb") as w:  # type: ignore[arg-type]
+        with wave.open(path if hasattr(path, "read") else str(path), "rb") as w:  # type: ignore[arg-type]  # mypy does not narrow by hasattr
             rate, channels, width, n = w.getframerate(), w.getnchannels(), w.getsampwidth(), w.getnframes()
             raw = w.readframes(n)
     except (wave.Error, EOFError) as e:

@@ -46,7 +46,7 @@ class EspeakSpeaker:
         if done.returncode != 0 or not done.stdout:
             raise SpeakerError(f"{self.program} failed: {done.stderr.decode(errors='replace').strip() or done.returncode}")
         try:
-            return read_wav(io.BytesIO(done.stdout))  # type: ignore[arg-type]
+            return read_wav(io.BytesIO(done.stdout))
         except AudioError as e:
             raise SpeakerError(f"{self.program} wrote no readable audio ({e})") from None
 

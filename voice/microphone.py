@@ -38,7 +38,7 @@ POLL = 0.1
 def sounddevice_module() -> Any:
     """`sounddevice`, or NoMicrophone saying which part is missing."""
     try:
-        import sounddevice  # type: ignore[import-not-found, import-untyped, unused-ignore]
+        import sounddevice
     except ImportError:
         raise NoMicrophone(f'the microphone needs the sounddevice package (pip install -e ".[speech]"); {INSTEAD}') from None
     except OSError:  # the package is there, PortAudio is not
@@ -209,7 +209,7 @@ class Microphone:
                 if self._closed.is_set():
                     return
                 if self._stopped.is_set():
-                    raise NoMicrophone(f"the sound input device {self.description} stopped delivering audio; {INSTEAD}")
+                    raise NoMicrophone(f"the sound input device {self.description} stopped delivering audio; {INSTEAD}") from None
                 continue
             if (self.rate, self.channels) == (SAMPLE_RATE, 1):
                 out = block[:, 0]

@@ -19,7 +19,7 @@ import json
 import math
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, cast
 
 from agent.core.catalogue import lookup
 from agent.core.errors import FormatError, RobotError
@@ -30,8 +30,10 @@ from agent.core.world import (
     DEFAULT_TABLE_SIZE,
     IDENTITY,
     Demonstration,
+    Quat,
     Scene,
     SceneObject,
+    Vec3,
 )
 
 if TYPE_CHECKING:  # jsonschema is imported where a record is first validated (~0.2 s at start-up)
@@ -169,7 +171,8 @@ SCHEMAS = ("scene", "demonstration", "command-request", "report")
 @cache
 def published(name: str) -> dict[str, Any]:
     """A published schema as its file says (docs/schemas/<name>.schema.json)."""
-    return json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text(encoding="utf-8"))  # type: ignore[no-any-return]
+    schema: dict[str, Any] = json.loads((SCHEMA_DIR / f"{name}.schema.json").read_text(encoding="utf-8"))
+    return schema
 
 
 def _inlined(node: Any, doc: str) -> Any:
@@ -350,9 +353,9 @@ def _is_unit(q: tuple[float, ...]) -> bool:
 
 def _scene(d: dict[str, Any], w: Where, field: str) -> Scene:
     """The scene of a schema-valid dict: what the schema cannot check, checked here."""
-    pre = f"{field}." if field else ""
-    table_size = tuple(float(v) for v in d.get("table", {}).get("size", DEFAULT_TABLE_SIZE))
-    base = tuple(float(v) for v in d.get("robot", {}).get("base_position", DEFAULT_ROBOT_BASE))
+    pre = f"{field}." if field else ""  # the schema fixes the arrays' lengths: hence the casts below
+    table_size = cast(tuple[float, float], tuple(float(v) for v in d.get("table", {}).get("size", DEFAULT_TABLE_SIZE)))
+    base = cast(Vec3, tuple(float(v) for v in d.get("robot", {}).get("base_position", DEFAULT_ROBOT_BASE)))
     objects: list[SceneObject] = []
     seen: set[str] = set()
     for i, o in enumerate(d["objects"]):
@@ -368,15 +371,15 @@ def _scene(d: dict[str, Any], w: Where, field: str) -> Scene:
         size_raw = o.get("size", list(entry.size) if entry and shape == entry.shape else None)
         if size_raw is None:
             raise w.error(f"{f}.size", "is missing", hint)
-        orientation = tuple(float(v) for v in o.get("orientation", IDENTITY))
+        orientation = cast(Quat, tuple(float(v) for v in o.get("orientation", IDENTITY)))
         if not _is_unit(orientation):
             raise w.error(f"{f}.orientation", "must be a unit quaternion [qx, qy, qz, qw]", hint)
         color_raw = o.get("color", list(entry.color) if entry else None)
-        color = None if color_raw is None else tuple(float(c) for c in color_raw)
-        objects.append(SceneObject(name, shape, tuple(float(v) for v in size_raw),  # type: ignore[arg-type]
-                                   tuple(float(v) for v in o["position"]), orientation,  # type: ignore[arg-type]
-                                   color, o.get("active", True)))  # type: ignore[arg-type]
-    return Scene(tuple(objects), table_size, base)  # type: ignore[arg-type]
+        color = None if color_raw is None else cast(Vec3, tuple(float(c) for c in color_raw))
+        objects.append(SceneObject(name, shape, cast(Vec3, tuple(float(v) for v in size_raw)),
+                                   cast(Vec3, tuple(float(v) for v in o["position"])), orientation,
+                                   color, o.get("active", True)))
+    return Scene(tuple(objects), table_size, base)
 
 
 def dump_scene(scene: Scene) -> dict[str, Any]:
@@ -445,16 +448,16 @@ def parse_demonstration(d: Any, where: Where | None = None, relations: RelationR
             raise w.error(f, f"'{name}' is not an object of the scene")
     if target not in d["final"]:
         raise w.error(f"final.{target}", "the target's final pose is missing")
-    final = {}
+    final: dict[str, tuple[Vec3, Quat]] = {}  # the schema fixes the arrays' lengths
     for name, pose in d["final"].items():
         f = f"final.{name}"
         if name not in scene:
             raise w.error(f, f"'{name}' is not an object of the scene")
-        orn = tuple(float(v) for v in pose.get("orientation", scene.get(name).orientation))
+        orn = cast(Quat, tuple(float(v) for v in pose.get("orientation", scene.get(name).orientation)))
         if not _is_unit(orn):
             raise w.error(f"{f}.orientation", "must be a unit quaternion [qx, qy, qz, qw]")
-        final[name] = (tuple(float(v) for v in pose["position"]), orn)
-    return Demonstration(d["id"], relation, target, tuple(refs), scene, final, d.get("command"))  # type: ignore[arg-type]
+        final[name] = (cast(Vec3, tuple(float(v) for v in pose["position"])), orn)
+    return Demonstration(d["id"], relation, target, tuple(refs), scene, final, d.get("command"))
 
 
 def dump_demonstration(demo: Demonstration) -> dict[str, Any]:

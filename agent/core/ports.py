@@ -50,9 +50,19 @@ class CandidateCheck:
 class PlanLike(Protocol):
     """What the dialogue and the evaluation read of a plan (agent.model.placement.Plan)."""
 
-    status: str
-    position: np.ndarray | None
-
+    # Read-only (properties): a plan is a frozen dataclass.
+    @property
+    def status(self) -> str: ...
+    @property
+    def position(self) -> np.ndarray | None: ...
+    @property
+    def candidates(self) -> np.ndarray:
+        """(N, 3) the positions checked; the dialogue says from them why none was feasible."""
+        ...
+    @property
+    def reasons(self) -> Sequence[Reason]:
+        """The feasibility verdict per candidate."""
+        ...
     @property
     def ok(self) -> bool: ...
 

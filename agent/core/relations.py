@@ -68,12 +68,12 @@ class RelationSpec:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, object]) -> RelationSpec:
+    def from_dict(cls, d: dict[str, Any]) -> RelationSpec:
         return cls(
             id=str(d["id"]),
             phrase=str(d["phrase"]),
-            min_references=int(d.get("min_references", 1)),  # type: ignore[arg-type]
-            max_references=None if d.get("max_references") is None else int(d["max_references"]),  # type: ignore[arg-type]
+            min_references=int(d.get("min_references", 1)),
+            max_references=None if d.get("max_references") is None else int(d["max_references"]),
             frame_mode=FrameMode(d.get("frame_mode", "absolute")),
         )
 

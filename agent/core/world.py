@@ -7,7 +7,7 @@ never change under the dialogue's feet, and every other module can import it che
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Iterator, Mapping
+from typing import Iterator, Mapping, cast
 
 import numpy as np
 
@@ -36,8 +36,8 @@ class SceneObject:
     def moved(self, position: Vec3, orientation: Quat | None = None) -> SceneObject:
         return replace(
             self,
-            position=tuple(float(v) for v in position),  # type: ignore[arg-type]
-            orientation=self.orientation if orientation is None else tuple(float(v) for v in orientation),  # type: ignore[arg-type]
+            position=cast(Vec3, tuple(float(v) for v in position)),
+            orientation=self.orientation if orientation is None else cast(Quat, tuple(float(v) for v in orientation)),
         )
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:

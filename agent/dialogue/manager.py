@@ -176,8 +176,6 @@ class _Turn:
     query: str = "no_model"
     query_fields: dict[str, object] = field(default_factory=dict)
     replies: list[str] = field(default_factory=list)
-    heard: bool = False
-    """Transcribed from speech rather than typed: a command is read back before it is acted on."""
 
 
 @contextmanager
@@ -220,7 +218,7 @@ class DialogueManager:
         self.recorder: Recorder = recorder or NullRecorder()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.config = config
-        self.planner: Planner = planner or placement.plan  # type: ignore[assignment]
+        self.planner: Planner = planner or placement.plan
         self.on_say = on_say
         self.pending: PendingTask | None = None
         self.question: Question | None = None
@@ -476,7 +474,7 @@ class DialogueManager:
     # --- hooks ---------------------------------------------------------------------------------
 
     def _record_state(self, event: EventData) -> None:
-        assert event.transition is not None
+        assert event.transition is not None and event.transition.dest is not None  # no internal transitions
         self.recorder.log_state(event.transition.source, event.transition.dest, event.event.name)
 
     def _on_exception(self, event: EventData) -> None:
@@ -811,4 +809,4 @@ def mermaid() -> str:
     model = _Drawing()
     GraphMachine(model=model, states=[s.value for s in State], transitions=TRANSITIONS, initial=State.IDLE.value,
                  auto_transitions=False, graph_engine="mermaid", show_conditions=True, title="spatial-teach dialogue")
-    return str(model.get_graph().source)  # type: ignore[attr-defined]
+    return str(model.get_graph().source)  # type: ignore[attr-defined]  # GraphMachine adds get_graph to the model at run time

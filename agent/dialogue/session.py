@@ -13,7 +13,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, cast
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from agent.core.paths import logs_dir
 from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.free_spot import free_spot
 from agent.dialogue.replies import render, spoken_phrase
-from agent.core.world import Scene
+from agent.core.world import Scene, Vec3
 
 if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see app.compose
     from agent.dialogue.manager import DialogueManager
@@ -119,7 +119,7 @@ class Session:
         self._log_step()
         if scene is None:
             return None
-        return task.target, tuple(float(v) for v in scene.get(task.target).position)  # type: ignore[return-value]
+        return task.target, cast(Vec3, tuple(float(v) for v in scene.get(task.target).position))
 
     # --- views ---------------------------------------------------------------------------------
 
@@ -134,7 +134,9 @@ class Session:
         for e in memory.entries():
             if e.n_demonstrations == 0:
                 continue
-            s = memory.distribution(e.spec.id).summary()  # type: ignore[union-attr]
+            learned = memory.distribution(e.spec.id)
+            assert learned is not None  # a relation with demonstrations has a model
+            s = learned.summary()
             lines.append(render("chat_model", phrase=e.spec.phrase, demos=e.n_demonstrations, **s))
         return lines or [render("knows_nothing")]
 

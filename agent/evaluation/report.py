@@ -14,7 +14,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence, TypeGuard
 
 import numpy as np
 
@@ -242,7 +242,7 @@ def validate_report(report: Any) -> list[str]:
 # --- reading: the formats.md rules -----------------------------------------------------------------
 
 
-def _is_int(x: Any) -> bool:
+def _is_int(x: Any) -> TypeGuard[int]:
     return isinstance(x, int) and not isinstance(x, bool)
 
 
@@ -268,7 +268,7 @@ def _parse_outcome(o: Any, where: str, problems: list[str]) -> TaskOutcome | Non
             problems.append(f"{where}.correct: must be null for an unsolved task")
     if len(problems) > n:
         return None
-    return TaskOutcome(solved, tuple(pos) if solved else None, correct if solved else None)  # type: ignore[arg-type]
+    return TaskOutcome(solved, tuple(pos) if solved else None, correct if solved else None)
 
 
 def _parse_tasks(tasks: Any, ids: set[str], where: str, problems: list[str]) -> Tasks:
@@ -436,7 +436,7 @@ def comparison_rows(summary: dict[str, Any]) -> list[tuple[str, str, str, str]]:
         if metric == "unseen" and k == 1:
             seen = [m for m in o["seen"]["mean"][2:] if m is not None]
             seen_c = [m for m in o["seen_correct"]["mean"][2:] if m is not None]
-            rng = lambda v: f"{100 * min(v):.1f}–{100 * max(v):.1f} %" if v else "–"  # noqa: E731
+            rng: Callable[[list[float]], str] = lambda v: f"{100 * min(v):.1f}–{100 * max(v):.1f} %" if v else "–"  # noqa: E731
             rows.append(("seen plateau, interactions 2–10", "89–92 %", rng(seen), rng(seen_c)))
             rows.append(("demonstrations after 2", paper("demonstrations@2", False),
                          _num(*_at(o["demonstrations"], 2, "std_relations")), ""))

@@ -22,7 +22,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import active_children, get_context
-from typing import Any, Callable, Iterable, Protocol, Sequence
+from typing import Any, Callable, Iterable, Protocol, Sequence, cast
 
 import numpy as np
 
@@ -63,7 +63,7 @@ Judge = Callable[[Task, Sequence[float]], bool]
 def _real_memory(mode: str, learner: str = "paper") -> Learner:
     from agent.model.learning import learner_config
 
-    return LongTermMemory(":memory:", mode=mode, config=learner_config(learner))  # type: ignore[return-value]
+    return LongTermMemory(":memory:", mode=mode, config=learner_config(learner))
 
 
 @dataclass
@@ -74,7 +74,7 @@ class Parts:
     judge: Judge
     new_memory: Callable[[str, str], Learner] = _real_memory
     """(mode, learner name) -> a fresh memory."""
-    plan: Planner = placement.plan  # type: ignore[assignment]
+    plan: Planner = placement.plan
     baseline: Callable[[str], PlacementModel | None] = baseline_model
     close: Callable[[], None] = lambda: None
 
@@ -346,9 +346,9 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     for r in results:
         plan_seconds += r.plan_seconds
         if r.repetition is None:
-            baselines[r.relation] = r.payload  # type: ignore[assignment]
+            baselines[r.relation] = cast("Tasks | None", r.payload)  # a baseline unit's payload
         else:
-            repetitions[r.relation].append(r.payload)  # type: ignore[arg-type]
+            repetitions[r.relation].append(cast(Repetition, r.payload))
     relations = {rel: RelationResults(baselines[rel], tuple(repetitions[rel])) for rel in groups}
     report_config = {
         "version": __version__,

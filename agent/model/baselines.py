@@ -18,13 +18,13 @@ The offsets of each relation are in its record of templates/relations.toml.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from agent.core.ports import PlacementModel
 from agent.core.relations import load_definitions
-from agent.core.world import Task, references_aabb
+from agent.core.world import Task, Vec3, references_aabb
 
 EX = np.array([1.0, 0.0, 0.0])
 
@@ -39,12 +39,12 @@ def horizontal_direction(v: np.ndarray) -> np.ndarray:
 def reference_centre(task: Task) -> np.ndarray:
     """Centre of the axis-aligned box around all references (a single reference's box centre)."""
     lo, hi = references_aabb(task.scene, task.references)
-    return (lo + hi) / 2.0
+    return cast(np.ndarray, (lo + hi) / 2.0)
 
 
 def reference_mean(task: Task) -> np.ndarray:
     """Mean of the references' bounding-box centres (Table 1's 1/n sum p_ref_i)."""
-    return np.mean([np.add(*task.scene.get(r).aabb()) / 2.0 for r in task.references], axis=0)
+    return cast(np.ndarray, np.mean([np.add(*task.scene.get(r).aabb()) / 2.0 for r in task.references], axis=0))
 
 
 class _Baseline:
@@ -72,7 +72,7 @@ class FixedOffset(_Baseline):
     distance: float
 
     def position(self, task: Task) -> np.ndarray:
-        return reference_centre(task) + self.distance * np.asarray(self.axis, float)
+        return cast(np.ndarray, reference_centre(task) + self.distance * np.asarray(self.axis, float))
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ class TowardTarget(_Baseline):
 
     def position(self, task: Task) -> np.ndarray:
         centre = reference_mean(task) if self.use_mean else reference_centre(task)
-        return centre + self.distance * horizontal_direction(task.scene.position(task.target) - centre)
+        return cast(np.ndarray, centre + self.distance * horizontal_direction(task.scene.position(task.target) - centre))
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class ScaledOffset(_Baseline):
 
     def position(self, task: Task) -> np.ndarray:
         ref = reference_centre(task)
-        return ref + self.factor * (task.scene.position(task.target) - ref)
+        return cast(np.ndarray, ref + self.factor * (task.scene.position(task.target) - ref))
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def baseline_from(relation: str, record: dict[str, Any]) -> _Baseline:
     """The baseline a relation record's `baseline` table describes (templates/relations.toml)."""
     rule = record["rule"]
     if rule == "offset":
-        return FixedOffset(relation, tuple(float(a) for a in record["axis"]), float(record["distance"]))  # type: ignore[arg-type]
+        return FixedOffset(relation, cast(Vec3, tuple(float(a) for a in record["axis"])), float(record["distance"]))
     if rule == "toward_target":
         return TowardTarget(relation, float(record["distance"]), use_mean=record.get("centre", "box") == "mean")
     if rule == "scaled":

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -159,10 +159,10 @@ class CylindricalDistribution:
         # log I0(k) = log i0e(k) + k, so k cos(d) - log I0(k) = k (cos(d) - 1) - log i0e(k): finite for huge k.
         k = self.kappa
         log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - log_vonmises_norm(k)
-        return log_gauss + log_vm
+        return cast(np.ndarray, log_gauss + log_vm)
 
     def pdf(self, coords: np.ndarray) -> np.ndarray:
-        return np.exp(self.logpdf(coords))
+        return cast(np.ndarray, np.exp(self.logpdf(coords)))
 
     def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """(n, 3) samples of (r, phi, h); phi in [-pi, pi). r may be negative (the Gaussian is not truncated)."""

@@ -15,6 +15,7 @@ axis-aligned box. Pure numpy; metres; everything horizontal.
 from __future__ import annotations
 
 from functools import cached_property
+from typing import cast
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from agent.core.world import SceneObject, quat_to_matrix
 
 def wrap(a: np.ndarray) -> np.ndarray:
     """Angles into [-pi, pi]."""
-    return np.arctan2(np.sin(a), np.cos(a))
+    return cast(np.ndarray, np.arctan2(np.sin(a), np.cos(a)))
 
 ROUND_SIDES = 32
 """Sides of the polygon standing in for a round footprint (circumscribed: never smaller)."""
@@ -33,7 +34,7 @@ def _edge_normals(poly: np.ndarray) -> np.ndarray:
     """(K, 2) outward unit normals of a counter-clockwise polygon's edges."""
     edges = np.roll(poly, -1, axis=0) - poly
     normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return cast(np.ndarray, normals / np.linalg.norm(normals, axis=1, keepdims=True))
 
 
 def footprint(obj: SceneObject) -> np.ndarray:
@@ -47,10 +48,10 @@ def footprint(obj: SceneObject) -> np.ndarray:
     if obj.shape == "box":
         hx, hy = obj.size[0] / 2.0, obj.size[1] / 2.0
         local = np.array([[hx, -hy], [hx, hy], [-hx, hy], [-hx, -hy]])
-        return local @ rot[:2, :2].T
+        return cast(np.ndarray, local @ rot[:2, :2].T)
     radius = max(obj.size[:2]) / 2.0 / np.cos(np.pi / ROUND_SIDES)
     a = 2.0 * np.pi * np.arange(ROUND_SIDES) / ROUND_SIDES
-    return radius * np.stack([np.cos(a), np.sin(a)], axis=1)
+    return cast(np.ndarray, radius * np.stack([np.cos(a), np.sin(a)], axis=1))
 
 
 class ContactDistance:
@@ -79,7 +80,7 @@ class ContactDistance:
         """`self(a)` from cos(a) and sin(a), which a caller that maps to the world has anyway."""
         corner_angles, facet_nx, facet_ny, facet_d = self._sectors
         k = np.searchsorted(corner_angles, np.arctan2(sin, cos), side="right")  # the facet after corner k - 1
-        return facet_d[k] / (cos * facet_nx[k] + sin * facet_ny[k])
+        return cast(np.ndarray, facet_d[k] / (cos * facet_nx[k] + sin * facet_ny[k]))
 
     @cached_property
     def _sectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -132,7 +133,7 @@ class ContactDistance:
         nearest = np.linalg.norm(w - t[..., None] * e, axis=2).min(axis=1)
         rho = np.hypot(p[:, 0], p[:, 1])
         inside = rho - self(np.arctan2(p[:, 1], p[:, 0]))
-        return np.where(inside > 0.0, nearest, inside)
+        return cast(np.ndarray, np.where(inside > 0.0, nearest, inside))
 
     def centre_distance(self, azimuth: np.ndarray, gap: np.ndarray) -> np.ndarray:
         """(N,) how far along each azimuth the target's centre is when the gap (see `gap`) is `gap`:
@@ -144,7 +145,7 @@ class ContactDistance:
         out = np.maximum(contact + np.minimum(g, 0.0), 0.0)
         apart = g > 0.0
         if not apart.any():
-            return out
+            return cast(np.ndarray, out)
         u, g = u[apart], g[apart][:, None]
         v = self.polygon
         e, normal, offset = self.edges
@@ -158,4 +159,4 @@ class ContactDistance:
         disc = uv**2 - np.sum(v * v, axis=1) + g**2
         t_corner = np.where(disc >= 0.0, uv + np.sqrt(np.maximum(disc, 0.0)), -np.inf)
         out[apart] = np.maximum(np.nanmax(t_edge, axis=1), t_corner.max(axis=1))
-        return out
+        return cast(np.ndarray, out)

@@ -18,6 +18,7 @@ height above the references' bottom. All arrays are (N, 3) float; world units ar
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -69,7 +70,7 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped into [-pi, pi)."""
     w = (np.asarray(a, float) + np.pi) % (2.0 * np.pi) - np.pi
     # An angle a hair below -pi wraps to 2pi - tiny, which rounds to 2pi, i.e. +pi: fold it back.
-    return np.where(w >= np.pi, w - 2.0 * np.pi, w)
+    return cast(np.ndarray, np.where(w >= np.pi, w - 2.0 * np.pi, w))
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,7 +13,7 @@ them when that demonstration arrived) see the very same stream:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Sequence, cast
 
 import numpy as np
 
@@ -134,7 +134,7 @@ def scaled_radius(r_mean: float, spec: RelationSpec, config: ModelConfig) -> flo
 def demonstration_coords(demo: Demonstration, spec: RelationSpec, config: ModelConfig = ModelConfig()) -> np.ndarray:
     """(3,) (r, phi, h) of the target's final position, in the frame of the demonstration's initial scene."""
     frame = frame_for(demo.task, spec, config.frame)
-    return frame.to_cylindrical(demo.target_final_position[None, :])[0]
+    return cast(np.ndarray, frame.to_cylindrical(demo.target_final_position[None, :])[0])
 
 
 def augmented_copies(x: np.ndarray, demo_id: str, config: ModelConfig = ModelConfig()) -> np.ndarray:
@@ -142,7 +142,7 @@ def augmented_copies(x: np.ndarray, demo_id: str, config: ModelConfig = ModelCon
     rng = np.random.default_rng(stable_key(demo_id))
     copies = np.asarray(x, float) + rng.normal(0.0, config.augment_sigma, (config.augment_copies, 3))
     copies[:, 1] = wrap_angle(copies[:, 1])
-    return copies
+    return cast(np.ndarray, copies)
 
 
 def sample_stream(demos: Sequence[Demonstration], spec: RelationSpec, config: ModelConfig = ModelConfig()) -> np.ndarray:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from functools import cached_property, lru_cache
+from typing import cast
 
 import numpy as np
 
@@ -109,7 +110,7 @@ class Predictive:
     def squared_distance(self, coords: np.ndarray) -> np.ndarray:
         """(N,) Mahalanobis distance² of (r, h) plus 2κ(1 − cos Δφ): ~χ²(3) under the predictive."""
         z2, cos = self._quadratic(coords)
-        return z2 + 2.0 * self.kappa * (1.0 - cos)
+        return cast(np.ndarray, z2 + 2.0 * self.kappa * (1.0 - cos))
 
     def typical(self, coords: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: inside the `level` (e.g. 0.99) region of the predictive."""
@@ -127,7 +128,7 @@ class Predictive:
 
     def _log_density(self, z2: np.ndarray, cos: np.ndarray) -> np.ndarray:
         k = self.kappa
-        return -0.5 * z2 + self._precision[3] + k * (cos - 1.0) - self._log_vm_norm
+        return cast(np.ndarray, -0.5 * z2 + self._precision[3] + k * (cos - 1.0) - self._log_vm_norm)
 
     @cached_property
     def _log_vm_norm(self) -> float:

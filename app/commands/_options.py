@@ -6,7 +6,7 @@ import argparse
 import shutil
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable
 
 if TYPE_CHECKING:
     from agent.dialogue.session import SessionOptions
@@ -51,7 +51,7 @@ MIN_FREE_BYTES = 20_000_000
 """A recording needs room: below this much free space `--record` is refused before the session starts."""
 
 
-def at_least(minimum: int, maximum: int | None = None):  # type: ignore[no-untyped-def]
+def at_least(minimum: int, maximum: int | None = None) -> Callable[[str], int]:
     """An argparse type: an integer >= minimum (and <= maximum), so a bad value is a usage error, not a traceback."""
     def parse(text: str) -> int:
         try:
@@ -87,7 +87,7 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
 
     learner = getattr(args, "learner", "default")
     candidates = args.candidates if args.candidates is not None else default_candidates(learner_config(learner))
-    values: dict[str, object] = {
+    values: dict[str, Any] = {
         "scene": getattr(args, "scene", None) or "breakfast",
         "memory": args.memory, "record": args.record, "no_record": args.no_record,
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
@@ -95,8 +95,8 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
     }
     values.update(overrides)
     if not values["no_record"]:
-        check_recording(values["record"], values["memory"])  # type: ignore[arg-type]
-    return SessionOptions(**values)  # type: ignore[arg-type]
+        check_recording(values["record"], values["memory"])
+    return SessionOptions(**values)
 
 
 def program(name: str) -> str:

@@ -28,7 +28,7 @@ def add_voice_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--listen", metavar="FILE.wav|mic[:DEVICE]", default=None,
                        help="hear the person: a recording (cut into utterances), or the microphone "
                             "(the default input device, or DEVICE: a PortAudio device name or index)")
-    add_asr_argument(group)  # type: ignore[arg-type]
+    add_asr_argument(group)
     out = group.add_mutually_exclusive_group()
     out.add_argument("--speak", action="store_true", help="say the robot's replies aloud (espeak-ng)")
     out.add_argument("--speak-to", metavar="DIR", default=None, help="write each reply as DIR/NNN.wav")

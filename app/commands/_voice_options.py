@@ -8,6 +8,6 @@ ENGINES = ("pocketsphinx", "whisper")
 """voice.ENGINES, repeated so that --help does not import the voice adapter."""
 
 
-def add_asr_argument(parser: argparse.ArgumentParser) -> None:
+def add_asr_argument(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     parser.add_argument("--asr", choices=ENGINES, default="pocketsphinx",
                         help="speech recogniser (default: pocketsphinx; whisper needs the 'whisper' extra)")

@@ -21,6 +21,7 @@ from agent.core.errors import RobotError
 
 if TYPE_CHECKING:
     from app.commands._voice_chat import Voice
+    from app.viewer import WebViewer
     from nlu.worker import NluWorker
 
 
@@ -88,8 +89,9 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         raise
     voice.recorder = session.recorder  # voice (issue 13)
     try:
-        if getattr(session.world, "gui_message", None):
-            print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
+        refused = getattr(session.world, "gui_message", None)  # only the pybullet world has one
+        if refused:
+            print(render("chat_gui_refused", reason=refused), file=sys.stderr)
         if interactive:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
@@ -137,7 +139,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     return 0
 
 
-def _keep_serving(viewer, interactive: bool) -> None:  # type: ignore[no-untyped-def]
+def _keep_serving(viewer: WebViewer, interactive: bool) -> None:
     """On a terminal, serve the finished session until Ctrl-C; a piped chat stops with its input."""
     from agent.dialogue.replies import render
 

@@ -62,8 +62,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"person: {text}", flush=True)
 
     session = open_session(options, on_say=speak)
-    if getattr(session.world, "gui_message", None):
-        print(render("chat_gui_refused", reason=session.world.gui_message), file=sys.stderr)  # type: ignore[attr-defined]
+    refused = getattr(session.world, "gui_message", None)  # only the pybullet world has one
+    if refused:
+        print(render("chat_gui_refused", reason=refused), file=sys.stderr)
     try:
         for kind, *rest in ACTS:
             if kind == "say":

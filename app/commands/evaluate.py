@@ -152,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError(str(e), str(args.demos)) from None
     paths = write_outputs(report, args.out, plots=not args.no_plots)
     run_info = report.run
+    assert run_info is not None  # evaluate() times every run
     print(f"wrote {', '.join(str(p) for p in paths)}")
     print(f"{report.summary['overall']['scenarios']} learning scenarios in {run_info['total_seconds']:.1f} s "
           f"with {run_info['workers']} worker(s); {run_info['plans']['count']} plans, "

@@ -30,9 +30,9 @@ def run(args: argparse.Namespace) -> int:
     if args.nlu_command == "train":
         settings = TrainingSettings(seed=args.seed, n_train=args.n_train, n_dev=args.n_dev, max_steps=args.max_steps)
         output = args.output or DEFAULT_MODEL_DIR
-        record = train_model(output, args.templates, settings)
+        trained = train_model(output, args.templates, settings)
         print(f"model written to {output}")
-        print(json.dumps({k: record[k] for k in ("templates_sha256", "seed", "n_train", "dev_scores")}, indent=2))
+        print(json.dumps({k: trained[k] for k in ("templates_sha256", "seed", "n_train", "dev_scores")}, indent=2))
         return 0
     if args.nlu_command == "info":
         model = args.model or DEFAULT_MODEL_DIR

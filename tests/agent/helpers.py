@@ -32,7 +32,7 @@ def demo(relation: str, final_xy: tuple[float, float], id: str = "d1", scene: Sc
     return Demonstration(id, relation, target, references, scene, {target: ((final_xy[0], final_xy[1], z), (0.0, 0.0, 0.0, 1.0))})
 
 
-def taught_memory(path, demos: list[Demonstration] | None = None):  # type: ignore[no-untyped-def]
+def taught_memory(path, demos: list[Demonstration] | None = None):
     """A memory file at `path` holding `demos` (default: two right_of and one behind)."""
     from agent.memory.long_term import LongTermMemory
 

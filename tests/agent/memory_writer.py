@@ -20,7 +20,7 @@ def main(path: str, pause_at: int | None) -> None:
     store = memory.LongTermMemory._store_model
     calls = 0
 
-    def store_then_maybe_wait(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+    def store_then_maybe_wait(self, *args, **kwargs):
         nonlocal calls
         store(self, *args, **kwargs)
         calls += 1
@@ -28,7 +28,7 @@ def main(path: str, pause_at: int | None) -> None:
             print("mid-update", flush=True)
             time.sleep(120)
 
-    memory.LongTermMemory._store_model = store_then_maybe_wait  # type: ignore[method-assign]
+    memory.LongTermMemory._store_model = store_then_maybe_wait  # type: ignore[method-assign]  # the test patches the writer
     with memory.LongTermMemory(path) as m:
         start = len(m)
         for i in range(start, start + 100_000):

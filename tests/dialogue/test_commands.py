@@ -31,7 +31,7 @@ def test_a_piped_chat_prints_the_golden_transcript(tmp_path: Path) -> None:
     assert done.stdout == (TRANSCRIPTS / "teach_and_perform.out").read_text()
 
 
-def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys) -> None:
     script = tmp_path / "wrong.txt"
     script.write_text(f"@scene {SCRIPTS / 'scene.json'}\n> put the cup to the right of the plate\n? reply ~ ^Done\n")
     assert main(["run", str(script), "--no-record", "--quiet"]) == 1
@@ -41,7 +41,7 @@ def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys
     assert "+ robot: I am sorry, I don't know what 'to the right of' means yet" in err
 
 
-def test_a_malformed_script_is_rejected_with_its_line(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_a_malformed_script_is_rejected_with_its_line(tmp_path: Path, capsys) -> None:
     script = tmp_path / "bad.txt"
     script.write_text("> hello\n? weather sunny\n")
     assert main(["run", str(script)]) == 2
@@ -84,7 +84,7 @@ def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) ->
     (["chat", "--seed", "-1"], "--seed"), (["demo", "--seed", "-1"], "--seed"),
     (["run", "x.txt", "--seed", "-5"], "--seed"), (["demo", "--candidates", "0"], "--candidates"),
 ])
-def test_a_negative_seed_or_no_candidates_is_a_usage_error_not_a_traceback(command, option, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_a_negative_seed_or_no_candidates_is_a_usage_error_not_a_traceback(command, option, capsys) -> None:
     with pytest.raises(SystemExit) as e:
         main(command)
     assert e.value.code == 2

@@ -20,7 +20,7 @@ def world() -> TableWorld:
 
 
 @pytest.fixture
-def dialogue(world: TableWorld):  # type: ignore[no-untyped-def]
+def dialogue(world: TableWorld):
     with LongTermMemory(":memory:") as memory:
         yield DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, rng=np.random.default_rng(0))
 

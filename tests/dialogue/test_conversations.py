@@ -21,7 +21,7 @@ from tests.dialogue.conftest import SCRIPTS
 ALL = sorted(SCRIPTS.glob("*.txt"))
 
 
-def play(path: Path, memory: Path, understander, **options) -> None:  # type: ignore[no-untyped-def]
+def play(path: Path, memory: Path, understander, **options) -> None:
     script = read_script(path)
     scene = resolve_scene(script.scene, path.parent) or "breakfast"
     driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
@@ -34,7 +34,7 @@ def play(path: Path, memory: Path, understander, **options) -> None:  # type: ig
 
 
 @pytest.mark.parametrize("path", ALL, ids=[p.stem for p in ALL])
-def test_conversation(path: Path, tmp_path: Path, understander) -> None:  # type: ignore[no-untyped-def]
+def test_conversation(path: Path, tmp_path: Path, understander) -> None:
     play(path, tmp_path / "memory.sqlite", understander)
 
 

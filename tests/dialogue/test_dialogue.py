@@ -306,7 +306,7 @@ def test_an_untypical_plan_is_answered_as_not_sure_enough_and_asks_to_be_shown(d
     teach(dialogue, world)
     plan = dialogue.planner
 
-    def untypical(*args):  # type: ignore[no-untyped-def]
+    def untypical(*args):
         found = plan(*args)
         return dataclasses.replace(found, status="untypical", position=None, best=None)
 

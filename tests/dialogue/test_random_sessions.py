@@ -62,7 +62,7 @@ def _ids(memory: LongTermMemory) -> set[str]:
 @settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                    HealthCheck.too_slow])
 @given(steps)
-def test_random_sessions_keep_memory_equal_to_the_acknowledged_valid_demonstrations(world, understander, actions) -> None:  # type: ignore[no-untyped-def]
+def test_random_sessions_keep_memory_equal_to_the_acknowledged_valid_demonstrations(world, understander, actions) -> None:
     sim, scene = world
     sim.reset(scene)
     with LongTermMemory(":memory:") as memory:

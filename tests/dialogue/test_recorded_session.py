@@ -19,7 +19,7 @@ from tests.dialogue.rrd import columns, scalars, texts
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory: pytest.TempPathFactory, understander) -> dict:  # type: ignore[no-untyped-def]
+def recording(tmp_path_factory: pytest.TempPathFactory, understander) -> dict:
     tmp = tmp_path_factory.mktemp("recorded")
     path = tmp / "session.rrd"
     rr.set_strict_mode(True)

@@ -97,7 +97,7 @@ def test_a_failed_expectation_reads_as_a_diff(body: str, diff: str) -> None:
 
 
 def test_silence_is_reported_as_such() -> None:
-    assert verdict("? reply ~ x", replies=[]).endswith("+ (the robot said nothing)\n")  # type: ignore[union-attr]
+    assert verdict("? reply ~ x", replies=[]).endswith("+ (the robot said nothing)\n")  # type: ignore[union-attr]  # a failing check has a verdict
 
 
 def test_the_runner_stops_at_the_first_failure_and_keeps_the_transcript() -> None:

@@ -64,7 +64,7 @@ def test_every_utterance_and_action_is_one_step(session: Session) -> None:
 
 def test_what_the_person_did_is_logged_with_the_dialogue(session: Session) -> None:
     world_action(session, "/move cup 0.25 0.05")
-    assert session.recorder.utterances[-1] == ("world", "(the person moves the cup to x=0.250 y=0.050)")  # type: ignore[attr-defined]
+    assert session.recorder.utterances[-1] == ("world", "(the person moves the cup to x=0.250 y=0.050)")  # type: ignore[attr-defined]  # the test double records utterances
 
 
 def test_coordinates_are_shown_to_the_millimetre_without_negative_zero() -> None:

@@ -14,7 +14,7 @@ DRIFT = 0.002
 """Metres an untouched object may move during the robot's pick-and-place (physics noise)."""
 
 
-def test_untouched_objects_do_not_drift_while_the_robot_works(tmp_path: Path, understander) -> None:  # type: ignore[no-untyped-def]
+def test_untouched_objects_do_not_drift_while_the_robot_works(tmp_path: Path, understander) -> None:
     options = SessionOptions(scene=str(SCRIPTS / "scene.json"), memory=str(tmp_path / "m.sqlite"), no_record=True)
     with open_session(options, understander=understander) as session:
         session.say("put the cup to the right of the plate")

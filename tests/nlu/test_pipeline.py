@@ -55,8 +55,8 @@ def test_a_clause_is_read_by_the_pipeline_once():
 
 
 
-def _settings(tokenizer) -> tuple[object, ...]:  # type: ignore[no-untyped-def]
-    def pattern(f):  # type: ignore[no-untyped-def]
+def _settings(tokenizer) -> tuple[object, ...]:
+    def pattern(f):
         return None if f is None else f.__self__.pattern
 
     return (pattern(tokenizer.prefix_search), pattern(tokenizer.suffix_search), pattern(tokenizer.infix_finditer),

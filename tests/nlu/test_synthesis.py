@@ -36,7 +36,7 @@ def test_every_span_lies_on_token_boundaries():
 def test_spans_never_overlap_and_never_include_surrounding_spaces():
     for a in _sentences(500):
         spans = sorted(a.spans)
-        for (s1, e1, _), (s2, _, _) in zip(spans, spans[1:]):
+        for (_, e1, _), (s2, _, _) in zip(spans, spans[1:]):
             assert e1 <= s2, a.text
         for s, e, _ in spans:
             assert a.text[s:e] == a.text[s:e].strip() and e > s

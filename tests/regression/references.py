@@ -36,7 +36,7 @@ def reference_path(learner: str) -> Path:
 
 def small_config(learner: str) -> EvaluationConfig:
     """The small evaluation with the learner's own number of candidates, as a user would run it."""
-    return EvaluationConfig(**SMALL, workers=1, learner=learner,  # type: ignore[arg-type]
+    return EvaluationConfig(**SMALL, workers=1, learner=learner,  # type: ignore[arg-type]  # SMALL holds the right types
                             candidates=default_candidates(learner_config(learner)))
 
 

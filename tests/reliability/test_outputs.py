@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import errno
-import json
 import resource
 import signal
 import sqlite3
@@ -15,7 +14,7 @@ import pytest
 
 from agent.core.outputs import OutputError, check_output, write_atomically
 from tests.agent.helpers import taught_memory
-from tests.reliability.conftest import ROOT, assert_one_readable_line, cli_env, spatial_teach
+from tests.reliability.conftest import assert_one_readable_line, cli_env, spatial_teach
 
 
 @pytest.fixture

@@ -37,7 +37,7 @@ class Chat:
         threading.Thread(target=self._pump, args=(self.process.stderr, self.err.append), daemon=True).start()
 
     @staticmethod
-    def _pump(stream, sink) -> None:  # type: ignore[no-untyped-def]
+    def _pump(stream, sink) -> None:
         for line in stream:
             sink(line.rstrip("\n"))
 
@@ -56,7 +56,7 @@ class Chat:
                 lines.append(self.out.get(timeout=1.0))
             except queue.Empty:
                 if self.process.poll() is not None:  # it ended: nothing more will come
-                    raise RuntimeError(f"chat ended with exit code {self.process.returncode}; stderr: {self.err[-5:]}")
+                    raise RuntimeError(f"chat ended with exit code {self.process.returncode}; stderr: {self.err[-5:]}") from None
         try:
             while True:
                 lines.append(self.out.get(timeout=quiet))

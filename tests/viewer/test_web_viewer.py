@@ -15,7 +15,6 @@ import urllib.request
 from pathlib import Path
 from typing import Iterator
 
-import numpy as np
 import pytest
 
 from tests.dialogue.test_recording import record_a_turn
@@ -61,7 +60,7 @@ def test_view_serves_a_recording_that_a_browser_shows_with_its_dialogue(desktop:
         assert server.stdout is not None
         line = server.stdout.readline()
         url = re.search(r"http://127\.0\.0\.1:\d+/\S+", line)
-        assert url, f"{line!r}; stderr: {server.stderr.read() if server.poll() is not None else ''}"  # type: ignore[union-attr]
+        assert url, f"{line!r}; stderr: {server.stderr.read() if server.poll() is not None else ''}"  # type: ignore[union-attr]  # started with stderr=PIPE
         with Browser(desktop, url.group(0), tmp_path / "profile") as browser:
             img, text = wait_for_text(desktop, "person: put the cup right of the plate", tmp_path, LOAD_TIMEOUT, browser=browser)
         assert img.astype(float).std() > 20, f"the screenshot is blank (chromium exits: {browser.exits}, see {browser.log})"

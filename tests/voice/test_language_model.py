@@ -27,7 +27,7 @@ def parse(text: str) -> tuple[list[dict[tuple[str, ...], float]], list[dict[tupl
     return probs, bows
 
 
-def p(probs, bows, gram: tuple[str, ...]) -> float:  # type: ignore[no-untyped-def]
+def p(probs, bows, gram: tuple[str, ...]) -> float:
     if gram in probs[len(gram) - 1]:
         return probs[len(gram) - 1][gram]
     return bows[len(gram) - 2].get(gram[:-1], 1.0) * p(probs, bows, gram[1:])

@@ -64,7 +64,7 @@ class ListeningChat:
         for name, stream in (("out", self.process.stdout), ("err", self.process.stderr)):
             threading.Thread(target=self._pump, args=(name, stream), daemon=True).start()
 
-    def _pump(self, name: str, stream) -> None:  # type: ignore[no-untyped-def]
+    def _pump(self, name: str, stream) -> None:
         for line in stream:
             (self.out if name == "out" else self.err).append(line.rstrip("\n"))
 

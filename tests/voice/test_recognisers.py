@@ -17,7 +17,7 @@ SET = load_set()
 BY_ID = {e.id: e for e in SET}
 
 
-def understood(e, text: str, nlu) -> bool:  # type: ignore[no-untyped-def]
+def understood(e, text: str, nlu) -> bool:
     return judge(e, nlu.understand(text, BREAKFAST))
 
 

@@ -42,7 +42,7 @@ def test_the_scene_turns_whisper_s_choice_from_an_absent_object_to_a_present_one
     from voice.whisper import rerank
 
     nbest = [(-4.0, 10, "Put the can to the right of the plate."), (-5.0, 10, "Put the cup to the right of the plate.")]
-    assert rerank(nbest, domain_lm, 0.3)[0] == "put the can to the right of the plate"  # type: ignore[index]
+    assert rerank(nbest, domain_lm, 0.3)[0] == "put the can to the right of the plate"  # type: ignore[index]  # not None: there are hypotheses
     told = rerank(nbest, domain_lm, 0.3, SceneWords.of(BREAKFAST), absent_penalty=2.0)
     assert told is not None and told[0] == "put the cup to the right of the plate"
 
@@ -75,14 +75,14 @@ class SceneRecorder:
 
     def setup(self) -> None: ...
 
-    def hear_scene(self, names) -> None:  # type: ignore[no-untyped-def]
+    def hear_scene(self, names) -> None:
         self.scenes.append(list(names))
 
     def transcribe(self, pcm: np.ndarray) -> Heard:
         self.known_when_heard.append(self.scenes[-1] if self.scenes else [])
         return Heard("what do you know", 0.9, np.asarray(pcm, np.int16))
 
-    def utterances(self, frames):  # type: ignore[no-untyped-def]
+    def utterances(self, frames):
         yield self.transcribe(np.concatenate(list(frames)))
 
 
