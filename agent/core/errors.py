@@ -28,6 +28,7 @@ class FormatError(RobotError):
 
 
 class MemoryFileError(RobotError):
-    """A memory file that is corrupt, foreign or from an incompatible version."""
+    """A memory file that is corrupt, foreign, from an incompatible version, or that cannot be written
+    (agent.memory.ports: the one failure of the store a caller handles; nothing was changed)."""
 
     exit_code = 3

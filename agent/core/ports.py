@@ -16,6 +16,7 @@ from typing import Callable, Iterable, Iterator, Protocol, Sequence, runtime_che
 import numpy as np
 
 from agent.core.outcomes import Outcome
+from agent.core.planning import PlanningConfig
 from agent.core.relations import RelationSpec
 from agent.core.world import Quat, Scene, Task, Vec3
 
@@ -52,6 +53,10 @@ class PlanLike(Protocol):
 
     status: str
     position: np.ndarray | None
+    candidates: np.ndarray
+    """(N, 3) the candidates as checked (the dialogue says why none would do)."""
+    reasons: list[Reason]
+    """The feasibility verdict per candidate."""
 
     @property
     def ok(self) -> bool: ...
@@ -64,7 +69,15 @@ class FeasibilityChecker(Protocol):
 
 
 class PlacementModel(Protocol):
-    """Anything that can propose placing positions for a task: learned or baseline."""
+    """Anything that can propose placing positions for a task: learned or baseline.
+
+    `planning` tells the planner (agent.model.placement.plan) how to plan with it: None, the
+    paper's one round (propose, check, rank the feasible by `log_density`); a PlanningConfig, the
+    search, and then the model is a SearchedModel as well.
+    """
+
+    @property
+    def planning(self) -> PlanningConfig | None: ...
 
     def propose(self, task: Task, n: int, rng: np.random.Generator) -> np.ndarray:
         """(n, 3) world positions (a baseline may return fewer, e.g. its one fixed offset)."""
@@ -72,6 +85,23 @@ class PlacementModel(Protocol):
 
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         """(N,) ranking scores of world positions; higher is better."""
+        ...
+
+
+class SearchedModel(PlacementModel, Protocol):
+    """A PlacementModel with a PlanningConfig: what the planner's search needs besides propose and log_density."""
+
+    @property
+    def planning(self) -> PlanningConfig: ...
+
+    def propose_scored(self, task: Task, n: int, rng: np.random.Generator, spread: float = 1.0,
+                       within: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 3) world positions with their (n,) log densities; `spread` scales the spread (widen), `within`
+        a level: drawn evenly over that region of the model instead (the "typical" redraw)."""
+        ...
+
+    def assess(self, task: Task, positions: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) log densities and (N,) bool "inside the `level` region" of world positions (level None: all inside)."""
         ...
 
 
@@ -128,6 +158,10 @@ class Person(Protocol):
 
     def judge(self, task: Task, position: Sequence[float]) -> bool:
         """Does putting the target at `position` satisfy the relation (in `task.scene`)?"""
+        ...
+
+    def knows(self, relation: str) -> bool:
+        """Has the person a sense of this relation (one taught at run time under a new name has none)?"""
         ...
 
 

@@ -18,12 +18,14 @@ import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 from transitions import EventData, Machine
 
 from agent.core.catalogue import lookup
+from agent.core.errors import MemoryFileError
+from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
 from agent.core.relations import RelationSpec, slug
@@ -34,11 +36,9 @@ from agent.dialogue.reasons import why_infeasible
 from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.model import placement
+from agent.memory.ports import Memory
 from agent.memory.working import WorkingMemory
 from agent.model.learning import scaled_radius
-
-if TYPE_CHECKING:
-    from agent.memory.long_term import LongTermMemory
 
 logger = logging.getLogger(__name__)
 
@@ -112,7 +112,7 @@ TRANSITIONS: list[dict[str, Any]] = [
 
 @dataclass(frozen=True)
 class DialogueConfig:
-    candidates: int = 50
+    candidates: int = PAPER_CANDIDATES
     """Placing candidates sampled per plan (paper §4.4: 50)."""
     move_tolerance: float = 5e-3
     """Metres an object must move to count as moved by the person."""
@@ -203,7 +203,7 @@ class DialogueManager:
         *,
         understander: Understander,
         world: Simulator,
-        memory: LongTermMemory,
+        memory: Memory,
         working: WorkingMemory | None = None,
         recorder: Recorder | None = None,
         rng: np.random.Generator | None = None,
@@ -433,7 +433,7 @@ class DialogueManager:
             return
         try:
             demo, _ = self.memory.add_taught(self._sample(now))
-        except Exception as e:  # a full disk, a locked or vanished file: the update is one transaction
+        except MemoryFileError as e:  # a full disk, a locked or vanished file: the update is one transaction
             logger.warning("could not store the demonstration of %s: %s", c.relation, e)
             logger.debug("store failure", exc_info=True)
             self._say("store_failed", reason=str(e) or type(e).__name__)

@@ -12,12 +12,13 @@ from typing import Sequence
 
 import numpy as np
 
+from agent.core.ports import Reason
 from agent.core.world import Task
 
 
-def why_infeasible(task: Task, candidates: np.ndarray, reasons: Sequence[object]) -> tuple[str, dict[str, object]]:
+def why_infeasible(task: Task, candidates: np.ndarray, reasons: Sequence[Reason]) -> tuple[str, dict[str, object]]:
     """(reply key, fields) naming the commonest rejection, and for collisions the object most often hit."""
-    codes = [str(getattr(r, "value", r)) for r in reasons]
+    codes = [r.value for r in reasons]
     rejected = [(i, c) for i, c in enumerate(codes) if c != "ok"]
     if not rejected:
         return "why_unknown", {}

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from agent.core.defaults import PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.paths import logs_dir
 from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.free_spot import free_spot
@@ -42,8 +43,10 @@ class SessionOptions:
     no_record: bool = False
     gui: bool = False
     seed: int = 0
-    candidates: int = 50
-    learner: str = "paper"
+    candidates: int = PAPER_CANDIDATES
+    learner: str = PAPER_LEARNER
+    """The library's default learner, with its candidates (agent.core.defaults says why the command line's differs);
+    give both together: `candidates` is not derived from `learner`."""
     image_size: tuple[int, int] = (480, 360)
     """Width and height of the camera image logged at each step (rendered on the CPU, stored as JPEG)."""
     stream_to: str | None = None
@@ -253,8 +256,7 @@ def _demo(session: Session) -> list[str]:
     task = session.dialogue.pending_task()
     if task is None or session.person is None:
         return [render("chat_no_demo")]
-    knows = getattr(session.person, "knows", None)
-    if knows is not None and not knows(task.relation):
+    if not session.person.knows(task.relation):
         return [render("chat_demo_unknown_relation", phrase=spoken_phrase(session.dialogue.memory.relations[task.relation]))]
     done = session.demonstrate()
     if done is None:

@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, Protocol, Sequence
 
 import numpy as np
 
+from agent.core.defaults import PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Planner
 from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
 from agent.core.seeds import stable_key
@@ -60,7 +61,7 @@ class Learner(Protocol):
 Judge = Callable[[Task, Sequence[float]], bool]
 
 
-def _real_memory(mode: str, learner: str = "paper") -> Learner:
+def _real_memory(mode: str, learner: str = PAPER_LEARNER) -> Learner:
     from agent.model.learning import learner_config
 
     return LongTermMemory(":memory:", mode=mode, config=learner_config(learner))  # type: ignore[return-value]
@@ -89,12 +90,12 @@ class EvaluationConfig:
 
     seed: int = 0
     repetitions: int = 10
-    candidates: int = 50
+    candidates: int = PAPER_CANDIDATES
     relations: tuple[str, ...] | None = None
     """Relation ids to evaluate, in this order; None: every relation of the file, in file order."""
     mode: str = "incremental"
     workers: int = 1
-    learner: str = "paper"
+    learner: str = PAPER_LEARNER
     """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
 
 
@@ -135,7 +136,7 @@ class Unit:
     seed: int
     candidates: int
     mode: str
-    learner: str = "paper"
+    learner: str = PAPER_LEARNER
 
 
 @dataclass
@@ -359,7 +360,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         "demonstrations": {"count": sum(len(g) for g in groups.values()), **(source or {})},
         "position_decimals": POSITION_DECIMALS,
         # The paper learner's reports keep the format they had before learners were named.
-        **({} if config.learner == "paper" else {"learner": config.learner}),
+        **({} if config.learner == PAPER_LEARNER else {"learner": config.learner}),
     }
     run = {
         "mode": config.mode,

@@ -26,6 +26,7 @@ from agent.model.cylindrical import CylindricalDistribution
 from agent.core.errors import FormatError, MemoryFileError
 from agent.core.formats import dump_demonstration, load_json, parse_demonstration
 from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
+from agent.memory.ports import RelationEntry as RelationEntry  # defined with the port, read from here too
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
 from agent.core.world import Demonstration
 
@@ -57,20 +58,6 @@ CREATE TABLE models (
 );
 """
 
-
-
-@dataclass(frozen=True)
-class RelationEntry:
-    """One entity of the spatial-relation segment."""
-
-    spec: RelationSpec
-    params: CylindricalDistribution | None
-    """The current model; None before the first demonstration."""
-    n_demonstrations: int
-    updated_at: str | None
-    """ISO 8601 UTC time of the last model update."""
-    last_demo_id: str | None
-    """The demonstration that update learned from (or, after an undo, the newest one remaining)."""
 
 
 @dataclass(frozen=True)
@@ -299,8 +286,11 @@ class LongTermMemory:
         with self._transaction():
             spec = self.relations.get(demo.relation)
             if spec is None:
-                raise ValueError(f"unknown relation '{demo.relation}' (another session may have reset the memory): "
-                                 "add it with add_relation first")
+                message = (f"unknown relation '{demo.relation}' (another session may have reset the memory): "
+                           "add it with add_relation first")
+                # Taught in conversation, the relation came from this memory's registry a moment ago: the
+                # file changed under us, a failure of the store. Given by a caller, it may just be wrong.
+                raise MemoryFileError(message) if allocate else ValueError(message)
             if allocate:
                 demo = replace(demo, id=self._next_id(demo.relation))
             # Learn from the demonstration exactly as stored (formats.md rounding), so that a later

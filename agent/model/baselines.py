@@ -18,7 +18,7 @@ The offsets of each relation are in its record of templates/relations.toml.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -51,6 +51,8 @@ class _Baseline:
     """One fixed placing position per task; ranks every position equally."""
 
     relation: str
+    planning: ClassVar[None] = None
+    """Planned as in the paper (one round): the one position needs no search."""
 
     def position(self, task: Task) -> np.ndarray:
         raise NotImplementedError

@@ -20,56 +20,17 @@ import numpy as np
 from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
 from agent.model.frame import CylindricalFrame, FrameConfig, frame_case, frame_for, wrap_angle
 from agent.model.predictive import Predictive, PriorConfig
+from agent.core.defaults import DEFAULT_LEARNER, PAPER_CANDIDATES, PAPER_LEARNER
+from agent.core.planning import REDRAWS as REDRAWS, PlanningConfig  # REDRAWS re-exported with its config
 from agent.core.relations import RelationSpec
 from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
 
-REDRAWS = ("typical", "widen")
-
 _FRAMES: dict[tuple[int, int, FrameConfig], tuple[Task, RelationSpec, CylindricalFrame]] = {}
 """Frames by task object: the evaluation plans each task again with every new model, and a
 size-aware frame (footprints, their Minkowski sum) costs about half a millisecond to build.
 An entry holds its task and spec, so their ids cannot be reused while it is there."""
-
-
-@dataclass(frozen=True)
-class PlanningConfig:
-    """How a learner's planner searches (agent.model.placement); None in ModelConfig: the paper's."""
-
-    candidates: int = 1000
-    """Candidates drawn per round (the CLI's default --candidates for this learner). Drawing and
-    scoring are cheap; only the checked ones cost, and most plans check only the first chunk."""
-    retries: int = 3
-    """Rounds redrawn while no candidate is acceptable."""
-    redraw: str = "widen"
-    """How a round is redrawn: "widen", from the predictive with the spread x growth**k;
-    "typical", evenly over the gate's region, where an acceptable candidate must lie (with a
-    gate only; docs/model.md says why it is not the default)."""
-    growth: float = 1.25
-    gate: float | None = 0.995
-    """Accept only feasible candidates inside this region of the (un-widened) predictive;
-    None: always place the best feasible one."""
-    first_chunk: int = 16
-    """Candidates checked first, in density order."""
-    chunk_growth: int = 1
-    """Each later chunk is this many times the one before (e.g. 4: 16, 64, 256, ...); 1: all the
-    rest at once (the default: with the checker's near pairs settled in numpy, a call's fixed
-    cost no longer outweighs checking the rest together, docs/model.md)."""
-    budget: int | None = None
-    """At most this many candidates checked per plan, over all rounds (None: no limit)."""
-    retry_untypical: bool = True
-    """Redraw also when candidates were feasible but none was typical; False: only when none was feasible."""
-
-    def __post_init__(self) -> None:
-        if self.candidates < 1 or self.retries < 0 or self.first_chunk < 1 or self.chunk_growth < 1:
-            raise ValueError("candidates, first_chunk and chunk_growth must be >= 1, retries >= 0")
-        if self.redraw not in REDRAWS:
-            raise ValueError(f"redraw must be one of {REDRAWS}, got {self.redraw!r}")
-        if not self.growth >= 1.0:
-            raise ValueError(f"growth must be >= 1, got {self.growth!r}")
-        if self.gate is not None and not 0.0 < self.gate < 1.0:
-            raise ValueError(f"gate must be in (0, 1) or None, got {self.gate!r}")
 
 
 @dataclass(frozen=True)
@@ -100,15 +61,12 @@ class ModelConfig:
 
 
 LEARNERS: dict[str, ModelConfig] = {
-    "paper": ModelConfig(),
-    "default": ModelConfig(frame=FrameConfig(kind="size_aware"), augment_copies=0, prior=PriorConfig(),
-                           planning=PlanningConfig()),
+    PAPER_LEARNER: ModelConfig(),
+    DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware"), augment_copies=0, prior=PriorConfig(),
+                                 planning=PlanningConfig()),
 }
-"""The learners a user can choose (`--learner`); "default" is the command line's default."""
-
-DEFAULT_LEARNER = "default"
-PAPER_CANDIDATES = 50
-"""The paper's candidates per plan (§4.4), for learners without a PlanningConfig."""
+"""The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
+is the command line's default, PAPER_LEARNER the library's."""
 
 
 def learner_config(name: str) -> ModelConfig:

@@ -7,11 +7,13 @@ says which candidates are feasible and where they would rest. Nothing here knows
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeGuard
 
 import numpy as np
 
-from agent.core.ports import FeasibilityChecker, PlacementModel, Reason
+from agent.core.defaults import PAPER_CANDIDATES
+from agent.core.planning import PlanningConfig
+from agent.core.ports import FeasibilityChecker, PlacementModel, Reason, SearchedModel
 from agent.core.world import Task
 
 OK, NO_MODEL, INSUFFICIENT_MODEL, UNTYPICAL = "ok", "no_model", "insufficient_model", "untypical"
@@ -49,23 +51,22 @@ def plan(
     task: Task,
     model: PlacementModel | None,
     checker: FeasibilityChecker,
-    n: int = 50,
+    n: int = PAPER_CANDIDATES,
     rng: np.random.Generator | None = None,
 ) -> Plan:
     """Plan where to put `task.target`: the feasible candidate of highest density (ties: lowest index).
 
     Densities are evaluated at the *resting* positions the checker returns, because that is
     where the object would really be; a model proposing floating points is not rewarded for it.
-    A model with a `planning` configuration (agent.model.learning.PlanningConfig) is planned
-    by `_search` instead: density order, early stop, widen-and-retry, typicality gate.
+    A model with a `planning` configuration (agent.core.planning.PlanningConfig, a SearchedModel)
+    is planned by `_search` instead: density order, early stop, widen-and-retry, typicality gate.
     """
     if model is None:
         return Plan(NO_MODEL, None, np.zeros((0, 3)), np.zeros(0), [], None)
     if rng is None:
         raise ValueError("plan() needs an explicit numpy Generator for reproducible sampling")
-    planning = getattr(model, "planning", None)
-    if planning is not None:
-        return _search(task, model, checker, n, rng, planning)
+    if _searched(model):
+        return _search(task, model, checker, n, rng, model.planning)
     proposed = np.asarray(model.propose(task, n, rng), float).reshape(-1, 3)
     if len(proposed) == 0:
         return Plan(INSUFFICIENT_MODEL, None, proposed, np.zeros(0), [], None)
@@ -82,8 +83,13 @@ def plan(
     return Plan(OK, candidates[best].copy(), candidates, scores, list(verdict.reasons), best)
 
 
-def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np.random.Generator,
-            planning: Any) -> Plan:
+def _searched(model: PlacementModel) -> TypeGuard[SearchedModel]:
+    """The port's promise (agent.core.ports.PlacementModel): a model with a PlanningConfig is a SearchedModel."""
+    return model.planning is not None
+
+
+def _search(task: Task, model: SearchedModel, checker: FeasibilityChecker, n: int, rng: np.random.Generator,
+            planning: PlanningConfig) -> Plan:
     """Check candidates in order of density and stop at the first chunk that has an acceptable one
     (feasible and, unless the gate is off, typical); in that chunk take the densest at its
     resting position. The first chunk is small (`first_chunk`), so a plan whose densest
@@ -94,9 +100,9 @@ def _search(task: Task, model: Any, checker: FeasibilityChecker, n: int, rng: np
     "typical"), or with the spread x growth**k ("widen", and always without a gate); at most
     `budget` candidates are checked in all.
 
-    The model is a LearnedModel (or alike): `propose_scored(task, n, rng, spread, within)` gives
-    the proposals with their log densities, `assess(task, positions, gate)` the log density and the
-    gate's verdict at the resting positions.
+    The model is a SearchedModel (agent.core.ports): `propose_scored(task, n, rng, spread, within)`
+    gives the proposals with their log densities, `assess(task, positions, gate)` the log density
+    and the gate's verdict at the resting positions.
     """
     checked: list[np.ndarray] = []
     scored: list[np.ndarray] = []

@@ -8,6 +8,9 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, PAPER_CANDIDATES
+from agent.core.planning import PlanningConfig
+
 if TYPE_CHECKING:
     from agent.dialogue.session import SessionOptions
 
@@ -24,8 +27,9 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
     parser.add_argument("--gui", action="store_true", help="open the pybullet window (needs a display)")
     parser.add_argument("--seed", type=at_least(0), default=None, help="seed of every random choice (default: 0)")
     parser.add_argument("--candidates", type=at_least(1, MAX_CANDIDATES), default=None, metavar="N",
-                        help=f"placing candidates per plan (default: the learner's, 1000 drawn, checked densest first; the paper's 50; at most {MAX_CANDIDATES})")
-    parser.add_argument("--learner", choices=("default", "paper"), default="default",
+                        help=f"placing candidates per plan (default: the learner's, {PlanningConfig().candidates} drawn, checked densest "
+                             f"first; the paper's {PAPER_CANDIDATES}; at most {MAX_CANDIDATES})")
+    parser.add_argument("--learner", choices=LEARNER_NAMES, default=DEFAULT_LEARNER,
                         help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
 
 
@@ -45,8 +49,6 @@ def port(text: str) -> int:
     return value
 
 
-MAX_CANDIDATES = 1000
-"""Placing candidates per plan: each costs a feasibility check, so the first reply waits on them."""
 MIN_FREE_BYTES = 20_000_000
 """A recording needs room: below this much free space `--record` is refused before the session starts."""
 
@@ -85,7 +87,7 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
     from agent.dialogue.session import SessionOptions
     from agent.model.learning import default_candidates, learner_config
 
-    learner = getattr(args, "learner", "default")
+    learner = args.learner
     candidates = args.candidates if args.candidates is not None else default_candidates(learner_config(learner))
     values: dict[str, object] = {
         "scene": getattr(args, "scene", None) or "breakfast",

@@ -15,11 +15,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, PAPER_CANDIDATES
+from agent.core.planning import PlanningConfig
 from agent.core.paths import ROOT, data_dir
 
 DEFAULT_DEMOS = data_dir() / "demos.jsonl"
-MAX_CANDIDATES = 1000
-"""Placing candidates per plan: planning time grows linearly with them (docs/reliability.md)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,11 +28,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--relations", nargs="+", metavar="ID", help="relation ids to evaluate (default: all in the file)")
     parser.add_argument("--repetitions", type=int, default=10, help="shuffled repetitions per relation (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
-    parser.add_argument("--learner", choices=("default", "paper"), default="default",
+    parser.add_argument("--learner", choices=LEARNER_NAMES, default=DEFAULT_LEARNER,
                         help="default: size-aware frame, prior, widen-and-retry, typicality gate (docs/model.md); "
                              "paper: Kartmann & Asfour 2023 as published")
     parser.add_argument("--candidates", type=int, default=None,
-                        help="placing candidates sampled per plan (default: the learner's, 1000 drawn and checked densest first, or the paper's 50)")
+                        help=f"placing candidates sampled per plan (default: the learner's, {PlanningConfig().candidates} drawn and "
+                             f"checked densest first, or the paper's {PAPER_CANDIDATES})")
     parser.add_argument("--mode", choices=("incremental", "batch"), default="incremental",
                         help="how the memory updates a model (both give the same report)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,

@@ -23,6 +23,8 @@ def world():
 class FixedModel:
     """Test double of a PlacementModel: proposes given points, prefers those near `best`."""
 
+    planning = None  # the paper's one round
+
     def __init__(self, points, best):
         self.points, self.best = np.asarray(points, float), np.asarray(best, float)
         self.asked, self.scored = None, None

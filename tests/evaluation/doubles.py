@@ -7,6 +7,7 @@ the real memory, model, planner and pybullet feasibility.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -31,6 +32,7 @@ class OffsetModel:
     """Proposes the reference position plus the mean demonstrated offset, with 2 cm noise."""
 
     offset: np.ndarray
+    planning: ClassVar[None] = None  # the paper's one round
 
     def propose(self, task: Task, n: int, rng: np.random.Generator) -> np.ndarray:
         ref = task.scene.position(task.references[0])

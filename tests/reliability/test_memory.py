@@ -82,7 +82,7 @@ def test_a_reset_by_another_process_refuses_a_sample_of_a_relation_no_longer_the
     with LongTermMemory(path) as mine, LongTermMemory(path) as theirs:
         mine.add_relation(RelationSpec("next_to", "next to"))
         theirs.reset()
-        with pytest.raises(ValueError, match="unknown relation 'next_to'"):
+        with pytest.raises(MemoryFileError, match="unknown relation 'next_to'"):
             mine.add_taught(demo("next_to", (0.2, 0.1), "x"))
         assert len(mine) == 0 and "next_to" not in mine.relations
 

@@ -1,0 +1,81 @@
+"""What the dialogue and the session need of the long-term memory (agent.memory.long_term implements it).
+
+The one failure a caller is meant to handle is the store's: a write that could not be made
+(disk full, file locked, closed, gone or opened read-only, or changed under it by another
+session) raises MemoryFileError (agent.core.errors), and nothing was changed. Any other
+exception from the memory is a bug, and is left to propagate as one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from agent.core.relations import RelationRegistry, RelationSpec
+from agent.core.world import Demonstration
+from agent.model.cylindrical import CylindricalDistribution
+from agent.model.learning import LearnedModel, ModelConfig
+
+
+@dataclass(frozen=True)
+class RelationEntry:
+    """One entity of the spatial-relation segment."""
+
+    spec: RelationSpec
+    params: CylindricalDistribution | None
+    """The current model; None before the first demonstration."""
+    n_demonstrations: int
+    updated_at: str | None
+    """ISO 8601 UTC time of the last model update."""
+    last_demo_id: str | None
+    """The demonstration that update learned from (or, after an undo, the newest one remaining)."""
+
+
+class Memory(Protocol):
+    """The long-term memory as the dialogue uses it: prior knowledge, samples and the models learned from them."""
+
+    relations: RelationRegistry
+    """The relations known now (the same object while the memory is open; changed in place)."""
+    config: ModelConfig
+    """How the models are learned (the learner's preset)."""
+
+    def add_relation(self, spec: RelationSpec) -> None:
+        """Learn a new relation name (persisted); re-adding the same spec is a no-op."""
+        ...
+
+    def distribution(self, relation_id: str) -> CylindricalDistribution | None: ...
+
+    def model(self, relation_id: str) -> LearnedModel | None:
+        """The relation's current model; None if it has none (or is unknown)."""
+        ...
+
+    def entry(self, relation_id: str) -> RelationEntry | None:
+        """Prior knowledge plus the learned state of a relation; None for an unknown relation."""
+        ...
+
+    def entries(self) -> list[RelationEntry]: ...
+
+    def demonstrations(self, relation_id: str | None = None) -> list[Demonstration]:
+        """The demonstrations (of one relation, or all) in the order they were given."""
+        ...
+
+    def newest(self) -> Demonstration | None:
+        """What `undo_last()` would remove."""
+        ...
+
+    def add_taught(self, demo: Demonstration) -> tuple[Demonstration, RelationEntry]:
+        """Store a demonstration taught in conversation under the next free id `<relation>-<NNN>`, and
+        update its model, in one transaction; MemoryFileError if it could not be stored (nothing was)."""
+        ...
+
+    def add_demonstration(self, demo: Demonstration) -> RelationEntry:
+        """Store a demonstration under its own id (undo of a forget puts them back this way)."""
+        ...
+
+    def undo_last(self, relation_id: str | None = None) -> Demonstration | None:
+        """Remove the newest demonstration (of a relation, or of any) and refit from the rest."""
+        ...
+
+    def forget(self, relation_id: str) -> int:
+        """Drop a relation's samples and model (its prior knowledge stays); how many were dropped."""
+        ...
