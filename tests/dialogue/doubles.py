@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose, Reason
-from agent.core.relations import RelationRegistry
+from agent.core.relations import RelationRegistry, RelationSpec
 from agent.core.world import Scene, SceneObject, Task
 
 PHRASES = {"right of": "right_of", "left of": "left_of", "between": "between", "behind": "behind"}
@@ -28,21 +28,26 @@ REQUESTS = [
     (re.compile(r"^where is the (?P<target>\w+)$"), "where_is"),
     (re.compile(r"^is the (?P<target>\w+) (?P<rel>right of|left of|behind) the (?P<ref1>\w+)$"), "holds"),
 ]
-COMMAND = re.compile(r"^(?:put|move) (?:the (?P<target>\w+)|(?P<it>it)) (?P<rel>right of|left of|between|behind) "
+COMMAND = re.compile(r"^(?:put|move) (?:the (?P<target>\w+)|(?P<it>it)) (?P<rel>[a-z' ]+?) "
                      r"the (?P<ref1>\w+)(?: and the (?P<ref2>\w+))?$")
 
 
 class RegexUnderstander:
-    """Understands "put the X right of the Y", "put it ...", "put it here" and "no, put it here"."""
+    """Understands "put the X right of the Y", "put it ...", "put it here" and "no, put it here".
+
+    Besides PHRASES, a command may name a relation it was told of (set_relations) by its phrase;
+    any other relation in a command is an "unknown_relation", as the real NLU says.
+    """
 
     def __init__(self) -> None:
         self.calls: list[tuple[str, tuple[str, ...], str | None]] = []
+        self.told: dict[str, str] = {}
 
     def setup(self) -> None:
         pass
 
-    def set_relations(self, relations: object) -> None:
-        pass
+    def set_relations(self, relations: Iterable[RelationSpec]) -> None:
+        self.told = {spec.phrase.lower(): spec.id for spec in relations}
 
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         self.calls.append((text, tuple(objects), context_target))
@@ -68,12 +73,15 @@ class RegexUnderstander:
         m = COMMAND.match(t)
         if not m:
             return NluError("not_understood", "Sorry, I did not understand that.")
+        relation = PHRASES.get(m["rel"]) or self.told.get(m["rel"])
+        if relation is None:
+            return NluError("unknown_relation", f"I don't know the relation '{m['rel']}'.")
         target = context_target if m["it"] else m["target"]
         refs = tuple(r for r in (m["ref1"], m["ref2"]) if r)
         for name in (target, *refs):
             if name not in objects:
                 return NluError("unknown_object", f"I don't know an object called '{name}'.")
-        return GroundedCommand(str(target), PHRASES[m["rel"]], refs)
+        return GroundedCommand(str(target), relation, refs)
 
 
 def table_scene() -> Scene:
@@ -130,6 +138,8 @@ class TableWorld:
 
     def pick_and_place(self, target: str, position: Sequence[float]) -> ExecutionResult:
         self.executions.append((target, tuple(position)))
+        if target not in self.scene:
+            return ExecutionResult(False, "unknown_object")
         if self.fail_execution:
             reason, self.fail_execution = self.fail_execution, None
             return ExecutionResult(False, reason)
