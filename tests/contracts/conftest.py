@@ -6,9 +6,11 @@ from typing import Iterator
 
 import pytest
 
+from agent.core.ports import Simulator, Understander
+
 
 @pytest.fixture(scope="session")
-def spacy_understander():  # type: ignore[no-untyped-def]
+def spacy_understander() -> Understander:
     from nlu import SpacyUnderstander
 
     u = SpacyUnderstander()
@@ -17,7 +19,7 @@ def spacy_understander():  # type: ignore[no-untyped-def]
 
 
 @pytest.fixture(scope="module")
-def pybullet_world() -> Iterator[object]:
+def pybullet_world() -> Iterator[Simulator]:
     from sim import PybulletWorld
 
     with PybulletWorld() as w:

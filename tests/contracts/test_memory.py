@@ -15,7 +15,8 @@ import pytest
 from agent.core.errors import MemoryFileError
 from agent.core.relations import DEFAULT_RELATIONS, RelationSpec
 from agent.memory.long_term import LongTermMemory
-from agent.memory.ports import Memory
+from agent.core.world import Demonstration
+from agent.memory.ports import Memory, RelationEntry
 from agent.model.learning import LEARNERS, LearnedModel
 from tests.agent.helpers import demo
 
@@ -29,7 +30,7 @@ def memory(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[LongTermM
         yield m
 
 
-def taught(memory: Memory, relation: str = "right_of", xy: tuple[float, float] = (0.05, 0.10)):  # type: ignore[no-untyped-def]
+def taught(memory: Memory, relation: str = "right_of", xy: tuple[float, float] = (0.05, 0.10)) -> tuple[Demonstration, RelationEntry]:
     return memory.add_taught(demo(relation, xy, "ignored"))
 
 

@@ -41,8 +41,8 @@ def learned(learner: str) -> LearnedModel:
 
 
 MODELS: dict[str, tuple[Callable[[], PlacementModel], str]] = {
-    **{f"learned {name}": ((lambda name=name: learned(name)), "right_of") for name in LEARNERS},  # type: ignore[misc]
-    **{f"baseline {rid}": ((lambda rid=rid: BASELINES[rid]), rid) for rid in BASELINES},  # type: ignore[misc]
+    **{f"learned {name}": ((lambda name=name: learned(name)), "right_of") for name in LEARNERS},
+    **{f"baseline {rid}": ((lambda rid=rid: BASELINES[rid]), rid) for rid in BASELINES},
     "FixedModel double": (lambda: FixedModel([[0.05, 0.1, 0.05], [0.3, 0.3, 0.05]], best=(0.05, 0.1)), "right_of"),
     "OffsetModel double": (lambda: OffsetModel(np.array([0.2, 0.0, 0.0])), "right_of"),
     "LineModel double": (lambda: LineModel(PlanningConfig()), "right_of"),
@@ -126,4 +126,4 @@ def test_the_planner_plans_with_it_and_picks_a_feasible_candidate(case: tuple[Pl
     assert len(result.candidates) == len(result.scores) == len(result.reasons)
     if result.ok:
         assert result.best is not None and result.feasible[result.best]
-        assert np.array_equal(result.position, result.candidates[result.best])
+        assert result.position is not None and np.array_equal(result.position, result.candidates[result.best])
