@@ -24,8 +24,8 @@ import numpy as np
 from transitions import EventData, Machine
 
 from agent.core.catalogue import lookup
-from agent.core.errors import MemoryFileError
 from agent.core.defaults import PAPER_CANDIDATES
+from agent.core.errors import MemoryFileError
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
 from agent.core.relations import RelationSpec, slug
