@@ -146,6 +146,23 @@ def relation_of_phrase(phrase: str, lex: Lexicon) -> str | None:
     return said[0] if content and len(said) == 1 else None
 
 
+_NOT_RELATION_WORDS = frozenset({"a", "an", "the", "and"})
+"""Words of the relation vocabulary that say nothing about a relation on their own ("a joke")."""
+
+
+def may_name_relation(phrase: str, lex: Lexicon) -> bool:
+    """Whether a phrase asked about without quotes ("what does X mean?") can be a relation's name.
+
+    It can if it holds a relation word ("next to", "kitty-corner from") or a relation-like phrase
+    the NLU knows ("diagonal to"); "the meaning of life" or "tell me about yourself" are no
+    questions about a relation, and are not answered with the relations the robot knows.
+    """
+    words = words_of(phrase)
+    if any(_contains(words, p) for p in lex.novel_relations):
+        return True
+    return any(w in lex.relation_vocabulary and w not in _NOT_RELATION_WORDS for w in words)
+
+
 def ground_object(phrase: str, scene: SceneNames, lex: Lexicon, context_target: str | None = None) -> str | NluError:
     """The scene object a phrase on its own names ("the red cup", "it"), or the error to say."""
     words = words_of(lex.homophones.get(phrase, phrase))

@@ -30,6 +30,8 @@ class RequestMatch:
     statement: str | None = None
     object: str | None = None
     two_references: bool = False
+    quoted: bool = False
+    """The phrase was said in quotes ("what does 'zorp' mean?"): a term asked about, whatever it is."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +56,7 @@ class RequestGrammar:
             if m:
                 g = m.groupdict()
                 return RequestMatch(request, _unquote(g.get("phrase")), g.get("statement"), g.get("object"),
-                                    g.get("count") is not None)
+                                    g.get("count") is not None, _is_quoted(g.get("phrase")))
         for request, pattern in self.stacked:
             if pattern.fullmatch(norm):
                 return RequestMatch(request)
@@ -85,6 +87,10 @@ def _unquote(phrase: str | None) -> str | None:
         return None
     p = " ".join(phrase.split()).strip(_QUOTES + _EDGE).strip()
     return p or None
+
+
+def _is_quoted(phrase: str | None) -> bool:
+    return phrase is not None and phrase.strip(_EDGE).strip()[:1] in _QUOTES
 
 
 @lru_cache(maxsize=4)

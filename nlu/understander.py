@@ -18,8 +18,8 @@ from agent.core.relations import RelationRegistry, RelationSpec
 from nlu import pipeline
 from nlu.cues import CueSpotter
 from nlu.clauses import Clauses, last_instruction
-from nlu.grounding import (Lexicon, example_command, ground, ground_object, relation_of_phrase, says_relation,
-                           objects_named, split_run_together)
+from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
+                           says_relation, objects_named, split_run_together)
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -203,6 +203,8 @@ class SpacyUnderstander:
         """Ground a request's arguments; None if it is not a request after all ("is it done?")."""
         if said.request in ("what_means", "forget") and said.phrase is not None:
             relation = relation_of_phrase(said.phrase, lexicon)
+            if relation is None and not (said.quoted or may_name_relation(said.phrase, lexicon)):
+                return None  # not about a relation ("what is the meaning of life?"): the ordinary reading
             if relation is None:
                 known = ", ".join(s.phrase for s in lexicon.specs.values())
                 return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))

@@ -10,6 +10,7 @@ and the session is recorded for the rerun viewer.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -35,6 +36,21 @@ ACTS: tuple[tuple[str, ...], ...] = (
 CUE = "Put it here."
 MAX_DEMONSTRATIONS = 3
 """Per command: if the robot still cannot do it after this many demonstrations, the demo moves on."""
+
+
+def has_display() -> bool:
+    """Whether rerun's desktop viewer can open a window here (an X or Wayland display)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def viewer_command(recording: Path | str) -> str:
+    """The command that shows a recording: rerun's window with a display, else `spatial-teach
+    view`, which serves it in rerun's web viewer for a browser (a headless machine)."""
+    from app.commands._options import program
+
+    if has_display():
+        return f"{program('rerun')} {recording}"
+    return f"{program('spatial-teach')} view {recording}"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,8 +107,8 @@ def run(args: argparse.Namespace) -> int:
         session.close()
     print(file=sys.stderr)
     if session.recording_path is not None:
-        print(render("demo_recording"))
-        print(f"{program('rerun')} {session.recording_path}")
+        print(render("demo_recording" if has_display() else "demo_recording_web"))
+        print(viewer_command(session.recording_path))
     if not args.memory:
         print(render("demo_memory", path=Path(memory), program=program("spatial-teach")), file=sys.stderr)
     return 0

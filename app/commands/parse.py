@@ -17,7 +17,8 @@ from typing import Any, BinaryIO
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("text", nargs="?", help="the utterance, e.g. \"put the cup to the right of the plate\"")
-    parser.add_argument("--objects", default="", help="comma-separated names of the objects in the scene")
+    parser.add_argument("--objects", default=None,
+                        help="comma-separated names of the objects in the scene (default: every object of the catalogue)")
     parser.add_argument("--context-target", default=None, help="the previous command's target (what 'it' means)")
     parser.add_argument("--jsonl", default=None, metavar="FILE",
                         help="batch input, one request per line ('-' for stdin); one output line per input line")
@@ -25,6 +26,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 _ID = re.compile(rb'"id"\s*:\s*"([A-Za-z0-9_.:-]{1,200})"')
+
+
+def scene_objects(option: str | None) -> list[str]:
+    """The objects an utterance is grounded against: those named, or, with no --objects, every
+    object the robot knows by name (agent/core/catalogue.py), so that an utterance copied from
+    the docs is not refused for naming an "unknown object"."""
+    if option is None:
+        from agent.core.catalogue import CATALOGUE
+
+        return list(CATALOGUE)
+    return [o.strip() for o in option.split(",") if o.strip()]
 
 
 def malformed_line(error: Any, value: Any, raw: bytes) -> dict[str, Any]:
@@ -57,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     understander.setup()
     out = sys.stdout
     if args.jsonl is None:
-        objects = [o.strip() for o in args.objects.split(",") if o.strip()]
+        objects = scene_objects(args.objects)
         outcome = understander.understand(args.text, objects, args.context_target)
         out.write(json.dumps(outcome_to_dict(outcome)) + "\n")
         return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -9,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
+from app.commands.demo import viewer_command
 from app.commands.diagram import embed
 from agent.dialogue.manager import mermaid
 from agent.core.paths import ROOT
@@ -67,8 +69,9 @@ def test_the_diagram_command_writes_the_machine_and_refreshes_the_doc(tmp_path: 
 
 def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) -> None:
     rrd = tmp_path / "demo.rrd"
+    headless = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run([sys.executable, "-m", "app", "demo", "--record", str(rrd), "--memory",
-                           str(tmp_path / "m.sqlite")], capture_output=True, text=True, timeout=120)
+                           str(tmp_path / "m.sqlite")], capture_output=True, text=True, timeout=120, env=headless)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert "robot: I am sorry, I don't know what 'to the right of' means yet, can you show me what to do?" in lines
@@ -76,8 +79,21 @@ def test_the_demo_teaches_and_performs_and_leaves_a_recording(tmp_path: Path) ->
     assert lines.count("robot: Done.") == 2  # "right of" and "between", each in a new arrangement
     *dialogue, opener = lines
     assert all(line.startswith(("person: ", "robot: ", "(", "The session is recorded")) for line in dialogue)
-    viewer, path = opener.split(" ")
-    assert Path(viewer).name == "rerun" and path == str(rrd) and rrd.stat().st_size > 0
+    program, command, path = opener.split(" ")  # no display: the web viewer, which needs none
+    assert Path(program).name == "spatial-teach" and command == "view" and path == str(rrd) and rrd.stat().st_size > 0
+
+
+@pytest.mark.parametrize("env, expected", [({}, "spatial-teach view"), ({"DISPLAY": ":0"}, "rerun"),
+                                           ({"WAYLAND_DISPLAY": "wayland-0"}, "rerun")])
+def test_the_demo_suggests_the_viewer_that_can_open_here(env: dict[str, str], expected: str,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    monkeypatch.setenv("PATH", "")  # the programs are then named by their path beside the interpreter
+    *program, path = viewer_command("logs/demo.rrd").split(" ")
+    assert " ".join([Path(program[0]).name, *program[1:]]) == expected and path == "logs/demo.rrd"
 
 
 @pytest.mark.parametrize("command, option", [

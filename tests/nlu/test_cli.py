@@ -77,3 +77,15 @@ def test_training_twice_with_one_seed_gives_identical_model_files(tmp_path: Path
     _, mismatch, errors = filecmp.cmpfiles(tmp_path / "a", tmp_path / "b", [str(f) for f in files], shallow=False)
     assert not mismatch and not errors
     assert "spatial-teach-nlu-" not in (tmp_path / "a" / "config.cfg").read_text()  # no temporary paths kept
+
+
+def test_parse_without_objects_grounds_against_every_object_of_the_catalogue(capsys):
+    assert main(["parse", "put the juice box between the kettle and the bowl"]) == 0
+    assert json.loads(capsys.readouterr().out) == \
+        {"kind": "command", "target": "juice", "relation": "between", "references": ["kettle", "bowl"]}
+
+
+def test_parse_with_objects_grounds_against_those_only(capsys):
+    assert main(["parse", "put the kettle left of the cup", "--objects", "cup,plate"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["error"] == "unknown_object" and "kettle" in out["message"] and "I can see: cup, plate." in out["message"]

@@ -114,3 +114,17 @@ def test_parse_jsonl_prints_requests_in_the_formats_md_shape(tmp_path: Path, cap
         {"id": "r3", "kind": "request", "request": "where_is", "target": "spoon"},
         {"id": "r4", "kind": "request", "request": "greeting"},
     ]
+
+
+@pytest.mark.parametrize("text", ["what is the meaning of life?", "tell me about yourself", "do you know a joke?",
+                                  "explain quantum physics"])
+def test_a_question_about_no_relation_is_not_understood_rather_than_answered_with_the_relations(understander, text):
+    out = understander.understand(text, list(SCENE))
+    assert isinstance(out, NluError) and out.error == "not_understood" and "I know" not in out.message
+
+
+@pytest.mark.parametrize("text, phrase", [("what does 'zorp' mean?", "zorp"), ("what does kitty-corner from mean?",
+                                                                              "kitty-corner from")])
+def test_a_quoted_or_relation_like_phrase_asked_about_is_an_unknown_relation(understander, text, phrase):
+    out = understander.understand(text, list(SCENE))
+    assert isinstance(out, NluError) and out.error == "unknown_relation" and f"'{phrase}'" in out.message
