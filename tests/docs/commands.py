@@ -148,8 +148,10 @@ class _Reader:
         def line_of(offset: int) -> int:
             return max((s for s in starts if s[0] <= offset), key=lambda s: s[0])[1]
 
-        events = [(m.start(), "marker", m) for m in MARKER.finditer(text)] + \
-                 [(m.start(), "span", m) for m in SPAN.finditer(text)]
+        spans = list(SPAN.finditer(text))
+        quoted = [(m.start(), m.end()) for m in spans]  # a marker shown as code is no marker
+        events = [(m.start(), "marker", m) for m in MARKER.finditer(text)
+                  if not any(a <= m.start() < b for a, b in quoted)] + [(m.start(), "span", m) for m in spans]
         for offset, kind, m in sorted(events, key=lambda e: e[0]):
             if kind == "marker":
                 self.mark(line_of(offset), m.group("words"), m.group("reason"))

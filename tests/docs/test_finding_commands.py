@@ -79,3 +79,8 @@ def test_the_chromium_flags_in_the_docs_are_those_the_viewer_test_runs() -> None
     flags = [w.split("=")[0] for w in shlex.split(chromium[0].text) if w.startswith("--") and w != "--kiosk"]
     flags = [f for f in flags if f != "--window-size"]  # the test sizes the window to its desktop
     assert flags and all(f'"{flag}' in browser for flag in flags), (flags, "tests/viewer/desktop.py")
+
+
+def test_a_marker_shown_as_code_is_no_marker(tmp_path: Path) -> None:
+    found = found_in(tmp_path, "Write `<!-- not tested: REASON -->` before `spatial-teach demo`.\n")
+    assert [(c.text, c.skip) for c in found.commands] == [("spatial-teach demo", None)] and not found.unused_markers
