@@ -5,11 +5,11 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
-from tests.docs.commands import find_commands, is_synopsis
+from tests.docs.commands import Found, find_commands, is_synopsis
 from tests.docs.sandbox import ROOT, as_run
 
 
-def found_in(tmp_path: Path, text: str):  # type: ignore[no-untyped-def]
+def found_in(tmp_path: Path, text: str) -> Found:
     doc = tmp_path / "doc.md"
     doc.write_text(text, encoding="utf-8")
     return find_commands(doc, tmp_path)
