@@ -16,11 +16,15 @@ Entity layout (what the blueprint arranges; docs/recording.md shows it):
     /dialogue/person, /robot   what was said (/dialogue/world: what the person did by hand)
     /steps/state, /nlu, /plan  the state machine's transitions, each grounding result, each plan's tally
     /model/<relation>/summary  the model in a person's units (cm, degrees, demonstrations), a table
-    /model/<relation>/cm/*     mean radius and height (and their spreads), centimetres, over time
+    /model/<relation>/cm/*     mean distance (or gap) and height, centimetres, over time
     /model/<relation>/deg/*    mean direction and angular spread, degrees, over time
     /model/<relation>/demonstrations   how many demonstrations the model has
     /session/config            the configuration and version (static text document)
     /audio/person, /robot      heard utterances and spoken replies as WAV assets, with transcripts
+
+The recorder is an adapter of agent.core.ports.Recorder: plans and models arrive as views
+(PlanView, ModelView) the dialogue computed, worded as the robot words them (agent.dialogue.meta);
+it draws them as given and computes nothing about the task or the model.
 
 Timelines: "step" (dialogue step, set by the session) and "sim_time" (simulation seconds).
 Logging is cheap by design: few entities, objects re-logged only when they moved, JPEG images.
@@ -29,7 +33,6 @@ Logging is cheap by design: few entities, objects re-logged only when they moved
 from __future__ import annotations
 
 import json
-import math
 import re
 from pathlib import Path
 from typing import Any, Mapping
@@ -41,10 +44,8 @@ import rerun.blueprint as rrb
 from agent import __version__
 from agent.core.audio import wav_bytes
 from agent.core.outcomes import NluError, Outcome, outcome_to_dict
-from agent.core.ports import LinkPose, Reason
-from agent.core.relations import RelationRegistry
-from agent.core.world import Scene, SceneObject, Task, references_aabb
-from agent.model.frame import CylindricalFrame, FrameConfig, frame_for
+from agent.core.ports import LinkPose, ModelView, PlanView, Reason
+from agent.core.world import Scene, SceneObject
 
 APPLICATION_ID = "spatial-teach"
 
@@ -91,70 +92,10 @@ def entity_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_\-]+", "_", name).strip("_") or "object"
 
 
-def angular_spread_deg(kappa: float) -> float:
-    """The von Mises concentration as a person reads it: the circular standard deviation, degrees.
-
-    sqrt(-2 ln R) with R = I1(kappa) / I0(kappa) the mean resultant length; about
-    1/sqrt(kappa) radians when concentrated, and 180 degrees for no preferred direction.
-    """
-    from scipy.special import i0e, i1e  # imported when first needed (~0.5 s)
-
-    k = float(kappa)
-    if not math.isfinite(k) or k <= 0.0:
-        return 180.0 if not (math.isinf(k) and k > 0) else 0.0
-    r = float(i1e(k) / i0e(k))
-    if r <= 0.0:
-        return 180.0
-    return min(math.degrees(math.sqrt(max(-2.0 * math.log(r), 0.0))), 180.0)
-
-
-def human_units(params: Mapping[str, float], frame: CylindricalFrame | None) -> dict[str, float]:
-    """A model summary (CylindricalDistribution.summary() + "demonstrations") in centimetres and degrees.
-
-    The model lives in coordinates scaled by the references (agent.model.frame); `frame` is
-    the frame of the relation's latest task, which turns them back into centimetres there.
-    Without a frame the radius and height stay in units of the references' size.
-    """
-    out: dict[str, float] = {}
-    if "demonstrations" in params:
-        out["demonstrations"] = float(params["demonstrations"])
-    rs, hs = (frame.radius_scale, frame.height_scale) if frame is not None else (1.0, 1.0)
-    unit = 100.0 if frame is not None else 1.0
-    for key, scale, name in (("r_mean", rs, "radius"), ("r_std", rs, "radius_spread"),
-                             ("h_mean", hs, "height"), ("h_std", hs, "height_spread")):
-        if key in params and math.isfinite(float(params[key])):
-            out[name] = float(params[key]) * scale * unit
-    if "mu_phi" in params and math.isfinite(float(params["mu_phi"])):
-        offset = frame.azimuth_offset if frame is not None else 0.0
-        out["direction"] = (math.degrees(float(params["mu_phi"]) + offset) + 180.0) % 360.0 - 180.0
-    if "kappa" in params:
-        out["angular_spread"] = angular_spread_deg(float(params["kappa"]))
-    return out
-
-
-def _one_decimal(x: float) -> str:
-    """x to one decimal, never "-0.0" (a height a hair below the table is on it)."""
-    return f"{round(float(x), 1) + 0.0:.1f}"
-
-
-def model_summary_markdown(relation: str, human: Mapping[str, float], where: str | None,
-                           radius: str = "distance from the references' centre") -> str:
-    """The model panel's table: what the robot believes about one relation, in a person's units.
-
-    `radius` names what the radius measures: a size-aware gap frame measures the gap between the
-    objects, not the distance from the reference's centre."""
-    cm = "cm" if where is not None else "× reference size"
-    rows = [("demonstrations", f"{human.get('demonstrations', 0):.0f}")]
-    if "radius" in human:
-        rows.append((radius, f"{_one_decimal(human['radius'])} ± {_one_decimal(human.get('radius_spread', 0))} {cm}"))
-    if "height" in human:
-        rows.append(("height above their base", f"{_one_decimal(human['height'])} ± {_one_decimal(human.get('height_spread', 0))} {cm}"))
-    if "direction" in human:
-        rows.append(("direction (0° = robot's right, 90° = away)", f"{human['direction']:.0f}°"))
-    if "angular_spread" in human:
-        rows.append(("angular spread", f"± {human['angular_spread']:.1f}°"))
-    head = f"## {relation}\n\n" + (f"as taught for {where}\n\n" if where else "")
-    return head + "| | |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows) + "\n"
+def model_summary_markdown(model: ModelView) -> str:
+    """The model panel's table: the rows the domain worded (agent.dialogue.meta), as markdown."""
+    head = f"## {model.relation}\n\n" + (f"{model.where}\n\n" if model.where else "")
+    return head + "| | |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in model.rows) + "\n"
 
 
 def _rgb(color: tuple[float, float, float] | None) -> tuple[int, int, int]:
@@ -227,6 +168,10 @@ def blueprint(relations: list[str] | None = None, active: str | None = None) -> 
     )
 
 
+_SERIES = (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread")))
+"""The model's plots: /model/<relation>/cm/radius (the distance or gap), /cm/height, /deg/direction, /deg/angular_spread."""
+
+
 class RerunRecorder:
     """A Recorder (agent.core.ports) writing one .rrd file through its own RecordingStream.
 
@@ -242,12 +187,10 @@ class RerunRecorder:
         recording_id: str | None = None,
         stream_to: str | None = None,
         image_quality: int = 75,
-        distribution_points: int = 300,
     ) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.image_quality = image_quality
-        self.distribution_points = distribution_points
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
         if stream_to:  # also to a rerun server (chat --serve, app.viewer.WebViewer.grpc_url)
             self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(stream_to))
@@ -257,11 +200,8 @@ class RerunRecorder:
         self.rec.send_blueprint(blueprint())
         self._objects: dict[str, SceneObject] = {}
         self._table: tuple[float, float] | None = None
-        self._frames: dict[str, tuple[CylindricalFrame, str]] = {}
-        """relation -> the frame of its latest task, and that task's references in words."""
         self._relations: list[str] = []
         """Relations with a model panel, in the order they first appeared."""
-        self._registry = RelationRegistry()
         self._closed = False
         self.rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         settings = {"version": __version__, "config": dict(config or {})}
@@ -320,88 +260,68 @@ class RerunRecorder:
 
     # --- planning ------------------------------------------------------------------------------
 
-    def log_plan(self, task: Task, plan: Any, model: Any | None) -> None:
+    def log_plan(self, plan: PlanView) -> None:
         """All candidates with their verdicts, the chosen one, and the model drawn around the references."""
-        self._remember_frame(task, model)
-        candidates = np.asarray(getattr(plan, "candidates", np.zeros((0, 3))), float).reshape(-1, 3)
-        if len(candidates) == 0:
+        what = f"{plan.target} {plan.relation}"
+        if len(plan.candidates) == 0:
             self.rec.log("/world/plan", rr.Clear(recursive=True))
-            self.rec.log("/steps/plan", rr.TextLog(f"plan {task.target} {task.relation}: {getattr(plan, 'status', '?')}, "
-                                                   "no candidates", level=rr.TextLogLevel.INFO))
+            self.rec.log("/steps/plan", rr.TextLog(f"plan {what}: {plan.status}, no candidates", level=rr.TextLogLevel.INFO))
         else:
-            scores = np.asarray(plan.scores, float)
-            reasons = [getattr(r, "value", str(r)) for r in plan.reasons]
-            feasible = np.array([r == Reason.OK.value for r in reasons], bool)
-            colors = density_colors(np.where(feasible, scores, np.nan))
+            reasons = [r.value for r in plan.reasons]
+            feasible = np.array([r is Reason.OK for r in plan.reasons], bool)
+            colors = density_colors(np.where(feasible, plan.scores, np.nan))
             for i, r in enumerate(reasons):
                 if not feasible[i]:
                     colors[i] = REASON_GREYS.get(r, (120, 120, 120))
-            labels = [f"ok, log p = {s:.1f}" if f else r for r, s, f in zip(reasons, scores, feasible)]
-            self.rec.log("/world/plan/candidates", rr.Points3D(candidates, colors=colors, labels=labels, radii=0.006,
+            labels = [f"ok, log p = {s:.1f}" if f else r for r, s, f in zip(reasons, plan.scores, feasible)]
+            self.rec.log("/world/plan/candidates", rr.Points3D(plan.candidates, colors=colors, labels=labels, radii=0.006,
                                                                show_labels=False))
             tally = ", ".join(f"{reasons.count(r)} {r.replace('_', ' ')}" for r in dict.fromkeys(reasons))
-            self.rec.log("/steps/plan", rr.TextLog(f"plan {task.target} {task.relation}: {plan.status}; "
-                                                   f"{len(reasons)} candidates: {tally}", level=rr.TextLogLevel.INFO))
-            if plan.position is not None:
-                pos = np.asarray(plan.position, float)
+            self.rec.log("/steps/plan", rr.TextLog(f"plan {what}: {plan.status}; {len(reasons)} candidates: {tally}",
+                                                   level=rr.TextLogLevel.INFO))
+            if plan.chosen is not None:
+                pos = plan.chosen
                 self.rec.log("/world/plan/chosen", rr.Points3D([pos], colors=[CHOSEN_COLOR], radii=0.018))
                 # The label rides on a pin above the spot: a label on the spot itself would sit on
                 # the target's own label once it is placed there.
                 top = pos + [0.0, 0.0, PIN_HEIGHT]
                 self.rec.log("/world/plan/pin", rr.Arrows3D(
                     origins=[top], vectors=[pos - top + [0.0, 0.0, 0.02]], colors=[CHOSEN_COLOR], radii=0.004,
-                    labels=[f"plan: {task.target} {task.relation.replace('_', ' ')} {' + '.join(task.references)}"]))
+                    labels=[f"plan: {plan.target} {plan.relation.replace('_', ' ')} {' + '.join(plan.references)}"]))
             else:
                 self.rec.log("/world/plan/chosen", rr.Clear(recursive=False))
                 self.rec.log("/world/plan/pin", rr.Clear(recursive=False))
-        lo, hi = references_aabb(task.scene, task.references)
+        lo, hi = plan.references_box
         # Unlabelled: the references carry their own labels, and the pin names them.
         self.rec.log("/world/plan/references", rr.Boxes3D(centers=[(lo + hi) / 2], half_sizes=[(hi - lo) / 2 + 0.002],
                                                           colors=[(255, 255, 255)], fill_mode="majorwireframe"))
-        if model is not None and self.distribution_points > 0:
-            rng = np.random.default_rng(0)  # the drawing is an illustration; keep it identical across runs
-            points = np.asarray(model.propose(task, self.distribution_points, rng), float).reshape(-1, 3)
-            dens = np.asarray(model.log_density(task, points), float)
-            self.rec.log("/world/plan/distribution", rr.Points3D(points, colors=density_colors(dens), radii=0.003))
+        if len(plan.distribution):
+            self.rec.log("/world/plan/distribution", rr.Points3D(plan.distribution, colors=density_colors(plan.densities),
+                                                                 radii=0.003))
         else:
             self.rec.log("/world/plan/distribution", rr.Clear(recursive=False))
 
-    def _remember_frame(self, task: Task, model: Any | None) -> None:
-        """The task's cylindrical frame, so the relation's model can be shown in centimetres there."""
-        spec = getattr(model, "spec", None) or self._registry.get(task.relation)
-        if spec is None:  # a relation taught at run time, before its first model: frame mode unknown yet
-            return
-        config = getattr(getattr(model, "config", None), "frame", None) or FrameConfig()
-        try:
-            frame = frame_for(task, spec, config)
-        except (KeyError, ValueError):  # references missing from the scene: nothing to anchor on
-            return
-        self._frames[task.relation] = (frame, " + ".join(task.references))
-
     # --- model and camera ----------------------------------------------------------------------
 
-    def log_model(self, relation: str, params: dict[str, float]) -> None:
-        """The relation's model in centimetres and degrees (a table and two plots), not raw parameters."""
-        frame, where = self._frames.get(relation, (None, None))
-        human = human_units(params, frame)
-        base = f"/model/{entity_name(relation)}"
-        if relation not in self._relations:
-            self._relations.append(relation)
-            for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
+    def log_model(self, model: ModelView) -> None:
+        """The relation's model in a person's units, as given: a table and two plots (cm, degrees)."""
+        base = f"/model/{entity_name(model.relation)}"
+        if model.relation not in self._relations:
+            self._relations.append(model.relation)
+            for sub, names in _SERIES:
                 for name in names:
                     label = [name.replace("_", " ")]  # points as well as lines: one demonstration is one point
                     self.rec.log(f"{base}/{sub}/{name}", rr.SeriesLines(names=label), rr.SeriesPoints(names=label, marker_sizes=[4.0]),
                                  static=True)
-            self.rec.send_blueprint(blueprint(self._relations, relation))
-        radius = "gap between the objects" if frame is not None and frame.contact is not None else \
-            "distance from the references' centre"
-        self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(relation, human, where, radius),
-                                                         media_type=rr.MediaType.MARKDOWN))
-        for sub, names in (("cm", ("radius", "height")), ("deg", ("direction", "angular_spread"))):
+            self.rec.send_blueprint(blueprint(self._relations, model.relation))
+        self.rec.log(f"{base}/summary", rr.TextDocument(model_summary_markdown(model), media_type=rr.MediaType.MARKDOWN))
+        values = {"radius": model.distance_cm, "height": model.height_cm, "direction": model.direction_deg,
+                  "angular_spread": model.angular_spread_deg}
+        for sub, names in _SERIES:
             for name in names:
-                if name in human:
-                    self.rec.log(f"{base}/{sub}/{name}", rr.Scalars(human[name]))
-        self.rec.log(f"{base}/demonstrations", rr.Scalars(human.get("demonstrations", 0.0)))
+                if values[name] is not None:
+                    self.rec.log(f"{base}/{sub}/{name}", rr.Scalars(values[name]))
+        self.rec.log(f"{base}/demonstrations", rr.Scalars(float(model.demonstrations)))
 
     def log_image(self, image: np.ndarray) -> None:
         img = np.asarray(image)

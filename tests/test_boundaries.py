@@ -111,7 +111,7 @@ def test_nothing_imports_the_composition_root():
     assert not strays
 
 
-@pytest.mark.parametrize("package", ["nlu", pytest.param("recorder", marks=pytest.mark.xfail(strict=True, reason="the recorder still computes frames itself (issue 24, ports)")), "sim", "voice"])
+@pytest.mark.parametrize("package", ["nlu", "recorder", "sim", "voice"])
 def test_adapters_import_only_agent_core(package):
     strays = [(rel(p), m) for p in (ROOT / package).rglob("*.py") for m in imported_roots(p)
               if m.startswith("agent") and m != "agent" and not m.startswith("agent.core")]

@@ -52,6 +52,11 @@ class PlanLike(Protocol):
 
     status: str
     position: np.ndarray | None
+    candidates: np.ndarray
+    """(N, 3) the candidates as checked (their resting positions)."""
+    scores: np.ndarray
+    """(N,) each candidate's log density (NaN where the search never ranked it)."""
+    reasons: list[Reason]
 
     @property
     def ok(self) -> bool: ...
@@ -206,16 +211,67 @@ class Speaker(Protocol):
         ...
 
 
+@dataclass(frozen=True, eq=False)
+class PlanView:
+    """One plan as the recording shows it, computed by the dialogue (agent.dialogue.views): the
+    recorder draws these arrays as given and computes nothing about the task or the model."""
+
+    target: str
+    relation: str
+    references: tuple[str, ...]
+    status: str
+    """The plan's status ("ok", "no_model", "insufficient_model", "untypical")."""
+    candidates: np.ndarray
+    """(N, 3) world positions, metres; (0, 3) when nothing was sampled (no model)."""
+    scores: np.ndarray
+    """(N,) log densities (NaN: not ranked)."""
+    reasons: tuple[Reason, ...]
+    """(N,) feasibility verdicts."""
+    chosen: np.ndarray | None
+    """(3,) the chosen resting position, or None."""
+    references_box: tuple[np.ndarray, np.ndarray]
+    """(lo, hi) the references' axis-aligned box, world frame: the model's frame anchor."""
+    distribution: np.ndarray
+    """(M, 3) world points drawn from the relation's model around the references; (0, 3) without a model."""
+    densities: np.ndarray
+    """(M,) the model's log density at each drawn point."""
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """One relation's learned model as the recording shows it, in a person's units (agent.dialogue.views).
+
+    `rows` are the words and numbers every output shows (agent.dialogue.meta.model_rows); the
+    plotted values are the same numbers unrounded. None: not known (nothing learned).
+    """
+
+    relation: str
+    demonstrations: int
+    rows: tuple[tuple[str, str], ...]
+    """(what, value) rows, e.g. ("gap between the objects", "4.7 ± 0.3 cm")."""
+    where: str | None = None
+    """Where the numbers were measured ("as taught for plate + bowl"); None if nothing is learned."""
+    distance_cm: float | None = None
+    height_cm: float | None = None
+    direction_deg: float | None = None
+    angular_spread_deg: float | None = None
+
+
 class Recorder(Protocol):
-    """Structured logging of a session (implemented by recorder.recording with rerun)."""
+    """Structured logging of a session (implemented by recorder.recording with rerun).
+
+    It is given views (PlanView, ModelView) that the domain computed, and only logs them.
+    """
 
     def set_step(self, step: int) -> None: ...
     def log_state(self, source: str, dest: str, trigger: str) -> None: ...
     def log_utterance(self, speaker: str, text: str) -> None: ...
     def log_outcome(self, outcome: Outcome) -> None: ...
     def log_scene(self, scene: Scene, arm: list[LinkPose] | None = None, sim_time: float | None = None) -> None: ...
-    def log_plan(self, task: Task, plan: object, model: object | None) -> None: ...
-    def log_model(self, relation: str, params: dict[str, float]) -> None: ...
+    def log_plan(self, plan: PlanView) -> None: ...
+    def log_model(self, model: ModelView) -> None:
+        """The relation's model, now (at the start, every model loaded from memory; then after each change)."""
+        ...
     def log_image(self, image: np.ndarray) -> None: ...
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None:
         """What was heard or said aloud (16 kHz mono int16), with its transcript."""
@@ -234,8 +290,8 @@ class NullRecorder:
     def log_utterance(self, speaker: str, text: str) -> None: pass
     def log_outcome(self, outcome: Outcome) -> None: pass
     def log_scene(self, scene: Scene, arm: list[LinkPose] | None = None, sim_time: float | None = None) -> None: pass
-    def log_plan(self, task: Task, plan: object, model: object | None) -> None: pass
-    def log_model(self, relation: str, params: dict[str, float]) -> None: pass
+    def log_plan(self, plan: PlanView) -> None: pass
+    def log_model(self, model: ModelView) -> None: pass
     def log_image(self, image: np.ndarray) -> None: pass
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: pass
     def close(self) -> None: pass

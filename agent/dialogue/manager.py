@@ -29,13 +29,13 @@ from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, R
 from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
-from agent.dialogue.meta import describe, unfit_relation_name
+from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible
 from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
+from agent.dialogue.views import model_view, plan_view
 from agent.model import placement
 from agent.memory.working import WorkingMemory
-from agent.model.learning import scaled_radius
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
@@ -377,7 +377,8 @@ class DialogueManager:
         task = self._task_of(self.pending)
         model = self.memory.model(c.relation)
         plan = self.planner(task, model, self.world, self.config.candidates, self.rng)
-        self.recorder.log_plan(task, plan, model)
+        if not isinstance(self.recorder, NullRecorder):  # drawing the model costs a little; nobody would see it
+            self.recorder.log_plan(plan_view(task, plan, model))
         self._turn.task, self._turn.plan = task, plan
         if plan.status == "no_model":
             self._turn.query = "no_model"
@@ -552,11 +553,8 @@ class DialogueManager:
                              final={c.target: (target.position, target.orientation)}, command=self.pending.text)
 
     def _log_model(self, relation: str) -> None:
-        params: dict[str, float] = {"demonstrations": float(self._n_demos(relation))}
-        dist = self.memory.distribution(relation)
-        if dist is not None and dist.n > 0:
-            params |= dist.summary()
-        self.recorder.log_model(relation, params)
+        if not isinstance(self.recorder, NullRecorder):
+            self.recorder.log_model(model_view(self.memory, relation))
 
     def _n_demos(self, relation: str) -> int:
         entry = self.memory.entry(relation)
@@ -637,9 +635,8 @@ class DialogueManager:
         if learned is None:
             return
         spec, n = learned
-        dist = self.memory.distribution(spec.id)
-        summary = describe(spec, self.memory.demonstrations(spec.id), *(
-            (dist.mu_phi, dist.kappa, scaled_radius(float(dist.mean[0]), spec, self.memory.config)) if dist is not None else (None, None, None)))
+        m = learned_in_units(self.memory, spec.id)
+        summary = describe(m) if m is not None else ""
         self._say("meaning", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n), summary=summary)
 
     def _answer_holds(self, request: Request) -> None:

@@ -1,8 +1,10 @@
 """The robot's knowledge in words: a learned model described, and which names a new relation may take.
 
 The requests themselves ("what does 'left of' mean?", "undo", ...) are recognised by the NLU
-(nlu/requests.py); this module only answers. The plain-words summary is pure arithmetic over
-the stored demonstrations and the learned distribution.
+(nlu/requests.py); this module only answers. A learned model is worded here from the numbers
+of agent.model.describe, for every output alike: the robot's reply (`describe`), and the rows
+that the recording's model panel, `spatial-teach memory show` and the chat's /models show
+(`model_rows`, `model_lines`). So the reply and the tables cannot disagree.
 """
 
 from __future__ import annotations
@@ -11,14 +13,18 @@ import math
 import tomllib
 from functools import lru_cache
 from pathlib import Path
-from typing import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from agent.core.paths import templates_dir
-from agent.core.relations import FrameMode, RelationSpec
+from agent.core.relations import FrameMode
 from agent.dialogue.replies import render
-from agent.core.world import Demonstration, references_aabb
+from agent.model.describe import ModelInUnits, angular_spread_degrees, in_units
+
+if TYPE_CHECKING:
+    from agent.memory.long_term import LongTermMemory
+
+__all__ = ["CENTRE_RADIUS", "angular_spread_degrees", "describe", "direction_words", "learned_in_units",
+           "model_lines", "model_rows", "unfit_relation_name"]
 
 # --- the plain-words summary of a learned relation ------------------------------------------------
 
@@ -27,7 +33,7 @@ _OCTANTS = ("right", "right_behind", "behind", "left_behind", "left", "left_fron
 
 def direction_words(mu_phi: float, kappa: float, mode: FrameMode) -> str:
     """Where the model puts the target, seen from the references (world frame: +x right, +y behind)."""
-    if kappa < 0.5:  # a von Mises this flat has no preferred direction worth naming
+    if kappa < FLAT_KAPPA:  # a von Mises this flat has no preferred direction worth naming
         return render("direction_any")
     if mode is FrameMode.ABSOLUTE:
         octant = int(round(mu_phi / (math.pi / 4))) % 8
@@ -40,50 +46,92 @@ def direction_words(mu_phi: float, kappa: float, mode: FrameMode) -> str:
     return render("direction_sideways")
 
 
-def angular_spread_degrees(kappa: float) -> float:
-    """Circular standard deviation sqrt(-2 ln A(kappa)) of a von Mises, in degrees (Mardia & Jupp 2000)."""
-    from scipy import special  # imported when first needed: scipy.special costs ~0.5 s at start-up
-
-    rbar = float(special.i1e(kappa) / special.i0e(kappa)) if kappa > 0 else 0.0
-    if rbar <= 0.0:
-        return 180.0
-    return math.degrees(math.sqrt(max(-2.0 * math.log(rbar), 0.0)))
-
-
 CENTRE_RADIUS = 0.5
 """Scaled radius below which the target sits "in the middle" of the references: no direction is named."""
+FLAT_KAPPA = 0.5
+"""A von Mises concentration below which no direction is named."""
 
 
-def describe(spec: RelationSpec, demos: Sequence[Demonstration], mu_phi: float | None, kappa: float | None,
-             r_mean: float | None = None) -> str:
+def learned_in_units(memory: LongTermMemory, relation: str) -> ModelInUnits | None:
+    """The relation's model in centimetres and degrees, measured where it was last taught; None if not learned."""
+    spec, entry = memory.relations.get(relation), memory.entry(relation)
+    dist = memory.distribution(relation)
+    if spec is None or entry is None or dist is None or dist.n == 0:
+        return None
+    return in_units(spec, dist, memory.demonstrations(relation), memory.config, entry.n_demonstrations)
+
+
+def whole(x: float) -> int:
+    """x rounded half up, as a person rounds ("2.5 cm" is "about 3 cm"), never -0."""
+    return int(math.floor(float(x) + 0.5)) + 0
+
+
+def one_decimal(x: float) -> str:
+    """x to one decimal, never "-0.0" (a height a hair below the table is on it)."""
+    return f"{math.floor(float(x) * 10 + 0.5) / 10 + 0.0:.1f}"
+
+
+def describe(m: ModelInUnits) -> str:
     """A short description of a learned relation: typical distance, spread and direction.
 
-    Distances are measured in metres on the demonstrations (what a person can picture); the
-    direction and its spread come from the model's von Mises (mu_phi, kappa). A model whose
-    scaled radius is small puts the target among its references, where a direction means little.
+    The numbers are the model's, in the frame it was last taught in (agent.model.describe);
+    a model whose scaled radius is small puts the target among its references, where a
+    direction means little. One demonstration has no spread to speak of.
     """
-    if not demos:
-        return ""
-    dists, on_top = [], []
-    for d in demos:
-        lo, hi = references_aabb(d.scene, d.references)
-        centre = (lo + hi) / 2.0
-        final = d.target_final_position
-        dists.append(float(np.hypot(*(final[:2] - centre[:2]))))
-        half_height = d.scene.get(d.target).size[2] / 2.0
-        on_top.append(final[2] - half_height >= hi[2] - 0.01)
-    text = render("summary_distance", distance=round(100 * float(np.median(dists))),
-                  ref_kind=render("ref_kind_one" if len(demos[0].references) == 1 else "ref_kind_many"))
-    spread = round(100 * float(np.std(dists)))
-    if spread >= 1:  # never "give or take 0 cm"
+    ref_kind = render("ref_kind_one" if len(m.where) == 1 else "ref_kind_many")
+    distance = whole(float(one_decimal(m.distance_cm)))  # the tables' number, rounded as a person would
+    if m.gap:
+        text = render("summary_gap", distance=distance)
+    else:
+        text = render("summary_distance", distance=distance, ref_kind=ref_kind)
+    spread = whole(float(one_decimal(m.distance_spread_cm)))
+    if not m.one_sample and spread >= 1:  # never "give or take 0 cm"
         text += render("summary_spread", spread=spread)
-    if all(on_top):
+    if m.on_top:
         text += render("summary_on_top")
-    elif mu_phi is not None and kappa is not None and (r_mean is None or r_mean >= CENTRE_RADIUS):
-        text += render("summary_direction", direction=direction_words(mu_phi, kappa, spec.frame_mode))
-        if kappa >= 0.5:
-            text += render("summary_direction_spread", angle=max(1, round(angular_spread_degrees(kappa))))
+    elif m.scaled_radius is None or m.scaled_radius >= CENTRE_RADIUS:
+        text += render("summary_direction", direction=direction_words(m.mu_phi, m.kappa, m.frame_mode))
+        if m.kappa >= FLAT_KAPPA and not m.one_sample:
+            text += render("summary_direction_spread", angle=max(1, whole(float(one_decimal(m.angular_spread_deg)))))
     return text + render("summary_end")
+
+
+def model_rows(m: ModelInUnits) -> list[tuple[str, str]]:
+    """(what, value) rows of a learned model: distance, height, direction and their spreads, in cm and degrees.
+
+    The recording's model panel, `memory show` and /models all show these rows; one
+    demonstration shows no spreads (they are its augmentation's noise, or 0).
+    """
+    def cm(value: float, spread: float) -> str:
+        if m.one_sample:
+            return render("model_cm", value=one_decimal(value))
+        return render("model_cm_spread", value=one_decimal(value), spread=one_decimal(spread))
+
+    ref_kind = render("ref_kind_one" if len(m.where) == 1 else "ref_kind_many")
+    distance = render("model_gap") if m.gap else render("model_from_middle", ref_kind=ref_kind)
+    zero = "model_direction_absolute" if m.frame_mode is FrameMode.ABSOLUTE else "model_direction_relative"
+    if m.kappa < FLAT_KAPPA:
+        direction = render("model_no_direction")
+    else:
+        direction = render("model_degrees", value=whole(m.direction_deg))
+    spread = render("model_no_spread") if m.one_sample else render("model_angular_spread_value",
+                                                                     spread=one_decimal(m.angular_spread_deg))
+    return [
+        (distance, cm(m.distance_cm, m.distance_spread_cm)),
+        (render("model_bottom"), cm(m.bottom_cm, m.bottom_spread_cm)),
+        (render(zero), direction),
+        (render("model_angular_spread"), spread),
+    ]
+
+
+def where_taught(m: ModelInUnits) -> str:
+    """ "as taught for plate + bowl": the references whose frame measured the numbers."""
+    return render("model_where", where=" + ".join(m.where))
+
+
+def model_lines(m: ModelInUnits) -> list[str]:
+    """The rows as indented text lines (`memory show`, /models), after where it was taught."""
+    return [render("model_line", text=where_taught(m))] + [render("model_row", what=k, value=v) for k, v in model_rows(m)]
 
 
 def unfit_relation_name(phrase: str, path: Path | None = None) -> bool:

@@ -20,7 +20,9 @@ import numpy as np
 from agent.core.paths import logs_dir
 from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.free_spot import free_spot
-from agent.dialogue.replies import render, spoken_phrase
+from agent.dialogue.meta import learned_in_units, model_lines
+from agent.dialogue.replies import plural, render, spoken_phrase
+from agent.dialogue.views import model_view
 from agent.core.world import Scene
 
 if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see app.compose
@@ -84,6 +86,7 @@ class Session:
     _image: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        self._log_models()
         self._log_step()
 
     # --- steps ---------------------------------------------------------------------------------
@@ -129,13 +132,15 @@ class Session:
                 for o in self.world.observe()]
 
     def model_lines(self) -> list[str]:
+        """/models: each learned relation in cm and degrees, worded as in `memory show` and the recording."""
         memory = self.dialogue.memory
         lines = []
         for e in memory.entries():
-            if e.n_demonstrations == 0:
+            m = learned_in_units(memory, e.spec.id) if e.n_demonstrations else None
+            if m is None:
                 continue
-            s = memory.distribution(e.spec.id).summary()  # type: ignore[union-attr]
-            lines.append(render("chat_model", phrase=e.spec.phrase, demos=e.n_demonstrations, **s))
+            count = f"{e.n_demonstrations} {plural(e.n_demonstrations, 'demonstration')}"
+            lines += [render("chat_model", phrase=e.spec.phrase, demonstrations=count), *model_lines(m)]
         return lines or [render("knows_nothing")]
 
     # --- lifetime ------------------------------------------------------------------------------
@@ -153,6 +158,14 @@ class Session:
         self.close()
 
     # --- recording -----------------------------------------------------------------------------
+
+    def _log_models(self) -> None:
+        """Every model the memory already holds, so the recording shows them from its first step."""
+        if isinstance(self.recorder, NullRecorder):
+            return
+        for e in self.dialogue.memory.entries():
+            if e.n_demonstrations:
+                self.recorder.log_model(model_view(self.dialogue.memory, e.spec.id))
 
     def _next_step(self) -> None:
         self.step += 1

@@ -25,7 +25,9 @@ import numpy as np
 from agent.model.cylindrical import CylindricalDistribution
 from agent.core.errors import FormatError, MemoryFileError
 from agent.core.formats import dump_demonstration, load_json, parse_demonstration
-from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
+from agent.model.frame import FrameConfig
+from agent.model.learning import LearnedModel, ModelConfig, PlanningConfig, add_sample, demonstration_coords, stream_of
+from agent.model.predictive import PriorConfig
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
 from agent.core.world import Demonstration
 
@@ -120,6 +122,8 @@ class LongTermMemory:
             self._sync()
             if not read_only:
                 self._adopt_config()
+            else:  # never refitted: its models are read in the units they were fitted in
+                self.config = self._stored_config() or self.config
             self.read_only = read_only
         except Exception:
             self._conn.close()
@@ -204,6 +208,22 @@ class LongTermMemory:
             for (rid,) in self._query("SELECT relation FROM models").fetchall():
                 self._refit(rid)
             self._conn.execute("INSERT OR REPLACE INTO meta VALUES ('model_config', ?)", (wanted,))
+
+    def _stored_config(self) -> ModelConfig | None:
+        """The ModelConfig the stored models were fitted under; None if the file names none this version reads."""
+        (stored,) = self._query("SELECT value FROM meta WHERE key = 'model_config'").fetchone() or (None,)
+        if stored is None:
+            return None
+        try:
+            d = json.loads(stored)
+            prior, planning = d.pop("prior", None), d.pop("planning", None)
+            frame = d.pop("frame")
+            config = ModelConfig(frame=FrameConfig(**frame | {"stacking": tuple(frame.get("stacking", ()))}),
+                                 prior=None if prior is None else PriorConfig(**prior),
+                                 planning=None if planning is None else PlanningConfig(**planning), **d)
+        except (ValueError, TypeError, KeyError, AttributeError):
+            return None
+        return config if json.dumps(asdict(config), sort_keys=True) == stored else None
 
     # --- prior knowledge ------------------------------------------------------------------------
 

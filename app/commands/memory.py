@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterator
@@ -78,25 +77,18 @@ def describe(memory: LongTermMemory) -> Iterator[str]:
     entries = memory.entries()
     for e in entries:
         if e.params is not None:
-            yield from _describe_entry(e)
+            yield from _describe_entry(memory, e)
     unlearned = [e.spec.id for e in entries if e.params is None]
     if unlearned:
         yield f"not learned yet: {', '.join(unlearned)}"
 
 
-def _describe_entry(e: RelationEntry) -> Iterator[str]:
-    from agent.core.relations import FrameMode
+def _describe_entry(memory: LongTermMemory, e: RelationEntry) -> Iterator[str]:
+    """The relation's header line, then its model in cm and degrees, worded as the robot and the recording word it."""
+    from agent.dialogue.meta import learned_in_units, model_lines
 
-    d = e.params
-    assert d is not None
-    s = d.summary()
-    rbar = math.hypot(*d.resultant) / d.n
-    spread = math.degrees(math.sqrt(max(-2.0 * math.log(min(rbar, 1.0)), 0.0))) if rbar > 0 else 180.0
-    relative = e.spec.frame_mode is not FrameMode.ABSOLUTE
-    zero = "the direction towards the target's start" if relative else "+x (the robot's right)"
-    unit = "times the target's initial distance" if e.spec.frame_mode is FrameMode.RELATIVE else "times half the references' diagonal"
     plural = "" if e.n_demonstrations == 1 else "s"
     yield f"{e.spec.id} ({e.spec.phrase}): {e.n_demonstrations} demonstration{plural}, last updated {e.updated_at} from '{e.last_demo_id}'"
-    yield f"    distance  {s['r_mean']:.3f} ± {s['r_std']:.3f} {unit}"
-    yield f"    height    {s['h_mean']:.3f} ± {s['h_std']:.3f} times the references' height, above their bottom"
-    yield f"    direction {math.degrees(s['mu_phi']):.1f}° from {zero}, spread ± {spread:.1f}° (kappa {s['kappa']:.4g})"
+    m = learned_in_units(memory, e.spec.id)
+    if m is not None:
+        yield from model_lines(m)

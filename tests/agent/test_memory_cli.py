@@ -5,7 +5,8 @@ import pytest
 from app.cli import main
 from agent.core.formats import read_demonstrations
 from agent.memory.long_term import LongTermMemory
-from tests.agent.helpers import taught_memory
+from agent.model.learning import LEARNERS
+from tests.agent.helpers import demo, taught_memory
 
 
 @pytest.fixture
@@ -18,8 +19,27 @@ def test_show_describes_each_learned_relation_in_plain_words(taught, capsys):
     out = capsys.readouterr().out
     assert "(3 demonstrations)" in out
     assert "right_of (right of): 2 demonstrations" in out and "from 'right_of-002'" in out
-    assert "behind (behind): 1 demonstration," in out and "direction 90.0° from +x" in out
+    assert "behind (behind): 1 demonstration," in out and "direction (0° = the robot's right, 90° = away from it): 90°" in out
     assert "not learned yet: left_of" in out
+
+
+def test_show_gives_the_model_in_centimetres_and_degrees(taught, capsys):
+    assert main(["memory", "--memory", str(taught), "show"]) == 0
+    behind = capsys.readouterr().out.split("behind (behind)")[1]
+    # The cup was put 20 cm behind the plate's centre, once: no spread to speak of yet.
+    assert "    distance from the middle of the reference object: 20.0 cm\n" in behind
+    assert "    height of its bottom above the references' base: 0.0 cm\n" in behind
+    assert "    angular spread: none yet (one demonstration)\n" in behind
+    assert "-0.0" not in behind and "diagonal" not in behind
+
+
+def test_a_default_learner_memory_is_shown_in_centimetres_of_gap(tmp_path, capsys):
+    # The size-aware learner's radius is a gap in metres, not a multiple of the plate's size.
+    with LongTermMemory(tmp_path / "default.sqlite", config=LEARNERS["default"]) as m:
+        m.add_demonstration(demo("right_of", (0.05, 0.10), "right_of-001"))
+    assert main(["memory", "--memory", str(tmp_path / "default.sqlite"), "show"]) == 0
+    out = capsys.readouterr().out
+    assert "    gap between the objects: 4.0 cm\n" in out and "diagonal" not in out
 
 
 def test_show_of_a_missing_file_says_so_without_creating_it(tmp_path, capsys):

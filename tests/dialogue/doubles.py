@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
-from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose, Reason
+from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose, ModelView, PlanView, Reason
 from agent.core.relations import RelationRegistry
 from agent.core.world import Scene, SceneObject, Task
 
@@ -151,8 +151,8 @@ class ListRecorder:
     states: list[tuple[str, str, str]] = field(default_factory=list)
     utterances: list[tuple[str, str]] = field(default_factory=list)
     outcomes: list[Outcome] = field(default_factory=list)
-    plans: list[object] = field(default_factory=list)
-    models: list[tuple[str, dict[str, float]]] = field(default_factory=list)
+    plans: list[PlanView] = field(default_factory=list)
+    models: list[ModelView] = field(default_factory=list)
     scenes: int = 0
     audio: list[tuple[str, str, int]] = field(default_factory=list)
 
@@ -162,8 +162,8 @@ class ListRecorder:
     def log_outcome(self, outcome: Outcome) -> None: self.outcomes.append(outcome)
     def log_scene(self, scene: Scene, arm: list[LinkPose] | None = None, sim_time: float | None = None) -> None:
         self.scenes += 1
-    def log_plan(self, task: Task, plan: object, model: object | None) -> None: self.plans.append(plan)
-    def log_model(self, relation: str, params: dict[str, float]) -> None: self.models.append((relation, params))
+    def log_plan(self, plan: PlanView) -> None: self.plans.append(plan)
+    def log_model(self, model: ModelView) -> None: self.models.append(model)
     def log_image(self, image: np.ndarray) -> None: pass
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: self.audio.append((speaker, text, len(pcm)))
     def close(self) -> None: pass

@@ -227,8 +227,8 @@ def test_every_state_change_utterance_plan_and_update_is_recorded(dialogue, worl
     assert recorder.states[-1] == ("thank", "idle", "thanked")
     assert recorder.utterances[0] == ("person", COMMAND)
     assert recorder.utterances[1] == ("robot", render("no_model", phrase="to the right of"))
-    assert len(recorder.plans) == 1 and recorder.models[0][0] == "right_of"
-    assert recorder.models[0][1]["demonstrations"] == 1.0 and recorder.models[0][1]["n"] == 3.0
+    assert len(recorder.plans) == 1 and recorder.models[0].relation == "right_of"
+    assert recorder.models[0].demonstrations == 1 and recorder.models[0].where == "as taught for plate"
 
 
 def test_the_reply_callback_hears_each_sentence_as_it_is_said(world, memory) -> None:

@@ -15,11 +15,11 @@ from rerun.chunk import RrdReader
 
 from agent import __version__
 from agent.core.outcomes import GroundedCommand, NluError
+from agent.core.ports import LinkPose, ModelView, PlanView, Reason
+from agent.core.world import Scene, SceneObject, Task, references_aabb
+from agent.dialogue.views import plan_view
 from agent.model.placement import Plan
-from agent.core.ports import LinkPose, Reason
-from recorder.recording import RerunRecorder, angular_spread_deg, density_colors, entity_name, human_units
-from agent.core.world import Scene, SceneObject, Task
-from scipy.special import i0, i1
+from recorder.recording import RerunRecorder, density_colors, entity_name, model_summary_markdown
 
 from tests.dialogue.rrd import blueprint_views, columns, scalars, texts
 
@@ -43,10 +43,16 @@ class GaussianModel:
         return -np.sum((positions - [0.2, 0.0, 0.05]) ** 2, axis=1)
 
 
-def a_plan() -> Plan:
+def a_plan() -> PlanView:
     candidates = np.array([[0.2, 0.0, 0.05], [0.25, 0.02, 0.05], [0.9, 0.0, 0.05], [0.0, 0.0, 0.05]])
     reasons = [Reason.OK, Reason.OK, Reason.OFF_TABLE, Reason.COLLISION]
-    return Plan("ok", candidates[0], candidates, np.array([-1.0, -2.0, -3.0, -4.0]), reasons, 0)
+    return plan_view(TASK, Plan("ok", candidates[0], candidates, np.array([-1.0, -2.0, -3.0, -4.0]), reasons, 0),
+                     GaussianModel())
+
+
+MODEL = ModelView("right_of", 2, (("demonstrations", "2"), ("distance from the middle of the reference object", "23.8 ± 1.7 cm"),
+                                  ("angular spread", "± 0.1°")),
+                  where="as taught for plate", distance_cm=23.8, height_cm=0.0, direction_deg=-11.3, angular_spread_deg=0.1)
 
 
 @pytest.fixture
@@ -68,10 +74,9 @@ def record_a_turn(path: Path) -> None:
     rec.log_state("idle", "understand", "hear")
     rec.log_outcome(GroundedCommand("cup", "right_of", ("plate",)))
     rec.log_scene(SCENE, ARM, sim_time=0.5)
-    rec.log_plan(TASK, a_plan(), GaussianModel())
+    rec.log_plan(a_plan())
     rec.log_utterance("robot", "OK, I will put the cup right of the plate.")
-    rec.log_model("right_of", {"demonstrations": 1.0, "n": 3.0, "r_mean": 1.4, "r_std": 0.1, "h_mean": 0.5,
-                               "h_std": 0.01, "mu_phi": 0.0, "kappa": 1e6})
+    rec.log_model(MODEL)
     rec.log_image(np.zeros((120, 160, 3), np.uint8))
     rec.set_step(2)
     rec.log_outcome(NluError("unknown_object", "I don't know an object called 'banana'."))
@@ -144,22 +149,53 @@ def test_the_plans_label_rides_on_a_pin_above_the_target(path: Path) -> None:
     assert "Boxes3D:labels" not in cols["/world/plan/references"]  # the references are labelled by themselves
 
 
-def test_the_model_is_shown_in_centimetres_and_degrees(path: Path) -> None:
+def test_the_model_is_plotted_in_centimetres_and_degrees_as_given(path: Path) -> None:
     record_a_turn(path)
     cols = columns(path)
-    # The plate (0.24 x 0.24 x 0.02 m) scales the frame: r = 1.4 half-diagonals = 23.8 cm.
-    assert scalars(cols, "/model/right_of/cm/radius") == [pytest.approx(1.4 * 0.12 * np.sqrt(2) * 100)]
-    assert scalars(cols, "/model/right_of/deg/direction") == [pytest.approx(0.0)]
-    assert scalars(cols, "/model/right_of/deg/angular_spread")[0] == pytest.approx(np.degrees(1e-3), rel=1e-3)
-    assert scalars(cols, "/model/right_of/demonstrations") == [1.0]
-    summary = cols["/model/right_of/summary"]["TextDocument:text"][0][0]
-    assert "23.8 ± 1.7 cm" in summary and "± 0.1°" in summary and "kappa" not in summary
+    assert scalars(cols, "/model/right_of/cm/radius") == [23.8]
+    assert scalars(cols, "/model/right_of/cm/height") == [0.0]
+    assert scalars(cols, "/model/right_of/deg/direction") == [-11.3]
+    assert scalars(cols, "/model/right_of/deg/angular_spread") == [0.1]
+    assert scalars(cols, "/model/right_of/demonstrations") == [2.0]
+
+
+def test_the_model_panel_is_the_rows_it_was_given(path: Path) -> None:
+    record_a_turn(path)
+    summary = columns(path)["/model/right_of/summary"]["TextDocument:text"][0][0]
+    assert summary == model_summary_markdown(MODEL)
+    assert "as taught for plate" in summary and "| distance from the middle of the reference object | 23.8 ± 1.7 cm |" in summary
 
 
 def test_no_raw_parameter_reaches_the_model_plots(path: Path) -> None:
     record_a_turn(path)
     model = {e for e in columns(path) if e.startswith("/model/")}
     assert not any(e.endswith(("/kappa", "/n", "/r_mean")) for e in model)
+
+
+def test_a_model_known_before_any_plan_gets_its_panel_at_once(path: Path) -> None:
+    rec = RerunRecorder(path)
+    rec.log_model(MODEL)  # a session opened on a memory that already knows right_of
+    rec.close()
+    assert ("TextDocument", "/model/right_of/summary") in blueprint_views(path)
+    assert ("TextDocument", "/model") not in blueprint_views(path)  # not "Model (nothing learned yet)"
+
+
+def test_a_forgotten_model_is_shown_with_its_count_and_no_numbers(path: Path) -> None:
+    rec = RerunRecorder(path)
+    rec.log_model(ModelView("right_of", 0, (("demonstrations", "0"),)))
+    rec.close()
+    cols = columns(path)
+    assert scalars(cols, "/model/right_of/demonstrations") == [0.0]
+    assert scalars(cols, "/model/right_of/cm/radius") == [] and scalars(cols, "/model/right_of/deg/direction") == []
+
+
+def test_a_plan_without_candidates_clears_the_drawing(path: Path) -> None:
+    rec = RerunRecorder(path)
+    empty = np.zeros((0, 3))
+    lo, hi = references_aabb(SCENE, ("plate",))
+    rec.log_plan(PlanView("cup", "right_of", ("plate",), "no_model", empty, np.zeros(0), (), None, (lo, hi), empty, np.zeros(0)))
+    rec.close()
+    assert texts(columns(path), "/steps/plan") == ["plan cup right_of: no_model, no candidates"]
 
 
 def test_a_relation_gets_its_own_model_panel_when_it_is_first_learned(path: Path) -> None:
@@ -175,17 +211,6 @@ def test_the_layout_has_scene_camera_dialogue_and_steps_views(path: Path) -> Non
     for view in [("3D", "/world"), ("2D", "/camera"), ("TextLog", "/dialogue"), ("TextLog", "/steps"),
                  ("TextDocument", "/session")]:
         assert view in views
-
-
-def test_angular_spread_is_the_circular_standard_deviation() -> None:
-    assert angular_spread_deg(1e6) == pytest.approx(np.degrees(1e-3), rel=1e-3)
-    assert angular_spread_deg(4.0) == pytest.approx(np.degrees(np.sqrt(-2 * np.log(i1(4.0) / i0(4.0)))))
-    assert angular_spread_deg(0.0) == 180.0
-
-
-def test_without_a_task_the_model_stays_in_reference_units() -> None:
-    human = human_units({"r_mean": 1.5, "h_mean": 0.5, "mu_phi": np.pi / 2, "kappa": 10.0}, None)
-    assert human["radius"] == 1.5 and human["direction"] == pytest.approx(90.0)
 
 
 def _rgb(cell: int) -> tuple[int, int, int]:
@@ -227,17 +252,3 @@ def test_density_colours_run_from_dark_to_bright() -> None:
 def test_object_names_become_safe_entity_paths() -> None:
     assert entity_name("cereal box") == "cereal_box"
     assert entity_name("tea/milk") == "tea_milk"
-
-
-def test_a_height_a_hair_below_the_table_reads_as_zero_not_minus_zero() -> None:
-    from recorder.recording import model_summary_markdown
-
-    table = model_summary_markdown("behind", {"demonstrations": 1, "height": -0.04, "height_spread": 0.0}, "the cup")
-    assert "| height above their base | 0.0 ± 0.0 cm |" in table
-
-
-def test_a_gap_radius_is_labelled_as_the_gap_between_the_objects() -> None:
-    from recorder.recording import model_summary_markdown
-
-    table = model_summary_markdown("right_of", {"radius": 5.0}, "the plate", radius="gap between the objects")
-    assert "| gap between the objects | 5.0 ± 0.0 cm |" in table
