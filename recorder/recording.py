@@ -319,8 +319,9 @@ class RerunRecorder:
                   "angular_spread": model.angular_spread_deg}
         for sub, names in _SERIES:
             for name in names:
-                if values[name] is not None:
-                    self.rec.log(f"{base}/{sub}/{name}", rr.Scalars(values[name]))
+                value = values[name]
+                if value is not None:
+                    self.rec.log(f"{base}/{sub}/{name}", rr.Scalars(value))
         self.rec.log(f"{base}/demonstrations", rr.Scalars(float(model.demonstrations)))
 
     def log_image(self, image: np.ndarray) -> None:

@@ -60,8 +60,8 @@ def _teach_and_ask(driver: SessionDriver) -> tuple[dict[str, str], list[str]]:
 def panel_rows(cols: dict, relation: str) -> list[tuple[str, str]]:
     """The rows of the relation's newest model panel (a markdown table), without the count."""
     text = cols[f"/model/{relation}/summary"]["TextDocument:text"][-1][0]
-    rows = [tuple(c.strip() for c in line.strip("|").split("|")) for line in text.splitlines() if line.startswith("| ")]
-    return [r for r in rows if r[0] and r[0] != "demonstrations"]  # type: ignore[misc]
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in text.splitlines() if line.startswith("| ")]
+    return [(what, value) for what, value in cells if what and what != "demonstrations"]
 
 
 def text_rows(lines: list[str], header: str) -> list[tuple[str, str]]:
