@@ -18,13 +18,10 @@ from typing import TYPE_CHECKING
 from agent.core.paths import templates_dir
 from agent.core.relations import FrameMode
 from agent.dialogue.replies import render
-from agent.model.describe import ModelInUnits, angular_spread_degrees, in_units
+from agent.model.describe import ModelInUnits, in_units
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory
-
-__all__ = ["CENTRE_RADIUS", "angular_spread_degrees", "describe", "direction_words", "learned_in_units",
-           "model_lines", "model_rows", "unfit_relation_name"]
 
 # --- the plain-words summary of a learned relation ------------------------------------------------
 
@@ -62,8 +59,8 @@ def learned_in_units(memory: LongTermMemory, relation: str) -> ModelInUnits | No
 
 
 def whole(x: float) -> int:
-    """x rounded half up, as a person rounds ("2.5 cm" is "about 3 cm"), never -0."""
-    return int(math.floor(float(x) + 0.5)) + 0
+    """x rounded half up, as a person rounds ("2.5 cm" is "about 3 cm")."""
+    return int(math.floor(float(x) + 0.5))
 
 
 def one_decimal(x: float) -> str:

@@ -9,8 +9,8 @@ import pytest
 from dataclasses import replace
 
 from agent.core.relations import FrameMode
-from agent.dialogue.meta import angular_spread_degrees, describe, direction_words, model_lines, model_rows
-from agent.model.describe import ModelInUnits
+from agent.dialogue.meta import describe, direction_words, model_lines, model_rows
+from agent.model.describe import ModelInUnits, angular_spread_degrees
 
 
 @pytest.mark.parametrize("mu, words", [(0.0, "to its right"), (math.pi / 2, "behind it"), (-math.pi, "to its left"),
