@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from agent.core.errors import RobotError
-from nlu.train import DEFAULT_MODEL_DIR
+from nlu.train import DEFAULT_MODEL_DIR, rebuild_command
 
 logger = logging.getLogger(__name__)
 
@@ -33,7 +33,7 @@ def load(model_path: Path | None = None) -> Any:
 
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL_DIR
     if not (path / "meta.json").is_file():
-        raise ModelMissingError(f"no trained language model at {path}; build it with `spatial-teach nlu train`")
+        raise ModelMissingError(f"no trained language model at {path}; build it with `{rebuild_command(path)}`")
     # The tokenizer's rules are all read from the model (Tokenizer.from_disk resets every one of
     # them first), so building the language's default tokenizer beforehand, 2700 special cases
     # and four regexes, is wasted start-up: it is built bare instead.

@@ -2,9 +2,10 @@
 
 `train_model` synthesises train and dev sentences (seeded), writes them as DocBins, runs
 `spacy train` and installs model-best at the output directory with a sidecar `training.json`
-recording what it was trained from (the templates' hash, seed, sizes, spaCy version, dev
-scores). The shipped model lives in nlu/model/; tests compare its recorded hash with the
-current templates, so a template edit without retraining is caught.
+recording what it was trained from (the templates' hash, seed, sizes, spaCy version, the
+environment that decides the bits: nlu/fingerprint.py) and its dev scores. The shipped model
+lives in nlu/model/; tests compare its recorded hash with the current templates, so a template
+edit without retraining is caught, and rebuild it to check that it is what training gives.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from agent.core.outputs import OutputError
+from nlu.fingerprint import training_environment
 from nlu.synthesis import SYNTHESIS_VERSION, Annotated, synthesise
 from nlu.templates import Templates, templates_hash, training_files
 
@@ -78,6 +81,7 @@ def training_record(templates_dir: Path | None, settings: TrainingSettings) -> d
         "n_dev": settings.n_dev,
         "max_steps": settings.max_steps,
         "spacy_version": spacy.__version__,
+        "environment": training_environment(),
     }
 
 
@@ -87,6 +91,13 @@ def read_record(model_dir: Path = DEFAULT_MODEL_DIR) -> dict[str, Any] | None:
         return None
     data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
     return data
+
+
+def rebuild_command(model_dir: Path) -> str:
+    """The command that (re)builds the model at `model_dir`."""
+    if Path(model_dir).resolve() == DEFAULT_MODEL_DIR.resolve():
+        return "spatial-teach nlu train --replace"
+    return f"spatial-teach nlu train --output {model_dir}"
 
 
 def is_stale(model_dir: Path = DEFAULT_MODEL_DIR, templates_dir: Path | None = None) -> bool:
@@ -108,21 +119,60 @@ def _forget_corpus_paths(config: Path) -> None:
     config.write_text(text, encoding="utf-8")
 
 
-def _safe_to_replace(output: Path) -> bool:
-    return not output.exists() or (output.is_dir() and (not any(output.iterdir()) or (output / "meta.json").exists()))
+_MODEL_FILES = frozenset({"config.cfg", "meta.json", "tokenizer", "vocab", RECORD_NAME})
+
+
+def _check_replaceable(output: Path) -> None:
+    """Refuse, before training, to replace anything but nothing, an empty directory or a model this
+    module wrote (its record, meta.json, and only the files and component folders of a spaCy model)."""
+    if not output.exists():
+        return
+    if not output.is_dir():
+        raise OutputError(f"{output} is a file, not a model directory; refusing to overwrite it")
+    entries = {p.name for p in output.iterdir()}
+    if not entries:
+        return
+    try:
+        components = set(json.loads((output / "meta.json").read_text(encoding="utf-8")).get("pipeline", []))
+    except (OSError, ValueError, AttributeError):
+        components = set()
+    if {RECORD_NAME, "meta.json"} <= entries and entries <= _MODEL_FILES | components:
+        return
+    foreign = sorted(entries - _MODEL_FILES - components) or sorted({RECORD_NAME, "meta.json"} - entries)
+    raise OutputError(
+        f"{output} is not a model `spatial-teach nlu train` wrote ({', '.join(foreign[:3])}); "
+        "refusing to replace it: name a new or empty directory"
+    )
+
+
+def _install(best: Path, output: Path, record: dict[str, Any]) -> None:
+    """Put the finished model at `output`, replacing the old one only once the new one is complete."""
+    output.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{output.name}-", dir=output.parent))
+    try:
+        new = staging / "new"
+        shutil.copytree(best, new)
+        _forget_corpus_paths(new / "config.cfg")
+        (new / RECORD_NAME).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        if output.exists():
+            output.rename(staging / "old")
+        new.rename(output)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def train_model(
-    output: Path = DEFAULT_MODEL_DIR,
+    output: Path,
     templates_dir: Path | None = None,
     settings: TrainingSettings = TrainingSettings(),
 ) -> dict[str, Any]:
-    """Synthesise, train with `spacy train`, install model-best at `output`; returns the record."""
+    """Synthesise, train with `spacy train`, install model-best at `output`; returns the record.
+
+    Raises OutputError before training if `output` holds anything but a model this module wrote."""
     from spacy.cli.train import train
 
     output = Path(output)
-    if not _safe_to_replace(output):
-        raise ValueError(f"{output} exists and is not a spaCy model directory; refusing to overwrite it")
+    _check_replaceable(output)
     templates = Templates.load(templates_dir)
     record = training_record(templates_dir, settings)
     with tempfile.TemporaryDirectory(prefix="spatial-teach-nlu-") as tmp:
@@ -144,9 +194,5 @@ def train_model(
         best = work / "out" / "model-best"
         meta = json.loads((best / "meta.json").read_text(encoding="utf-8"))
         record["dev_scores"] = {k: v for k, v in meta.get("performance", {}).items() if k.startswith("ents")}
-        if output.exists():
-            shutil.rmtree(output)
-        shutil.copytree(best, output)
-    _forget_corpus_paths(output / "config.cfg")
-    (output / RECORD_NAME).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        _install(best, output, record)
     return record

@@ -5,8 +5,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 
 from app.cli import main
+
+TINY = ["--n-train", "60", "--n-dev", "20", "--max-steps", "4"]
 
 
 def test_parse_prints_the_grounded_command_as_json(capsys):
@@ -58,6 +61,7 @@ def test_nlu_train_builds_a_loadable_model_and_records_its_templates(tmp_path: P
     record = read_record(out)
     assert record is not None and record["templates_sha256"] == templates_hash() and record["n_train"] == 80
     assert not is_stale(out)
+    assert {"spacy", "thinc", "numpy", "blis", "blis_kernel"} <= set(record["environment"])
     u = SpacyUnderstander(model_path=out)
     assert u.understand("put it here", ["cup"]).kind == "cue"  # loads; 5 steps teach it little else
 
@@ -77,3 +81,46 @@ def test_training_twice_with_one_seed_gives_identical_model_files(tmp_path: Path
     _, mismatch, errors = filecmp.cmpfiles(tmp_path / "a", tmp_path / "b", [str(f) for f in files], shallow=False)
     assert not mismatch and not errors
     assert "spatial-teach-nlu-" not in (tmp_path / "a" / "config.cfg").read_text()  # no temporary paths kept
+
+
+def test_nlu_train_writes_a_build_directory_and_leaves_the_shipped_model_alone(tmp_path: Path, monkeypatch, capsys):
+    from nlu.fingerprint import model_files
+    from nlu.train import DEFAULT_MODEL_DIR
+
+    shipped = model_files(DEFAULT_MODEL_DIR)
+    monkeypatch.chdir(tmp_path)
+    for _ in range(2):  # the second run replaces the model the first one wrote
+        assert main(["nlu", "train", *TINY]) == 0
+    out = capsys.readouterr().out
+    assert model_files(DEFAULT_MODEL_DIR) == shipped
+    assert (tmp_path / "build" / "nlu-model" / "training.json").is_file()
+    assert f"model written to {tmp_path / 'build' / 'nlu-model'}" in out
+    assert "trained from other inputs (n_train 4000 -> 60" in out  # says why it is not the shipped model
+    assert f"--model {tmp_path / 'build' / 'nlu-model'}" in out and "nlu train --replace" in out
+
+
+def test_nlu_train_refuses_to_replace_a_folder_it_did_not_write(tmp_path: Path, capsys):
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "meta.json").write_text("{}")
+    (folder / "notes.txt").write_text("keep me")
+    assert main(["nlu", "train", "--output", str(folder), *TINY]) == 1
+    assert "not a model `spatial-teach nlu train` wrote (notes.txt)" in capsys.readouterr().err
+    assert sorted(p.name for p in folder.iterdir()) == ["meta.json", "notes.txt"]
+
+
+def test_nlu_train_replace_and_output_exclude_each_other(tmp_path: Path):
+    with pytest.raises(SystemExit) as exit_:
+        main(["nlu", "train", "--replace", "--output", str(tmp_path / "m")])
+    assert exit_.value.code == 2
+
+
+def test_nlu_evaluate_is_another_name_for_nlu_eval(tmp_path: Path, capsys):
+    from agent.core.paths import ROOT
+
+    data = tmp_path / "one.jsonl"
+    data.write_text((ROOT / "tests" / "data" / "nlu_heldout.jsonl").read_text().splitlines()[0] + "\n")
+    assert main(["nlu", "evaluate", "--data", str(data)]) == 0
+    evaluate = capsys.readouterr().out
+    assert main(["nlu", "eval", "--data", str(data)]) == 0
+    assert evaluate == capsys.readouterr().out and "100.0%" in evaluate

@@ -43,8 +43,8 @@ def test_every_error_code_has_a_sentence():
 
 def test_the_shipped_model_was_trained_from_the_current_templates():
     record = read_record(DEFAULT_MODEL_DIR)
-    assert record is not None, "no nlu/model/training.json: run `spatial-teach nlu train`"
-    assert record["templates_sha256"] == templates_hash(), "templates changed: run `spatial-teach nlu train`"
+    assert record is not None, "no nlu/model/training.json: run `spatial-teach nlu train --replace`"
+    assert record["templates_sha256"] == templates_hash(), "templates changed: run `spatial-teach nlu train --replace`"
     assert not is_stale(DEFAULT_MODEL_DIR)
 
 
