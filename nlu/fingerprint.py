@@ -1,10 +1,10 @@
 """Whether two trained models are the same bits, and what besides their inputs decides those bits.
 
-Training is deterministic for one seed, templates and config on one machine (PYTHONHASHSEED and
-thread counts do not matter: tests/nlu/test_build.py). Across machines it is not: blis, thinc's
-matrix library, picks its kernels for the CPU at run time ('generic' on a CPU it does not know,
-'haswell', 'zen', 'skx', ...), and each kernel rounds differently; over 1600 steps the weights
-drift apart (same start, correlation ~0.9 at the end). So the training record keeps the
+Training is deterministic for one seed, templates and config on one machine (PYTHONHASHSEED does
+not matter: tests/nlu/test_build.py; nor do thread counts: docs/nlu.md). Across machines it is
+not: blis, thinc's matrix library, picks its kernels for the CPU at run time ('generic' on a CPU
+it does not know, 'haswell', 'zen', 'skx', ...), each rounding differently; over 1600 steps the weights
+drift apart (same start; per layer correlated 0.5-0.99 at the end). So the training record keeps the
 environment, and a rebuilt model is compared with the shipped one only where they agree.
 """
 
