@@ -16,7 +16,7 @@ import numpy as np
 
 from agent import __version__
 from agent.core.ports import NullRecorder, Person, Recorder, Transcriber, Understander
-from agent.dialogue.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
+from app.session import Session, SessionOptions, default_recording_path, stream_execution, world_action
 
 if TYPE_CHECKING:
     from nlu.worker import NluWorker

@@ -144,7 +144,7 @@ def _is_number(word: str) -> bool:
 
 
 class ScriptSession(Protocol):
-    """What the runner needs of a session (agent.dialogue.session.Session, driven by app.compose.SessionDriver)."""
+    """What the runner needs of a session (app.session.Session, driven by app.compose.SessionDriver)."""
 
     def say(self, text: str) -> list[str]: ...
     def act(self, line: str) -> list[str]: ...

@@ -29,7 +29,7 @@ import numpy as np
 
 from agent.core.ports import ExecutionResult
 from app.compose import open_session
-from agent.dialogue.session import SessionOptions
+from app.session import SessionOptions
 
 COMMAND = "put the cup to the right of the plate"
 

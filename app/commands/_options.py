@@ -12,7 +12,7 @@ from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, 
 from agent.core.planning import PlanningConfig
 
 if TYPE_CHECKING:
-    from agent.dialogue.session import SessionOptions
+    from app.session import SessionOptions
 
 
 def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True, memory_help: str | None = None) -> None:
@@ -84,7 +84,7 @@ def check_recording(record: str | None, memory: str | None) -> None:
 
 
 def session_options(args: argparse.Namespace, **overrides: object) -> SessionOptions:
-    from agent.dialogue.session import SessionOptions
+    from app.session import SessionOptions
     from agent.model.learning import default_candidates, learner_config
 
     learner = args.learner

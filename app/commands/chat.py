@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     from agent import __version__
     from app.compose import open_session
-    from agent.dialogue.session import world_action
+    from app.session import world_action
     from agent.dialogue.replies import render
 
     interactive = sys.stdin.isatty()

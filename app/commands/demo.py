@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from app.commands._options import program, session_options
     from app.compose import open_session
-    from agent.dialogue.session import default_recording_path, rounded_mm, world_action
+    from app.session import default_recording_path, rounded_mm, world_action
     from agent.dialogue.replies import render
 
     stamp_path = default_recording_path("demo-")

@@ -7,7 +7,7 @@ import inspect
 
 from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, PAPER_CANDIDATES, PAPER_LEARNER
 from agent.dialogue.manager import DialogueConfig
-from agent.dialogue.session import SessionOptions
+from app.session import SessionOptions
 from agent.evaluation.scenarios import EvaluationConfig
 from agent.model import placement
 from agent.model.learning import LEARNERS, ModelConfig, default_candidates

@@ -15,7 +15,7 @@ import pytest
 from app.commands.run import resolve_scene
 from app.script import read_script, run_script
 from app.compose import SessionDriver
-from agent.dialogue.session import SessionOptions
+from app.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 
 ALL = sorted(SCRIPTS.glob("*.txt"))

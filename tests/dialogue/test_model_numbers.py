@@ -13,7 +13,7 @@ import pytest
 import rerun as rr
 
 from agent.dialogue.meta import one_decimal, whole
-from agent.dialogue.session import SessionOptions, world_action
+from app.session import SessionOptions, world_action
 from app.cli import main
 from app.compose import SessionDriver
 from tests.dialogue.conftest import SCRIPTS

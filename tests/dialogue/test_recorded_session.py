@@ -13,7 +13,7 @@ import rerun as rr
 
 from app.script import read_script, run_script
 from app.compose import SessionDriver
-from agent.dialogue.session import SessionOptions
+from app.session import SessionOptions
 from tests.dialogue.conftest import SCRIPTS
 from tests.dialogue.rrd import columns, scalars, texts
 

@@ -9,7 +9,7 @@ import pytest
 
 from agent.dialogue.manager import DialogueManager
 from agent.memory.long_term import LongTermMemory
-from agent.dialogue.session import Session, rounded_mm, stream_execution, world_action
+from app.session import Session, rounded_mm, stream_execution, world_action
 from agent.dialogue.replies import render
 from agent.core.world import SceneObject
 from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld

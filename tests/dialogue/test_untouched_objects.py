@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from app.compose import open_session
-from agent.dialogue.session import SessionOptions, world_action
+from app.session import SessionOptions, world_action
 from tests.dialogue.conftest import SCRIPTS
 
 DRIFT = 0.002
