@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -111,3 +112,16 @@ def program(name: str) -> str:
         return name
     beside = Path(sys.executable).parent / name
     return str(beside) if beside.exists() else name
+
+
+def has_display() -> bool:
+    """Whether rerun's desktop viewer can open a window here (an X or Wayland display)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def viewer_command(recording: Path | str) -> str:
+    """The command that shows a recording: rerun's window with a display, else `spatial-teach
+    view`, which serves it in rerun's web viewer for a browser (a headless machine)."""
+    if has_display():
+        return f"{program('rerun')} {recording}"
+    return f"{program('spatial-teach')} view {recording}"

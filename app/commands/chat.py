@@ -16,7 +16,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING, Iterator
 
-from app.commands._options import add_session_arguments, add_viewer_arguments, program, session_options
+from app.commands._options import add_session_arguments, add_viewer_arguments, program, session_options, viewer_command
 from agent.core.errors import RobotError
 
 if TYPE_CHECKING:
@@ -95,7 +95,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         if interactive:
             print(render("chat_welcome", version=__version__))
             if session.recording_path is not None:
-                print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
+                print(render("chat_recording", path=session.recording_path, command=viewer_command(session.recording_path)), file=sys.stderr)
         if voice.microphone is not None:  # voice (issue 13)
             print(render("chat_listening", device=voice.microphone.description), file=sys.stderr, flush=True)
         voice.hear_scene(session.world)  # voice (issue 13): the recogniser knows the objects on the table
@@ -133,7 +133,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
     finally:
         session.close()
     if session.recording_path is not None:
-        print(render("chat_recording", path=session.recording_path, rerun=program("rerun")), file=sys.stderr)
+        print(render("chat_recording", path=session.recording_path, command=viewer_command(session.recording_path)), file=sys.stderr)
     if viewer is not None:
         _keep_serving(viewer, interactive)
     return 0

@@ -10,7 +10,6 @@ and the session is recorded for the rerun viewer.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -38,21 +37,6 @@ MAX_DEMONSTRATIONS = 3
 """Per command: if the robot still cannot do it after this many demonstrations, the demo moves on."""
 
 
-def has_display() -> bool:
-    """Whether rerun's desktop viewer can open a window here (an X or Wayland display)."""
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def viewer_command(recording: Path | str) -> str:
-    """The command that shows a recording: rerun's window with a display, else `spatial-teach
-    view`, which serves it in rerun's web viewer for a browser (a headless machine)."""
-    from app.commands._options import program
-
-    if has_display():
-        return f"{program('rerun')} {recording}"
-    return f"{program('spatial-teach')} view {recording}"
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from app.commands._options import add_session_arguments
 
@@ -60,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.commands._options import program, session_options
+    from app.commands._options import has_display, program, session_options, viewer_command
     from app.compose import open_session
     from app.session import default_recording_path, rounded_mm, world_action
     from agent.dialogue.replies import render

@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.commands._options import program, session_options
+    from app.commands._options import session_options, viewer_command
     from app.script import read_script, run_script
     from app.compose import SessionDriver
     from agent.dialogue.replies import render
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             driver.close()
     if recording is not None:
-        print(render("chat_recording", path=recording, rerun=program("rerun")), file=sys.stderr)
+        print(render("chat_recording", path=recording, command=viewer_command(recording)), file=sys.stderr)
     if not result.ok:
         print(result.failure, file=sys.stderr, end="")
         return 1

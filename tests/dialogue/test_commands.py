@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
-from app.commands.demo import viewer_command
+from app.commands._options import viewer_command
 from app.commands.diagram import embed
 from agent.dialogue.manager import mermaid
 from agent.core.paths import ROOT
@@ -94,6 +94,17 @@ def test_the_demo_suggests_the_viewer_that_can_open_here(env: dict[str, str], ex
     monkeypatch.setenv("PATH", "")  # the programs are then named by their path beside the interpreter
     *program, path = viewer_command("logs/demo.rrd").split(" ")
     assert " ".join([Path(program[0]).name, *program[1:]]) == expected and path == "logs/demo.rrd"
+
+
+def test_a_headless_chat_names_the_web_viewer_for_its_recording(tmp_path: Path) -> None:
+    rrd = tmp_path / "chat.rrd"
+    headless = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    done = subprocess.run([sys.executable, "-m", "app", "chat", "--record", str(rrd), "--memory", str(tmp_path / "m.sqlite")],
+                          input="/quit\n", capture_output=True, text=True, timeout=120, env=headless)
+    assert done.returncode == 0, done.stderr
+    hint = next(line for line in done.stderr.splitlines() if line.startswith(f"Recording to {rrd}."))
+    *_, program, command, path = hint.split(" ")
+    assert Path(program).name == "spatial-teach" and command == "view" and path == str(rrd)
 
 
 @pytest.mark.parametrize("command, option", [
