@@ -32,6 +32,9 @@ class RequestMatch:
     two_references: bool = False
     quoted: bool = False
     """The phrase was said in quotes ("what does 'zorp' mean?"): a term asked about, whatever it is."""
+    term: bool = False
+    """One word said where a word is asked about ("what does zorp mean?", "forget zorp"; a pattern's
+    `term` group): a term too, whatever it is. "what is the meaning of life" names no term."""
 
 
 @dataclass(frozen=True)
@@ -55,8 +58,9 @@ class RequestGrammar:
             m = pattern.fullmatch(norm)
             if m:
                 g = m.groupdict()
-                return RequestMatch(request, _unquote(g.get("phrase")), g.get("statement"), g.get("object"),
-                                    g.get("count") is not None, _is_quoted(g.get("phrase")))
+                phrase = g.get("phrase") or g.get("term")
+                return RequestMatch(request, _unquote(phrase), g.get("statement"), g.get("object"),
+                                    g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")))
         for request, pattern in self.stacked:
             if pattern.fullmatch(norm):
                 return RequestMatch(request)
@@ -87,6 +91,15 @@ def _unquote(phrase: str | None) -> str | None:
         return None
     p = " ".join(phrase.split()).strip(_QUOTES + _EDGE).strip()
     return p or None
+
+
+_NOT_TERMS = frozenset({"it", "that", "this", "these", "those", "them", "what", "which"})
+"""Words that point at something said before ("what does that mean?"), not a term asked about."""
+
+
+def _is_one_word(term: str | None) -> bool:
+    words = (_unquote(term) or "").split()
+    return len(words) == 1 and words[0] not in _NOT_TERMS
 
 
 def _is_quoted(phrase: str | None) -> bool:

@@ -203,7 +203,7 @@ class SpacyUnderstander:
         """Ground a request's arguments; None if it is not a request after all ("is it done?")."""
         if said.request in ("what_means", "forget") and said.phrase is not None:
             relation = relation_of_phrase(said.phrase, lexicon)
-            if relation is None and not (said.quoted or may_name_relation(said.phrase, lexicon)):
+            if relation is None and not (said.quoted or said.term or may_name_relation(said.phrase, lexicon)):
                 return None  # not about a relation ("what is the meaning of life?"): the ordinary reading
             if relation is None:
                 known = ", ".join(s.phrase for s in lexicon.specs.values())

@@ -128,3 +128,16 @@ def test_a_question_about_no_relation_is_not_understood_rather_than_answered_wit
 def test_a_quoted_or_relation_like_phrase_asked_about_is_an_unknown_relation(understander, text, phrase):
     out = understander.understand(text, list(SCENE))
     assert isinstance(out, NluError) and out.error == "unknown_relation" and f"'{phrase}'" in out.message
+
+
+@pytest.mark.parametrize("text, word", [("what does zorp mean?", "zorp"), ("forget zorp", "zorp"),
+                                        ("what does kitty-corner mean?", "kitty-corner")])
+def test_one_unknown_word_asked_about_is_an_unknown_relation(understander, text, word):
+    """A newcomer asks about a word as it is, without quotes: the robot says it does not know it."""
+    out = understander.understand(text, list(SCENE))
+    assert isinstance(out, NluError) and out.error == "unknown_relation" and f"'{word}'" in out.message
+
+
+def test_a_word_pointing_back_is_no_term_asked_about(understander):
+    out = understander.understand("what does that mean?", list(SCENE))
+    assert isinstance(out, NluError) and out.error == "not_understood"
