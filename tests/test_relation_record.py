@@ -117,3 +117,29 @@ def test_the_new_records_join_the_registry_the_baselines_and_the_person_in_order
                           cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == ("['above', 'north_of'] ('on_top_of', 'above') ['above', 'north_of'] True")
+
+
+def test_the_new_records_rules_and_offsets_are_used_as_written(tmp_path: Path) -> None:
+    """The record's judge (azimuth 90 degrees: behind) and baseline (+y) are what the parts apply,
+    so a record with the direction flipped would fail here."""
+    templates = _templates_with_new_records(tmp_path)
+    scene = ROOT / "tests" / "dialogue" / "scripts" / "scene.json"
+    probe = ("import numpy as np;"
+             "from agent.core.world import Task;"
+             "from agent.model.baselines import BASELINES;"
+             "from sim.person import SimulatedPerson;"
+             "from sim.scenes import load_scene;"
+             f"scene = load_scene({str(scene)!r});"
+             "at = {o.name: np.asarray(o.position) for o in scene.objects};"
+             "plate = at['plate'] * (1, 1, 0) + at['cup'] * (0, 0, 1);"  # the cup's resting height
+             "task = Task(scene, 'north_of', 'cup', ('plate',));"
+             "p = SimulatedPerson();"
+             "behind, right = np.add(plate, (0.0, 0.25, 0.0)), np.add(plate, (0.25, 0.0, 0.0));"
+             "proposed = BASELINES['north_of'].propose(task, 1, np.random.default_rng(0))[0];"
+             "print(p.judge(task, behind), p.judge(task, right), bool(proposed[1] > plate[1] + 0.1),"
+             " bool(abs(proposed[0] - plate[0]) < 0.05))")
+    env = os.environ | {"SPATIAL_TEACH_TEMPLATES": str(templates)}
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, env=env,
+                          cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "True False True True"
