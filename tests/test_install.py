@@ -5,6 +5,7 @@ model, scenes and data. (.ci/run does the same in a fresh venv with its dependen
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,9 +21,14 @@ pytestmark = pytest.mark.slow
 def installed(tmp_path_factory) -> Path:
     """The project's wheel installed (without dependencies: this venv has them) into a fresh directory."""
     work = tmp_path_factory.mktemp("install")
-    wheels, site = work / "wheels", work / "site"
+    wheels, site, source = work / "wheels", work / "site", work / "source"
+    # Built from a copy without the checkout's build artefacts: setuptools would reuse a stale
+    # build/lib, and the wheel could carry packages that setup.py no longer lists.
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".mypy_cache", ".ruff_cache", ".pytest_cache",
+        ".hypothesis", "logs", "*.so"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels),
-                    str(ROOT)], check=True, cwd=work)
+                    str(source)], check=True, cwd=work)
     wheel = next(wheels.glob("spatial_teach-*.whl"))
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(site), str(wheel)],
                    check=True, cwd=work)
@@ -36,11 +42,21 @@ def _run(site: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess[str]:
                           cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
 
-def test_the_installed_package_is_the_one_that_runs(installed, tmp_path):
-    out = subprocess.run([sys.executable, "-c", "import agent.core.paths as p; print(p.__file__); print(p.templates_dir())"],
+@pytest.mark.parametrize("module", ["agent.core.paths", "app.cli", "recorder.recording", "nlu.understander", "sim.world",
+                                    "voice"])
+def test_the_installed_package_is_the_one_that_runs(installed, tmp_path, module):
+    """Each top-level package comes from the wheel, not from the checkout (this venv's editable
+    install would otherwise supply a package the wheel lacks)."""
+    out = subprocess.run([sys.executable, "-c", f"import {module} as m; print(m.__file__)"],
                          cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(installed)}, capture_output=True, text=True)
-    module, templates = out.stdout.split()
-    assert Path(module).is_relative_to(installed) and Path(templates) == installed / "agent" / "templates"
+    assert out.returncode == 0, out.stderr
+    assert Path(out.stdout.strip()).is_relative_to(installed), out.stdout
+
+
+def test_the_installed_templates_are_the_shipped_ones(installed, tmp_path):
+    out = subprocess.run([sys.executable, "-c", "import agent.core.paths as p; print(p.templates_dir())"],
+                         cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(installed)}, capture_output=True, text=True)
+    assert Path(out.stdout.strip()) == installed / "agent" / "templates"
 
 
 def test_the_wheel_ships_templates_model_scenes_and_data(installed):
@@ -50,6 +66,7 @@ def test_the_wheel_ships_templates_model_scenes_and_data(installed):
 
 
 def test_the_demo_runs_from_another_directory_on_the_installed_package(installed, tmp_path):
-    result = _run(installed, tmp_path, "demo", "--no-record")
+    recording = tmp_path / "demo.rrd"
+    result = _run(installed, tmp_path, "demo", "--record", str(recording))
     assert result.returncode == 0, result.stderr[-2000:]
-    assert "robot:" in result.stdout
+    assert "robot:" in result.stdout and recording.stat().st_size > 0  # the recorder came with the wheel
