@@ -50,7 +50,11 @@ def test_nlu_train_rebuilds_the_shipped_model_bit_for_bit(tmp_path: Path):
     assert shipped is not None
     elsewhere = environment_differences(shipped, {"environment": training_environment()})
     if elsewhere:
-        pytest.skip("the shipped model was trained in another environment: " + "; ".join(elsewhere))
+        reason = "the shipped model was trained in another environment: " + "; ".join(elsewhere)
+        if os.environ.get("CI"):  # CI is the project's machine: there the goal must hold, not skip
+            pytest.fail(reason + " (CI runs on the project's machine: rebuild it there with "
+                        "`spatial-teach nlu train --replace` and commit nlu/model)")
+        pytest.skip(reason)
     _train_in_a_new_process(tmp_path / "model", "0")
     rebuilt = read_record(tmp_path / "model")
     assert rebuilt is not None and input_differences(shipped, rebuilt) == []
