@@ -142,6 +142,8 @@ class Simulator(Protocol):
 
     sim_time: float
     """Simulated seconds since setup (the recording's "sim_time" timeline)."""
+    gui_message: str | None
+    """Why a window that was asked for could not open (no display), said to the person once; else None."""
 
     def setup(self) -> None: ...
     def shutdown(self) -> None: ...

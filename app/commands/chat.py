@@ -89,7 +89,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         raise
     voice.recorder = session.recorder  # voice (issue 13)
     try:
-        refused = getattr(session.world, "gui_message", None)  # only the pybullet world has one
+        refused = session.world.gui_message
         if refused:
             print(render("chat_gui_refused", reason=refused), file=sys.stderr)
         if interactive:

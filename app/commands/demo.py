@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"person: {text}", flush=True)
 
     session = open_session(options, on_say=speak)
-    refused = getattr(session.world, "gui_message", None)  # only the pybullet world has one
+    refused = session.world.gui_message
     if refused:
         print(render("chat_gui_refused", reason=refused), file=sys.stderr)
     try:

@@ -95,3 +95,7 @@ def test_a_step_listener_hears_every_physics_step_and_a_world_without_physics_ne
     world.pick_and_place("cup", [*FREE, 0.05])
     assert bool(calls) == (world.sim_time > start)
     assert calls == sorted(calls) and all(start <= t <= world.sim_time for t in calls)
+
+
+def test_a_world_without_a_window_asked_for_has_nothing_to_tell_about_it(world: Simulator) -> None:
+    assert world.gui_message is None

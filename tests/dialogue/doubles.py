@@ -105,6 +105,7 @@ class TableWorld:
     executions: list[tuple[str, tuple[float, ...]]] = field(default_factory=list)
 
     sim_time: float = 0.0
+    gui_message: str | None = None
 
     def setup(self) -> None: pass
     def shutdown(self) -> None: pass
