@@ -12,14 +12,30 @@ PACKAGES = ("agent", "app", "nlu", "recorder", "sim", "voice")
 
 
 def imported_roots(path: Path) -> set[str]:
-    """Top-level names of every module a file imports, at any depth (lazy imports included)."""
+    """Every module a file imports, at any depth (lazy imports included), by its absolute name.
+
+    Relative imports are resolved against the file's package, and `from agent import dialogue`
+    counts as importing `agent.dialogue`, so neither slips past the rules below.
+    """
+    package = list(path.relative_to(ROOT).with_suffix("").parts[:-1])
     roots: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             roots |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            roots.add(node.module)
+        elif isinstance(node, ast.ImportFrom):
+            base = package[: len(package) - node.level + 1] if node.level else []
+            module = ".".join([*base, *([node.module] if node.module else [])])
+            if not module:
+                continue
+            roots.add(module)
+            roots |= {f"{module}.{a.name}" for a in node.names if _is_module(f"{module}.{a.name}")}
     return roots
+
+
+def _is_module(name: str) -> bool:
+    """Is `name` one of the project's modules or packages (not a value such as agent.__version__)?"""
+    where = ROOT.joinpath(*name.split("."))
+    return where.with_suffix(".py").is_file() or (where / "__init__.py").is_file()
 
 
 def sources() -> list[Path]:
@@ -137,3 +153,14 @@ def test_voice_and_the_other_adapters_never_import_each_other(package):
 def test_piper_is_never_imported_by_the_package():
     """piper (GPL-3) only makes test fixtures, in its own environment (tests/data/speech/synthesise.py)."""
     assert not [rel(p) for p in sources() if any(m == "piper" or m.startswith("piper.") for m in imported_roots(p))]
+
+
+def lines_of(package: str) -> int:
+    return sum(len(p.read_text(encoding="utf-8").splitlines()) for p in (ROOT / package).rglob("*.py"))
+
+
+def test_the_domain_is_at_most_forty_percent_of_the_code():
+    """agent/ is the bottom floor, not the whole house (issue 24: the composition root, the recorder and the
+    session's wiring live in app/ and the adapters)."""
+    share = lines_of("agent") / sum(lines_of(p) for p in PACKAGES)
+    assert share <= 0.40, f"agent/ is {share:.1%} of the code"

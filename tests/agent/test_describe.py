@@ -12,7 +12,7 @@ from agent.model.learning import LEARNERS
 from tests.agent.helpers import box, demo, table_scene
 
 
-def learned(learner: str, *demos):  # type: ignore[no-untyped-def]
+def learned(learner: str, *demos):
     memory = LongTermMemory(":memory:", config=LEARNERS[learner])
     for d in demos:
         memory.add_demonstration(d)

@@ -67,7 +67,7 @@ def test_undo_takes_back_the_newest_of_a_relation_or_of_all(memory: Memory) -> N
     first, _ = taught(memory)
     other, _ = taught(memory, "behind", (-0.15, 0.3))
     assert memory.newest() == other
-    assert memory.undo_last("right_of") == first and memory.entry("right_of").n_demonstrations == 0  # type: ignore[union-attr]
+    assert memory.undo_last("right_of") == first and memory.entry("right_of").n_demonstrations == 0
     assert memory.undo_last() == other and memory.undo_last() is None and memory.newest() is None
     assert memory.model("right_of") is None
 
@@ -93,7 +93,7 @@ def test_a_new_relation_is_known_in_the_same_registry_and_adding_it_again_change
     registry, spec = memory.relations, RelationSpec("under", "under")
     memory.add_relation(spec)
     memory.add_relation(spec)
-    assert memory.relations is registry and registry["under"] == spec and memory.entry("under").n_demonstrations == 0  # type: ignore[union-attr]
+    assert memory.relations is registry and registry["under"] == spec and memory.entry("under").n_demonstrations == 0
     assert taught(memory, "under")[0].id == "under-001"
 
 

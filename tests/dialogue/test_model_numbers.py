@@ -27,7 +27,7 @@ QUESTIONS = {"between": "what does 'between' mean?", "right_of": "what does 'rig
 
 
 @pytest.fixture(scope="module", params=["default", "paper"])
-def outputs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory, understander) -> dict:  # type: ignore[no-untyped-def]
+def outputs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory, understander) -> dict:
     tmp = tmp_path_factory.mktemp(f"numbers-{request.param}")
     memory, record = tmp / "memory.sqlite", tmp / "session.rrd"
     options = SessionOptions(scene=str(SCRIPTS / "between.json"), memory=str(memory), record=str(record),
@@ -130,7 +130,7 @@ def test_the_default_learners_one_reference_model_is_a_gap_and_several_are_from_
 
 
 def test_a_session_on_a_taught_memory_shows_its_models_from_the_first_step(outputs: dict, tmp_path: Path,
-                                                                            understander) -> None:  # type: ignore[no-untyped-def]
+                                                                            understander) -> None:
     record = tmp_path / "again.rrd"
     options = SessionOptions(scene=str(SCRIPTS / "between.json"), memory=str(outputs["memory"]), record=str(record),
                              learner=outputs["learner"])
