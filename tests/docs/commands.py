@@ -21,6 +21,8 @@ from pathlib import Path
 
 PROGRAMS = frozenset({"spatial-teach", "rerun", "python", "python3", "pip", "pytest", "sudo", "apt-get", "env", "time",
                       "ssh", "printf", "xvfb-run", "chromium"})
+PROJECT_SCRIPT = re.compile(r"^(\./)?(benchmarks|scripts)/\w+\.py$")
+"""A script of the project's own named by its path, which a reader runs with the venv's python."""
 FENCE = re.compile(r"^\s*(```+|~~~+)\s*([\w+-]*)")
 SHELL = frozenset({"bash", "sh", "shell", "console"})
 SPAN = re.compile(r"(`+)(?!`)(.+?)(?<!`)\1(?!`)")
@@ -79,6 +81,8 @@ def program(text: str) -> str | None:
     words = text.split()
     while words and ASSIGNMENT.match(words[0]):
         words = words[1:]
+    if words and PROJECT_SCRIPT.match(words[0]):
+        return words[0]  # `benchmarks/bench_plan.py --learner paper`, as prose names a benchmark run
     name = words[0].rsplit("/", 1)[-1] if words else ""
     return name if name in PROGRAMS else None
 
