@@ -98,6 +98,9 @@ class LongTermMemory:
         self.mode = mode
         self.config = config
         self.read_only = False  # until opened: an empty read-only file gets an empty in-memory schema
+        self.config_known = True
+        """Are the models read under the settings they were fitted with? False only for a read-only
+        file whose stored settings this version cannot read (then `config` is the caller's guess)."""
         self._clock = clock
         self._conn = _connect(self.path, read_only)
         self.relations = RelationRegistry(DEFAULT_RELATIONS)
@@ -111,7 +114,8 @@ class LongTermMemory:
             if not read_only:
                 self._adopt_config()
             else:  # never refitted: its models are read in the units they were fitted in
-                self.config = self._stored_config() or self.config
+                stored = self._stored_config()
+                self.config, self.config_known = stored or self.config, stored is not None
             self.read_only = read_only
         except Exception:
             self._conn.close()

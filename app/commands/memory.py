@@ -75,6 +75,9 @@ def _confirm(question: str) -> bool:
 def describe(memory: LongTermMemory) -> Iterator[str]:
     """Each learned relation in plain words, then the ones not learned yet."""
     entries = memory.entries()
+    if not memory.config_known and any(e.params is not None for e in entries):
+        yield ("note: this file does not say, in a form this version reads, which learner fitted its models; "
+               "the sizes below are read as the default settings' units and may be wrong")
     for e in entries:
         if e.params is not None:
             yield from _describe_entry(memory, e)

@@ -42,6 +42,19 @@ def test_a_default_learner_memory_is_shown_in_centimetres_of_gap(tmp_path, capsy
     assert "    gap between the objects: 4.0 cm\n" in out and "diagonal" not in out
 
 
+def test_show_of_a_file_whose_learner_settings_cannot_be_read_says_its_units_are_a_guess(tmp_path, capsys):
+    import sqlite3
+
+    path = tmp_path / "other-version.sqlite"
+    with LongTermMemory(path, config=LEARNERS["default"]) as m:
+        m.add_demonstration(demo("right_of", (0.05, 0.10), "right_of-001"))
+    with sqlite3.connect(path) as db:  # as a later version might store them
+        db.execute("UPDATE meta SET value = '{\"frame\": {\"kind\": \"future\"}}' WHERE key = 'model_config'")
+    assert main(["memory", "--memory", str(path), "show"]) == 0
+    out = capsys.readouterr().out
+    assert "\nnote: this file does not say" in out and "right_of (right of): 1 demonstration" in out
+
+
 def test_show_of_a_missing_file_says_so_without_creating_it(tmp_path, capsys):
     path = tmp_path / "nothing.sqlite"
     assert main(["memory", "--memory", str(path), "show"]) == 0
