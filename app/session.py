@@ -22,7 +22,7 @@ from agent.core.paths import logs_dir
 from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.free_spot import free_spot
 from agent.dialogue.meta import learned_in_units, model_lines
-from agent.dialogue.replies import plural, render, spoken_phrase
+from agent.dialogue.replies import counted, render, spoken_phrase
 from agent.dialogue.views import model_view
 from agent.core.world import Scene, Vec3
 
@@ -142,8 +142,8 @@ class Session:
             m = learned_in_units(memory, e.spec.id) if e.n_demonstrations else None
             if m is None:
                 continue
-            count = f"{e.n_demonstrations} {plural(e.n_demonstrations, 'demonstration')}"
-            lines += [render("chat_model", phrase=e.spec.phrase, demonstrations=count), *model_lines(m)]
+            lines += [render("chat_model", phrase=e.spec.phrase, demonstrations=counted(e.n_demonstrations, "demonstration")),
+                      *model_lines(m)]
         return lines or [render("knows_nothing")]
 
     # --- lifetime ------------------------------------------------------------------------------

@@ -92,6 +92,14 @@ def _templates_with_new_records(directory: Path) -> Path:
     return copy
 
 
+def _probe(tmp_path: Path, code: str) -> str:
+    """What `code` prints in a fresh process on the templates with the new records."""
+    env = os.environ | {"SPATIAL_TEACH_TEMPLATES": str(_templates_with_new_records(tmp_path))}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
 def test_a_relation_added_as_one_record_is_understood_shown_and_performed(tmp_path: Path) -> None:
     templates = _templates_with_new_records(tmp_path)
     shutil.copy(ROOT / "tests" / "dialogue" / "scripts" / "scene.json", tmp_path / "scene.json")
@@ -105,24 +113,18 @@ def test_a_relation_added_as_one_record_is_understood_shown_and_performed(tmp_pa
 
 
 def test_the_new_records_join_the_registry_the_baselines_and_the_person_in_order(tmp_path: Path) -> None:
-    templates = _templates_with_new_records(tmp_path)
     probe = ("from agent.core.relations import DEFAULT_RELATIONS, STACKING;"
              "from agent.model.baselines import BASELINES;"
              "from sim.person import SimulatedPerson;"
              "p = SimulatedPerson();"
              "print([s.id for s in DEFAULT_RELATIONS][-2:], STACKING, list(BASELINES)[-2:],"
              " p.knows('above') and p.knows('north_of'))")
-    env = os.environ | {"SPATIAL_TEACH_TEMPLATES": str(templates)}
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, env=env,
-                          cwd=ROOT)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == ("['above', 'north_of'] ('on_top_of', 'above') ['above', 'north_of'] True")
+    assert _probe(tmp_path, probe) == ("['above', 'north_of'] ('on_top_of', 'above') ['above', 'north_of'] True")
 
 
 def test_the_new_records_rules_and_offsets_are_used_as_written(tmp_path: Path) -> None:
     """The record's judge (azimuth 90 degrees: behind) and baseline (+y) are what the parts apply,
     so a record with the direction flipped would fail here."""
-    templates = _templates_with_new_records(tmp_path)
     scene = ROOT / "tests" / "dialogue" / "scripts" / "scene.json"
     probe = ("import numpy as np;"
              "from agent.core.world import Task;"
@@ -138,8 +140,4 @@ def test_the_new_records_rules_and_offsets_are_used_as_written(tmp_path: Path) -
              "proposed = BASELINES['north_of'].propose(task, 1, np.random.default_rng(0))[0];"
              "print(p.judge(task, behind), p.judge(task, right), bool(proposed[1] > plate[1] + 0.1),"
              " bool(abs(proposed[0] - plate[0]) < 0.05))")
-    env = os.environ | {"SPATIAL_TEACH_TEMPLATES": str(templates)}
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, env=env,
-                          cwd=ROOT)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "True False True True"
+    assert _probe(tmp_path, probe) == "True False True True"

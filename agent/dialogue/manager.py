@@ -33,7 +33,7 @@ from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
 from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible
-from agent.dialogue.replies import objects_phrase, plural, render, spoken_phrase
+from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
 from agent.model import placement
@@ -559,7 +559,7 @@ class DialogueManager:
         return entry.n_demonstrations if entry else 0
 
     def _demonstrations_phrase(self, n: int) -> str:
-        return f"{n} {plural(n, 'demonstration')}"
+        return counted(n, "demonstration")
 
     def _read_back(self, command: GroundedCommand) -> None:
         """Ask "You want the cup to the right of the plate?"; a yes carries the heard command on."""

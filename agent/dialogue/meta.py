@@ -68,6 +68,11 @@ def one_decimal(x: float) -> str:
     return f"{math.floor(float(x) * 10 + 0.5) / 10 + 0.0:.1f}"
 
 
+def _said(x: float) -> int:
+    """The tables' number (one decimal), rounded as a person would say it: the reply cannot disagree with them."""
+    return whole(float(one_decimal(x)))
+
+
 def describe(m: ModelInUnits) -> str:
     """A short description of a learned relation: typical distance, spread and direction.
 
@@ -76,12 +81,12 @@ def describe(m: ModelInUnits) -> str:
     direction means little. One demonstration has no spread to speak of.
     """
     ref_kind = render("ref_kind_one" if len(m.where) == 1 else "ref_kind_many")
-    distance = whole(float(one_decimal(m.distance_cm)))  # the tables' number, rounded as a person would
+    distance = _said(m.distance_cm)
     if m.gap:
         text = render("summary_gap", distance=distance)
     else:
         text = render("summary_distance", distance=distance, ref_kind=ref_kind)
-    spread = whole(float(one_decimal(m.distance_spread_cm)))
+    spread = _said(m.distance_spread_cm)
     if not m.one_sample and spread >= 1:  # never "give or take 0 cm"
         text += render("summary_spread", spread=spread)
     if m.on_top:
@@ -89,7 +94,7 @@ def describe(m: ModelInUnits) -> str:
     elif m.scaled_radius is None or m.scaled_radius >= CENTRE_RADIUS:
         text += render("summary_direction", direction=direction_words(m.mu_phi, m.kappa, m.frame_mode))
         if m.kappa >= FLAT_KAPPA and not m.one_sample:
-            text += render("summary_direction_spread", angle=max(1, whole(float(one_decimal(m.angular_spread_deg)))))
+            text += render("summary_direction_spread", angle=max(1, _said(m.angular_spread_deg)))
     return text + render("summary_end")
 
 

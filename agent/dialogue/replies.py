@@ -56,6 +56,11 @@ def plural(n: int, noun: str) -> str:
     return render(f"{noun}_one" if n == 1 else f"{noun}_many")
 
 
+def counted(n: int, noun: str) -> str:
+    """The count with its word: counted(2, "demonstration") -> "2 demonstrations"."""
+    return f"{n} {plural(n, noun)}"
+
+
 def objects_phrase(names: Sequence[str]) -> str:
     """Reference names in plain English: ["fork", "spoon"] -> "the fork and the spoon"."""
     items = [f"the {n}" for n in names]

@@ -177,7 +177,7 @@ class LongTermMemory:
                 self._conn.execute(statement)
             self._conn.executemany("INSERT INTO meta VALUES (?, ?)", [
                 ("format", FORMAT), ("schema_version", str(SCHEMA_VERSION)),
-                ("model_config", json.dumps(asdict(self.config), sort_keys=True)),
+                ("model_config", _config_json(self.config)),
                 ("created_at", self._clock().isoformat(timespec="seconds")),
             ])
             self._conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
@@ -186,9 +186,8 @@ class LongTermMemory:
 
     def _adopt_config(self) -> None:
         """Models learned under another ModelConfig are refitted from their samples, in one transaction."""
-        wanted = json.dumps(asdict(self.config), sort_keys=True)
-        (stored,) = self._query("SELECT value FROM meta WHERE key = 'model_config'").fetchone() or (None,)
-        if stored == wanted:
+        wanted = _config_json(self.config)
+        if self._stored_config_json() == wanted:
             return
         logger.warning("%s: model configuration changed; refitting every relation from its samples", self.path)
         with self._transaction():
@@ -203,7 +202,7 @@ class LongTermMemory:
 
     def _stored_config(self) -> ModelConfig | None:
         """The ModelConfig the stored models were fitted under; None if the file names none this version reads."""
-        (stored,) = self._query("SELECT value FROM meta WHERE key = 'model_config'").fetchone() or (None,)
+        stored = self._stored_config_json()
         if stored is None:
             return None
         try:
@@ -215,7 +214,11 @@ class LongTermMemory:
                                  planning=None if planning is None else PlanningConfig(**planning), **d)
         except (ValueError, TypeError, KeyError, AttributeError):
             return None
-        return config if json.dumps(asdict(config), sort_keys=True) == stored else None
+        return config if _config_json(config) == stored else None
+
+    def _stored_config_json(self) -> str | None:
+        (stored,) = self._query("SELECT value FROM meta WHERE key = 'model_config'").fetchone() or (None,)
+        return None if stored is None else str(stored)
 
     # --- prior knowledge ------------------------------------------------------------------------
 
@@ -508,6 +511,11 @@ class _Transaction:
             if self.conn.in_transaction:
                 self.conn.execute("ROLLBACK")
             raise self.memory._error(f"cannot write the memory ({e})") from None
+
+
+def _config_json(config: ModelConfig) -> str:
+    """How a ModelConfig is stored (meta 'model_config'), and compared with the one a memory is opened with."""
+    return json.dumps(asdict(config), sort_keys=True)
 
 
 def _connect(path: str, read_only: bool) -> sqlite3.Connection:
