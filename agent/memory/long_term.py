@@ -14,10 +14,10 @@ import json
 import logging
 import re
 import sqlite3
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 from urllib.parse import quote
 
 import numpy as np
@@ -29,7 +29,9 @@ from agent.model.frame import FrameConfig
 from agent.core.planning import PlanningConfig
 from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
 from agent.model.predictive import PriorConfig
-from agent.memory.ports import RelationEntry as RelationEntry  # defined with the port, read from here too
+from agent.memory.ports import Forgotten as Forgotten  # defined with the port, read from here too
+from agent.memory.ports import RelationEntry as RelationEntry
+from agent.memory.ports import StoredDemonstration
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
 from agent.core.world import Demonstration
 
@@ -61,18 +63,6 @@ CREATE TABLE models (
 );
 """
 
-
-
-@dataclass(frozen=True)
-class Forgotten:
-    """What `forget` deleted, exactly as it was stored, so that `restore` can put it back."""
-
-    relation: str
-    demonstrations: tuple[Demonstration, ...]
-    rows: tuple[tuple[Any, ...], ...]
-    """The sample rows (seq, id, relation, demonstration, r, phi, h, added_at)."""
-    model: tuple[Any, ...] | None
-    """The model row (relation, params, n_demonstrations, updated_at, last_demo_id), if there was one."""
 
 
 def _utc_now() -> datetime:
@@ -405,17 +395,53 @@ class LongTermMemory:
         return Forgotten(relation_id, tuple(self._parse_demo(r[3]) for r in rows), rows,
                          None if model is None else tuple(model))
 
-    def restore(self, forgotten: Forgotten) -> None:
-        """Put back exactly what `forget_returning` deleted, in one transaction.
+    def forget_demonstrations(self, ids: Sequence[str]) -> Forgotten:
+        """Drop these demonstrations (all of one relation) and refit it exactly from the rest, in
+        one transaction; what was deleted comes back for `restore`.
 
-        Refused (ValueError, nothing changed) if the relation is unknown now or was taught again
-        since, so a restore never mixes two histories.
+        ValueError, nothing changed, for no ids, an id not stored, or ids of several relations.
+        When none of the relation's demonstrations remain its model is dropped too (and kept in
+        the Forgotten, so a restore gives back its very bits).
+        """
+        wanted = list(dict.fromkeys(ids))
+        if not wanted:
+            raise ValueError("no demonstration named to forget")
+        with self._transaction():
+            rows = []
+            for demo_id in wanted:
+                row = self._query("SELECT seq, id, relation, demonstration, r, phi, h, added_at FROM samples "
+                                  "WHERE id = ?", (demo_id,)).fetchone()
+                if row is None:
+                    raise ValueError(f"no demonstration with id '{demo_id}' in memory")
+                rows.append(tuple(row))
+            relations = sorted({r[2] for r in rows})
+            if len(relations) > 1:
+                raise ValueError(f"the demonstrations to forget are of several relations ({', '.join(relations)})")
+            relation = relations[0]
+            model = self._query("SELECT relation, params, n_demonstrations, updated_at, last_demo_id FROM models "
+                                "WHERE relation = ?", (relation,)).fetchone()
+            self._conn.executemany("DELETE FROM samples WHERE seq = ?", [(r[0],) for r in rows])
+            left = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (relation,)).fetchone()[0]
+            self._refit(relation)
+        rows.sort()
+        return Forgotten(relation, tuple(self._parse_demo(r[3]) for r in rows), tuple(rows),
+                         None if left or model is None else tuple(model))
+
+    def restore(self, forgotten: Forgotten) -> None:
+        """Put back exactly what `forget_returning` or `forget_demonstrations` deleted, in one transaction.
+
+        The rows go back under their own ids and sequence numbers, so the demonstrations are in
+        the order they were given. A whole relation forgotten gets its very model back, and is
+        refused (ValueError, nothing changed) if the relation was taught again since, so a restore
+        never mixes two histories; some of a relation's demonstrations forgotten are put back
+        among the rest, and the relation is refitted from them all. Refused too if the relation
+        is unknown now or an id is in use again.
         """
         with self._transaction():
             if forgotten.relation not in self.relations:
                 raise ValueError(f"cannot restore '{forgotten.relation}': the relation is no longer known")
             taught = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (forgotten.relation,)).fetchone()[0]
-            if taught:
+            if taught and forgotten.model is not None:
                 raise ValueError(f"cannot restore '{forgotten.relation}': it was taught again since it was forgotten")
             try:
                 self._conn.executemany("INSERT INTO samples (seq, id, relation, demonstration, r, phi, h, added_at) "
@@ -423,7 +449,16 @@ class LongTermMemory:
             except sqlite3.IntegrityError:
                 raise ValueError(f"cannot restore '{forgotten.relation}': one of its ids is in use again") from None
             if forgotten.model is not None:
-                self._conn.execute("INSERT INTO models VALUES (?, ?, ?, ?, ?)", forgotten.model)
+                self._conn.execute("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?)", forgotten.model)
+            else:
+                self._refit(forgotten.relation)
+
+    def stored(self, relation_id: str) -> list[StoredDemonstration]:
+        """A relation's demonstrations, oldest first: id, when stored, what the person said."""
+        self._sync()
+        rows = self._query("SELECT id, added_at, demonstration FROM samples WHERE relation = ? ORDER BY seq",
+                           (relation_id,)).fetchall()
+        return [StoredDemonstration(str(i), str(at), _command_of(d)) for i, at, d in rows]
 
     def reset(self) -> None:
         """Forget everything learned: samples, models and relations taught at run time."""
@@ -511,6 +546,15 @@ class _Transaction:
             if self.conn.in_transaction:
                 self.conn.execute("ROLLBACK")
             raise self.memory._error(f"cannot write the memory ({e})") from None
+
+
+def _command_of(demo_json: str) -> str | None:
+    """The `command` of a stored demonstration's JSON (a listing needs no full parse)."""
+    try:
+        command = json.loads(demo_json).get("command")
+    except (ValueError, AttributeError):
+        return None
+    return command if isinstance(command, str) else None
 
 
 def _config_json(config: ModelConfig) -> str:

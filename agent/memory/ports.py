@@ -9,7 +9,7 @@ exception from the memory is a bug, and is left to propagate as one.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol, Sequence
 
 from agent.core.relations import RelationRegistry, RelationSpec
 from agent.core.world import Demonstration
@@ -29,6 +29,30 @@ class RelationEntry:
     """ISO 8601 UTC time of the last model update."""
     last_demo_id: str | None
     """The demonstration that update learned from (or, after an undo, the newest one remaining)."""
+
+
+@dataclass(frozen=True)
+class Forgotten:
+    """What a forget deleted, exactly as it was stored, so that `restore` can put it back."""
+
+    relation: str
+    demonstrations: tuple[Demonstration, ...]
+    rows: tuple[tuple[Any, ...], ...]
+    """The sample rows (seq, id, relation, demonstration, r, phi, h, added_at)."""
+    model: tuple[Any, ...] | None
+    """The model row (relation, params, n_demonstrations, updated_at, last_demo_id), if the whole
+    relation was forgotten; None when some of its demonstrations remain (restore refits)."""
+
+
+@dataclass(frozen=True)
+class StoredDemonstration:
+    """One line of a relation's list of demonstrations, as `/models` and `memory show` print it."""
+
+    id: str
+    added_at: str
+    """ISO 8601 UTC time it was stored."""
+    command: str | None
+    """What the person had said ("put the cup to the right of the plate"), if known."""
 
 
 class Memory(Protocol):
@@ -78,4 +102,18 @@ class Memory(Protocol):
 
     def forget(self, relation_id: str) -> int:
         """Drop a relation's samples and model (its prior knowledge stays); how many were dropped."""
+        ...
+
+    def forget_demonstrations(self, ids: Sequence[str]) -> Forgotten:
+        """Drop these demonstrations (all of one relation) and refit it from the rest, in one
+        transaction; ValueError, nothing changed, for an unknown id or ids of several relations."""
+        ...
+
+    def restore(self, forgotten: Forgotten) -> None:
+        """Put back what a forget deleted, under the same ids and in the same order; ValueError,
+        nothing changed, if that would mix two histories (an id in use again, the relation gone)."""
+        ...
+
+    def stored(self, relation_id: str) -> list[StoredDemonstration]:
+        """A relation's demonstrations, oldest first: ids, when they were stored, what was said."""
         ...

@@ -119,3 +119,80 @@ def test_a_relation_reset_away_by_another_session_is_a_failure_of_the_store(tmp_
         theirs.reset()
         with pytest.raises(MemoryFileError, match="unknown relation 'under'"):
             taught(mine, "under")
+
+
+def _three(memory: Memory) -> list[Demonstration]:
+    return [taught(memory, xy=xy)[0] for xy in [(0.05, 0.10), (0.07, 0.12), (0.06, 0.08)]]
+
+
+def test_forgetting_one_demonstration_by_id_refits_the_relation_from_the_others(memory: Memory) -> None:
+    first, middle, last = _three(memory)
+    forgotten = memory.forget_demonstrations([middle.id])
+    assert forgotten.demonstrations == (middle,) and forgotten.relation == "right_of"
+    assert [d.id for d in memory.demonstrations("right_of")] == [first.id, last.id]
+    entry = memory.entry("right_of")
+    assert entry is not None and entry.n_demonstrations == 2 and entry.last_demo_id == last.id
+    with LongTermMemory(":memory:", mode="batch", config=memory.config) as fresh:
+        for d in (first, last):
+            fresh.add_demonstration(d)
+        again = fresh.distribution("right_of")
+    now = memory.distribution("right_of")
+    assert now is not None and again is not None and now.n == again.n and np.allclose(now.mean, again.mean)
+
+
+def test_forgetting_the_first_demonstration_makes_the_next_one_the_first(memory: Memory) -> None:
+    first, middle, last = _three(memory)
+    memory.forget_demonstrations([first.id])
+    with LongTermMemory(":memory:", config=memory.config) as fresh:
+        for d in (middle, last):
+            fresh.add_demonstration(d)
+        again = fresh.distribution("right_of")
+    now = memory.distribution("right_of")
+    assert now is not None and again is not None and now.n == again.n and np.allclose(now.mean, again.mean)
+
+
+def test_a_forgotten_demonstration_is_restored_in_its_place_with_the_model_it_had(memory: Memory) -> None:
+    demos = _three(memory)
+    before = memory.distribution("right_of")
+    memory.restore(memory.forget_demonstrations([demos[0].id]))
+    assert memory.demonstrations("right_of") == demos
+    after = memory.distribution("right_of")
+    assert before is not None and after is not None and after.n == before.n and np.allclose(after.mean, before.mean)
+
+
+def test_forgetting_every_demonstration_by_id_drops_the_model_and_restore_gives_it_back(memory: Memory) -> None:
+    demos = _three(memory)
+    before = memory.distribution("right_of")
+    forgotten = memory.forget_demonstrations([d.id for d in demos])
+    assert memory.model("right_of") is None and memory.entry("right_of").n_demonstrations == 0
+    memory.restore(forgotten)
+    after = memory.distribution("right_of")
+    assert memory.demonstrations("right_of") == demos
+    assert before is not None and after is not None and after.to_dict() == before.to_dict()
+
+
+def test_forgetting_an_unknown_id_is_refused_and_changes_nothing(memory: Memory) -> None:
+    demos = _three(memory)
+    before = memory.distribution("right_of")
+    with pytest.raises(ValueError, match="no demonstration with id 'right_of-009'"):
+        memory.forget_demonstrations([demos[0].id, "right_of-009"])
+    after = memory.distribution("right_of")
+    assert memory.demonstrations("right_of") == demos
+    assert before is not None and after is not None and after.to_dict() == before.to_dict()
+
+
+def test_forgetting_demonstrations_of_two_relations_at_once_is_refused(memory: Memory) -> None:
+    mine, _ = taught(memory)
+    other, _ = taught(memory, "behind", (-0.15, 0.3))
+    with pytest.raises(ValueError, match="several relations"):
+        memory.forget_demonstrations([mine.id, other.id])
+    assert len(memory.demonstrations()) == 2
+
+
+def test_the_stored_list_names_each_demonstration_when_it_was_stored_and_what_was_said(memory: Memory) -> None:
+    from dataclasses import replace
+
+    stored, _ = memory.add_taught(replace(demo("right_of", (0.05, 0.10), "x"), command="put the cup right of the plate"))
+    listed = memory.stored("right_of")
+    assert [(s.id, s.command) for s in listed] == [(stored.id, "put the cup right of the plate")]
+    assert listed[0].added_at[:4].isdigit() and memory.stored("behind") == []
