@@ -35,6 +35,9 @@ class RequestMatch:
     term: bool = False
     """One word said where a word is asked about ("what does zorp mean?", "forget zorp"; a pattern's
     `term` group): a term too, whatever it is. "what is the meaning of life" names no term."""
+    number: int | None = None
+    """forget: how many of the newest demonstrations (a pattern's `number` group, "two" or "2"; a
+    `one` group says one): "forget the last two demonstrations of left of", "that one was wrong"."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +63,8 @@ class RequestGrammar:
                 g = m.groupdict()
                 phrase = g.get("phrase") or g.get("term")
                 return RequestMatch(request, _unquote(phrase), g.get("statement"), g.get("object"),
-                                    g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")))
+                                    g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")),
+                                    _number(g.get("number"), g.get("one")))
         for request, pattern in self.stacked:
             if pattern.fullmatch(norm):
                 return RequestMatch(request)
@@ -84,6 +88,16 @@ def normalise(text: str) -> str:
     """Lower case, commas dropped, punctuation trimmed from the ends, whitespace collapsed."""
     t = text.lower().replace(",", " ")
     return " ".join(t.split()).strip(_EDGE)
+
+
+_NUMBERS = ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten")
+
+
+def _number(said: str | None, one: str | None) -> int | None:
+    """A count as said ("two", "2"); 1 where the pattern's `one` group matched; None where neither did."""
+    if said is not None:
+        return _NUMBERS.index(said) + 1 if said in _NUMBERS else int(said)
+    return 1 if one is not None else None
 
 
 def _unquote(phrase: str | None) -> str | None:

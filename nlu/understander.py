@@ -208,7 +208,7 @@ class SpacyUnderstander:
             if relation is None:
                 known = ", ".join(s.phrase for s in lexicon.specs.values())
                 return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))
-            return Request(said.request, relation=relation)
+            return Request(said.request, relation=relation, count=said.number if said.request == "forget" else None)
         if said.request == "holds":
             outcome = ground(self._parsed(said.statement or ""), scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
@@ -220,6 +220,8 @@ class SpacyUnderstander:
             return found if isinstance(found, NluError) else Request("where_is", target=found)
         if said.request == "new_relation":
             return Request("new_relation", phrase=said.phrase, reference_count=2 if said.two_references else None)
+        if said.request == "forget":
+            return Request("forget", count=said.number)
         return Request(said.request)
 
 

@@ -57,7 +57,9 @@ class Request:
     (None = the last demonstration); `target` and `references` for holds and where_is; `phrase`
     for new_relation (the words to be learned as a relation's name), with `reference_count` 2 when
     the person says it takes two objects ("'amid' is a new relation with two objects"; formats.md
-    allows further fields).
+    allows further fields). `count` for forget: the newest `count` demonstrations (of `relation`,
+    or with none the newest taught in this conversation: "that one was wrong") rather than the
+    whole relation ("forget the last two demonstrations of left of").
     """
 
     request: str
@@ -66,6 +68,7 @@ class Request:
     references: tuple[str, ...] = ()
     phrase: str | None = None
     reference_count: int | None = None
+    count: int | None = None
     kind = "request"
 
 
@@ -79,7 +82,7 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
             return head | {"kind": "command", "target": t, "relation": r, "references": list(refs)}
         case Cue(correction=c):
             return head | {"kind": "cue", "correction": c}
-        case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n):
+        case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n, count=k):
             out: dict[str, object] = head | {"kind": "request", "request": q}
             if r is not None:
                 out["relation"] = r
@@ -91,6 +94,8 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
                 out["phrase"] = ph
             if n is not None:
                 out["reference_count"] = n
+            if k is not None:
+                out["count"] = k
             return out
         case NluError(error=e, message=m):
             return head | {"kind": "error", "error": e, "message": m}
