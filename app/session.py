@@ -21,7 +21,7 @@ from agent.core.defaults import PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.paths import logs_dir
 from agent.core.ports import Heard, NullRecorder, Person, Recorder, Simulator
 from agent.dialogue.free_spot import free_spot
-from agent.dialogue.meta import learned_in_units, model_lines
+from agent.dialogue.meta import demonstration_lines, learned_in_units, model_lines
 from agent.dialogue.replies import counted, render, spoken_phrase
 from agent.dialogue.views import model_view
 from agent.core.world import Scene, Vec3
@@ -143,7 +143,7 @@ class Session:
             if m is None:
                 continue
             lines += [render("chat_model", phrase=e.spec.phrase, demonstrations=counted(e.n_demonstrations, "demonstration")),
-                      *model_lines(m)]
+                      *model_lines(m), *demonstration_lines(memory.stored(e.spec.id))]
         return lines or [render("knows_nothing")]
 
     # --- lifetime ------------------------------------------------------------------------------

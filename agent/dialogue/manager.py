@@ -28,7 +28,7 @@ from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.errors import MemoryFileError
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
-from agent.core.relations import RelationSpec, slug
+from agent.core.relations import FrameMode, RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
 from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
@@ -37,7 +37,7 @@ from agent.dialogue.replies import counted, objects_phrase, plural, render, spok
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
 from agent.model import placement
-from agent.memory.ports import Memory
+from agent.memory.ports import Forgotten, Memory
 from agent.memory.working import WorkingMemory
 
 logger = logging.getLogger(__name__)
@@ -76,6 +76,8 @@ class State(str, Enum):
 
 
 LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE, State.DONE, State.CONFIRM})
+_ANSWERED_AROUND_A_QUESTION = frozenset({"greeting", "thanks", "help", "what_known", "what_means", "holds", "where_is"})
+"""Requests answered while "shall I learn it anyway?" stays open (it is asked again after them)."""
 _LISTENING = [s.value for s in State if s in LISTENING]
 MAX_RELATION_NAME = 40
 """Characters in a relation name taught at run time ("on the other side of" has 20)."""
@@ -99,6 +101,7 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "executed", "source": "execute", "dest": "query"},
     {"trigger": "asked", "source": "query", "dest": "wait_for_cue"},
     {"trigger": "learned", "source": "update", "dest": "thank"},
+    {"trigger": "doubted", "source": "update", "dest": "confirm"},
     {"trigger": "rejected", "source": "update", "dest": "done", "conditions": "back_to_done"},
     {"trigger": "rejected", "source": "update", "dest": "wait_for_cue"},
     {"trigger": "thanked", "source": "thank", "dest": "idle"},
@@ -137,9 +140,11 @@ class Lesson:
     """One learning action of the person's, as undo takes it back: a demonstration (or correction), or a forget."""
 
     kind: str
-    """"demonstration" | "forget"."""
+    """"demonstration" | "forget" (a whole relation) | "forget_some" (some of its demonstrations)."""
     relation: str
     demonstrations: tuple[Demonstration, ...]
+    forgotten: Forgotten | None = None
+    """forget_some: what the memory deleted, for `Memory.restore`."""
 
 
 @dataclass(frozen=True)
@@ -151,6 +156,10 @@ class Question:
     dropped: Callable[[], None]
     """Said when the person goes on with something else instead of answering."""
     resume: State
+    stays_open: Callable[[Outcome], bool] | None = None
+    """Utterances answered while the question stays open (then `again` is said); None: every other utterance drops it."""
+    again: Callable[[], None] = lambda: None
+    """Asks the question again, after an utterance that left it open."""
 
 
 @dataclass
@@ -170,6 +179,8 @@ class _Turn:
     """The text is a recogniser's transcript (issue 13): a command in it is read back first."""
     confirmed: bool = False
     """The person said yes to the command read back: it is carried on without asking again."""
+    kept: Question | None = None
+    """The open question this utterance was answered around (asked again after the answer)."""
     task: Task | None = None
     plan: PlanLike | None = None
     result: ExecutionResult | None = None
@@ -298,6 +309,7 @@ class DialogueManager:
     def asked(self) -> bool: raise _unbound()
     def learned(self) -> bool: raise _unbound()
     def rejected(self) -> bool: raise _unbound()
+    def doubted(self) -> bool: raise _unbound()
     def thanked(self) -> bool: raise _unbound()
     def resume(self) -> bool: raise _unbound()
 
@@ -354,9 +366,12 @@ class DialogueManager:
         elif isinstance(outcome, Request) and outcome.request == "new_relation":
             self._held_up = held_up
         if self.question is not None and not (isinstance(outcome, Request) and outcome.request in ("yes", "no", "cancel")):
-            question, self.question = self.question, None  # the person went on with something else
-            question.dropped()
-            turn.after = question.resume
+            if self.question.stays_open is not None and self.question.stays_open(outcome):
+                turn.kept = self.question
+            else:
+                question, self.question = self.question, None  # the person went on with something else
+                question.dropped()
+                turn.after = question.resume
         self.grounded()
 
     def on_enter_command(self, event: EventData) -> None:
@@ -430,17 +445,28 @@ class DialogueManager:
             self._turn.after = State.WAIT_FOR_CUE
             self.rejected()
             return
+        sample = self._sample(now)
+        if self._surprising(sample, now):
+            self._ask_to_learn_anyway(sample)
+            self.doubted()
+            return
+        if self._learn(sample):
+            self.learned()
+        else:
+            self.rejected()
+
+    def _learn(self, sample: Demonstration) -> bool:
+        """Store the sample and update the model (one memory transaction); False, having said why, if it could not be stored."""
         try:
-            demo, _ = self.memory.add_taught(self._sample(now))
+            demo, _ = self.memory.add_taught(sample)
         except MemoryFileError as e:  # a full disk, a locked or vanished file: the update is one transaction
-            logger.warning("could not store the demonstration of %s: %s", c.relation, e)
+            logger.warning("could not store the demonstration of %s: %s", sample.relation, e)
             logger.debug("store failure", exc_info=True)
             self._say("store_failed", reason=str(e) or type(e).__name__)
-            self.rejected()
-            return
-        self.lessons.append(Lesson("demonstration", c.relation, (demo,)))
-        self._log_model(c.relation)
-        self.learned()
+            return False
+        self.lessons.append(Lesson("demonstration", sample.relation, (demo,)))
+        self._log_model(sample.relation)
+        return True
 
     def on_enter_thank(self, event: EventData) -> None:
         assert self.pending is not None
@@ -456,6 +482,7 @@ class DialogueManager:
                 self._say("new_relation_hint")
         else:
             self._say("no_task")
+        self._ask_again()
         self.resume()
 
     def on_enter_answer(self, event: EventData) -> None:
@@ -470,6 +497,7 @@ class DialogueManager:
             self._say("request_unknown")
         else:
             handler(request)
+        self._ask_again()
         self.resume()
 
     # --- hooks ---------------------------------------------------------------------------------
@@ -678,12 +706,15 @@ class DialogueManager:
                 self._say("nothing_to_undo")
                 return
             relation, kind = demo.relation, "demonstration"
-        fields = {"phrase": self._spoken(relation)}
-        kept = "undo_kept_forgotten" if kind == "forget" else "undo_kept"
+        fields: dict[str, object] = {"phrase": self._spoken(relation)}
+        kept, sure = {"forget": ("undo_kept_forgotten", "undo_sure_forget"),
+                      "forget_some": ("undo_kept_some", "undo_sure_some")}.get(kind, ("undo_kept", "undo_sure"))
+        if kind == "forget_some":
+            fields["demonstrations"] = self._demonstrations_phrase(len(self.lessons[-1].demonstrations))
         self.question = Question(on_yes=self._undo, on_no=lambda: self._say(kept, **fields),
                                  dropped=lambda: self._say(kept, **fields), resume=self._turn.after)
         self._turn.after = State.CONFIRM
-        self._say("undo_sure_forget" if kind == "forget" else "undo_sure", **fields)
+        self._say(sure, **fields)
 
     def _undo(self) -> None:
         if not self.lessons:
@@ -694,6 +725,9 @@ class DialogueManager:
                 self._say_undone(demo.relation)
             return
         lesson = self.lessons.pop()
+        if lesson.kind == "forget_some":
+            self._restore(lesson)
+            return
         if lesson.kind == "forget":
             for demo in lesson.demonstrations:
                 self.memory.add_demonstration(demo)
@@ -714,6 +748,9 @@ class DialogueManager:
             self._say("undone_all", phrase=self._spoken(relation))
 
     def _answer_forget(self, request: Request) -> None:
+        if request.count is not None:  # "that one was wrong", "forget the last two demonstrations of left of"
+            self._forget_newest(request)
+            return
         if request.relation is None:  # "forget that": the last demonstration
             self._answer_undo(request)
             return
@@ -734,6 +771,123 @@ class DialogueManager:
                                  dropped=lambda: self._say("kept", **fields), resume=self._turn.after)
         self._turn.after = State.CONFIRM
         self._say("forget_sure", **fields)
+
+    # --- a surprising demonstration, and taking demonstrations back (issue 25) ------------------
+
+    def _surprising(self, sample: Demonstration, now: Scene) -> bool:
+        """Is the demonstration outside what the robot has learned (`holds` says no, from two demonstrations on)?
+
+        Judged with the target where the person put it, in the scene as it stands. A relation
+        measured from where the target started (closer, farther, other side) is not judged:
+        with the target moved, the scene no longer says where it started.
+        """
+        spec = self._spec(sample.relation)
+        if spec.frame_mode is not FrameMode.ABSOLUTE:
+            return False
+        model = self.memory.model(sample.relation)
+        demos = self.memory.demonstrations(sample.relation)
+        if model is None or len(demos) < 2:
+            return False
+        task = Task(now, sample.relation, sample.target, sample.references)
+        return holds(model, task, demos) is False
+
+    def _ask_to_learn_anyway(self, sample: Demonstration) -> None:
+        """"That is not where I would have put it ... shall I learn it anyway?": yes learns it, no keeps the task pending."""
+        assert self.pending is not None
+        fields = self._task_fields(self.pending.command)
+        resume = self._turn.after
+
+        def learn() -> None:
+            if self._learn(sample):
+                self._say("thanks", phrase=fields["phrase"])
+                self._drop_pending()
+                self._turn.after = State.IDLE
+
+        def decline() -> None:
+            self._say("surprise_not_learned", **fields)
+
+        def open_for(outcome: Outcome) -> bool:
+            # Questions and chit-chat are answered and the question stays; a new command, a new
+            # cue, or a change to what is learned drops it. "That one was wrong" is a no.
+            if isinstance(outcome, NluError):
+                return True
+            return isinstance(outcome, Request) and (outcome.request in _ANSWERED_AROUND_A_QUESTION or (
+                outcome.request == "forget" and outcome.relation is None and outcome.count == 1))
+
+        self.question = Question(on_yes=learn, on_no=decline, dropped=lambda: self._say("surprise_dropped", **fields),
+                                 resume=resume, stays_open=open_for,
+                                 again=lambda: self._say("surprise_again", **fields))
+        self._say("surprising", **fields)
+
+    def _ask_again(self) -> None:
+        """After an answer given while a question stays open, ask it again."""
+        if self._turn.kept is not None and self.question is self._turn.kept:
+            self.question.again()
+
+    def _forget_newest(self, request: Request) -> None:
+        """Forget the newest demonstrations: of a relation ("the last two of left of"), or the one just given."""
+        if request.relation is None:
+            self._forget_just_given()
+            return
+        learned = self._learned_or_say(request.relation, "nothing_to_forget")
+        if learned is None:
+            return
+        spec, n = learned
+        count = request.count or 1
+        if count > n:
+            self._say("forget_too_many", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n))
+            return
+        if count == n:  # all of them: the same as forgetting the relation, which asks first
+            self._answer_forget(Request("forget", relation=spec.id))
+            return
+        ids = [s.id for s in self.memory.stored(spec.id)][-count:]
+        self._forget_ids(spec.id, ids, "forgot_newest")
+
+    def _forget_just_given(self) -> None:
+        """"That one was wrong": the newest demonstration taught in this conversation that is still stored."""
+        if self.question is not None and self._turn.kept is self.question:  # asked whether to learn it: a no
+            self._answer_question(yes=False)
+            return
+        if self.pending is not None and self._listening() is State.DONE:  # about the robot's own placement
+            self._say("wrong_placement", **self._task_fields(self.pending.command))
+            return
+        for lesson in reversed(self.lessons):
+            if lesson.kind != "demonstration":
+                continue
+            demo = lesson.demonstrations[-1]
+            if demo.id in {s.id for s in self.memory.stored(demo.relation)}:
+                self._forget_ids(demo.relation, [demo.id], "forgot_just_given")
+                return
+        self._say("nothing_just_given")
+
+    def _forget_ids(self, relation: str, ids: list[str], key: str) -> None:
+        """Forget these demonstrations of one relation (one transaction), say so, and keep them for undo."""
+        try:
+            forgotten = self.memory.forget_demonstrations(ids)
+        except MemoryFileError as e:
+            self._say("memory_unchanged", reason=str(e) or type(e).__name__)
+            return
+        except ValueError as e:  # another session took them away meanwhile
+            self._say("memory_unchanged", reason=str(e))
+            return
+        self.lessons.append(Lesson("forget_some", relation, forgotten.demonstrations, forgotten))
+        self._log_model(relation)
+        n = self._n_demos(relation)
+        self._say(key, phrase=self._spoken(relation), ids=", ".join(ids), count=len(ids),
+                  forgotten=self._demonstrations_phrase(len(ids)), demonstrations=self._demonstrations_phrase(n))
+
+    def _restore(self, lesson: Lesson) -> None:
+        """Undo of a forget_some: the demonstrations go back where they were, and the model is refitted."""
+        assert lesson.forgotten is not None
+        try:
+            self.memory.restore(lesson.forgotten)
+        except (MemoryFileError, ValueError) as e:
+            self._say("memory_unchanged", reason=str(e) or type(e).__name__)
+            return
+        self._log_model(lesson.relation)
+        self._say("restored", phrase=self._spoken(lesson.relation), ids=", ".join(d.id for d in lesson.demonstrations),
+                  forgotten=self._demonstrations_phrase(len(lesson.demonstrations)),
+                  demonstrations=self._demonstrations_phrase(self._n_demos(lesson.relation)))
 
     def _learned_or_say(self, relation: str | None, unknown_key: str) -> tuple[RelationSpec, int] | None:
         """The relation and its number of demonstrations; None, having said so, if unknown or not learned."""

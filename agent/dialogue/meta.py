@@ -21,7 +21,7 @@ from agent.dialogue.replies import render
 from agent.model.describe import ModelInUnits, in_units
 
 if TYPE_CHECKING:
-    from agent.memory.ports import Memory
+    from agent.memory.ports import Memory, StoredDemonstration
 
 # --- the plain-words summary of a learned relation ------------------------------------------------
 
@@ -134,6 +134,23 @@ def where_taught(m: ModelInUnits) -> str:
 def model_lines(m: ModelInUnits) -> list[str]:
     """The rows as indented text lines (`memory show`, /models), after where it was taught."""
     return [render("model_line", text=where_taught(m))] + [render("model_row", what=k, value=v) for k, v in model_rows(m)]
+
+
+def demonstration_lines(stored: list[StoredDemonstration]) -> list[str]:
+    """One line per demonstration (`memory show`, /models): its id, when it was taught, what was said.
+
+    The ids are what `memory forget ID` takes; the lines are indented less than the model's
+    rows, so that they read as a list of their own.
+    """
+    return [render("model_demonstration", id=d.id, when=_when(d.added_at),
+                   said=render("model_demonstration_said", command=d.command) if d.command else "")
+            for d in stored]
+
+
+def _when(iso: str) -> str:
+    """ "2026-12-24 22:50 UTC" from the stored ISO time (seconds and offset are noise in a listing)."""
+    date, _, time = iso.partition("T")
+    return f"{date} {time[:5]} UTC" if time[:5] and iso.endswith(("+00:00", "Z")) else iso
 
 
 def unfit_relation_name(phrase: str, path: Path | None = None) -> bool:

@@ -1,4 +1,4 @@
-"""`spatial-teach memory [--memory PATH] show | export FILE | reset [--yes]`: the robot's long-term memory."""
+"""`spatial-teach memory [--memory PATH] show | export FILE | forget ID | reset [--yes]`: the robot's long-term memory."""
 
 from __future__ import annotations
 
@@ -18,9 +18,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     show = sub.add_parser("show", help="what the robot has learned, relation by relation")
     export = sub.add_parser("export", help="write every demonstration as JSON Lines (formats.md)")
     export.add_argument("file", metavar="FILE", type=Path)
+    forget = sub.add_parser("forget", help="forget one demonstration (its id as `show` lists it); its relation is refitted from the rest")
+    forget.add_argument("id", metavar="ID")
     reset = sub.add_parser("reset", help="forget everything learned")
     reset.add_argument("--yes", action="store_true", help="do not ask for confirmation")
-    for action in (show, export, reset):
+    for action in (show, export, forget, reset):
         # Accept --memory after the action too ("memory show --memory PATH"), as people type it.
         action.add_argument("--memory", metavar="PATH", type=Path, default=argparse.SUPPRESS,
                             help="long-term memory file (as before the action)")
@@ -34,12 +36,17 @@ def run(args: argparse.Namespace) -> int:
     path: Path = args.memory or default_memory_path()
     if args.action == "export":
         check_output(args.file, "jsonl", protect=[path])  # before anything is read
+    if not path.exists() and args.action == "forget":
+        print(f"spatial-teach: no memory at {path}, so no demonstration '{args.id}' to forget", file=sys.stderr)
+        return 1
     if not path.exists():
         # Inspecting must not create a memory as a side effect.
         print(f"no memory at {path} yet: the robot has learned nothing")
         if args.action == "export":
             _export(args.file, [])
         return 0
+    if args.action == "forget":
+        return _forget(path, args.id)
     with LongTermMemory(path, read_only=args.action != "reset") as memory:
         if args.action == "show":
             print(f"memory: {path} ({len(memory)} demonstration{'' if len(memory) == 1 else 's'})")
@@ -54,6 +61,38 @@ def run(args: argparse.Namespace) -> int:
                 return 1
             memory.reset()
             print(f"forgot {n} demonstrations; {path} is empty now")
+    return 0
+
+
+def _forget(path: Path, demo_id: str) -> int:
+    """Forget one demonstration by id, in one transaction; an unknown id changes nothing (exit 1).
+
+    The memory is opened under the learner settings it was fitted with, so that nothing but
+    the one relation is refitted (opened under other settings, every relation would be).
+    """
+    from agent.memory.long_term import LongTermMemory
+
+    with LongTermMemory(path, read_only=True) as looked:
+        config, known = looked.config, looked.config_known
+        stored = [d.id for d in looked.demonstrations()]
+    if demo_id not in stored:
+        hint = f"; stored: {', '.join(stored[:12])}{', ...' if len(stored) > 12 else ''}" if stored else "; it holds none"
+        print(f"spatial-teach: no demonstration with id '{demo_id}' in {path}{hint}", file=sys.stderr)
+        return 1
+    if not known:
+        print(f"spatial-teach: {path} does not say, in a form this version reads, which learner fitted its models; "
+              "refusing to refit from it (nothing changed)", file=sys.stderr)
+        return 1
+    with LongTermMemory(path, config=config) as memory:
+        try:
+            forgotten = memory.forget_demonstrations([demo_id])
+        except ValueError as e:  # another process took it away meanwhile
+            print(f"spatial-teach: {e} ({path}); nothing changed", file=sys.stderr)
+            return 1
+        entry = memory.entry(forgotten.relation)
+    n = entry.n_demonstrations if entry else 0
+    print(f"forgot {demo_id}; {forgotten.relation} now has {n} demonstration{'' if n == 1 else 's'}"
+          + ("" if n else " (no model)"))
     return 0
 
 
@@ -88,10 +127,11 @@ def describe(memory: LongTermMemory) -> Iterator[str]:
 
 def _describe_entry(memory: LongTermMemory, e: RelationEntry) -> Iterator[str]:
     """The relation's header line, then its model in cm and degrees, worded as the robot and the recording word it."""
-    from agent.dialogue.meta import learned_in_units, model_lines
+    from agent.dialogue.meta import demonstration_lines, learned_in_units, model_lines
 
     plural = "" if e.n_demonstrations == 1 else "s"
     yield f"{e.spec.id} ({e.spec.phrase}): {e.n_demonstrations} demonstration{plural}, last updated {e.updated_at} from '{e.last_demo_id}'"
     m = learned_in_units(memory, e.spec.id)
     if m is not None:
         yield from model_lines(m)
+    yield from demonstration_lines(memory.stored(e.spec.id))

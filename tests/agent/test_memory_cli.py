@@ -105,3 +105,46 @@ def test_memory_may_also_be_named_after_the_action(taught, capsys):
     before = capsys.readouterr().out
     assert main(["memory", "--memory", str(taught), "show"]) == 0
     assert capsys.readouterr().out == before and str(taught) in before
+
+
+def test_forget_takes_back_one_demonstration_by_id_and_refits_only_its_relation(taught, capsys):
+    with LongTermMemory(taught, read_only=True) as m:
+        behind = m.distribution("behind")
+    assert main(["memory", "--memory", str(taught), "forget", "right_of-001"]) == 0
+    assert capsys.readouterr().out == "forgot right_of-001; right_of now has 1 demonstration\n"
+    with LongTermMemory(taught, read_only=True) as m:
+        assert [d.id for d in m.demonstrations()] == ["right_of-002", "behind-001"]
+        assert m.entry("right_of").n_demonstrations == 1 and m.distribution("behind").to_dict() == behind.to_dict()
+
+
+def test_forget_of_a_default_learner_memory_leaves_its_other_models_as_they_were(tmp_path, capsys):
+    path = tmp_path / "default.sqlite"
+    with LongTermMemory(path, config=LEARNERS["default"]) as m:
+        for d in [demo("right_of", (0.05, 0.10), "right_of-001"), demo("behind", (-0.15, 0.30), "behind-001"),
+                  demo("behind", (-0.13, 0.32), "behind-002")]:
+            m.add_demonstration(d)
+        right = m.distribution("right_of")
+    assert main(["memory", "--memory", str(path), "forget", "behind-002"]) == 0
+    with LongTermMemory(path, read_only=True) as m:
+        assert m.distribution("right_of").to_dict() == right.to_dict() and m.config == LEARNERS["default"]
+
+
+def test_forget_of_an_unknown_id_is_a_clear_error_and_changes_nothing(taught, capsys):
+    before = taught.read_bytes()
+    assert main(["memory", "--memory", str(taught), "forget", "right_of-009"]) == 1
+    err = capsys.readouterr().err
+    assert "no demonstration with id 'right_of-009'" in err and "right_of-001, right_of-002, behind-001" in err
+    assert taught.read_bytes() == before
+
+
+def test_forget_without_a_memory_file_is_an_error_and_creates_none(tmp_path, capsys):
+    assert main(["memory", "--memory", str(tmp_path / "none.sqlite"), "forget", "right_of-001"]) == 1
+    assert "no memory at" in capsys.readouterr().err and not (tmp_path / "none.sqlite").exists()
+
+
+def test_show_lists_each_relations_demonstrations_with_their_ids(taught, capsys):
+    assert main(["memory", "--memory", str(taught), "show"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    listed = [line.split()[0] for line in lines if line.startswith("  ") and not line.startswith("    ")]
+    assert listed == ["right_of-001", "right_of-002", "behind-001"]
+    assert all(" taught " in line and line.endswith(" UTC") for line in lines if line.split()[0] in listed)
