@@ -784,8 +784,11 @@ class DialogueManager:
         spec = self._spec(sample.relation)
         if spec.frame_mode is not FrameMode.ABSOLUTE:
             return False
-        model = self.memory.model(sample.relation)
-        demos = self.memory.demonstrations(sample.relation)
+        try:
+            model = self.memory.model(sample.relation)
+            demos = self.memory.demonstrations(sample.relation)
+        except MemoryFileError:  # the store is gone: storing the sample will fail and say so
+            return False
         if model is None or len(demos) < 2:
             return False
         task = Task(now, sample.relation, sample.target, sample.references)
