@@ -851,7 +851,7 @@ class DialogueManager:
         if self.question is not None and self._turn.kept is self.question:  # asked whether to learn it: a no
             self._answer_question(yes=False)
             return
-        if self.pending is not None and self._listening() is State.DONE:  # about the robot's own placement
+        if self.pending is not None and self._turn.after is State.DONE:  # about the robot's own placement
             self._say("wrong_placement", **self._task_fields(self.pending.command))
             return
         for lesson in reversed(self.lessons):
@@ -876,7 +876,8 @@ class DialogueManager:
         self.lessons.append(Lesson("forget_some", relation, forgotten.demonstrations, forgotten))
         self._log_model(relation)
         n = self._n_demos(relation)
-        self._say(key, phrase=self._spoken(relation), ids=", ".join(ids), count=len(ids),
+        key = f"{key}_none" if n == 0 else key if len(ids) > 1 else f"{key}_one"  # none left: only the one just given
+        self._say(key, phrase=self._spoken(relation), ids=", ".join(ids),
                   forgotten=self._demonstrations_phrase(len(ids)), demonstrations=self._demonstrations_phrase(n))
 
     def _restore(self, lesson: Lesson) -> None:
@@ -888,7 +889,7 @@ class DialogueManager:
             self._say("memory_unchanged", reason=str(e) or type(e).__name__)
             return
         self._log_model(lesson.relation)
-        self._say("restored", phrase=self._spoken(lesson.relation), ids=", ".join(d.id for d in lesson.demonstrations),
+        self._say("restored" if len(lesson.demonstrations) > 1 else "restored_one", phrase=self._spoken(lesson.relation), ids=", ".join(d.id for d in lesson.demonstrations),
                   forgotten=self._demonstrations_phrase(len(lesson.demonstrations)),
                   demonstrations=self._demonstrations_phrase(self._n_demos(lesson.relation)))
 
