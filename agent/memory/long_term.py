@@ -41,6 +41,8 @@ APPLICATION_ID = 0x53544D45  # "STME": marks the SQLite file as ours (PRAGMA app
 FORMAT = "spatial-teach memory"
 SCHEMA_VERSION = 1
 MODES = ("incremental", "batch")
+_KEPT = "kept_forgets"
+"""meta key: what `memory forget` deleted, newest last, for `memory undo` (JSON)."""
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -395,13 +397,15 @@ class LongTermMemory:
         return Forgotten(relation_id, tuple(self._parse_demo(r[3]) for r in rows), rows,
                          None if model is None else tuple(model))
 
-    def forget_demonstrations(self, ids: Sequence[str]) -> Forgotten:
+    def forget_demonstrations(self, ids: Sequence[str], *, keep: bool = False) -> Forgotten:
         """Drop these demonstrations (all of one relation) and refit it exactly from the rest, in
         one transaction; what was deleted comes back for `restore`.
 
         ValueError, nothing changed, for no ids, an id not stored, or ids of several relations.
         When none of the relation's demonstrations remain its model is dropped too (and kept in
-        the Forgotten, so a restore gives back its very bits).
+        the Forgotten, so a restore gives back its very bits). `keep` also keeps what was deleted
+        in the file itself, in the same transaction, for `restore_kept` (the command line's
+        `memory forget` and `memory undo`, which run in separate processes).
         """
         wanted = list(dict.fromkeys(ids))
         if not wanted:
@@ -423,9 +427,40 @@ class LongTermMemory:
             self._conn.executemany("DELETE FROM samples WHERE seq = ?", [(r[0],) for r in rows])
             left = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (relation,)).fetchone()[0]
             self._refit(relation)
-        rows.sort()
-        return Forgotten(relation, tuple(self._parse_demo(r[3]) for r in rows), tuple(rows),
-                         None if left or model is None else tuple(model))
+            rows.sort()
+            forgotten = Forgotten(relation, tuple(self._parse_demo(r[3]) for r in rows), tuple(rows),
+                                  None if left or model is None else tuple(model))
+            if keep:
+                kept = self._kept()
+                kept.append({"relation": relation, "rows": [list(r) for r in rows], "model": forgotten.model and list(forgotten.model)})
+                self._conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (_KEPT, json.dumps(kept)))
+        return forgotten
+
+    def restore_kept(self) -> Forgotten | None:
+        """Put back what the newest `forget_demonstrations(..., keep=True)` deleted, in one transaction;
+        None if nothing is kept. Refused as `restore` is (ValueError, nothing changed)."""
+        with self._transaction():
+            kept = self._kept()
+            if not kept:
+                return None
+            last = kept.pop()
+            rows = tuple(tuple(r) for r in last["rows"])
+            forgotten = Forgotten(last["relation"], tuple(self._parse_demo(r[3]) for r in rows), rows,
+                                  None if last["model"] is None else tuple(last["model"]))
+            self._restore(forgotten)
+            self._conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (_KEPT, json.dumps(kept)))
+        return forgotten
+
+    def _kept(self) -> list[dict[str, Any]]:
+        """The stack of forgets kept for `restore_kept` (inside a transaction)."""
+        (text,) = self._query("SELECT value FROM meta WHERE key = ?", (_KEPT,)).fetchone() or ("[]",)
+        try:
+            kept = json.loads(text)
+        except ValueError:
+            raise self._error("the kept forgets are corrupt") from None
+        if not isinstance(kept, list):
+            raise self._error("the kept forgets are corrupt")
+        return kept
 
     def restore(self, forgotten: Forgotten) -> None:
         """Put back exactly what `forget_returning` or `forget_demonstrations` deleted, in one transaction.
@@ -438,20 +473,24 @@ class LongTermMemory:
         is unknown now or an id is in use again.
         """
         with self._transaction():
-            if forgotten.relation not in self.relations:
-                raise ValueError(f"cannot restore '{forgotten.relation}': the relation is no longer known")
-            taught = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (forgotten.relation,)).fetchone()[0]
-            if taught and forgotten.model is not None:
-                raise ValueError(f"cannot restore '{forgotten.relation}': it was taught again since it was forgotten")
-            try:
-                self._conn.executemany("INSERT INTO samples (seq, id, relation, demonstration, r, phi, h, added_at) "
-                                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", forgotten.rows)
-            except sqlite3.IntegrityError:
-                raise ValueError(f"cannot restore '{forgotten.relation}': one of its ids is in use again") from None
-            if forgotten.model is not None:
-                self._conn.execute("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?)", forgotten.model)
-            else:
-                self._refit(forgotten.relation)
+            self._restore(forgotten)
+
+    def _restore(self, forgotten: Forgotten) -> None:
+        """`restore`, inside a transaction."""
+        if forgotten.relation not in self.relations:
+            raise ValueError(f"cannot restore '{forgotten.relation}': the relation is no longer known")
+        taught = self._query("SELECT COUNT(*) FROM samples WHERE relation = ?", (forgotten.relation,)).fetchone()[0]
+        if taught and forgotten.model is not None:
+            raise ValueError(f"cannot restore '{forgotten.relation}': it was taught again since it was forgotten")
+        try:
+            self._conn.executemany("INSERT INTO samples (seq, id, relation, demonstration, r, phi, h, added_at) "
+                                   "VALUES (?, ?, ?, ?, ?, ?, ?, ?)", forgotten.rows)
+        except sqlite3.IntegrityError:
+            raise ValueError(f"cannot restore '{forgotten.relation}': one of its ids is in use again") from None
+        if forgotten.model is not None:
+            self._conn.execute("INSERT OR REPLACE INTO models VALUES (?, ?, ?, ?, ?)", forgotten.model)
+        else:
+            self._refit(forgotten.relation)
 
     def stored(self, relation_id: str) -> list[StoredDemonstration]:
         """A relation's demonstrations, oldest first: id, when stored, what the person said."""
@@ -465,6 +504,7 @@ class LongTermMemory:
         with self._transaction():
             for table in ("samples", "models", "relations"):
                 self._conn.execute(f"DELETE FROM {table}")
+            self._conn.execute("DELETE FROM meta WHERE key = ?", (_KEPT,))
         self.relations.reset(DEFAULT_RELATIONS)
 
     # --- plumbing ------------------------------------------------------------------------------------

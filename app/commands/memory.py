@@ -1,4 +1,4 @@
-"""`spatial-teach memory [--memory PATH] show | export FILE | forget ID | reset [--yes]`: the robot's long-term memory."""
+"""`spatial-teach memory [--memory PATH] show | export FILE | forget ID | undo | reset [--yes]`: the robot's long-term memory."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Iterator
 
 if TYPE_CHECKING:
     from agent.memory.long_term import LongTermMemory, RelationEntry
+    from agent.model.learning import ModelConfig
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,9 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     export.add_argument("file", metavar="FILE", type=Path)
     forget = sub.add_parser("forget", help="forget one demonstration (its id as `show` lists it); its relation is refitted from the rest")
     forget.add_argument("id", metavar="ID")
+    undo = sub.add_parser("undo", help="put back what the last `memory forget` took away")
     reset = sub.add_parser("reset", help="forget everything learned")
     reset.add_argument("--yes", action="store_true", help="do not ask for confirmation")
-    for action in (show, export, forget, reset):
+    for action in (show, export, forget, undo, reset):
         # Accept --memory after the action too ("memory show --memory PATH"), as people type it.
         action.add_argument("--memory", metavar="PATH", type=Path, default=argparse.SUPPRESS,
                             help="long-term memory file (as before the action)")
@@ -36,8 +38,9 @@ def run(args: argparse.Namespace) -> int:
     path: Path = args.memory or default_memory_path()
     if args.action == "export":
         check_output(args.file, "jsonl", protect=[path])  # before anything is read
-    if not path.exists() and args.action == "forget":
-        print(f"spatial-teach: no memory at {path}, so no demonstration '{args.id}' to forget", file=sys.stderr)
+    if not path.exists() and args.action in ("forget", "undo"):
+        what = f"no demonstration '{args.id}' to forget" if args.action == "forget" else "nothing to undo"
+        print(f"spatial-teach: no memory at {path}, so {what}", file=sys.stderr)
         return 1
     if not path.exists():
         # Inspecting must not create a memory as a side effect.
@@ -45,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
         if args.action == "export":
             _export(args.file, [])
         return 0
-    if args.action == "forget":
-        return _forget(path, args.id)
+    if args.action in ("forget", "undo"):
+        return _forget(path, args.id) if args.action == "forget" else _undo(path)
     with LongTermMemory(path, read_only=args.action != "reset") as memory:
         if args.action == "show":
             print(f"memory: {path} ({len(memory)} demonstration{'' if len(memory) == 1 else 's'})")
@@ -73,27 +76,60 @@ def _forget(path: Path, demo_id: str) -> int:
     from agent.memory.long_term import LongTermMemory
 
     with LongTermMemory(path, read_only=True) as looked:
-        config, known = looked.config, looked.config_known
         stored = [d.id for d in looked.demonstrations()]
     if demo_id not in stored:
         hint = f"; stored: {', '.join(stored[:12])}{', ...' if len(stored) > 12 else ''}" if stored else "; it holds none"
         print(f"spatial-teach: no demonstration with id '{demo_id}' in {path}{hint}", file=sys.stderr)
         return 1
-    if not known:
-        print(f"spatial-teach: {path} does not say, in a form this version reads, which learner fitted its models; "
-              "refusing to refit from it (nothing changed)", file=sys.stderr)
+    config = _fitted_config(path)
+    if config is None:
         return 1
     with LongTermMemory(path, config=config) as memory:
         try:
-            forgotten = memory.forget_demonstrations([demo_id])
+            forgotten = memory.forget_demonstrations([demo_id], keep=True)
         except ValueError as e:  # another process took it away meanwhile
             print(f"spatial-teach: {e} ({path}); nothing changed", file=sys.stderr)
             return 1
         entry = memory.entry(forgotten.relation)
     n = entry.n_demonstrations if entry else 0
     print(f"forgot {demo_id}; {forgotten.relation} now has {n} demonstration{'' if n == 1 else 's'}"
-          + ("" if n else " (no model)"))
+          + ("" if n else " (no model)") + "; `memory undo` puts it back")
     return 0
+
+
+def _undo(path: Path) -> int:
+    """Put back what the newest `memory forget` deleted (kept in the file), in one transaction."""
+    config = _fitted_config(path)
+    if config is None:
+        return 1
+    from agent.memory.long_term import LongTermMemory
+
+    with LongTermMemory(path, config=config) as memory:
+        try:
+            restored = memory.restore_kept()
+        except ValueError as e:
+            print(f"spatial-teach: {e} ({path}); nothing changed", file=sys.stderr)
+            return 1
+        if restored is None:
+            print(f"nothing to undo: no `memory forget` to take back in {path}")
+            return 0
+        entry = memory.entry(restored.relation)
+    n = entry.n_demonstrations if entry else 0
+    ids = ", ".join(d.id for d in restored.demonstrations)
+    print(f"put back {ids}; {restored.relation} now has {n} demonstration{'' if n == 1 else 's'}")
+    return 0
+
+
+def _fitted_config(path: Path) -> ModelConfig | None:
+    """The learner settings the file's models were fitted with; None, having said so, if it does not say."""
+    from agent.memory.long_term import LongTermMemory
+
+    with LongTermMemory(path, read_only=True) as looked:
+        if looked.config_known:
+            return looked.config
+    print(f"spatial-teach: {path} does not say, in a form this version reads, which learner fitted its models; "
+          "refusing to refit from it (nothing changed)", file=sys.stderr)
+    return None
 
 
 def _export(file: Path, demos: list) -> None:

@@ -299,3 +299,15 @@ def test_a_file_another_process_initialised_meanwhile_is_opened_not_refused(path
     monkeypatch.setattr(LongTermMemory, "_header", seen_empty_at_first)
     with LongTermMemory(path) as m:
         assert len(m) == 1 and m.entry("right_of").n_demonstrations == 1
+
+
+def test_a_kept_forget_is_restored_newest_first_and_reset_drops_what_was_kept(tmp_path):
+    from tests.agent.helpers import taught_memory
+
+    path = taught_memory(tmp_path / "m.sqlite")
+    with LongTermMemory(path) as m:
+        m.forget_demonstrations(["right_of-001"], keep=True)
+        m.forget_demonstrations(["behind-001"], keep=True)
+        assert m.restore_kept().demonstrations[0].id == "behind-001"
+        m.reset()
+        assert m.restore_kept() is None and len(m) == 0

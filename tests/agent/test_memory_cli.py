@@ -1,5 +1,6 @@
 """`spatial-teach memory show | export | reset`, run in process."""
 
+import numpy as np
 import pytest
 
 from app.cli import main
@@ -111,7 +112,7 @@ def test_forget_takes_back_one_demonstration_by_id_and_refits_only_its_relation(
     with LongTermMemory(taught, read_only=True) as m:
         behind = m.distribution("behind")
     assert main(["memory", "--memory", str(taught), "forget", "right_of-001"]) == 0
-    assert capsys.readouterr().out == "forgot right_of-001; right_of now has 1 demonstration\n"
+    assert capsys.readouterr().out == "forgot right_of-001; right_of now has 1 demonstration; `memory undo` puts it back\n"
     with LongTermMemory(taught, read_only=True) as m:
         assert [d.id for d in m.demonstrations()] == ["right_of-002", "behind-001"]
         assert m.entry("right_of").n_demonstrations == 1 and m.distribution("behind").to_dict() == behind.to_dict()
@@ -148,3 +149,26 @@ def test_show_lists_each_relations_demonstrations_with_their_ids(taught, capsys)
     listed = [line.split()[0] for line in lines if line.startswith("  ") and not line.startswith("    ")]
     assert listed == ["right_of-001", "right_of-002", "behind-001"]
     assert all(" taught " in line and line.endswith(" UTC") for line in lines if line.split()[0] in listed)
+
+
+def test_undo_puts_back_what_forget_took_away_in_its_place(taught, capsys):
+    with LongTermMemory(taught, read_only=True) as m:
+        before, model = m.demonstrations(), m.distribution("right_of")
+    assert main(["memory", "--memory", str(taught), "forget", "right_of-001"]) == 0
+    assert main(["memory", "--memory", str(taught), "undo"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "put back right_of-001; right_of now has 2 demonstrations"
+    with LongTermMemory(taught, read_only=True) as m:
+        assert m.demonstrations() == before and np.allclose(m.distribution("right_of").mean, model.mean)
+    assert main(["memory", "--memory", str(taught), "undo"]) == 0
+    assert capsys.readouterr().out.startswith("nothing to undo")
+
+
+def test_undo_takes_back_the_forgets_newest_first(taught, capsys):
+    for demo_id in ("behind-001", "right_of-002"):
+        assert main(["memory", "--memory", str(taught), "forget", demo_id]) == 0
+    assert main(["memory", "--memory", str(taught), "undo"]) == 0
+    with LongTermMemory(taught, read_only=True) as m:
+        assert [d.id for d in m.demonstrations()] == ["right_of-001", "right_of-002"]
+    assert main(["memory", "--memory", str(taught), "undo"]) == 0
+    with LongTermMemory(taught, read_only=True) as m:
+        assert [d.id for d in m.demonstrations()] == ["right_of-001", "right_of-002", "behind-001"]
