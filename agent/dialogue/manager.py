@@ -864,7 +864,21 @@ class DialogueManager:
         self._say("nothing_just_given")
 
     def _forget_ids(self, relation: str, ids: list[str], key: str) -> None:
-        """Forget these demonstrations of one relation (one transaction), say so, and keep them for undo."""
+        """Forget these demonstrations of one relation (one transaction), say so, and keep them for undo.
+
+        Heard rather than typed, it asks first, as undo does (issue 13).
+        """
+        if self._turn.heard:
+            fields = {"phrase": self._spoken(relation), "ids": ", ".join(ids)}
+            self.question = Question(on_yes=lambda: self._forget_now(relation, ids, key),
+                                     on_no=lambda: self._say("forget_some_kept", **fields),
+                                     dropped=lambda: self._say("forget_some_kept", **fields), resume=self._turn.after)
+            self._turn.after = State.CONFIRM
+            self._say("forget_some_sure", **fields)
+            return
+        self._forget_now(relation, ids, key)
+
+    def _forget_now(self, relation: str, ids: list[str], key: str) -> None:
         try:
             forgotten = self.memory.forget_demonstrations(ids)
         except MemoryFileError as e:

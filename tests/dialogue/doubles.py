@@ -58,6 +58,8 @@ class RegexUnderstander:
             return Cue(True)
         if t in WORDS:
             return Request(WORDS[t])
+        if t == "that one was wrong":
+            return Request("forget", count=1)
         for pattern, request in REQUESTS:
             r = pattern.match(t)
             if r:

@@ -131,3 +131,15 @@ def test_a_heard_undo_of_a_forget_asks_before_bringing_the_relation_back(dialogu
     assert dialogue.respond("undo", heard=True) == [render("undo_sure_forget", phrase=RIGHT_OF)]
     assert dialogue.respond("no", heard=True) == [render("undo_kept_forgotten", phrase=RIGHT_OF)]
     assert dialogue.memory.demonstrations("right_of") == []
+
+
+def test_a_heard_that_one_was_wrong_asks_before_it_forgets_the_demonstration(dialogue, world) -> None:
+    taught(dialogue, world)
+    asked = render("forget_some_sure", phrase=RIGHT_OF, ids="right_of-001")
+    assert dialogue.respond("that one was wrong", heard=True) == [asked]
+    assert dialogue.current is State.CONFIRM and len(dialogue.memory.demonstrations("right_of")) == 1
+    assert dialogue.respond("no", heard=True) == [render("forget_some_kept", ids="right_of-001")]
+    assert len(dialogue.memory.demonstrations("right_of")) == 1 and dialogue.current is State.IDLE
+    dialogue.respond("that one was wrong", heard=True)
+    assert dialogue.respond("yes", heard=True) == [render("forgot_just_given_none", phrase=RIGHT_OF, ids="right_of-001")]
+    assert dialogue.memory.demonstrations("right_of") == []
