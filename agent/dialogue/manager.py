@@ -76,11 +76,11 @@ class State(str, Enum):
 
 
 LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE, State.DONE, State.CONFIRM})
-_ANSWERED_AROUND_A_QUESTION = frozenset({"greeting", "thanks", "help", "what_known", "what_means", "holds", "where_is"})
-"""Requests answered while "shall I learn it anyway?" stays open (it is asked again after them)."""
 _LISTENING = [s.value for s in State if s in LISTENING]
 MAX_RELATION_NAME = 40
 """Characters in a relation name taught at run time ("on the other side of" has 20)."""
+_ANSWERED_AROUND_A_QUESTION = frozenset({"greeting", "thanks", "help", "what_known", "what_means", "holds", "where_is"})
+"""Requests answered while "shall I learn it anyway?" stays open (it is asked again after them)."""
 
 # The whole control flow. Transitions sharing a trigger are tried in order; the first whose
 # conditions hold is taken. Every momentary state fires its next trigger itself (queued), so
