@@ -7,7 +7,9 @@ Entity layout (what the blueprint arranges; docs/recording.md shows it):
     /world/objects/<name>      each object as a box, cylinder or sphere, labelled with its name
     /world/arm/links, /bones   the arm's link frames as small boxes and the chain between them
     /world/plan/candidates     every sampled candidate: feasible ones coloured by density,
-                               rejected ones grey (a shade per reason), each labelled with its verdict
+                               rejected ones grey (a shade per reason), each labelled with its verdict:
+                               the reason, "ok", or "ok but untypical" (outside the model's
+                               acceptance, PlanView.accepted: the test it places and answers by)
     /world/plan/chosen         the chosen resting position, and /pin: a pin above it carrying the
                                plan's label (high enough not to sit on the target's own label)
     /world/plan/distribution   points drawn from the relation's model around the references
@@ -274,10 +276,14 @@ class RerunRecorder:
             for i, r in enumerate(reasons):
                 if not feasible[i]:
                     colors[i] = REASON_GREYS.get(r, (120, 120, 120))
-            labels = [f"ok, log p = {s:.1f}" if f else r for r, s, f in zip(reasons, plan.scores, feasible)]
+            accepted = plan.accepted if len(plan.accepted) == len(reasons) else feasible
+            labels = [(f"ok, log p = {s:.1f}" if a else f"ok but untypical, log p = {s:.1f}") if f else r
+                      for r, s, f, a in zip(reasons, plan.scores, feasible, accepted)]
             self.rec.log("/world/plan/candidates", rr.Points3D(plan.candidates, colors=colors, labels=labels, radii=0.006,
                                                                show_labels=False))
             tally = ", ".join(f"{reasons.count(r)} {r.replace('_', ' ')}" for r in dict.fromkeys(reasons))
+            if feasible.any():  # the model's own test, the one it places by and answers "is it ...?" by
+                tally += f" ({int(np.count_nonzero(accepted & feasible))} of the ok ones typical)"
             self.rec.log("/steps/plan", rr.TextLog(f"plan {what}: {plan.status}; {len(reasons)} candidates: {tally}",
                                                    level=rr.TextLogLevel.INFO))
             if plan.chosen is not None:

@@ -97,6 +97,17 @@ class PlacementModel(Protocol):
         """(N,) ranking scores of world positions; higher is better."""
         ...
 
+    def accepts(self, task: Task, positions: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+        """(N,) bool: is each world position an acceptable instance of the relation for this task?
+
+        The one test (docs/model.md "One criterion"): a searched model's planner places only
+        what it accepts (SearchedModel.assess's verdict at its gate is this test), and "is the
+        milk right of the bowl?", the recording's verdicts and the evaluation's "claimed" all
+        read it. `tolerance` (metres): also accept a position within that distance of an
+        accepted one (where an object settled after the arm placed it).
+        """
+        ...
+
 
 class SearchedModel(PlacementModel, Protocol):
     """A PlacementModel with a PlanningConfig: what the planner's search needs besides propose and log_density."""
@@ -111,7 +122,8 @@ class SearchedModel(PlacementModel, Protocol):
         ...
 
     def assess(self, task: Task, positions: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
-        """(N,) log densities and (N,) bool "inside the `level` region" of world positions (level None: all inside)."""
+        """(N,) log densities and (N,) bool "inside the `level` region" of world positions (level None: all
+        inside), from one pass: at `planning.gate` the verdict is `accepts` with no tolerance."""
         ...
 
 
@@ -276,6 +288,9 @@ class PlanView:
     """(M, 3) world points drawn from the relation's model around the references; (0, 3) without a model."""
     densities: np.ndarray
     """(M,) the model's log density at each drawn point."""
+    accepted: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    """(N,) bool: the candidate is feasible and the model accepts it (PlacementModel.accepts, the
+    test the robot places by and answers "is it ...?" by); (0,) when not computed."""
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,8 @@
 """Checking relations instead of making them true: "is the milk behind the bowl?", "where is the spoon?".
 
-Pure: the robot's own learned model and the scene in, an answer out. `holds` compares how
-probable the target's position is under the model with how probable the robot's own
-demonstrations of the relation are under it (docs/dialogue.md: how the threshold is chosen).
+Pure: the robot's own learned model and the scene in, an answer out. `holds` asks the model the
+one test it places by (PlacementModel.accepts; docs/dialogue.md "Is it ... ?", docs/model.md
+"One criterion"), so the robot never places what it would then deny.
 """
 
 from __future__ import annotations
@@ -17,33 +17,43 @@ from agent.core.world import Demonstration, Scene, SceneObject, Task
 from agent.dialogue.replies import render
 
 MIN_DEMONSTRATIONS = 2
-"""With one demonstration the model has no spread of its own (only the augmentation's), so no threshold."""
+"""A model whose planner has no gate (the paper learner) judges only from this many: one
+demonstration gives it no spread of its own, only the augmentation's 1 mm. A gated model (the
+default learner) judges from one, through its prior, because it already places from one."""
+
+SETTLING = 0.01
+"""Metres: the holds-test's tolerance. The arm reports a placement done only within its place
+tolerance (1 cm, sim.config.SimConfig.place_tolerance) of the planned resting position, and the
+object settles (mm) when let go; judged with this tolerance, a target the robot placed where its
+planner accepted it is still "right of" (benchmarks/bench_holds.py measures how often it would not be)."""
 
 _OCTANTS = ("right", "right_behind", "behind", "left_behind", "left", "left_front", "front", "right_front")
 
 
-SAMPLES = 1000
-"""Positions drawn from the model to find its typical region."""
-COVERAGE = 0.95
-"""The typical region holds this share of what the model itself would propose."""
-
-
-def holds(model: PlacementModel, task: Task, demonstrations: Sequence[Demonstration], seed: int = 0) -> bool | None:
+def holds(model: PlacementModel, task: Task, demonstrations: Sequence[Demonstration], seed: int = 0,
+          start: np.ndarray | None = None) -> bool | None:
     """Does the target's position in `task.scene` satisfy the relation, by the learned model?
 
-    True when its log density reaches the threshold: the lower of (a) the least probable of
-    the demonstrations the model was learned from (each read in its own scene), so everything
-    the person showed counts, and (b) the density above which lie COVERAGE of the positions the
-    model proposes for this task (its highest-density region). None with fewer than
-    MIN_DEMONSTRATIONS demonstrations. Deterministic: the samples take `seed`.
+    True when the model accepts it (`PlacementModel.accepts`, the test its planner places by)
+    within SETTLING. `start`: where the target stood before it was last moved, for the
+    relations measured from there ("closer", "other side", the azimuth of "close to"); None:
+    where it stands now. None when it cannot judge: no demonstrations, or fewer than
+    MIN_DEMONSTRATIONS for a model without a gate. Deterministic; `seed` is kept for callers
+    (the test draws nothing).
     """
-    if len(demonstrations) < MIN_DEMONSTRATIONS:
+    if not demonstrations or (not gated(model) and len(demonstrations) < MIN_DEMONSTRATIONS):
         return None
-    shown = min(float(model.log_density(d.task, d.target_final_position[None, :])[0]) for d in demonstrations)
-    proposed = model.propose(task, SAMPLES, np.random.default_rng(seed))
-    typical = float(np.quantile(model.log_density(task, proposed), 1.0 - COVERAGE))
-    here = float(model.log_density(task, task.scene.position(task.target)[None, :])[0])
-    return here >= min(shown, typical)
+    here = task.scene.position(task.target)
+    if start is not None:  # the frame of the task as it was set: the target at its start, the rest as they stand
+        s = np.asarray(start, float)
+        task = Task(task.scene.with_pose(task.target, (float(s[0]), float(s[1]), float(s[2]))), task.relation,
+                    task.target, task.references)
+    return bool(model.accepts(task, here[None, :], SETTLING)[0])
+
+
+def gated(model: PlacementModel) -> bool:
+    """Does the model's planner place only what `accepts` accepts (a SearchedModel with a gate)?"""
+    return model.planning is not None and model.planning.gate is not None
 
 
 def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:

@@ -32,7 +32,7 @@ from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
 from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
-from agent.dialogue.reasons import why_infeasible
+from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
@@ -380,8 +380,10 @@ class DialogueManager:
         self._turn.task, self._turn.plan = task, plan
         if plan.status == "no_model":
             self._turn.query = "no_model"
-        elif plan.status == "untypical":
+        elif plan.status == "untypical" and model is not None:
+            key, fields = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
             self._turn.query = "untypical"
+            self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
         elif not plan.ok:
             key, fields = why_infeasible(task, plan.candidates, plan.reasons)
             self._turn.query = "insufficient_model"
@@ -648,11 +650,20 @@ class DialogueManager:
             self._say("holds_unknown", **fields)
             return
         now = self.world.observe()
-        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos)
+        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos,
+                        start=self._start_of(request.target, now))
         if verdict is None:
             self._say("holds_too_few", **fields)
         else:
             self._say("holds_yes" if verdict else "holds_no", **fields)
+
+    def _start_of(self, name: str, now: Scene) -> np.ndarray | None:
+        """Where `name` stood before it was last moved (the working memory's snapshots), or None if it never moved."""
+        for t in range(self._turn.t - 1, -1, -1):
+            before = self.working.scene_at(t)
+            if name in before and name in before.moved_objects(now, self.config.move_tolerance):
+                return before.position(name)
+        return None
 
     def _answer_where_is(self, request: Request) -> None:
         if request.target is None or request.target not in self.world.observe():

@@ -1,4 +1,5 @@
-"""Why the robot could not do a task it has a model for, in one sentence, from the planner's rejection reasons.
+"""Why the robot could not do a task it has a model for, in one sentence, from the planner's rejection reasons
+(`why_infeasible`: nothing was free; `why_untypical`: free places exist, but none passes the model's test).
 
 "Sorry, I cannot do it" teaches the person nothing; "every place I considered collides with
 the cereal box" tells them what to show. Pure: the candidates and their reasons in, a reply
@@ -34,6 +35,24 @@ def why_infeasible(task: Task, candidates: np.ndarray, reasons: Sequence[Reason]
     if code in ("off_table", "unreachable", "unstable"):
         return f"why_{code}", {}
     return "why_unknown", {}
+
+
+def why_untypical(task: Task, candidates: np.ndarray, reasons: Sequence[Reason],
+                  accepted: np.ndarray) -> tuple[str, dict[str, object]]:
+    """(reply key, fields) saying why no feasible place passes the model's test: what stops the
+    places it accepts (`accepted`, PlacementModel.accepts per candidate), or that none was free.
+    For collisions, the object those places hit most often."""
+    typical = [i for i, r in enumerate(reasons) if bool(accepted[i]) and r is not Reason.OK]
+    if not typical:
+        return "untypical_none", {}
+    code = Counter(reasons[i].value for i in typical).most_common(1)[0][0]
+    if code == "collision":
+        hit = Counter(_nearest_other(task, np.asarray(candidates[i], float)) for i in typical
+                      if reasons[i] is Reason.COLLISION)
+        return "untypical_collision", {"other": hit.most_common(1)[0][0]}
+    if code in ("off_table", "unreachable"):
+        return f"untypical_{code}", {}
+    return "untypical_unstable", {"target": task.target}
 
 
 def _nearest_other(task: Task, position: np.ndarray) -> str:

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agent.core.ports import ModelView, PlacementModel, PlanLike, PlanView
+from agent.core.ports import ModelView, PlacementModel, PlanLike, PlanView, Reason
 from agent.core.world import Task, references_aabb
 from agent.dialogue.meta import learned_in_units, model_rows, where_taught
 from agent.dialogue.replies import render
@@ -24,7 +24,9 @@ DISTRIBUTION_POINTS = 300
 
 
 def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: int = DISTRIBUTION_POINTS) -> PlanView:
-    """The plan with its task's names, the references' box and `points` drawn from the model.
+    """The plan with its task's names, the references' box, `points` drawn from the model and
+    which feasible candidates the model accepts (PlacementModel.accepts: the verdict the robot
+    places by and answers "is it ...?" by).
 
     The drawing has its own generator, seeded alike every time, so it never touches the
     dialogue's randomness and is the same in every run.
@@ -35,11 +37,15 @@ def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: 
         drawn = np.asarray(model.propose(task, points, np.random.default_rng(0)), float).reshape(-1, 3)
         densities = np.asarray(model.log_density(task, drawn), float).reshape(-1)
     candidates = np.asarray(plan.candidates, float).reshape(-1, 3)
+    feasible = np.array([r is Reason.OK for r in plan.reasons], bool).reshape(-1)
+    accepted = np.zeros(len(candidates), bool)
+    if model is not None and feasible.any() and len(feasible) == len(candidates):
+        accepted[feasible] = model.accepts(task, candidates[feasible])
     return PlanView(
         target=task.target, relation=task.relation, references=tuple(task.references), status=plan.status,
         candidates=candidates, scores=np.asarray(plan.scores, float).reshape(-1), reasons=tuple(plan.reasons),
         chosen=None if plan.position is None else np.asarray(plan.position, float).reshape(3),
-        references_box=(lo, hi), distribution=drawn, densities=densities,
+        references_box=(lo, hi), distribution=drawn, densities=densities, accepted=accepted,
     )
 
 

@@ -27,6 +27,8 @@ from agent.core.relations import load_definitions
 from agent.core.world import Task, Vec3, references_aabb
 
 EX = np.array([1.0, 0.0, 0.0])
+ACCEPT_RADIUS = 0.01
+"""Metres: how far from its one position a baseline still accepts a position."""
 
 
 def horizontal_direction(v: np.ndarray) -> np.ndarray:
@@ -63,6 +65,12 @@ class _Baseline:
 
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         return np.zeros(len(np.atleast_2d(positions)))
+
+    def accepts(self, task: Task, positions: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+        """(N,) bool: within ACCEPT_RADIUS (+ tolerance) of the one position, horizontally (the
+        simulator resolves the height): a fixed offset means that one place."""
+        d = np.asarray(positions, float).reshape(-1, 3)[:, :2] - self.position(task)[:2]
+        return cast(np.ndarray, np.hypot(d[:, 0], d[:, 1]) <= ACCEPT_RADIUS + tolerance)
 
 
 @dataclass(frozen=True)

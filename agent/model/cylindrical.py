@@ -161,6 +161,13 @@ class CylindricalDistribution:
         log_vm = k * (np.cos(c[:, 1] - self.mu_phi) - 1.0) - log_vonmises_norm(k)
         return cast(np.ndarray, log_gauss + log_vm)
 
+    def squared_distance(self, coords: np.ndarray) -> np.ndarray:
+        """(N,) Mahalanobis distance² of (r, h) plus 2κ(1 − cos Δφ): ~χ²(3) under the distribution
+        (the paper learner's acceptance region, agent.model.learning.LearnedModel.accepts)."""
+        c = _as_coords(coords)
+        z = np.linalg.solve(self._cholesky(), (c[:, [0, 2]] - self.mean).T)
+        return cast(np.ndarray, np.sum(z * z, axis=0) + 2.0 * self.kappa * (1.0 - np.cos(c[:, 1] - self.mu_phi)))
+
     def pdf(self, coords: np.ndarray) -> np.ndarray:
         return cast(np.ndarray, np.exp(self.logpdf(coords)))
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
 from agent.model.frame import CylindricalFrame, FrameConfig, frame_case, frame_for, wrap_angle
-from agent.model.predictive import Predictive, PriorConfig
+from agent.model.predictive import Predictive, PriorConfig, region_bound
 from agent.core.defaults import DEFAULT_LEARNER, PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.planning import REDRAWS as REDRAWS, PlanningConfig  # REDRAWS re-exported with its config
 from agent.core.relations import RelationSpec
@@ -67,6 +67,17 @@ LEARNERS: dict[str, ModelConfig] = {
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
+
+
+UNGATED_LEVEL: float = PlanningConfig().gate or 0.995
+"""The region a model accepts when its planner has no gate (the paper learner): the default
+gate's level, so both learners answer "is it ...?" by the same kind of region. The paper
+learner places the densest feasible candidate whether or not it lies inside (as the paper does)."""
+
+DESCENT_STEPS = 4
+"""Steps of the walk `LearnedModel.accepts` takes down the region's distance for a tolerance."""
+GRADIENT_STEP = 1e-4
+"""Metres; the central differences of that walk's gradient."""
 
 
 def learner_config(name: str) -> ModelConfig:
@@ -229,6 +240,50 @@ class LearnedModel:
         coords = self.frame(task).to_cylindrical(positions)
         predictive = self.predictive(task)
         return self.distribution.logpdf(coords) if predictive is None else predictive.logpdf(coords)
+
+    @property
+    def level(self) -> float:
+        """The region `accepts` tests: the planner's gate, or UNGATED_LEVEL without one."""
+        gate = self.planning.gate if self.planning is not None else None
+        return UNGATED_LEVEL if gate is None else gate
+
+    def accepts(self, task: Task, positions: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+        """(N,) bool: the one test of "is this an instance of the relation" (docs/model.md "One criterion").
+
+        Inside the `level` region of the predictive (the default learner; at tolerance 0 exactly
+        the gate its planner places by, `assess`) or of the paper's MLE distribution: the
+        squared distance z² of (r, h) + 2κ(1 − cos Δφ) ≤ χ²₃(level). With `tolerance` (metres),
+        a position outside is accepted too when a walk of that length down the squared distance
+        (`_walk_in`) enters the region, so an object that settled a few millimetres from where
+        the planner accepted it is still judged where it was meant to be.
+        """
+        pts = np.asarray(positions, float).reshape(-1, 3)
+        bound = region_bound(self.level)
+        inside = np.asarray(self._squared_distance(task, pts) <= bound, bool)
+        if tolerance > 0 and not inside.all():
+            out = np.flatnonzero(~inside)
+            inside[out] = self._walk_in(task, pts[out], bound, tolerance)
+        return inside
+
+    def _squared_distance(self, task: Task, positions: np.ndarray) -> np.ndarray:
+        coords = self.frame(task).to_cylindrical(positions)
+        predictive = self.predictive(task)
+        return self.distribution.squared_distance(coords) if predictive is None else predictive.squared_distance(coords)
+
+    def _walk_in(self, task: Task, positions: np.ndarray, bound: float, tolerance: float) -> np.ndarray:
+        """(N,) bool: does a walk of `tolerance` metres down the squared distance (DESCENT_STEPS
+        steps along its steepest descent, by central differences) enter the region? The walk ends
+        within `tolerance` of where it started, so nothing farther than that is ever accepted."""
+        x = positions.copy()
+        reached = np.zeros(len(x), bool)
+        step = tolerance / DESCENT_STEPS
+        for _ in range(DESCENT_STEPS):
+            grad = np.stack([self._squared_distance(task, x + e) - self._squared_distance(task, x - e)
+                             for e in np.eye(3) * GRADIENT_STEP], axis=1)
+            norm = np.linalg.norm(grad, axis=1, keepdims=True)
+            x = x - step * np.divide(grad, norm, out=np.zeros_like(grad), where=norm > 0)
+            reached |= self._squared_distance(task, x) <= bound
+        return reached
 
     def typical(self, task: Task, positions: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: world positions inside the `level` region of the un-widened predictive."""

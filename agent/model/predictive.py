@@ -35,6 +35,11 @@ def _chi2_3(level: float) -> float:
     return float(special.chdtri(3, 1.0 - level))  # chi2(3).ppf(level); scipy.stats costs ~2 s to import
 
 
+def region_bound(level: float) -> float:
+    """The bound on `squared_distance` of the `level` region (e.g. 12.84 at 0.995): χ²₃'s quantile."""
+    return _chi2_3(level)
+
+
 @dataclass(frozen=True)
 class PriorConfig:
     """One pseudo-observation per relation, in the units of its frame (agent.model.frame.frame_case)."""

@@ -37,6 +37,9 @@ class FixedModel:
         self.scored = np.array(positions)
         return -np.linalg.norm(positions[:, :2] - self.best[:2], axis=1)
 
+    def accepts(self, task, positions, tolerance=0.0):
+        return np.linalg.norm(np.asarray(positions)[:, :2] - self.best[:2], axis=1) <= 0.05 + tolerance
+
 
 class ListChecker:
     """Test double of the FeasibilityChecker port: fixed verdicts, resting z = 0.05."""

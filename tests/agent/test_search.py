@@ -38,6 +38,9 @@ class LineModel:
         typical = np.ones(len(positions), bool) if level is None else self.typical(task, positions, level)
         return self.log_density(task, positions), typical
 
+    def accepts(self, task, positions, tolerance=0.0):
+        return np.abs(np.asarray(positions)[:, 0]) <= self.limit + tolerance
+
 
 class XChecker:
     """Feasible where x >= x_min; counts how many candidates it was asked about."""

@@ -93,6 +93,30 @@ def test_every_position_gets_one_score(case: tuple[PlacementModel, Task]) -> Non
     assert scores.shape == (3,) and not np.isposinf(scores).any()
 
 
+def test_every_model_accepts_or_rejects_each_position(case: tuple[PlacementModel, Task]) -> None:
+    model, task = case
+    positions = np.array([[0.05, 0.10, 0.05], [0.3, -0.2, 0.05], [-0.3, 0.2, 0.05]])
+    accepted = np.asarray(model.accepts(task, positions))
+    assert accepted.shape == (3,) and accepted.dtype == bool
+    assert (np.asarray(model.accepts(task, positions, 0.05)) >= accepted).all()  # a tolerance only adds
+
+
+def test_a_searched_models_verdict_at_its_gate_is_its_acceptance(searched: tuple[SearchedModel, Task]) -> None:
+    model, task = searched
+    positions = np.asarray(model.propose(task, 200, np.random.default_rng(0)), float) * [1.0, 1.0, 1.0]
+    positions = np.vstack([positions, positions * [3.0, 3.0, 1.0]])  # some far outside
+    if model.planning.gate is not None:
+        assert np.array_equal(model.assess(task, positions, model.planning.gate)[1], model.accepts(task, positions))
+
+
+def test_a_gated_planner_places_only_what_its_model_accepts(searched: tuple[SearchedModel, Task]) -> None:
+    model, task = searched
+    for seed in range(5):
+        result = plan(task, model, TableWorld(scene=task.scene), 200, np.random.default_rng(seed))
+        if result.ok and model.planning.gate is not None:
+            assert result.position is not None and model.accepts(task, result.position[None, :])[0]
+
+
 def test_the_models_searched_include_the_default_learner() -> None:
     assert "learned default" in SEARCHED and "learned paper" not in SEARCHED
 

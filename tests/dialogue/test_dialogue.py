@@ -6,12 +6,12 @@ so each flow is checked in milliseconds. test_conversations.py runs the same flo
 
 from __future__ import annotations
 
-import dataclasses
 import numpy as np
 import pytest
 
 from agent.dialogue.manager import LISTENING, TRANSITIONS, DialogueManager, State, mermaid
 from agent.memory.long_term import LongTermMemory
+from agent.model.learning import learner_config
 from agent.dialogue.replies import render
 from tests.dialogue.doubles import ListRecorder, RegexUnderstander, TableWorld
 
@@ -302,19 +302,22 @@ def test_a_relation_name_with_a_preposition_and_a_content_word_is_accepted(dialo
     assert "in" in memory.relations
 
 
-def test_an_untypical_plan_is_answered_as_not_sure_enough_and_asks_to_be_shown(dialogue, world) -> None:
-    teach(dialogue, world)
-    plan = dialogue.planner
-
-    def untypical(*args):
-        found = plan(*args)
-        return dataclasses.replace(found, status="untypical", position=None, best=None)
-
-    dialogue.planner = untypical
-    world.move("cup", -0.3, 0.15)
-    assert dialogue.respond(COMMAND) == [render("untypical", target="cup", phrase="to the right of",
-                                                references="the plate")]
-    assert dialogue.current is State.WAIT_FOR_CUE and world.executions == []
+def test_an_untypical_plan_says_why_and_asks_to_be_shown(world) -> None:
+    """Taught tightly right of the plate, with the milk standing there: free places exist, none typical."""
+    with LongTermMemory(":memory:", config=learner_config("default")) as memory:
+        dialogue = DialogueManager(understander=RegexUnderstander(), world=world, memory=memory,
+                                   recorder=ListRecorder(), rng=np.random.default_rng(0))
+        for x, y in ((0.25, 0.05), (0.26, 0.05), (0.25, 0.06), (0.255, 0.055)):
+            dialogue.respond(COMMAND)
+            world.move("cup", x, y)
+            dialogue.respond("no, put it here")
+            world.move("cup", -0.3, 0.15)
+        world.move("milk", 0.25, 0.05)
+        executed = len(world.executions)
+        assert dialogue.respond(COMMAND) == [
+            "I found places I can reach, but none I would call to the right of the plate by what you showed me: "
+            "the places that look like it collide with the milk. Can you show me?"]
+        assert dialogue.current is State.WAIT_FOR_CUE and len(world.executions) == executed
 
 
 def test_cancel_drops_the_pending_task(dialogue, world, memory) -> None:

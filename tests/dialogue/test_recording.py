@@ -42,6 +42,9 @@ class GaussianModel:
     def log_density(self, task: Task, positions: np.ndarray) -> np.ndarray:
         return -np.sum((positions - [0.2, 0.0, 0.05]) ** 2, axis=1)
 
+    def accepts(self, task: Task, positions: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+        return np.linalg.norm(np.asarray(positions) - [0.2, 0.0, 0.05], axis=1) <= 0.04 + tolerance
+
 
 def a_plan() -> PlanView:
     candidates = np.array([[0.2, 0.0, 0.05], [0.25, 0.02, 0.05], [0.9, 0.0, 0.05], [0.0, 0.0, 0.05]])
@@ -137,7 +140,15 @@ def test_rejected_candidates_are_grey_and_feasible_ones_coloured(path: Path) -> 
 
 def test_each_plan_is_tallied_as_a_step(path: Path) -> None:
     record_a_turn(path)
-    assert texts(columns(path), "/steps/plan") == ["plan cup right_of: ok; 4 candidates: 2 ok, 1 off table, 1 collision"]
+    assert texts(columns(path), "/steps/plan") == [
+        "plan cup right_of: ok; 4 candidates: 2 ok, 1 off table, 1 collision (1 of the ok ones typical)"]
+
+
+def test_a_feasible_candidate_the_model_does_not_accept_is_labelled_untypical(path: Path) -> None:
+    """The recording's verdict is the model's own test (PlacementModel.accepts), the one it places and answers by."""
+    record_a_turn(path)
+    labels = columns(path)["/world/plan/candidates"]["Points3D:labels"][0]
+    assert labels[0].startswith("ok, log p") and labels[1].startswith("ok but untypical, log p")
 
 
 def test_the_plans_label_rides_on_a_pin_above_the_target(path: Path) -> None:

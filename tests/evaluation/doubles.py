@@ -42,6 +42,10 @@ class OffsetModel:
         ref = task.scene.position(task.references[0])
         return -np.sum((positions - ref - self.offset) ** 2, axis=1)
 
+    def accepts(self, task: Task, positions: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+        ref = task.scene.position(task.references[0])
+        return np.linalg.norm(np.asarray(positions) - ref - self.offset, axis=1) <= 0.05 + tolerance
+
 
 class OffsetMemory:
     """Remembers demonstrations; its model is their mean offset (the same in both modes)."""
