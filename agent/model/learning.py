@@ -74,8 +74,8 @@ UNGATED_LEVEL: float = PlanningConfig().gate or 0.995
 gate's level, so both learners answer "is it ...?" by the same kind of region. The paper
 learner places the densest feasible candidate whether or not it lies inside (as the paper does)."""
 
-DESCENT_STEPS = 4
-"""Steps of the walk `LearnedModel.accepts` takes down the region's distance for a tolerance."""
+WALK_STEPS = 12
+"""At most this many steps of the walk `LearnedModel.accepts` takes down the region's distance for a tolerance."""
 GRADIENT_STEP = 1e-4
 """Metres; the central differences of that walk's gradient."""
 
@@ -271,19 +271,29 @@ class LearnedModel:
         return self.distribution.squared_distance(coords) if predictive is None else predictive.squared_distance(coords)
 
     def _walk_in(self, task: Task, positions: np.ndarray, bound: float, tolerance: float) -> np.ndarray:
-        """(N,) bool: does a walk of `tolerance` metres down the squared distance (DESCENT_STEPS
-        steps along its steepest descent, by central differences) enter the region? The walk ends
-        within `tolerance` of where it started, so nothing farther than that is ever accepted."""
+        """(N,) bool: does a walk of at most `tolerance` metres down the squared distance enter the region?
+
+        Each step goes along the steepest descent (central differences) as far as the linear
+        estimate says the region's boundary is (aimed 1 % inside), never beyond what is left of
+        `tolerance`: where the distance is steep (a thin reference scales the height to
+        millimetres) the steps shrink instead of stepping over the region. The walk ends within
+        `tolerance` of where it started, so nothing farther than that is ever accepted."""
         x = positions.copy()
+        left = np.full(len(x), float(tolerance))
         reached = np.zeros(len(x), bool)
-        step = tolerance / DESCENT_STEPS
-        for _ in range(DESCENT_STEPS):
+        for _ in range(WALK_STEPS):
+            d2 = self._squared_distance(task, x)
+            reached |= d2 <= bound
+            active = ~reached & (left > 1e-9)
+            if not active.any():
+                break
             grad = np.stack([self._squared_distance(task, x + e) - self._squared_distance(task, x - e)
-                             for e in np.eye(3) * GRADIENT_STEP], axis=1)
-            norm = np.linalg.norm(grad, axis=1, keepdims=True)
-            x = x - step * np.divide(grad, norm, out=np.zeros_like(grad), where=norm > 0)
-            reached |= self._squared_distance(task, x) <= bound
-        return reached
+                             for e in np.eye(3) * GRADIENT_STEP], axis=1) / (2.0 * GRADIENT_STEP)
+            norm = np.linalg.norm(grad, axis=1)
+            step = np.where(active & (norm > 0), np.minimum(left, (d2 - 0.99 * bound) / np.maximum(norm, 1e-300)), 0.0)
+            x = x - (step / np.maximum(norm, 1e-300))[:, None] * grad
+            left -= step
+        return reached | (self._squared_distance(task, x) <= bound)
 
     def typical(self, task: Task, positions: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: world positions inside the `level` region of the un-widened predictive."""
