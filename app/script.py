@@ -1,7 +1,8 @@
 """Scripted conversations: utterances, world actions and expectations in a small line format.
 
     # a comment                      blank lines and comments are ignored
-    @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N
+    @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N,
+                                     @learner default|paper (the test suite's default is the library's, paper)
     > put the cup right of the plate  the person says something
     ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
                                      script); the transcript is handled as heard, so a command is
@@ -30,6 +31,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from agent.core.defaults import LEARNER_NAMES
 from agent.core.errors import FormatError
 from agent.core.formats import Where, decode_text, read_bytes
 
@@ -52,6 +54,8 @@ class Script:
     scene: str | None = None
     seed: int | None = None
     path: str | None = None
+    learner: str | None = None
+    """@learner: the learner the script is written for (None: whoever runs it chooses)."""
 
 
 def parse_script(text: str, path: str | None = None) -> Script:
@@ -59,6 +63,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
     steps: list[Step] = []
     scene: str | None = None
     seed: int | None = None
+    learner: str | None = None
     for i, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -72,8 +77,11 @@ def parse_script(text: str, path: str | None = None) -> Script:
                 scene = value
             elif name == "seed" and re.fullmatch(r"\d+", value):
                 seed = int(value)
+            elif name == "learner" and value in LEARNER_NAMES:
+                learner = value
             else:
-                raise FormatError(f"unknown directive {line!r} (expected @scene NAME or @seed N)", path, i, "directive")
+                raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N or @learner "
+                                  f"{'|'.join(LEARNER_NAMES)})", path, i, "directive")
         elif line.startswith(">"):
             utterance = line[1:].strip()
             if not utterance:
@@ -97,7 +105,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             steps.append(Step(i, "expect", body))
         else:
             raise FormatError("a line starts with '>', '~', '/', '?', '@' or '#'", path, i, "line")
-    return Script(tuple(steps), scene, seed, path)
+    return Script(tuple(steps), scene, seed, path, learner)
 
 
 def read_script(path: str | Path) -> Script:

@@ -30,6 +30,7 @@ from agent.core.relations import RelationRegistry
 from agent.core.world import Demonstration, Task
 from agent.dialogue.checking import SETTLING, holds
 from agent.model.learning import LearnedModel, default_candidates, fit_demonstrations, learner_config
+from agent.model.predictive import region_bound
 from agent.model.placement import plan
 from sim import PybulletWorld, SimConfig, random_scene
 
@@ -73,6 +74,7 @@ def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: Pybulle
     denied_by: dict[str, Counter[str]] = defaultdict(Counter)
     done_by: Counter[str] = Counter()
     errors: list[float] = []
+    margins: list[float] = []
     done = 0
     t0 = time.perf_counter()
     for task, shown in tasks:
@@ -96,11 +98,17 @@ def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: Pybulle
         for tol in TOLERANCES:
             if not model.accepts(task, final[None, :], tol)[0]:
                 denied[f"task frame, tolerance {tol * 1000:.0f} mm"] += 1
-        verdict = holds(model, Task(now, task.relation, task.target, task.references), shown,
-                        start=task.scene.position(task.target))
+        start = task.scene.position(task.target)
+        verdict = holds(model, Task(now, task.relation, task.target, task.references), shown, start=start)
         if verdict is False:
             denied["as the dialogue answers"] += 1
             denied_by[task.relation]["as the dialogue answers"] += 1
+        as_set = Task(now.with_pose(task.target, (float(start[0]), float(start[1]), float(start[2]))), task.relation,
+                      task.target, task.references)
+        if not model.accepts(as_set, final[None, :])[0]:
+            denied["as the dialogue answers, tolerance 0"] += 1
+        bound = region_bound(model.level)
+        margins.append(float(model.squared_distance(as_set, final[None, :])[0]) / bound)
     e = np.asarray(errors) * 1000
     print(f"{name}: {len(tasks)} tasks, {done} placed and reported done ({time.perf_counter() - t0:.0f} s); "
           f"plans {dict(statuses)}")
@@ -110,8 +118,14 @@ def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: Pybulle
     for tol in TOLERANCES:
         key = f"task frame, tolerance {tol * 1000:.0f} mm"
         print(f"  denied, {key:<28} {denied[key]:>4} of {done} ({denied[key] / max(done, 1):.1%})")
+    key = "as the dialogue answers, tolerance 0"
+    print(f"  denied, {key:<28} {denied[key]:>4} of {done} ({denied[key] / max(done, 1):.1%})")
     key = "as the dialogue answers"
     print(f"  denied, {key + ' (scene now, SETTLING)':<28} {denied[key]:>4} of {done} ({denied[key] / max(done, 1):.1%})")
+    if margins:
+        m = np.asarray(margins)
+        print(f"  final pose's squared distance / the region's bound: median {np.median(m):.2f}, p95 "
+              f"{np.percentile(m, 95):.2f}, max {m.max():.2f} (1 = on the edge)")
     for rel, c in sorted(denied_by.items()):
         print(f"    {rel}: {c[key]} of {done_by[rel]}")
 

@@ -259,13 +259,14 @@ class LearnedModel:
         """
         pts = np.asarray(positions, float).reshape(-1, 3)
         bound = region_bound(self.level)
-        inside = np.asarray(self._squared_distance(task, pts) <= bound, bool)
+        inside = np.asarray(self.squared_distance(task, pts) <= bound, bool)
         if tolerance > 0 and not inside.all():
             out = np.flatnonzero(~inside)
             inside[out] = self._walk_in(task, pts[out], bound, tolerance)
         return inside
 
-    def _squared_distance(self, task: Task, positions: np.ndarray) -> np.ndarray:
+    def squared_distance(self, task: Task, positions: np.ndarray) -> np.ndarray:
+        """(N,) the squared distance `accepts` bounds: ~χ²(3) under the predictive (the paper's MLE without a prior)."""
         coords = self.frame(task).to_cylindrical(positions)
         predictive = self.predictive(task)
         return self.distribution.squared_distance(coords) if predictive is None else predictive.squared_distance(coords)
@@ -282,18 +283,18 @@ class LearnedModel:
         left = np.full(len(x), float(tolerance))
         reached = np.zeros(len(x), bool)
         for _ in range(WALK_STEPS):
-            d2 = self._squared_distance(task, x)
+            d2 = self.squared_distance(task, x)
             reached |= d2 <= bound
             active = ~reached & (left > 1e-9)
             if not active.any():
                 break
-            grad = np.stack([self._squared_distance(task, x + e) - self._squared_distance(task, x - e)
+            grad = np.stack([self.squared_distance(task, x + e) - self.squared_distance(task, x - e)
                              for e in np.eye(3) * GRADIENT_STEP], axis=1) / (2.0 * GRADIENT_STEP)
             norm = np.linalg.norm(grad, axis=1)
             step = np.where(active & (norm > 0), np.minimum(left, (d2 - 0.99 * bound) / np.maximum(norm, 1e-300)), 0.0)
             x = x - (step / np.maximum(norm, 1e-300))[:, None] * grad
             left -= step
-        return reached | (self._squared_distance(task, x) <= bound)
+        return reached | (self.squared_distance(task, x) <= bound)
 
     def typical(self, task: Task, positions: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: world positions inside the `level` region of the un-widened predictive."""

@@ -18,6 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("script", metavar="SCRIPT", help="the conversation script (format: docs/dialogue.md)")
     add_session_arguments(parser, memory_help="long-term memory file (default: a fresh, empty one)")
+    parser.set_defaults(learner=None)  # None: the script's @learner, else the command line's default
     parser.add_argument("-q", "--quiet", action="store_true", help="print only the verdict, not the transcript")
     from app.commands._voice_options import add_asr_argument
 
@@ -30,7 +31,10 @@ def run(args: argparse.Namespace) -> int:
     from app.compose import SessionDriver
     from agent.dialogue.replies import render
 
+    from agent.core.defaults import DEFAULT_LEARNER
+
     script = read_script(args.script)
+    args.learner = args.learner or script.learner or DEFAULT_LEARNER
     with tempfile.TemporaryDirectory(prefix="spatial-teach-run-") as tmp:
         memory = args.memory or str(Path(tmp) / "memory.sqlite")
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"

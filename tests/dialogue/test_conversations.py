@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from agent.model.learning import default_candidates, learner_config
 from app.commands.run import resolve_scene
 from app.script import read_script, run_script
 from app.compose import SessionDriver
@@ -24,6 +25,9 @@ ALL = sorted(SCRIPTS.glob("*.txt"))
 def play(path: Path, memory: Path, understander, **options) -> None:
     script = read_script(path)
     scene = resolve_scene(script.scene, path.parent) or "breakfast"
+    if script.learner is not None:  # the script's @learner, with its candidates (SessionOptions: give both)
+        config = learner_config(script.learner)
+        options = {"learner": script.learner, "candidates": default_candidates(config)} | options
     driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
                                           **options), understander=understander)
     try:

@@ -12,10 +12,11 @@ from app.script import Step, parse_script, run_script
 
 
 def test_every_kind_of_line_is_parsed() -> None:
-    script = parse_script("# c\n@scene simple\n@seed 3\n\n> hello there\n/move cereal box 0.1 0.2\n? state idle\n")
-    assert script.scene == "simple" and script.seed == 3
-    assert script.steps == (Step(5, "say", "hello there"), Step(6, "action", "/move cereal box 0.1 0.2"),
-                            Step(7, "expect", "state idle"))
+    script = parse_script("# c\n@scene simple\n@seed 3\n@learner default\n\n> hello there\n/move cereal box 0.1 0.2\n"
+                          "? state idle\n")
+    assert script.scene == "simple" and script.seed == 3 and script.learner == "default"
+    assert script.steps == (Step(6, "say", "hello there"), Step(7, "action", "/move cereal box 0.1 0.2"),
+                            Step(8, "expect", "state idle"))
 
 
 @pytest.mark.parametrize("text, line, fieldname", [
@@ -32,6 +33,7 @@ def test_every_kind_of_line_is_parsed() -> None:
     ("> a\n@scene simple\n", 2, "directive"),
     ("@colour red\n", 1, "directive"),
     ("@seed -1\n", 1, "directive"),
+    ("@learner clever\n", 1, "directive"),
 ])
 def test_a_malformed_line_is_named(text: str, line: int, fieldname: str) -> None:
     with pytest.raises(FormatError) as e:
