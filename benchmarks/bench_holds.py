@@ -13,7 +13,7 @@ Two sets of tasks: the committed demonstrations (each relation learned from its 
 rest placed; K = 1, 2, 3) and, held out, random 10-object tables (seed 1) with a model learned
 from each relation's first 3 demonstrations.
 
-    .venv/bin/python benchmarks/bench_holds.py [--set demos|random|both] [--random-tasks 96]
+    .venv/bin/python benchmarks/bench_holds.py [--set demos|random|both] [--random-tasks 96] [--learner default|paper]
 """
 
 from __future__ import annotations
@@ -65,9 +65,9 @@ def random_tasks(demos: list[Demonstration], n: int, rng: np.random.Generator) -
     return out
 
 
-def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: PybulletWorld) -> None:
+def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: PybulletWorld, learner: str) -> None:
     registry = RelationRegistry()
-    config = learner_config("default")
+    config = learner_config(learner)
     rng = np.random.default_rng(0)
     statuses: Counter[str] = Counter()
     denied = Counter[str]()
@@ -94,7 +94,8 @@ def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: Pybulle
         now = world.observe()
         final = now.position(task.target)
         errors.append(float(np.linalg.norm(final - p.position)))
-        assert model.accepts(task, p.position[None, :])[0], "the planner chose a position its model rejects"
+        if not model.accepts(task, p.position[None, :])[0]:  # never for a gated learner; the paper's has no gate
+            denied["the planner's choice, as planned"] += 1
         for tol in TOLERANCES:
             if not model.accepts(task, final[None, :], tol)[0]:
                 denied[f"task frame, tolerance {tol * 1000:.0f} mm"] += 1
@@ -115,6 +116,8 @@ def run(name: str, tasks: list[tuple[Task, list[Demonstration]]], world: Pybulle
     if done:
         print(f"  final pose - planned resting position: median {np.median(e):.1f} mm, p95 {np.percentile(e, 95):.1f} mm, "
               f"max {e.max():.1f} mm")
+    key = "the planner's choice, as planned"
+    print(f"  denied, {key:<28} {denied[key]:>4} of {done} ({denied[key] / max(done, 1):.1%})")
     for tol in TOLERANCES:
         key = f"task frame, tolerance {tol * 1000:.0f} mm"
         print(f"  denied, {key:<28} {denied[key]:>4} of {done} ({denied[key] / max(done, 1):.1%})")
@@ -134,16 +137,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", choices=("demos", "random", "both"), default="both")
     ap.add_argument("--random-tasks", type=int, default=96)
+    ap.add_argument("--learner", choices=("default", "paper"), default="default",
+                    help="paper: no gate, so its planner may place outside its own region (counted)")
     args = ap.parse_args()
     demos = read_demonstrations(DATA)
     world = PybulletWorld(SimConfig())
     world.setup()
     try:
         if args.set in ("demos", "both"):
-            run("committed demonstrations (K = 1, 2, 3)", demo_tasks(demos), world)
+            run(f"{args.learner} learner, committed demonstrations (K = 1, 2, 3)", demo_tasks(demos), world, args.learner)
         if args.set in ("random", "both"):
-            run("held out: random 10-object tables, seed 1", random_tasks(demos, args.random_tasks,
-                                                                          np.random.default_rng(1)), world)
+            run(f"{args.learner} learner, held out: random 10-object tables, seed 1",
+                random_tasks(demos, args.random_tasks, np.random.default_rng(1)), world, args.learner)
     finally:
         world.shutdown()
 
