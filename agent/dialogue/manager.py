@@ -28,11 +28,11 @@ from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.errors import MemoryFileError
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
-from agent.core.relations import FrameMode, RelationSpec, slug
+from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
 from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
-from agent.dialogue.reasons import why_infeasible
+from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
@@ -395,8 +395,10 @@ class DialogueManager:
         self._turn.task, self._turn.plan = task, plan
         if plan.status == "no_model":
             self._turn.query = "no_model"
-        elif plan.status == "untypical":
+        elif plan.status == "untypical" and model is not None:
+            key, fields = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
             self._turn.query = "untypical"
+            self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
         elif not plan.ok:
             key, fields = why_infeasible(task, plan.candidates, plan.reasons)
             self._turn.query = "insufficient_model"
@@ -676,11 +678,20 @@ class DialogueManager:
             self._say("holds_unknown", **fields)
             return
         now = self.world.observe()
-        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos)
+        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos,
+                        start=self._start_of(request.target, now))
         if verdict is None:
             self._say("holds_too_few", **fields)
         else:
             self._say("holds_yes" if verdict else "holds_no", **fields)
+
+    def _start_of(self, name: str, now: Scene) -> np.ndarray | None:
+        """Where `name` stood before it was last moved (the working memory's snapshots), or None if it never moved."""
+        for t in range(self._turn.t - 1, -1, -1):
+            before = self.working.scene_at(t)
+            if name in before and name in before.moved_objects(now, self.config.move_tolerance):
+                return before.position(name)
+        return None
 
     def _answer_where_is(self, request: Request) -> None:
         if request.target is None or request.target not in self.world.observe():
@@ -777,13 +788,10 @@ class DialogueManager:
     def _surprising(self, sample: Demonstration, now: Scene) -> bool:
         """Is the demonstration outside what the robot has learned (`holds` says no, from two demonstrations on)?
 
-        Judged with the target where the person put it, in the scene as it stands. A relation
-        measured from where the target started (closer, farther, other side) is not judged:
-        with the target moved, the scene no longer says where it started.
+        Judged with the target where the person put it, in the scene as it stands, and the
+        relations measured from where the target started (closer, farther, other side; the
+        azimuth of close to) from its start in the demonstration's own scene.
         """
-        spec = self._spec(sample.relation)
-        if spec.frame_mode is not FrameMode.ABSOLUTE:
-            return False
         try:
             model = self.memory.model(sample.relation)
             demos = self.memory.demonstrations(sample.relation)
@@ -792,7 +800,7 @@ class DialogueManager:
         if model is None or len(demos) < 2:
             return False
         task = Task(now, sample.relation, sample.target, sample.references)
-        return holds(model, task, demos) is False
+        return holds(model, task, demos, start=sample.scene.position(sample.target)) is False
 
     def _ask_to_learn_anyway(self, sample: Demonstration) -> None:
         """"That is not where I would have put it ... shall I learn it anyway?": yes learns it, no keeps the task pending."""
