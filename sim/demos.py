@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Iterable
 
 import numpy as np
@@ -17,13 +17,14 @@ import numpy as np
 from agent.core.formats import dump_demonstration, parse_demonstration
 from agent.core.ports import Reason
 from agent.core.relations import (DEFAULT_RELATIONS, RelationDefinition, RelationSpec, command_phrase, definition,
-                                  load_definitions)
+                                  load_definitions, stacks)
 from agent.core.world import Demonstration, Scene, SceneObject, Task
 from sim import geometry
 from sim.config import SimConfig
 from sim.feasibility import FeasibilityChecker
+from sim.mistakes import choose_kind, demonstrate_mistake
 from sim.person import SimulatedPerson
-from sim.scenes import random_scene
+from sim.scenes import ACTIVE_REACH, SCENE_MAKERS, random_scene
 from sim.world import PybulletWorld
 
 logger = logging.getLogger(__name__)
@@ -76,6 +77,14 @@ def check_task_conditions(definitions: Iterable[RelationDefinition]) -> None:
 check_task_conditions(load_definitions())
 
 
+def _pickable(obj: SceneObject, scene: Scene) -> bool:
+    """Within ACTIVE_REACH of the robot base, where the arm can pick it (true of every active object
+    of a catalogue table, by construction)."""
+    x, y = obj.position[0], obj.position[1]
+    bx, by = scene.robot_base[0], scene.robot_base[1]
+    return bool(ACTIVE_REACH[0] <= np.hypot(x - bx, y - by) <= ACTIVE_REACH[1])
+
+
 def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np.random.Generator) -> Task | None:
     """A sensible task for `spec` among the scene's active objects, or None if this scene has none.
 
@@ -90,6 +99,8 @@ def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np
         return None
     picks = [active[i] for i in rng.permutation(len(active))[: n_refs + 1]]
     target, refs = picks[0], picks[1:]
+    if not _pickable(target, scene):
+        return None  # an extreme table's far objects are references only (sim/scenes.py)
     record = definition(spec.id)
     if record is not None and not all(TASK_CONDITIONS[k](target, refs, v) for k, v in record.task.items()):
         return None
@@ -97,6 +108,9 @@ def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np
     if person.judge(task, target.position):
         return None
     return task
+
+
+JUDGE_REJECTS = "the judge does not accept the final position"
 
 
 @dataclass
@@ -114,10 +128,18 @@ class DemoValidator:
 
     def problem(self, demo: Demonstration) -> str | None:
         """Why `demo` is not a good demonstration, or None if it is."""
+        if not self.person.judge(demo.task, demo.target_final_position):
+            return JUDGE_REJECTS
+        return self.unsound(demo)
+
+    def unsound(self, demo: Demonstration) -> str | None:
+        """Why `demo` is not physically sound (infeasible, or not at rest), or None if it is:
+        a genuine mistake is sound and still rejected by the judge."""
         task = demo.task
         final = demo.target_final_position
-        if not self.person.judge(task, final):
-            return "the judge does not accept the final position"
+        if stacks(task.relation) and not self.person.judge(task, final):
+            # Put down beside its support, not on it (a mistake): judged as standing on the table.
+            task = replace(task, relation=next(s.id for s in DEFAULT_RELATIONS if not stacks(s.id)))
         check = self.checker.check(task, final[None, :])
         if check.reasons[0] is not Reason.OK:
             return f"the final position is not feasible: {check.reasons[0].value}"
@@ -129,6 +151,14 @@ class DemoValidator:
         self.checker.shutdown()
 
 
+@dataclass
+class Teaching:
+    """What a simulated teacher showed: the demonstrations, and which of them are mistakes (id -> kind)."""
+
+    demos: list[Demonstration]
+    mistakes: dict[str, str]
+
+
 def generate(
     per_relation: int = 10,
     seed: int = 0,
@@ -137,26 +167,58 @@ def generate(
     person: SimulatedPerson | None = None,
     max_attempts: int = 400,
 ) -> list[Demonstration]:
-    """`per_relation` checked demonstrations of each relation; the same seed gives the same list.
+    """`per_relation` checked demonstrations of each relation by a careful teacher; the same seed
+    gives the same list (see `teach` for imperfect teachers)."""
+    return teach(per_relation, seed, relations, world, person, max_attempts).demos
 
-    Each relation draws from its own generator, seeded by (seed, CRC-32 of the relation id), so
-    a relation's data does not depend on which other relations are generated with it.
+
+MISTAKE_DRAW, MISTAKE_PLACE = 1, 2
+"""The streams keyed on (seed, relation, index): whether a demonstration is a mistake, and how it is made."""
+
+
+def teach(
+    per_relation: int = 10,
+    seed: int = 0,
+    relations: Iterable[RelationSpec] = DEFAULT_RELATIONS,
+    world: PybulletWorld | None = None,
+    person: SimulatedPerson | None = None,
+    max_attempts: int = 400,
+    *,
+    mistakes: float = 0.0,
+    sizes: str = "catalogue",
+) -> Teaching:
+    """`per_relation` demonstrations of each relation; the share `mistakes` of them genuine mistakes.
+
+    Each relation draws its correct demonstrations from its own generator, seeded by (seed, CRC-32
+    of the relation id), so a relation's data does not depend on which other relations are
+    generated with it. Whether demonstration i is a mistake, and the mistake itself, come from
+    generators keyed on (seed, relation, i) and are made in a world of their own, so the correct
+    stream never sees them: with `mistakes=0` the same call gives the same list with each mistake
+    replaced by the correct demonstration it stands in for (the clean twin).
     """
+    if not 0.0 <= mistakes <= 1.0:
+        raise ValueError(f"mistakes must be a share between 0 and 1, got {mistakes}")
+    if sizes not in SCENE_MAKERS:
+        raise ValueError(f"sizes must be one of {', '.join(SCENE_MAKERS)}, got {sizes!r}")
+    make_scene = SCENE_MAKERS[sizes]
     own_world = world is None
     world = world or PybulletWorld()
     person = person or SimulatedPerson()
     validator = DemoValidator.create(person)
+    wrong_world: PybulletWorld | None = None
     demos: list[Demonstration] = []
+    mistaken: dict[str, str] = {}
     try:
         for spec in relations:
-            rng = np.random.default_rng([seed, zlib.crc32(spec.id.encode("utf-8"))])
+            key = zlib.crc32(spec.id.encode("utf-8"))
+            rng = np.random.default_rng([seed, key])
             kept: list[Demonstration] = []
             attempts = 0
             while len(kept) < per_relation:
                 attempts += 1
                 if attempts > max_attempts * per_relation:
                     raise RuntimeError(f"could not make {per_relation} demonstrations of {spec.id!r}")
-                scene = random_scene(rng)
+                scene = make_scene(rng)
                 task = make_task(scene, spec, person, rng)
                 if task is None:
                     continue
@@ -164,26 +226,69 @@ def generate(
                 final = person.demonstrate(world, task, rng)
                 if final is None:
                     continue
-                target = final.get(task.target)
-                demo = Demonstration(
-                    id=f"{spec.id}-{len(kept):03d}",
-                    relation=spec.id,
-                    target=task.target,
-                    references=task.references,
-                    scene=scene,
-                    final={task.target: (target.position, target.orientation)},
-                    command=command_text(spec, task.target, task.references),
-                )
-                demo = parse_demonstration(dump_demonstration(demo))  # exactly what the file will hold
+                demo = _demonstration(spec, len(kept), task, final)
                 problem = validator.problem(demo)
                 if problem is not None:
                     logger.debug("%s: rejected (%s)", demo.id, problem)
                     continue
+                index = len(kept)
                 kept.append(demo)
+                if mistakes > 0 and np.random.default_rng([seed, key, index, MISTAKE_DRAW]).uniform() < mistakes:
+                    wrong_world = wrong_world or PybulletWorld()
+                    mrng = np.random.default_rng([seed, key, index, MISTAKE_PLACE])
+                    kept[index], mistaken[demo.id] = _mistake(
+                        spec, index, task, mrng, wrong_world, person, validator, make_scene, max_attempts)
             logger.info("%s: %d demonstrations from %d attempts", spec.id, len(kept), attempts)
             demos += kept
     finally:
         validator.close()
         if own_world:
             world.shutdown()
-    return demos
+        if wrong_world is not None:
+            wrong_world.shutdown()
+    return Teaching(demos, mistaken)
+
+
+def _demonstration(spec: RelationSpec, index: int, task: Task, final: Scene) -> Demonstration:
+    """The demonstration exactly as the file will hold it."""
+    target = final.get(task.target)
+    demo = Demonstration(
+        id=f"{spec.id}-{index:03d}",
+        relation=spec.id,
+        target=task.target,
+        references=task.references,
+        scene=task.scene,
+        final={task.target: (target.position, target.orientation)},
+        command=command_text(spec, task.target, task.references),
+    )
+    return parse_demonstration(dump_demonstration(demo))
+
+
+def _mistake(
+    spec: RelationSpec,
+    index: int,
+    task: Task,
+    rng: np.random.Generator,
+    world: PybulletWorld,
+    person: SimulatedPerson,
+    validator: DemoValidator,
+    make_scene: Callable[[np.random.Generator], Scene],
+    max_attempts: int,
+) -> tuple[Demonstration, str]:
+    """A genuine mistake standing in for demonstration `index` of `spec`: on the same task if it
+    leaves room for one, else on fresh tables from `rng`; an unrelated one once its own kind has
+    failed for half the attempts."""
+    kind = choose_kind(spec.id, rng)
+    current: Task | None = task
+    for attempt in range(max_attempts):
+        if attempt == max_attempts // 2:
+            kind = "unrelated"
+        if current is not None:
+            world.reset(current.scene)
+            final = demonstrate_mistake(person, world, current, kind, rng)
+            if final is not None:
+                demo = _demonstration(spec, index, current, final)
+                if validator.problem(demo) == JUDGE_REJECTS and validator.unsound(demo) is None:
+                    return demo, kind
+        current = make_task(make_scene(rng), spec, person, rng)
+    raise RuntimeError(f"could not make a mistaken demonstration of {spec.id!r}")

@@ -113,6 +113,24 @@ class PersonConfig:
     settle_tolerance: float = 0.003
     """Another object moving more than this while demonstrating spoils the demonstration."""
 
+    direction_noise_deg: float = 15.0
+    """How far off the asked direction the person aims (directional, other_side): the standard deviation
+    of a normal error, degrees..."""
+    direction_noise_max_deg: float = 40.0
+    """...clipped to this..."""
+    redraw: bool = False
+    """...or, if True, drawn again while beyond it (a truncated normal: a sloppy person's errors pile up
+    at no one angle)."""
+    spread: float = 1.0
+    """Scales the spread of the person's other habits (gaps, azimuths, offsets): 1 for a careful person."""
+
+
+SLOPPY = PersonConfig(direction_noise_deg=50.0, direction_noise_max_deg=44.0, redraw=True, spread=1.6)
+"""A sloppy person: direction errors of about 20° median, 40° p90 (still within the judge's 45°),
+gaps and offsets 1.6 × as spread. docs/simulation.md "Imperfect teachers" has the measured figures."""
+NOISE = {"careful": PersonConfig(), "sloppy": SLOPPY}
+"""The person's habits for each `--noise` option."""
+
 
 class SimulatedPerson:
     """Implements the `Person` port."""
@@ -267,30 +285,48 @@ class SimulatedPerson:
 
     def demonstrate(self, sim: Simulator, task: Task, rng: np.random.Generator) -> Scene | None:
         """Move the target in `sim` so the relation holds; the observed scene, or None if the person fails."""
+        return self.place(sim, task, lambda start: self.find_position(task, rng, start),
+                          lambda p: self.judge(task, p))
+
+    def place(
+        self,
+        sim: Simulator,
+        task: Task,
+        find: Callable[[Scene], np.ndarray | None],
+        holds: Callable[[np.ndarray], bool],
+    ) -> Scene | None:
+        """Move the target to where `find(scene now)` says, until it comes to rest where `holds`,
+        upright, nothing else disturbed: the observed scene, or None if the person gives up.
+
+        `demonstrate` places where the relation holds; a mistaken person (sim/mistakes.py) elsewhere.
+        """
         start = sim.observe()
         if task.target not in start:
             return None
         for _ in range(self.config.placements):
-            p = self.find_position(task, rng, start)
+            p = find(start)
             if p is None:
                 return None
             seen = sim.move(task.target, float(p[0]), float(p[1]))
-            if self._went_well(task, start, seen):
+            if holds(np.asarray(seen.get(task.target).position, float)) and self._settled(task, start, seen):
                 return seen
             logger.debug("demonstration of %s went wrong (physics); trying again", task.relation)
             sim.reset(start)  # put everything back as it was before trying again
         return None
 
-    def _went_well(self, task: Task, start: Scene, seen: Scene) -> bool:
+    def _settled(self, task: Task, start: Scene, seen: Scene) -> bool:
+        """The target did not tip over and no other object moved."""
         target = seen.get(task.target)
-        if not self.judge(task, target.position):
-            return False
         if np.max(np.abs(np.subtract(target.orientation, start.get(task.target).orientation))) > 0.02:
             return False  # it tipped over
         return all(
             _distance3(o.position, seen.get(o.name).position) <= self.config.settle_tolerance
             for o in start.without(task.target)
         )
+
+    def free(self, task: Task, scene: Scene, p: np.ndarray) -> bool:
+        """The target at `p` stays on the table and `margin` clear of every other object but its support."""
+        return self._free(task, scene, p)
 
     def _free(self, task: Task, scene: Scene, p: np.ndarray) -> bool:
         target = self._target_at(task, p)
@@ -321,41 +357,53 @@ class SimulatedPerson:
         toward = start - c
         az0 = math.atan2(toward[1], toward[0]) if np.linalg.norm(toward) > 1e-9 else float(rng.uniform(-math.pi, math.pi))
         d0 = float(np.linalg.norm(toward))
+        k = self.config.spread  # 1.0 for a careful person: the same draws as ever, bit for bit
         if rel == "directional":
-            az = DIRECTIONS[task.relation] + float(np.clip(rng.normal(0.0, math.radians(15)), -math.radians(40), math.radians(40)))
-            gap = float(np.clip(0.03 + rng.gamma(2.0, 0.025), 0.01, 0.18))
+            az = DIRECTIONS[task.relation] + self._aim_error(rng)
+            gap = float(np.clip(0.03 + rng.gamma(2.0, 0.025 * k), 0.01, 0.18))
             xy = c + _offset_for_gap(ref, target, az, gap)
         elif rel == "close_to":
-            az = az0 + float(rng.normal(0.0, math.radians(45)))
-            gap = float(np.clip(0.02 + rng.gamma(2.0, 0.012), 0.01, 0.09))
+            az = az0 + float(rng.normal(0.0, math.radians(45 * k)))
+            gap = float(np.clip(0.02 + rng.gamma(2.0, 0.012 * k), 0.01, 0.09))
             xy = c + _offset_for_gap(ref, target, az, gap)
         elif rel == "far_from":
-            az = az0 + float(rng.normal(0.0, math.radians(50)))
-            xy = c + _unit(az) * (self.config.far_distance + 0.03 + float(rng.exponential(0.08)))
+            az = az0 + float(rng.normal(0.0, math.radians(50 * k)))
+            xy = c + _unit(az) * (self.config.far_distance + 0.03 + float(rng.exponential(0.08 * k)))
         elif rel == "between":
             a, b = (np.asarray(scene.get(r).position[:2]) for r in task.references[:2])
             ab = b - a
             normal = np.array([-ab[1], ab[0]]) / max(float(np.linalg.norm(ab)), 1e-9)
-            t = float(np.clip(rng.normal(0.5, 0.07), 0.3, 0.7))
-            xy = a + t * ab + normal * float(rng.normal(0.0, 0.02))
+            t = float(np.clip(rng.normal(0.5, 0.07 * k), 0.3, 0.7))
+            xy = a + t * ab + normal * float(rng.normal(0.0, 0.02 * k))
         elif rel == "among":
             centres = np.array([scene.get(r).position[:2] for r in task.references])
             centroid = centres.mean(axis=0)
             spread = float(np.linalg.norm(centres - centroid, axis=1).mean())
-            xy = centroid + rng.normal(0.0, 0.15 * spread, 2)
+            xy = centroid + rng.normal(0.0, 0.15 * k * spread, 2)
         elif rel == "closer":
-            xy = c + _unit(az0 + float(rng.normal(0.0, math.radians(20)))) * d0 * float(rng.uniform(0.3, 0.7))
+            xy = c + _unit(az0 + float(rng.normal(0.0, math.radians(20 * k)))) * d0 * float(rng.uniform(0.3, 0.7))
         elif rel == "farther":
-            xy = c + _unit(az0 + float(rng.normal(0.0, math.radians(20)))) * d0 * float(rng.uniform(1.4, 2.2))
+            xy = c + _unit(az0 + float(rng.normal(0.0, math.radians(20 * k)))) * d0 * float(rng.uniform(1.4, 2.2))
         elif rel == "other_side":
-            xy = c + _unit(az0 + math.pi + float(rng.normal(0.0, math.radians(15)))) * d0 * float(rng.uniform(0.75, 1.4))
+            xy = c + _unit(az0 + math.pi + self._aim_error(rng, clip=False)) * d0 * float(rng.uniform(0.75, 1.4))
         elif rel == "on_top_of":
             half = geometry.shape_half_extents(ref)[:2]
-            xy = c + rng.normal(0.0, 0.15, 2) * half
+            xy = c + rng.normal(0.0, 0.15 * k, 2) * half
             return np.array([xy[0], xy[1], geometry.top_z(ref) + rest])
         else:
             return None
         return np.array([xy[0], xy[1], rest])
+
+    def _aim_error(self, rng: np.random.Generator, clip: bool = True) -> float:
+        """The person's direction error, radians: normal, clipped (careful) or drawn again (sloppy)."""
+        sd, most = math.radians(self.config.direction_noise_deg), math.radians(self.config.direction_noise_max_deg)
+        if not self.config.redraw:
+            e = float(rng.normal(0.0, sd))
+            return float(np.clip(e, -most, most)) if clip else e
+        while True:  # ends: most > 0 is within a few sd of the mean
+            e = float(rng.normal(0.0, sd))
+            if abs(e) <= most:
+                return e
 
 
 def _unit(az: float) -> np.ndarray:

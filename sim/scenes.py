@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import cast
+from typing import Callable, Mapping, cast
 
 import numpy as np
 
-from agent.core.catalogue import CATALOGUE
+from agent.core.catalogue import CATALOGUE, CatalogueEntry
 from agent.core.errors import FormatError
 from agent.core.formats import Where, parse_scene, read_json
 from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Quat, Scene, SceneObject, Vec3, yaw_quat
@@ -76,6 +76,39 @@ ACTIVE_REACH = (0.30, 0.68)
 arm can pick them top-down (closer than about 0.27 m the Panda's joint limits forbid it)."""
 
 
+SIZES = ("catalogue", "extreme")
+"""Which objects a generated table holds: the catalogue's, or objects far smaller and larger."""
+
+EXTREME_OBJECTS: dict[str, CatalogueEntry] = {
+    e.name: e
+    for e in (
+        CatalogueEntry("marble", "sphere", (0.016, 0.016, 0.016), (0.3, 0.5, 0.9)),
+        CatalogueEntry("die", "box", (0.018, 0.018, 0.018), (0.95, 0.95, 0.95)),
+        CatalogueEntry("thimble", "cylinder", (0.022, 0.022, 0.024), (0.75, 0.75, 0.8)),
+        CatalogueEntry("eraser", "box", (0.045, 0.022, 0.012), (0.95, 0.6, 0.7)),
+        CatalogueEntry("espresso cup", "cylinder", (0.045, 0.045, 0.05), (0.9, 0.9, 0.85)),
+        CatalogueEntry("big tray", "box", (0.56, 0.40, 0.025), (0.45, 0.3, 0.18)),
+        CatalogueEntry("cutting board", "box", (0.45, 0.30, 0.025), (0.8, 0.65, 0.45)),
+        CatalogueEntry("platter", "cylinder", (0.40, 0.40, 0.025), (0.95, 0.95, 0.92)),
+        CatalogueEntry("basket", "box", (0.38, 0.28, 0.14), (0.6, 0.45, 0.25)),
+        CatalogueEntry("big bowl", "cylinder", (0.30, 0.30, 0.10), (0.85, 0.55, 0.25)),
+        CatalogueEntry("pot", "cylinder", (0.26, 0.26, 0.18), (0.35, 0.35, 0.38)),
+    )
+}
+"""Objects well outside the catalogue's sizes (1.6 cm to 56 cm; formats.md allows any size): the
+robot knows them only from the scene. `sizes = "extreme"` tables mix them with the catalogue."""
+
+LARGE_FOOTPRINT = 0.06
+"""An object whose footprint exceeds this (m²) is large; an extreme table holds at most MAX_LARGE."""
+MAX_LARGE = 2
+EXTREME_OBJECT_COUNT = (11, 14)
+"""Objects on an extreme table: denser clutter than the catalogue's 4–10."""
+EXTREME_ACTIVE_REACH = (ACTIVE_REACH[0], 0.77)
+"""On extreme tables active objects may stand out to the arm's reach limit (about 0.78 m near the
+table top, sim/reach_map.npz), so some references lie where little around them is reachable;
+targets stay within ACTIVE_REACH (sim/demos.py make_task), where the arm can pick them."""
+
+
 def random_scene(
     rng: np.random.Generator,
     n_objects: tuple[int, int] = (4, 10),
@@ -89,12 +122,68 @@ def random_scene(
     Between 1 and n // 2 of them are inactive clutter (anywhere on the table); the active ones
     stand within the arm's reach. Boxes get a random yaw. Same generator state, same scene.
     """
+    return _random_table(rng, n_objects, table_size, robot_base, max_tries, CATALOGUE, _choose_any, ACTIVE_REACH)
+
+
+def extreme_scene(
+    rng: np.random.Generator,
+    *,
+    table_size: tuple[float, float] = DEFAULT_TABLE_SIZE,
+    robot_base: tuple[float, float, float] = DEFAULT_ROBOT_BASE,
+    max_tries: int = 400,
+) -> Scene:
+    """A dense table (11–14 objects) from the catalogue and EXTREME_OBJECTS, at most MAX_LARGE large
+    ones, active objects out to the reach limit. Same generator state, same scene."""
+    pool = {**CATALOGUE, **EXTREME_OBJECTS}
+    return _random_table(rng, EXTREME_OBJECT_COUNT, table_size, robot_base, max_tries, pool, _choose_few_large,
+                         EXTREME_ACTIVE_REACH)
+
+
+SCENE_MAKERS: dict[str, Callable[[np.random.Generator], Scene]] = {"catalogue": random_scene, "extreme": extreme_scene}
+"""The table generator for each `sizes` option."""
+
+
+Chooser = Callable[[np.random.Generator, Mapping[str, CatalogueEntry], int], list[str]]
+
+
+def _choose_any(rng: np.random.Generator, pool: Mapping[str, CatalogueEntry], n: int) -> list[str]:
+    names = list(pool)
+    return [names[i] for i in rng.permutation(len(names))[:n]]
+
+
+def _choose_few_large(rng: np.random.Generator, pool: Mapping[str, CatalogueEntry], n: int) -> list[str]:
+    """n names in random order, at most MAX_LARGE of them large (a table holds only so much)."""
+    names = list(pool)
+    chosen: list[str] = []
+    large = 0
+    for i in rng.permutation(len(names)):
+        entry = pool[names[i]]
+        if entry.size[0] * entry.size[1] > LARGE_FOOTPRINT:
+            if large == MAX_LARGE:
+                continue
+            large += 1
+        chosen.append(names[i])
+        if len(chosen) == n:
+            break
+    return chosen
+
+
+def _random_table(
+    rng: np.random.Generator,
+    n_objects: tuple[int, int],
+    table_size: tuple[float, float],
+    robot_base: tuple[float, float, float],
+    max_tries: int,
+    pool: Mapping[str, CatalogueEntry],
+    choose: Chooser,
+    active_reach: tuple[float, float],
+) -> Scene:
     lo_n, hi_n = n_objects
-    if not 3 <= lo_n <= hi_n <= len(CATALOGUE):
-        # At least two active objects and one piece of clutter; each catalogue object at most once.
-        raise ValueError(f"n_objects must satisfy 3 <= low <= high <= {len(CATALOGUE)}, got {n_objects}")
+    if not 3 <= lo_n <= hi_n <= len(pool):
+        # At least two active objects and one piece of clutter; each object at most once.
+        raise ValueError(f"n_objects must satisfy 3 <= low <= high <= {len(pool)}, got {n_objects}")
     for _ in range(1000):  # bounded: a table too small for the objects must not hang the caller
-        scene = _try_random_scene(rng, n_objects, table_size, robot_base, max_tries)
+        scene = _try_random_scene(rng, n_objects, table_size, robot_base, max_tries, pool, choose, active_reach)
         n_active = sum(o.active for o in scene)
         if len(scene) >= n_objects[0] and n_active >= 2 and n_active < len(scene):
             return scene
@@ -107,18 +196,23 @@ def _try_random_scene(
     table_size: tuple[float, float],
     robot_base: tuple[float, float, float],
     max_tries: int,
+    pool: Mapping[str, CatalogueEntry],
+    choose: Chooser,
+    active_reach: tuple[float, float],
 ) -> Scene:
     lo_n, hi_n = n_objects
     n = int(rng.integers(lo_n, hi_n + 1))
-    names = list(CATALOGUE)
-    chosen = [names[i] for i in rng.permutation(len(names))[:n]]
+    chosen = choose(rng, pool, n)
     n_inactive = int(rng.integers(1, max(1, n // 2) + 1))
     inactive = set(chosen[n - n_inactive :])
     sx, sy = table_size
     base = np.asarray(robot_base[:2], float)
     placed: list[SceneObject] = []
-    for name in chosen:
-        entry = CATALOGUE[name]
+    # The largest first, while the table is empty (a dense extreme table would drop them); the
+    # catalogue's tables keep the chosen order.
+    order = sorted(chosen, key=lambda k: -pool[k].size[0] * pool[k].size[1]) if choose is _choose_few_large else chosen
+    for name in order:
+        entry = pool[name]
         yaw = float(rng.uniform(-np.pi, np.pi)) if entry.shape == "box" else 0.0
         for _ in range(max_tries):
             # Rounded as a scene file would store them, so generated scenes round-trip exactly.
@@ -132,7 +226,7 @@ def _try_random_scene(
             lo, hi = geometry.aabb(obj)
             if lo[0] < -sx / 2 + EDGE or hi[0] > sx / 2 - EDGE or lo[1] < -sy / 2 + EDGE or hi[1] > sy / 2 - EDGE:
                 continue
-            if obj.active and not ACTIVE_REACH[0] <= np.hypot(x - base[0], y - base[1]) <= ACTIVE_REACH[1]:
+            if obj.active and not active_reach[0] <= np.hypot(x - base[0], y - base[1]) <= active_reach[1]:
                 continue
             if all(geometry.footprint_distance(obj, other) >= CLUTTER_GAP for other in placed):
                 placed.append(obj)

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import sys
+from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -13,8 +16,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     gen.add_argument("--per-relation", type=int, default=10, help="demonstrations per relation (default 10)")
     gen.add_argument("--seed", type=int, default=0, help="the same seed gives the same file (default 0)")
     gen.add_argument("--relations", nargs="+", metavar="ID", help="relation ids (default: all twelve)")
+    gen.add_argument("--mistakes", type=_share, default=0.0, metavar="RATE",
+                     help="share of demonstrations (0 to 1) that are genuine mistakes: physically sound, judged wrong "
+                          "(default 0); their ids and kinds go to OUT.mistakes.json, never into the file")
+    gen.add_argument("--noise", choices=("careful", "sloppy"), default="careful",
+                     help="careful (default): direction errors of about 10° median; sloppy: about 20° median, "
+                          "40° p90, still judged correct")
+    gen.add_argument("--sizes", choices=("catalogue", "extreme"), default="catalogue",
+                     help="catalogue (default): 4-10 catalogue objects a table; extreme: 11-14 objects from a 1.6 cm "
+                          "marble to a 56 cm tray, some references near the arm's reach limit")
     chk = sub.add_parser("check", help="re-judge a demonstration file with the simulated person and the world")
     chk.add_argument("file", help="Demonstration JSON Lines file")
+
+
+def _share(text: str) -> float:
+    """--mistakes: a number from 0 to 1, or argparse says in a sentence what is wrong."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give a share from 0 to 1, e.g. 0.1") from None
+    if not 0.0 <= value <= 1.0:  # also NaN
+        raise argparse.ArgumentTypeError(f"{text} is not a share from 0 to 1 (e.g. 0.1 for one in ten)")
+    return value
+
+
+def sidecar_path(out: str | Path) -> Path:
+    """Where the mistaken ids of demonstration file `out` are recorded: OUT.mistakes.json."""
+    return Path(f"{out}.mistakes.json")
+
+
+def _imperfect(args: argparse.Namespace) -> bool:
+    return args.mistakes > 0 or args.noise != "careful" or args.sizes != "catalogue"
 
 
 def _relations(ids: list[str] | None) -> list:
@@ -41,9 +73,10 @@ def _generate(args: argparse.Namespace) -> int:
     from collections import Counter
 
     from agent.core.formats import write_demonstrations
-    from agent.core.outputs import check_output
+    from agent.core.outputs import check_output, write_atomically
     from agent.core.paths import default_memory_path
-    from sim.demos import generate
+    from sim.demos import teach
+    from sim.person import NOISE, SimulatedPerson
 
     if args.per_relation < 1:
         print("spatial-teach demos: --per-relation must be at least 1", file=sys.stderr)
@@ -53,14 +86,30 @@ def _generate(args: argparse.Namespace) -> int:
         return 2
     # Say so before generating for a while, not after; never over the robot's memory.
     out = check_output(args.out, "jsonl", protect=[default_memory_path()])
+    # An imperfect teacher's file gets a sidecar naming its mistakes (none for a careful default run).
+    sidecar = check_output(sidecar_path(out), "json", protect=[default_memory_path()]) if _imperfect(args) else None
     start = time.perf_counter()
-    demos = generate(per_relation=args.per_relation, seed=args.seed, relations=_relations(args.relations))
+    taught = teach(per_relation=args.per_relation, seed=args.seed, relations=_relations(args.relations),
+                   person=SimulatedPerson(NOISE[args.noise]), mistakes=args.mistakes, sizes=args.sizes)
+    demos = taught.demos
     write_demonstrations(out, demos)
+    if sidecar is not None:
+        record = {
+            "file": out.name,
+            "sha256": hashlib.sha256(out.read_bytes()).hexdigest(),
+            "options": {"mistakes": args.mistakes, "noise": args.noise, "sizes": args.sizes, "seed": args.seed,
+                        "per_relation": args.per_relation},
+            "mistakes": taught.mistakes,
+        }
+        write_atomically(sidecar, lambda fh: fh.write(json.dumps(record, indent=1) + "\n"))
     counts = Counter(d.relation for d in demos)
     print(
         f"wrote {len(demos)} demonstration{'' if len(demos) == 1 else 's'} ({', '.join(f'{k} {v}' for k, v in counts.items())}) "
         f"to {args.out} in {time.perf_counter() - start:.1f} s"
     )
+    if sidecar is not None:
+        n = len(taught.mistakes)
+        print(f"{n} of them {'is a mistake' if n == 1 else 'are mistakes'}, recorded in {sidecar}")
     return 0
 
 
