@@ -24,7 +24,7 @@ from sim.config import SimConfig
 from sim.feasibility import FeasibilityChecker
 from sim.mistakes import choose_kind, demonstrate_mistake
 from sim.person import SimulatedPerson
-from sim.scenes import ACTIVE_REACH, SCENE_MAKERS, random_scene
+from sim.scenes import ACTIVE_REACH, LARGE_SIDE, LARGE_TARGET_SHARE, SCENE_MAKERS
 from sim.world import PybulletWorld
 
 logger = logging.getLogger(__name__)
@@ -85,8 +85,12 @@ def _pickable(obj: SceneObject, scene: Scene) -> bool:
     return bool(ACTIVE_REACH[0] <= np.hypot(x - bx, y - by) <= ACTIVE_REACH[1])
 
 
-def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np.random.Generator) -> Task | None:
+def make_task(
+    scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np.random.Generator, large_targets: float = 0.0
+) -> Task | None:
     """A sensible task for `spec` among the scene's active objects, or None if this scene has none.
+
+    With probability `large_targets` the target is one of the large active objects (any, if none).
 
     "Sensible": the target does not satisfy the relation already, and the relation is not
     degenerate here (e.g. "closer" from a target that is already next to the reference): the
@@ -99,6 +103,11 @@ def make_task(scene: Scene, spec: RelationSpec, person: SimulatedPerson, rng: np
         return None
     picks = [active[i] for i in rng.permutation(len(active))[: n_refs + 1]]
     target, refs = picks[0], picks[1:]
+    if large_targets > 0 and rng.uniform() < large_targets:
+        large = [o for o in active if max(o.size[:2]) >= LARGE_SIDE]
+        if large:
+            target = large[int(rng.integers(len(large)))]
+            refs = [o for o in picks if o is not target][:n_refs]
     if not _pickable(target, scene):
         return None  # an extreme table's far objects are references only (sim/scenes.py)
     record = definition(spec.id)
@@ -201,6 +210,7 @@ def teach(
     if sizes not in SCENE_MAKERS:
         raise ValueError(f"sizes must be one of {', '.join(SCENE_MAKERS)}, got {sizes!r}")
     make_scene = SCENE_MAKERS[sizes]
+    large = LARGE_TARGET_SHARE if sizes == "extreme" else 0.0
     own_world = world is None
     world = world or PybulletWorld()
     person = person or SimulatedPerson()
@@ -219,7 +229,7 @@ def teach(
                 if attempts > max_attempts * per_relation:
                     raise RuntimeError(f"could not make {per_relation} demonstrations of {spec.id!r}")
                 scene = make_scene(rng)
-                task = make_task(scene, spec, person, rng)
+                task = make_task(scene, spec, person, rng, large)
                 if task is None:
                     continue
                 world.reset(scene)
@@ -237,7 +247,7 @@ def teach(
                     wrong_world = wrong_world or PybulletWorld()
                     mrng = np.random.default_rng([seed, key, index, MISTAKE_PLACE])
                     kept[index], mistaken[demo.id] = _mistake(
-                        spec, index, task, mrng, wrong_world, person, validator, make_scene, max_attempts)
+                        spec, index, task, mrng, wrong_world, person, validator, make_scene, large, max_attempts)
             logger.info("%s: %d demonstrations from %d attempts", spec.id, len(kept), attempts)
             demos += kept
     finally:
@@ -273,6 +283,7 @@ def _mistake(
     person: SimulatedPerson,
     validator: DemoValidator,
     make_scene: Callable[[np.random.Generator], Scene],
+    large_targets: float,
     max_attempts: int,
 ) -> tuple[Demonstration, str]:
     """A genuine mistake standing in for demonstration `index` of `spec`: on the same task if it
@@ -290,5 +301,5 @@ def _mistake(
                 demo = _demonstration(spec, index, current, final)
                 if validator.problem(demo) == JUDGE_REJECTS and validator.unsound(demo) is None:
                     return demo, kind
-        current = make_task(make_scene(rng), spec, person, rng)
+        current = make_task(make_scene(rng), spec, person, rng, large_targets)
     raise RuntimeError(f"could not make a mistaken demonstration of {spec.id!r}")

@@ -103,6 +103,10 @@ LARGE_FOOTPRINT = 0.06
 MAX_LARGE = 2
 EXTREME_OBJECT_COUNT = (11, 14)
 """Objects on an extreme table: denser clutter than the catalogue's 4–10."""
+LARGE_SIDE = 0.25
+LARGE_TARGET_SHARE = 0.35
+"""On extreme tables a task moves a large object (footprint side ≥ LARGE_SIDE, if one is active)
+this often: otherwise the small ones, being many, are nearly always the target."""
 EXTREME_ACTIVE_REACH = (ACTIVE_REACH[0], 0.77)
 """On extreme tables active objects may stand out to the arm's reach limit (about 0.78 m near the
 table top, sim/reach_map.npz), so some references lie where little around them is reachable;

@@ -113,27 +113,58 @@ def _generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _intended_mistakes(path: str) -> dict[str, str] | None:
+    """The sidecar's mistaken ids and kinds, or None (with a note why) if there is none for this file."""
+    sidecar = sidecar_path(path)
+    if not sidecar.exists():
+        return None
+    try:
+        record = json.loads(sidecar.read_text(encoding="utf-8"))
+        mistakes = record["mistakes"]
+        current = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        if record.get("sha256") != current:
+            print(f"note: {sidecar} was written for another version of {path}; its mistakes are not used")
+            return None
+        if not isinstance(mistakes, dict) or not all(isinstance(v, str) for v in mistakes.values()):
+            raise TypeError("mistakes is not an object of id: kind")
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        print(f"note: {sidecar} cannot be read ({e}); its mistakes are not used")
+        return None
+    return {str(k): v for k, v in mistakes.items()}
+
+
 def _check(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
     from agent.core.formats import read_demonstrations
-    from sim.demos import DemoValidator
+    from sim.demos import JUDGE_REJECTS, DemoValidator
     from sim.person import SimulatedPerson
 
     demos = read_demonstrations(args.file)
     if not demos:
         raise FormatError("contains no demonstrations", args.file)
+    intended = _intended_mistakes(args.file)
     validator = DemoValidator.create(SimulatedPerson())
-    bad = 0
+    bad = expected = 0
     try:
         for demo in demos:
             if not validator.person.knows(demo.relation):
                 print(f"{demo.id}: no ground truth for relation '{demo.relation}' (not judged)")
                 continue
             problem = validator.problem(demo)
-            if problem is not None:
+            kind = intended.get(demo.id) if intended else None
+            if kind is not None and problem == JUDGE_REJECTS and validator.unsound(demo) is None:
+                expected += 1
+                print(f"{demo.id}: {problem} (an intended mistake: {kind}; physically sound)")
+            elif kind is not None:
+                bad += 1
+                why = validator.unsound(demo) if problem == JUDGE_REJECTS else problem or "the judge accepts it"
+                print(f"{demo.id}: an intended mistake ({kind}), but {why}")
+            elif problem is not None:
                 bad += 1
                 print(f"{demo.id}: {problem}")
     finally:
         validator.close()
-    print(f"{len(demos) - bad} of {len(demos)} demonstrations are judged correct and feasible")
+    print(f"{len(demos) - bad - expected} of {len(demos)} demonstrations are judged correct and feasible")
+    if intended is not None:
+        print(f"{expected} of the {len(intended)} intended mistakes (sidecar) are judged wrong and physically sound")
     return 1 if bad else 0
