@@ -124,6 +124,10 @@ class PersonConfig:
     spread: float = 1.0
     """Scales the spread of the person's other habits (gaps, azimuths, offsets): 1 for a careful person."""
 
+    def __post_init__(self) -> None:
+        if self.redraw and not self.direction_noise_max_deg > 0:
+            raise ValueError("direction_noise_max_deg must be positive when errors beyond it are drawn again")
+
 
 SLOPPY = PersonConfig(direction_noise_deg=50.0, direction_noise_max_deg=44.0, redraw=True, spread=1.6)
 """A sloppy person: direction errors of about 20° median, 40° p90 (still within the judge's 45°),

@@ -11,7 +11,8 @@ from pathlib import Path
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="demos_command", required=True, metavar="ACTION")
-    gen = sub.add_parser("generate", help="the simulated person demonstrates tasks in random cluttered scenes")
+    gen = sub.add_parser("generate", help="the simulated person demonstrates tasks in random cluttered scenes "
+                         "(a careful teacher, or an imperfect one: --mistakes, --noise, --sizes)")
     gen.add_argument("--out", required=True, help="Demonstration JSON Lines file to write (formats.md)")
     gen.add_argument("--per-relation", type=int, default=10, help="demonstrations per relation (default 10)")
     gen.add_argument("--seed", type=int, default=0, help="the same seed gives the same file (default 0)")
@@ -20,12 +21,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="share of demonstrations (0 to 1) that are genuine mistakes: physically sound, judged wrong "
                           "(default 0); their ids and kinds go to OUT.mistakes.json, never into the file")
     gen.add_argument("--noise", choices=("careful", "sloppy"), default="careful",
-                     help="careful (default): direction errors of about 10° median; sloppy: about 20° median, "
-                          "40° p90, still judged correct")
+                     help="careful (default): the person of data/demos.jsonl (direction errors 17° median, 33° p90); "
+                          "sloppy: about 20° median, 40° p90, still judged correct")
     gen.add_argument("--sizes", choices=("catalogue", "extreme"), default="catalogue",
                      help="catalogue (default): 4-10 catalogue objects a table; extreme: 11-14 objects from a 1.6 cm "
                           "marble to a 56 cm tray, some references near the arm's reach limit")
-    chk = sub.add_parser("check", help="re-judge a demonstration file with the simulated person and the world")
+    chk = sub.add_parser("check", help="re-judge a demonstration file with the simulated person and the world "
+                         "(FILE.mistakes.json, if there, says which were intended mistakes)")
     chk.add_argument("file", help="Demonstration JSON Lines file")
 
 
@@ -165,6 +167,8 @@ def _check(args: argparse.Namespace) -> int:
     finally:
         validator.close()
     print(f"{len(demos) - bad - expected} of {len(demos)} demonstrations are judged correct and feasible")
-    if intended is not None:
+    if intended:
         print(f"{expected} of the {len(intended)} intended mistakes (sidecar) are judged wrong and physically sound")
+    elif intended is not None:
+        print("the sidecar records no intended mistakes")
     return 1 if bad else 0
