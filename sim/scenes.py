@@ -194,6 +194,27 @@ def _random_table(
     raise ValueError(f"could not place {n_objects} objects on a {table_size} table")
 
 
+def _radii(obj: SceneObject) -> tuple[float, float]:
+    """Radii of the discs inside and around an upright object's footprint (a sphere's is its diameter's)."""
+    sx, sy = obj.size[0], obj.size[1]
+    if obj.shape != "box":
+        return max(sx, sy) / 2.0, max(sx, sy) / 2.0
+    return min(sx, sy) / 2.0, float(np.hypot(sx, sy)) / 2.0
+
+
+def _apart(a: SceneObject, b: SceneObject, gap: float) -> bool:
+    """footprint_distance(a, b) >= gap for upright objects, settled by the discs when they clearly
+    can (the exact distance lies between centre distance less the outer radii and less the inner
+    ones): the same answer, several times faster on a dense table."""
+    d = float(np.hypot(a.position[0] - b.position[0], a.position[1] - b.position[1]))
+    (in_a, out_a), (in_b, out_b) = _radii(a), _radii(b)
+    if d - out_a - out_b >= gap + 1e-6:
+        return True
+    if d - in_a - in_b < gap - 1e-6:
+        return False
+    return geometry.footprint_distance(a, b) >= gap
+
+
 def _try_random_scene(
     rng: np.random.Generator,
     n_objects: tuple[int, int],
@@ -232,7 +253,7 @@ def _try_random_scene(
                 continue
             if obj.active and not active_reach[0] <= np.hypot(x - base[0], y - base[1]) <= active_reach[1]:
                 continue
-            if all(geometry.footprint_distance(obj, other) >= CLUTTER_GAP for other in placed):
+            if all(_apart(obj, other, CLUTTER_GAP) for other in placed):
                 placed.append(obj)
                 break
     return Scene(tuple(placed), cast(tuple[float, float], tuple(table_size)), cast(Vec3, tuple(robot_base)))

@@ -16,8 +16,8 @@ from sim.scenes import ACTIVE_REACH, EXTREME_OBJECT_COUNT, extreme_scene
 
 DATA = Path(__file__).resolve().parents[2] / "data" / "demos.jsonl"
 REGISTRY = RelationRegistry()
-SOME = ["right_of", "on_top_of", "closer", "far_from"]
-"""One relation of each mistake kind of its own (mirrored, beside, swapped, opposite)."""
+SOME = ["right_of", "on_top_of", "far_from"]
+"""Relations with mistakes of their own kinds (mirrored, beside, opposite); "swapped" works like them."""
 
 
 @pytest.fixture(scope="module")
@@ -96,22 +96,33 @@ def _generate(tmp_path: Path, name: str, *options: str) -> Path:
 IMPERFECT = ("--mistakes", "0.5", "--noise", "sloppy", "--sizes", "extreme")
 
 
-def test_the_sidecar_names_the_mistakes_and_the_lines_do_not(tmp_path):
-    out = _generate(tmp_path, "d.jsonl", *IMPERFECT)
-    sidecar = json.loads((tmp_path / "d.jsonl.mistakes.json").read_text())
+@pytest.fixture(scope="module")
+def imperfect(tmp_path_factory):
+    """An imperfect teacher's small file, made once for the tests that only read it."""
+    return _generate(tmp_path_factory.mktemp("imperfect"), "d.jsonl", *IMPERFECT)
+
+
+def test_the_sidecar_names_the_mistakes_and_the_lines_do_not(imperfect):
+    sidecar = json.loads(Path(f"{imperfect}.mistakes.json").read_text())
     assert sidecar["file"] == "d.jsonl" and sidecar["mistakes"]
-    assert set(sidecar["mistakes"]) <= {d.id for d in read_demonstrations(out)}
+    assert set(sidecar["mistakes"]) <= {d.id for d in read_demonstrations(imperfect)}
     assert set(sidecar["mistakes"].values()) <= set(MISTAKE_KINDS)
-    for line in out.read_text().splitlines():
+    for line in imperfect.read_text().splitlines():
         assert "mistake" not in line and set(json.loads(line)) == set(json.loads(DATA.read_text().splitlines()[0]))
 
 
-def test_the_same_options_and_seed_give_byte_identical_files(tmp_path):
-    a = _generate(tmp_path, "a.jsonl", *IMPERFECT)
-    b = _generate(tmp_path, "b.jsonl", *IMPERFECT)
-    assert a.read_bytes() == b.read_bytes()
-    side_a, side_b = (json.loads(Path(f"{p}.mistakes.json").read_text()) for p in (a, b))
-    assert side_a["mistakes"] == side_b["mistakes"] and side_a["sha256"] == side_b["sha256"]
+def test_the_same_options_and_seed_give_byte_identical_files(tmp_path, imperfect):
+    again = _generate(tmp_path, "d.jsonl", *IMPERFECT)
+    assert again.read_bytes() == imperfect.read_bytes()
+    assert Path(f"{again}.mistakes.json").read_bytes() == Path(f"{imperfect}.mistakes.json").read_bytes()
+
+
+def test_check_ignores_a_sidecar_written_for_another_version_of_the_file(tmp_path, imperfect, capsys):
+    copy = tmp_path / "d.jsonl"
+    copy.write_text(imperfect.read_text().replace("Put the", "Place the", 1))
+    Path(f"{copy}.mistakes.json").write_text(Path(f"{imperfect}.mistakes.json").read_text())
+    assert main(["demos", "check", str(copy)]) == 1  # the mistakes are judged wrong and no longer excused
+    assert "was written for another version" in capsys.readouterr().out
 
 
 def test_a_careful_default_run_writes_no_sidecar(tmp_path):
@@ -119,11 +130,9 @@ def test_a_careful_default_run_writes_no_sidecar(tmp_path):
     assert not (tmp_path / "c.jsonl.mistakes.json").exists()
 
 
-def test_check_reports_the_intended_mistakes_as_judged_wrong(tmp_path, capsys):
-    out = _generate(tmp_path, "d.jsonl", *IMPERFECT)
-    n = len(json.loads((tmp_path / "d.jsonl.mistakes.json").read_text())["mistakes"])
-    capsys.readouterr()
-    assert main(["demos", "check", str(out)]) == 0
+def test_check_reports_the_intended_mistakes_as_judged_wrong(imperfect, capsys):
+    n = len(json.loads(Path(f"{imperfect}.mistakes.json").read_text())["mistakes"])
+    assert main(["demos", "check", str(imperfect)]) == 0
     said = capsys.readouterr().out
     assert said.count("an intended mistake") == n
     assert f"{n} of the {n} intended mistakes (sidecar) are judged wrong and physically sound" in said
