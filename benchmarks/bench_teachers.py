@@ -2,12 +2,15 @@
 
     .venv/bin/python benchmarks/bench_teachers.py data/demos.jsonl
     .venv/bin/python benchmarks/bench_teachers.py /work/data25/imperfect-s100.jsonl /work/data25/clean-s100.jsonl
+    .venv/bin/python benchmarks/bench_teachers.py --time 3     # generation time, imperfect teacher, a subset
 
 For each file prints: the direction error of its correct directional and other-side
 demonstrations (median, p90, max: the angle between the asked direction and the one shown, seen
 from the reference's centre), the share of each mistake kind (from FILE.mistakes.json, if there),
 the range of object sizes (largest footprint side), objects per table, and how many tasks have a
-reference near the arm's reach limit (farther than 0.68 m from the robot base).
+reference near the arm's reach limit (farther than 0.68 m from the robot base). With --time N:
+the median of N timings of generating 3 demonstrations each of right_of, close_to, among and
+farther with `--mistakes 0.1 --noise sloppy --sizes extreme --seed 100`, in one world.
 """
 
 from __future__ import annotations
@@ -71,10 +74,34 @@ def describe(path: Path) -> None:
     print(f"  tasks with a reference beyond {ACTIVE_REACH[1]} m of the base (near the reach limit): {far}")
 
 
+def time_generation(runs: int) -> None:
+    import time
+
+    from agent.core.relations import RelationRegistry
+    from sim.demos import teach
+    from sim.person import SLOPPY, SimulatedPerson
+    from sim.world import PybulletWorld
+
+    registry = RelationRegistry()
+    specs = [registry[r] for r in ("right_of", "close_to", "among", "farther")]
+    seconds = []
+    with PybulletWorld() as world:
+        for _ in range(runs):
+            start = time.perf_counter()
+            teach(3, 100, specs, world, SimulatedPerson(SLOPPY), mistakes=0.1, sizes="extreme")
+            seconds.append(time.perf_counter() - start)
+    print(f"12 imperfect demonstrations (4 relations x 3, extreme, sloppy, mistakes 0.1): median {np.median(seconds):.1f} s "
+          f"of {runs} runs ({', '.join(f'{s:.1f}' for s in seconds)})")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("files", nargs="+", type=Path)
-    for path in parser.parse_args().files:
+    parser.add_argument("files", nargs="*", type=Path)
+    parser.add_argument("--time", type=int, metavar="N", help="time generation N times instead")
+    args = parser.parse_args()
+    if args.time:
+        time_generation(args.time)
+    for path in args.files:
         describe(path)
 
 
