@@ -1,8 +1,8 @@
 """What a demonstration file's teacher was like: aim, mistakes, sizes, clutter.
 
-    .venv/bin/python benchmarks/bench_teachers.py data/demos.jsonl
-    .venv/bin/python benchmarks/bench_teachers.py /work/data25/imperfect-s100.jsonl /work/data25/clean-s100.jsonl
-    .venv/bin/python benchmarks/bench_teachers.py --time 3     # generation time, imperfect teacher, a subset
+    .venv/bin/python benchmarks/bench_person.py data/demos.jsonl
+    .venv/bin/python benchmarks/bench_person.py /tmp/imperfect-s100.jsonl /tmp/clean-s100.jsonl
+    .venv/bin/python benchmarks/bench_person.py --time 3     # generation time, imperfect teacher, a subset
 
 For each file prints: the direction error of its correct directional and other-side
 demonstrations (median, p90, max: the angle between the asked direction and the one shown, seen
