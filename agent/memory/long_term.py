@@ -209,7 +209,9 @@ class LongTermMemory:
             d = json.loads(stored)
             prior, planning = d.pop("prior", None), d.pop("planning", None)
             frame = d.pop("frame")
-            config = ModelConfig(frame=FrameConfig(**frame | {"stacking": tuple(frame.get("stacking", ()))}),
+            shares = tuple((str(rel), float(share)) for rel, share in frame.get("contact_shares", ()))
+            frame |= {"stacking": tuple(frame.get("stacking", ())), "contact_shares": shares}
+            config = ModelConfig(frame=FrameConfig(**frame),
                                  prior=None if prior is None else PriorConfig(**prior),
                                  planning=None if planning is None else PlanningConfig(**planning), **d)
         except (ValueError, TypeError, KeyError, AttributeError):
@@ -514,8 +516,14 @@ class _Transaction:
 
 
 def _config_json(config: ModelConfig) -> str:
-    """How a ModelConfig is stored (meta 'model_config'), and compared with the one a memory is opened with."""
-    return json.dumps(asdict(config), sort_keys=True)
+    """How a ModelConfig is stored (meta 'model_config'), and compared with the one a memory is opened with.
+
+    A frame without contact shares is stored without the field, as before it existed, so that the
+    files learned then still name their configuration."""
+    d = asdict(config)
+    if not d["frame"]["contact_shares"]:
+        del d["frame"]["contact_shares"]
+    return json.dumps(d, sort_keys=True)
 
 
 def _connect(path: str, read_only: bool) -> sqlite3.Connection:

@@ -15,6 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
+import numpy as np
+
 from agent.core.relations import FrameMode, RelationSpec
 from agent.core.world import Demonstration, references_aabb
 from agent.model.cylindrical import CylindricalDistribution
@@ -76,6 +78,8 @@ def in_units(spec: RelationSpec, distribution: CylindricalDistribution, demonstr
     except (KeyError, ValueError):  # the newest demonstration's references are not in its scene
         return None
     r_mean, h_mean = (float(v) for v in distribution.mean)
+    if frame.contact is not None and frame.contact_share != 1.0:  # say the gap, as for the other gap frames
+        r_mean -= (1.0 - frame.contact_share) * float(frame.contact(np.array([distribution.mu_phi + frame.azimuth_offset]))[0])
     r_std, h_std = (math.sqrt(max(float(v), 0.0)) for v in distribution.cov.diagonal())
     t_lo, t_hi = demo.scene.get(demo.target).aabb()
     # h measures the target's centre (paper frame) or its bottom (size-aware frame, lift = half height).

@@ -53,6 +53,11 @@ class FrameConfig:
     """Size-aware gap frames: "ray", the centre distance less the contact distance along the
     azimuth; "footprint", the shortest distance between the footprints (what a person means by
     "a few centimetres from it")."""
+    contact_shares: tuple[tuple[str, float], ...] = ()
+    """Size-aware gap frames of these relations measure r along the ray as the centre distance
+    less this share of the contact distance (1: the gap, 0: the centre distance), whatever `gap`
+    says: for a relation a person means in both units at once ("far from": far from its centre
+    and from its edge), so that neither a marble's nor a tray's size decides alone."""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -65,6 +70,13 @@ class FrameConfig:
             raise ValueError(f"gap must be one of {GAPS}, got {self.gap!r}")
         if not self.min_scale > 0:
             raise ValueError(f"min_scale must be positive, got {self.min_scale!r}")
+        for relation, share in self.contact_shares:
+            if not 0.0 <= share <= 1.0:
+                raise ValueError(f"contact share of {relation!r} must be in [0, 1], got {share!r}")
+
+    def contact_share(self, relation: str) -> float:
+        """The share of the contact distance a gap frame of `relation` subtracts (see `contact_shares`)."""
+        return dict(self.contact_shares).get(relation, 1.0)
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
@@ -90,6 +102,8 @@ class CylindricalFrame:
     """Size-aware frames: the target's half height, so that h measures its bottom."""
     footprint_gap: bool = False
     """With `contact`: r is the shortest footprint distance (`ContactDistance.gap`), not the ray's."""
+    contact_share: float = 1.0
+    """With `contact` along the ray: r is the centre distance less this share of s(azimuth)."""
 
     def to_cylindrical(self, points: np.ndarray) -> np.ndarray:
         """(N, 3) world positions -> (N, 3) (r, phi, h); phi of a point on the axis is 0."""
@@ -101,7 +115,7 @@ class CylindricalFrame:
         if self.contact is not None and self.footprint_gap:
             r = self.contact.gap(p[:, :2])
         elif self.contact is not None:
-            r = r - self.contact(np.where(r > 0.0, world_phi, self.azimuth_offset))
+            r = r - self.contact_share * self.contact(np.where(r > 0.0, world_phi, self.azimuth_offset))
         z = p[:, 2] - self.lift if self.lift else p[:, 2]
         return np.stack([r / self.radius_scale, phi, z / self.height_scale], axis=1)
 
@@ -114,7 +128,7 @@ class CylindricalFrame:
         if self.contact is not None and self.footprint_gap:
             rho = self.contact.centre_distance(a, rho)
         elif self.contact is not None:  # a gap beyond the overlap would cross the centre: stop there
-            rho = np.maximum(rho + self.contact.along(cos, sin), 0.0)
+            rho = np.maximum(rho + self.contact_share * self.contact.along(cos, sin), 0.0)
         out = np.empty((len(c), 3))
         out[:, 0] = rho * cos + self.origin[0]
         out[:, 1] = rho * sin + self.origin[1]
@@ -211,5 +225,6 @@ def size_aware_frame(task: Task, spec: RelationSpec, config: FrameConfig) -> Cyl
     azimuth_offset, dist = toward_target(task, spec, origin, floor)
     if case == "relative":
         radius_scale = max(dist, floor)
+    share = config.contact_share(spec.id)
     return CylindricalFrame(origin, radius_scale, height_scale, azimuth_offset, contact, lift,
-                            footprint_gap=config.gap == "footprint")
+                            footprint_gap=config.gap == "footprint" and share == 1.0, contact_share=share)

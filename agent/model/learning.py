@@ -60,10 +60,16 @@ class ModelConfig:
             raise ValueError(f"augment_sigma must be >= 0, got {self.augment_sigma}")
 
 
+FAR_FROM_SHARES = (("far_from", 0.5),)
+"""The default learner measures "far from" as the centre distance less half the contact distance:
+a person means it from the centre and from the edge at once, so a marble keeps half the centre
+distance a gap would lose and a tray half the gap a centre distance would (docs/model.md, "Sizes
+far from the demonstrated ones")."""
+
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),
-    DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware"), augment_copies=0, prior=PriorConfig(),
-                                 planning=PlanningConfig()),
+    DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware", contact_shares=FAR_FROM_SHARES),
+                                 augment_copies=0, prior=PriorConfig(), planning=PlanningConfig()),
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
