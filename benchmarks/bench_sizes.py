@@ -226,12 +226,14 @@ def _default(**frame: Any) -> Callable[[], Any]:
 
 VARIANTS: dict[str, Callable[[], Any]] = {
     "default": _default(),
-    "footprint": _default(gap="footprint"),
+    "ray_gap": _default(contact_shares=()),
+    "footprint": _default(gap="footprint", contact_shares=()),
     "far_half": _default(contact_shares=(("far_from", 0.5),)),
     "far_centre": _default(contact_shares=(("far_from", 0.0),)),
     "far_quarter": _default(contact_shares=(("far_from", 0.25),)),
     "far_three_quarters": _default(contact_shares=(("far_from", 0.75),)),
     "footprint_far_half": _default(gap="footprint", contact_shares=(("far_from", 0.5),)),
+    "footprint_far_quarter": _default(gap="footprint", contact_shares=(("far_from", 0.25),)),
 }
 """Frame variants of the default learner that --run can evaluate (docs/model.md, "Sizes far
 from the demonstrated ones")."""
