@@ -11,8 +11,12 @@ target and of its references: tiny (longest horizontal side < 3 cm), catalogue, 
 
 Several reports are printed side by side (one column pair each). --ceiling adds the grid
 ceiling per class (agent.evaluation.ceiling: a feasible and correct 1 cm cell exists; a minute
-or two of pybullet). --run evaluates the default learner with a frame variant (`VARIANTS`) in
-this process, writes DIR/VARIANT/report.json and prints its breakdown with the others.
+or two of pybullet). --run evaluates the default learner with a frame variant (`VARIANTS`:
+"ray_gap" is the frame before issue 25, "far_half" today's default, "far_quarter" etc. other
+shares of the contact distance for far_from, "footprint" the shortest gap) in this process,
+writes DIR/VARIANT/report.json and prints its breakdown with the others. --why lists the
+first report's wrong placements of tiny and large objects by the judge's condition they miss.
+Figures: docs/model.md, "Sizes far from the demonstrated ones".
 """
 
 from __future__ import annotations
@@ -193,7 +197,7 @@ def print_table(labels: list[str], tables: list[dict[tuple[str, str, str], Tally
 def run_variant(name: str, demos: list[Demonstration], out: Path) -> Path:
     """Evaluate the default learner with frame variant `name` in this process (a learner
     registered here only, so one worker); the report's path."""
-    from agent.core.outputs import write_atomically
+    from agent.core.outputs import check_output, write_atomically
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.model.learning import LEARNERS, default_candidates
     from app.commands.evaluate import make_sim_parts
@@ -203,8 +207,8 @@ def run_variant(name: str, demos: list[Demonstration], out: Path) -> Path:
     eval_config = EvaluationConfig(repetitions=10, candidates=default_candidates(config),
                                    learner=f"sizes:{name}", workers=1)
     report = evaluate(demos, eval_config, make_sim_parts).to_dict()
-    path = out / name / "report.json"
-    path.parent.mkdir(parents=True, exist_ok=True)
+    (out / name).mkdir(parents=True, exist_ok=True)
+    path = check_output(out / name / "report.json", "json")
     write_atomically(path, lambda f: json.dump(report, f))
     o = report["summary"]["overall"]
     print(f"{name}: all after 10 {100 * o['all']['mean'][-1]:.1f} %, correct {100 * o['all_correct']['mean'][-1]:.1f} %, "

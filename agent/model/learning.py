@@ -60,12 +60,12 @@ class ModelConfig:
             raise ValueError(f"augment_sigma must be >= 0, got {self.augment_sigma}")
 
 
-FAR_FROM_SHARES = (("far_from", 0.25),)
-"""The default learner measures "far from" as the centre distance less a quarter of the contact
-distance: people show it in centre distance (their demonstrations agree best there), and the
-quarter keeps a large object's gap from shrinking by all of its size. Chosen on the imperfect
-teachers' seed 100 among shares 0, 1/4, 1/2, 3/4 and 1 (docs/model.md, "Sizes far from the
-demonstrated ones")."""
+FAR_FROM_SHARES = (("far_from", 0.5),)
+"""The default learner measures "far from" as the centre distance less half the contact distance:
+a person means it from the centre and from the edge at once (the judge asks for both), so a
+marble keeps half the centre distance a gap would lose and a tray half the gap a centre distance
+would (docs/model.md, "Sizes far from the demonstrated ones": 1/4 scored higher on seed 100 but
+gives large objects up; 1/2 held out as well or better)."""
 
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),

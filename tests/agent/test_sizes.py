@@ -32,17 +32,16 @@ def centre_distance(frame_task: Task, xy: np.ndarray) -> float:
     return float(np.hypot(*(np.asarray(xy[:2]) - np.asarray(ref.position[:2]))))
 
 
-def test_far_from_measures_the_centre_distance_less_a_quarter_of_the_contact_distance():
+def test_far_from_measures_the_centre_distance_less_half_the_contact_distance():
     t = task("far_from")  # the cup (8 cm) and the plate (24 cm): 16 cm apart centre to centre when touching
     frame = frame_for(t, REL["far_from"], FRAME)
     point = np.array([[-0.15 + 0.45, 0.10, 0.05]])  # 45 cm right of the plate's centre
-    assert frame.to_cylindrical(point)[0, 0] == pytest.approx(0.45 - 0.16 / 4)
+    assert frame.to_cylindrical(point)[0, 0] == pytest.approx(0.45 - 0.16 / 2)
 
 
 def test_far_from_a_marble_keeps_more_centre_distance_than_a_gap_would():
     """Taught with catalogue objects, "far from" carried over to two marbles in gap units puts them
-    only the demonstrated gap apart, centre to centre; a quarter of the contact keeps three
-    quarters of what was lost."""
+    only the demonstrated gap apart, centre to centre; half the contact keeps half of what was lost."""
     taught = demo("far_from", (0.30, 0.10))  # the cup 45 cm from the plate's centre, a 29 cm gap
     small = Scene((marble("cup", 0.10, -0.10), marble("plate", -0.15, 0.10)))
     spec = REL["far_from"]
@@ -53,7 +52,7 @@ def test_far_from_a_marble_keeps_more_centre_distance_than_a_gap_would():
         world = frame_for(Task(small, "far_from", "cup", ("plate",)), spec, frame_config).to_world(x[None, :])[0]
         placed[name] = centre_distance(Task(small, "far_from", "cup", ("plate",)), world)
     assert placed["gap"] == pytest.approx(0.29 + 0.016, abs=5e-4)  # round footprints: circumscribed 32-gons
-    assert placed["default"] == pytest.approx(0.45 - 0.04 + 0.004, abs=5e-4)
+    assert placed["default"] == pytest.approx(0.45 - 0.08 + 0.008, abs=5e-4)
 
 
 def test_far_from_a_large_tray_keeps_more_gap_than_the_centre_distance_would():
@@ -66,14 +65,14 @@ def test_far_from_a_large_tray_keeps_more_gap_than_the_centre_distance_would():
     d = world[:2] - np.asarray(big.get("tray").position[:2])
     contact = ContactDistance(big.get("tray"), big.get("cup"))(np.array([math.atan2(d[1], d[0])]))[0]
     gap = float(np.hypot(*d)) - contact
-    assert gap == pytest.approx(0.45 - 0.16 / 4 - 3 * contact / 4, abs=1e-6)
+    assert gap == pytest.approx(0.45 - 0.16 / 2 - contact / 2, abs=1e-6)
     assert gap > 0.45 - contact  # what the centre distance alone would leave
 
 
 @pytest.mark.parametrize("relation", ["right_of", "close_to", "behind"])
 def test_only_far_from_shares_the_contact_the_others_measure_the_gap(relation):
     frame = frame_for(task(relation), REL[relation], FRAME)
-    assert frame.contact_share == (0.25 if relation == "far_from" else 1.0)
+    assert frame.contact_share == (0.5 if relation == "far_from" else 1.0)
 
 
 @pytest.mark.parametrize("yaw", [0.0, 0.4, 1.1])
@@ -143,4 +142,4 @@ def test_a_memory_of_a_frame_without_shares_is_stored_as_before_they_existed():
     from agent.memory.long_term import _config_json
 
     assert "contact_shares" not in json.loads(_config_json(LEARNERS["paper"]))["frame"]
-    assert json.loads(_config_json(DEFAULT))["frame"]["contact_shares"] == [["far_from", 0.25]]
+    assert json.loads(_config_json(DEFAULT))["frame"]["contact_shares"] == [["far_from", 0.5]]
