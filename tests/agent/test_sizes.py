@@ -143,3 +143,12 @@ def test_a_memory_of_a_frame_without_shares_is_stored_as_before_they_existed():
 
     assert "contact_shares" not in json.loads(_config_json(LEARNERS["paper"]))["frame"]
     assert json.loads(_config_json(DEFAULT))["frame"]["contact_shares"] == [["far_from", 0.5]]
+
+
+def test_a_far_from_model_is_described_by_its_gap_not_its_half_contact_radius():
+    from agent.model.describe import in_units
+
+    taught = demo("far_from", (0.30, 0.10))  # 45 cm between the centres, 16 cm of it contact: a 29 cm gap
+    spec = REL["far_from"]
+    m = in_units(spec, fit_demonstrations([taught], spec, DEFAULT), [taught], DEFAULT)
+    assert m is not None and m.gap and m.distance_cm == pytest.approx(29.0, abs=1e-6)
