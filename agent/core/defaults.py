@@ -19,6 +19,13 @@ DEFAULT_LEARNER = "default"
 LEARNER_NAMES = (DEFAULT_LEARNER, PAPER_LEARNER)
 """The learners a user can choose (`--learner`), in the order the help lists them."""
 
+PAPER_PROTOCOL = "paper"
+"""The paper's teacher (§5.1): a demonstration only when the robot finds no feasible placement."""
+CORRECTIONS_PROTOCOL = "corrections"
+"""A teacher who also judges every placement and, when it is wrong, shows the right place."""
+PROTOCOLS = (PAPER_PROTOCOL, CORRECTIONS_PROTOCOL)
+"""The evaluation's teachers (`evaluate --protocol`, docs/evaluation.md)."""
+
 PAPER_CANDIDATES = 50
 """The paper's candidates per plan (§4.4), for learners without a PlanningConfig."""
 MAX_CANDIDATES = 1000

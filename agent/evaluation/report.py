@@ -14,7 +14,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence, TypeGuard
+from typing import Any, Callable, Sequence, TypeGuard, cast
 
 import numpy as np
 
@@ -168,9 +168,14 @@ class Interaction:
     task: str | None = None
     """The task attempted in this interaction (None before the first)."""
     demonstrated: bool | None = None
+    corrected: bool = False
+    """The demonstration corrected a placement the person judged wrong (the "corrections"
+    protocol); written only when true, so the paper protocol's reports keep their shape."""
 
     def to_dict(self) -> dict[str, Any]:
         attempt = {} if self.task is None else {"task": self.task, "demonstrated": self.demonstrated}
+        if self.corrected:
+            attempt["corrected"] = True
         return {"after": self.after, **attempt, "demonstrations": self.demonstrations, "tasks": _tasks_dict(self.tasks)}
 
 
@@ -281,8 +286,9 @@ def _parse_tasks(tasks: Any, ids: set[str], where: str, problems: list[str]) -> 
     return {tid: o for tid, o in parsed.items() if o is not None}
 
 
-def _parse_interaction(it: Any, k: int, order: list[str], previous: int, where: str,
+def _parse_interaction(it: Any, k: int, order: list[str], previous: int, before: Tasks, where: str,
                        problems: list[str]) -> Interaction | None:
+    """`before`: the evaluation after k - 1 interactions, which holds the robot's attempt at this task."""
     if not isinstance(it, dict):
         problems.append(f"{where}: expected an object")
         return None
@@ -300,7 +306,15 @@ def _parse_interaction(it: Any, k: int, order: list[str], previous: int, where: 
         if task != order[k - 1]:
             problems.append(f"{where}.task: expected the order's task {order[k - 1]}")
     tasks = _parse_tasks(it.get("tasks"), set(order), f"{where}.tasks", problems)
-    return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None)
+    corrected = it.get("corrected", False)
+    if corrected is not False:
+        attempt = before.get(task) if task is not None else None
+        if corrected is not True:
+            problems.append(f"{where}.corrected: expected true (or no field)")
+        elif n != previous + 1 or attempt is None or not attempt.solved:
+            problems.append(f"{where}.corrected: only a demonstration after a placement can correct it")
+        corrected = corrected is True
+    return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None, corrected)
 
 
 def _parse_repetition(rep: Any, where: str, problems: list[str]) -> Repetition | None:
@@ -312,12 +326,13 @@ def _parse_repetition(rep: Any, where: str, problems: list[str]) -> Repetition |
         problems.append(f"{where}.order: expected distinct task ids")
     if len(raw) != len(order) + 1:
         problems.append(f"{where}.interactions: expected {len(order) + 1} (k = 0..{len(order)}), got {len(raw)}")
-    interactions, previous = [], 0
+    interactions: list[Interaction] = []
+    previous, before = 0, cast(Tasks, {})
     for k, it in enumerate(raw):
-        parsed = _parse_interaction(it, k, order, previous, f"{where}.interactions[{k}]", problems)
+        parsed = _parse_interaction(it, k, order, previous, before, f"{where}.interactions[{k}]", problems)
         if parsed is not None:
             interactions.append(parsed)
-            previous = parsed.demonstrations
+            previous, before = parsed.demonstrations, parsed.tasks
     if raw and isinstance(raw[0], dict) and raw[0].get("demonstrations") != 0:
         problems.append(f"{where}.interactions[0].demonstrations: the robot starts with none")
     return Repetition(tuple(order), tuple(interactions))
@@ -454,6 +469,50 @@ def comparison_rows(summary: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     return rows
 
 
+CLAIM_AFTER = 10
+"""Claimed − correct is read after this many interactions (the paper's "after 10"), or after the
+last where a relation has fewer tasks."""
+
+
+def _clamped(stats: dict[str, Any], k: int) -> int:
+    return min(k, len(stats["mean"]) - 1)
+
+
+def corrections_after(repetitions: Sequence[Repetition], k: int) -> float | None:
+    """Mean number of the first k interactions' demonstrations that corrected a wrong placement."""
+    if not repetitions:
+        return None
+    return sum(sum(1 for it in rep.interactions if 0 < it.after <= k and it.corrected) for rep in repetitions) / len(repetitions)
+
+
+def claimed_rows(report: Report, k: int = CLAIM_AFTER) -> list[tuple[str, float | None, float | None, float | None, float | None]]:
+    """(relation or "all relations", claimed, correct, demonstrations, corrections) after k interactions.
+
+    Claimed: the robot placed the target (the paper's "feasible"); correct: the person also
+    accepts the placement; their difference is the share of tasks the robot claims and gets wrong.
+    Overall values pool every scenario, as the summary's do.
+    """
+    s = report.summary
+    o = s["overall"]
+    rows = []
+    if o["all"]["mean"]:
+        ko = _clamped(o["all"], k)
+        every = [rep for entry in report.relations.values() for rep in entry.repetitions]
+        rows.append(("all relations", o["all"]["mean"][ko], o["all_correct"]["mean"][ko], o["demonstrations"]["mean"][ko],
+                     corrections_after(every, ko)))
+    for rel, r in s["relations"].items():
+        if not r["all"]["mean"]:
+            continue
+        kr = _clamped(r["all"], k)
+        rows.append((rel, r["all"]["mean"][kr], r["all_correct"]["mean"][kr], r["demonstrations"]["mean"][kr],
+                     corrections_after(report.relations[rel].repetitions, kr)))
+    return rows
+
+
+def _points(claimed: float | None, correct: float | None) -> str:
+    return "–" if claimed is None or correct is None else f"{100 * (claimed - correct):.1f}"
+
+
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     return lines + ["| " + " | ".join(row) + " |" for row in rows]
@@ -467,7 +526,8 @@ def markdown_summary(report: Report) -> str:
     demos = cfg.get("demonstrations", {})
     out.append(f"{o['relations']} relations × {cfg['repetitions']} repetitions ({o['scenarios']} learning scenarios), "
                f"{demos.get('count', '?')} demonstrations from `{demos.get('path', '?')}`, seed {cfg['seed']}, "
-               f"{cfg['candidates']} candidates per plan.")
+               f"{cfg['candidates']} candidates per plan."
+               + (f" Protocol: {cfg['protocol']}." if "protocol" in cfg else ""))
     if run:
         plans = run.get("plans", {})
         out.append(f"Run: mode {run.get('mode')}, {run.get('workers')} worker(s), {run.get('total_seconds')} s in total; "
@@ -501,4 +561,16 @@ def markdown_summary(report: Report) -> str:
                      _pct(r["baseline"]["all"]), _pct(r["baseline"]["all_correct"])])
     out += _table(["relation", "tasks", "seen after 1", "unseen after 1", "all at end", "all at end (correct)",
                    "demonstrations at end", "baseline", "baseline (correct)"], rows)
+
+    corrections = "protocol" in cfg
+    out += ["", "## Claimed and correct", "",
+            f"After {CLAIM_AFTER} interactions (after the last where a relation has fewer tasks), means over scenarios. "
+            "*Claimed*: the robot placed the target (feasible); *correct*: the person also accepts the placement; "
+            "*claimed − correct*: the tasks it claims and gets wrong, in points."
+            + (" *Corrections*: demonstrations given because a placement was wrong." if corrections else ""), ""]
+    rows = [[name if name == "all relations" else f"`{name}`", _pct(claimed), _pct(correct), _points(claimed, correct),
+             _num(demonstrations)] + ([_num(fixed)] if corrections else [])
+            for name, claimed, correct, demonstrations, fixed in claimed_rows(report)]
+    out += _table(["relation", "claimed", "correct", "claimed − correct", "demonstrations"]
+                  + (["corrections"] if corrections else []), rows)
     return "\n".join(out) + "\n"

@@ -1,7 +1,9 @@
 """The paper's learning scenarios (§5.1) -> the evaluation report (formats.md "Evaluation report").
 
 A learning scenario for relation s starts with no model. For k = 1..n the robot attempts task T_k
-with its current model and is given demonstration D_k only when it fails; after each interaction
+with its current model and is given demonstration D_k only when it fails (the paper's protocol)
+or, with the "corrections" protocol, also when the person judges its placement wrong ("no, put
+it here": D_k is the right place, counted as a demonstration); after each interaction
 (and once before the first) the current model is evaluated on all n tasks. Repeated with a seeded
 shuffle of the task order. The baselines (Table 1) are evaluated once on all tasks.
 
@@ -26,7 +28,7 @@ from typing import Any, Callable, Iterable, Protocol, Sequence, cast
 
 import numpy as np
 
-from agent.core.defaults import PAPER_CANDIDATES, PAPER_LEARNER
+from agent.core.defaults import CORRECTIONS_PROTOCOL, PAPER_CANDIDATES, PAPER_LEARNER, PAPER_PROTOCOL, PROTOCOLS
 from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Planner
 from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
 from agent.core.seeds import stable_key
@@ -97,6 +99,8 @@ class EvaluationConfig:
     workers: int = 1
     learner: str = PAPER_LEARNER
     """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
+    protocol: str = PAPER_PROTOCOL
+    """Who demonstrates when (agent.core.defaults.PROTOCOLS); the report names it unless it is the paper's."""
 
 
 # --- seeds ----------------------------------------------------------------------------------------
@@ -137,6 +141,7 @@ class Unit:
     candidates: int
     mode: str
     learner: str = PAPER_LEARNER
+    protocol: str = PAPER_PROTOCOL
 
 
 @dataclass
@@ -163,6 +168,14 @@ def _outcome(task: Task, plan: PlanLike, judge: Judge) -> TaskOutcome:
         return TaskOutcome(False)
     x, y, z = (round(float(v), POSITION_DECIMALS) + 0.0 for v in plan.position)  # +0.0: no "-0.0"
     return TaskOutcome(True, (x, y, z), bool(judge(task, [x, y, z])))
+
+
+def needs_demonstration(attempt: TaskOutcome, protocol: str) -> bool:
+    """Whether the person demonstrates after the robot's attempt: when it found no placement
+    (both protocols), or, with corrections, when the person judges the placement wrong."""
+    if not attempt.solved:
+        return True
+    return protocol == CORRECTIONS_PROTOCOL and attempt.correct is False
 
 
 def _timed_plan(parts: Parts, task: Task, model: PlacementModel | None, n: int, rng: np.random.Generator,
@@ -198,12 +211,13 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
         interactions = [Interaction(0, 0, tasks)]
         for k, task_id in enumerate(order, 1):
             # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
-            demonstrated = not tasks[task_id].solved
+            attempt = tasks[task_id]
+            demonstrated = needs_demonstration(attempt, unit.protocol)
             if demonstrated:
                 memory.add_demonstration(demos[task_id])
                 n_demos += 1
                 tasks = evaluate_model(memory.model(rel), n_demos)
-            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated))
+            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated, demonstrated and attempt.solved))
     finally:
         memory.close()
     return UnitResult(rel, rep, Repetition(tuple(order), tuple(interactions)), times)
@@ -332,13 +346,16 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
 
     if config.mode not in ("incremental", "batch"):
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
+    if config.protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be {' or '.join(PROTOCOLS)}, got {config.protocol!r}")
     learner_config(config.learner)  # an unknown learner fails here, not in every worker
     start = time.perf_counter()
     groups = group_by_relation(demos, config.relations)
     units = []
     for rel, group in groups.items():
         for rep in [None, *range(config.repetitions)]:
-            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner))
+            units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner,
+                              config.protocol))
     results = _execute(units, make_parts, config.workers, progress)
 
     baselines: dict[str, Tasks | None] = {rel: None for rel in groups}
@@ -361,6 +378,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         "position_decimals": POSITION_DECIMALS,
         # The paper learner's reports keep the format they had before learners were named.
         **({} if config.learner == PAPER_LEARNER else {"learner": config.learner}),
+        **({} if config.protocol == PAPER_PROTOCOL else {"protocol": config.protocol}),
     }
     run = {
         "mode": config.mode,

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, PAPER_CANDIDATES
+from agent.core.defaults import DEFAULT_LEARNER, LEARNER_NAMES, MAX_CANDIDATES, PAPER_CANDIDATES, PAPER_PROTOCOL, PROTOCOLS
 from agent.core.planning import PlanningConfig
 from agent.core.paths import ROOT, data_dir
 
@@ -31,6 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--learner", choices=LEARNER_NAMES, default=DEFAULT_LEARNER,
                         help="default: size-aware frame, prior, widen-and-retry, typicality gate (docs/model.md); "
                              "paper: Kartmann & Asfour 2023 as published")
+    parser.add_argument("--protocol", choices=PROTOCOLS, default=PAPER_PROTOCOL,
+                        help="paper: a demonstration only when the robot finds no feasible place (default); "
+                             "corrections: also when the person judges its placement wrong (docs/evaluation.md)")
     parser.add_argument("--candidates", type=int, default=None,
                         help=f"placing candidates sampled per plan (default: the learner's, {PlanningConfig().candidates} drawn and "
                              f"checked densest first, or the paper's {PAPER_CANDIDATES})")
@@ -122,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     from agent.core.outputs import check_output, check_output_dir
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.core.formats import read_demonstrations
-    from agent.evaluation.report import comparison_rows
+    from agent.evaluation.report import CLAIM_AFTER, claimed_rows, comparison_rows
     from agent.model.learning import default_candidates, learner_config
 
     if args.candidates is None:
@@ -145,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError("contains no demonstrations", str(args.demos))
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
-                              workers=args.workers, learner=args.learner)
+                              workers=args.workers, learner=args.learner, protocol=args.protocol)
     source = {"path": display_path(args.demos), "sha256": file_sha256(args.demos)}
     try:
         report = evaluate(demos, config, make_sim_parts, progress=ProgressBar(), source=source)
@@ -160,4 +163,9 @@ def run(args: argparse.Namespace) -> int:
           f"median {run_info['plans']['median_ms']} ms, 95th percentile {run_info['plans']['p95_ms']} ms")
     for figure, paper, here, correct in comparison_rows(report.summary):
         print(f"  {figure:40s} paper {paper:16s} here {here:16s} correct {correct}")
+    _, claimed, right, _, fixed = claimed_rows(report)[0]
+    if claimed is not None and right is not None:
+        print(f"  after {CLAIM_AFTER}: claimed {100 * claimed:.1f} %, correct {100 * right:.1f} %, "
+              f"claimed − correct {100 * (claimed - right):.1f} points"
+              + (f", {fixed:.2f} corrections" if args.protocol != PAPER_PROTOCOL and fixed is not None else ""))
     return 0

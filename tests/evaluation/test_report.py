@@ -121,3 +121,43 @@ def test_the_comparison_puts_the_paper_figures_next_to_ours():
     rows = {r[0]: r for r in comparison_rows(hand_made_report()["summary"])}
     assert rows["baseline, all tasks (over relations)"][1:3] == ("52.5 ± 24.9 %", "50.0 ± 0.0 %")
     assert rows["seen after 1 interaction"][2] == "100.0 ± 0.0 %"
+
+
+def corrections_report() -> dict:
+    """Tasks a, b asked in that order: a is demonstrated, the robot then places b wrong and is corrected."""
+    rep = {"order": ["a", "b"], "interactions": [
+        {"after": 0, "demonstrations": 0, "tasks": {"a": NO, "b": NO}},
+        {"after": 1, "task": "a", "demonstrated": True, "demonstrations": 1, "tasks": {"a": WRONG, "b": WRONG}},
+        {"after": 2, "task": "b", "demonstrated": True, "corrected": True, "demonstrations": 2, "tasks": {"a": YES, "b": YES}},
+    ]}
+    report = {"config": {"seed": 0, "repetitions": 1, "candidates": 50, "protocol": "corrections"},
+              "relations": {"right_of": {"baseline": None, "repetitions": [rep]}}}
+    return Report.from_dict(report, summarize=True).to_dict()
+
+
+def test_a_correction_is_read_back_from_the_report():
+    report = corrections_report()
+    assert validate_report(report) == []
+    assert report["relations"]["right_of"]["repetitions"][0]["interactions"][2]["corrected"] is True
+
+
+def test_a_correction_after_no_placement_is_rejected_naming_the_field():
+    report = corrections_report()
+    report["relations"]["right_of"]["repetitions"][0]["interactions"][1]["corrected"] = True  # the attempt found no place
+    assert any("interactions[1].corrected" in p for p in validate_report(report))
+
+
+def test_the_markdown_summary_gives_claimed_minus_correct_overall_and_per_relation():
+    md = markdown_summary(Report.from_dict(hand_made_report()))
+    # after the last interaction (2 < 10): all tasks claimed; correct: 100 %
+    assert "| all relations | 100.0 % | 100.0 % | 0.0 | 1.50 |" in md
+    first = Report.from_dict(corrections_report())
+    assert "| `right_of` | 100.0 % | 100.0 % | 0.0 | 2.00 | 1.00 |" in markdown_summary(first)
+
+
+def test_claimed_minus_correct_counts_the_placements_the_person_rejects():
+    from agent.evaluation.report import claimed_rows
+
+    report = Report.from_dict(hand_made_report())
+    _, claimed, correct, _, _ = claimed_rows(report, k=1)[0]
+    assert (claimed, correct) == (0.75, 0.5)  # after 1: rep 0 places a wrong, b not at all; rep 1 both right
