@@ -9,6 +9,11 @@ Upright targets are checked by the compiled pass (sim/_native.c); --numpy checks
 numpy reference instead, --exact with pybullet for every pair.
 
     .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--numpy | --exact]
+    .venv/bin/python benchmarks/bench_plan.py --demos /work/data25/imperfect-s100.jsonl --densest 20
+
+With --demos FILE the tasks are the file's own (its demonstrations' initial scenes; --densest K:
+the K with the most objects, ties by id) and each relation's model is fitted to all of the file's
+demonstrations of it, so the plan time is measured where the clutter is greatest.
 """
 
 from __future__ import annotations
@@ -21,10 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from agent.core.formats import read_demonstrations
-from agent.model.learning import LearnedModel, default_candidates, fit_demonstrations, learner_config
+from agent.evaluation.scenarios import relation_spec
+from agent.model.learning import LearnedModel, ModelConfig, default_candidates, fit_demonstrations, learner_config
 from agent.model.placement import plan
 from agent.core.relations import RelationRegistry
-from agent.core.world import Task
+from agent.core.world import Demonstration, Task
 from sim import PybulletWorld, SimConfig, random_scene
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "demos.jsonl"
@@ -45,6 +51,23 @@ def tasks_in_cluttered_scenes(n_scenes: int, rng: np.random.Generator) -> list[T
     return tasks
 
 
+def densest_tasks(demos: list[Demonstration], k: int | None) -> list[Task]:
+    """The tasks of the k demonstrations whose scenes hold the most objects (all, densest first, if k is None)."""
+    ranked = sorted(demos, key=lambda d: (-len(d.scene.objects), d.id))
+    return [d.task for d in ranked[:k]]
+
+
+def fitted_models(demos: list[Demonstration], relations: list[str], config: ModelConfig) -> dict[str, LearnedModel]:
+    """Each relation's model, fitted to every demonstration of it."""
+    registry = RelationRegistry()
+    models = {}
+    for rid in relations:
+        of_it = [d for d in demos if d.relation == rid]
+        spec = registry[rid] if rid in registry else relation_spec(rid, of_it)
+        models[rid] = LearnedModel(fit_demonstrations(of_it, spec, config), spec, config)
+    return models
+
+
 def percentiles(ts: list[float]) -> str:
     a = np.asarray(ts) * 1e3
     return f"median {np.median(a):.2f} ms, p95 {np.percentile(a, 95):.2f} ms, max {a.max():.2f} ms (n={len(a)})"
@@ -56,6 +79,8 @@ def main() -> None:
     ap.add_argument("--candidates", type=int, default=None, help="default: the learner's (1000 or the paper's 50)")
     ap.add_argument("--learner", choices=("default", "paper"), default="default")
     ap.add_argument("--scenes", type=int, default=60)
+    ap.add_argument("--demos", type=Path, help="take the tasks (and fit the models) from this demonstration file")
+    ap.add_argument("--densest", type=int, metavar="K", help="with --demos: only the K scenes with the most objects")
     path = ap.add_mutually_exclusive_group()
     path.add_argument("--numpy", action="store_true", help="the numpy path instead of the compiled pass (its reference)")
     path.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
@@ -63,15 +88,19 @@ def main() -> None:
     config = learner_config(args.learner)
     args.candidates = args.candidates or default_candidates(config)
 
-    registry = RelationRegistry()
-    demos = read_demonstrations(DATA)
-    models = {
-        rid: LearnedModel(fit_demonstrations([d for d in demos if d.relation == rid], registry[rid], config),
-                          registry[rid], config)
-        for rid in RELATIONS
-    }
+    if args.densest is not None and (args.demos is None or args.densest < 1):
+        ap.error("--densest takes a positive number and goes with --demos")
     rng = np.random.default_rng(0)
-    tasks = tasks_in_cluttered_scenes(args.scenes, rng)
+    if args.demos:
+        demos = read_demonstrations(args.demos)
+        tasks = densest_tasks(demos, args.densest)
+        models = fitted_models(demos, sorted({t.relation for t in tasks}), config)
+        sizes = [len(t.scene.objects) for t in tasks]
+        where = f"{len(tasks)} scenes of {args.demos} with {min(sizes)}-{max(sizes)} objects (median {np.median(sizes):g})"
+    else:
+        models = fitted_models(read_demonstrations(DATA), list(RELATIONS), config)
+        tasks = tasks_in_cluttered_scenes(args.scenes, rng)
+        where = f"10-object scenes; {len(tasks)} scenes cycled"
     t0 = time.perf_counter()
     world = PybulletWorld(SimConfig(broad_phase=not args.exact, native=not args.numpy))
     world.setup()
@@ -104,7 +133,7 @@ def main() -> None:
 
     mode = ("exact (pybullet for every pair)" if args.exact else
             "numpy broad phase + pybullet" if args.numpy else "compiled broad phase + pybullet")
-    print(f"learner {args.learner}; mode: {mode}; {args.candidates} candidates x 8 rotations; 10-object scenes; {len(tasks)} scenes cycled")
+    print(f"learner {args.learner}; mode: {mode}; {args.candidates} candidates x 8 rotations; {where}")
     print(f"one plan:                      {percentiles(plan_times)}")
     print(f"one check of {args.candidates} candidates:     {percentiles(check_times)}")
     print(f"one check of a single candidate: {percentiles(single)}")
