@@ -14,7 +14,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence, TypeGuard, cast
+from typing import Any, Callable, Sequence, TypeGuard
 
 import numpy as np
 
@@ -327,7 +327,8 @@ def _parse_repetition(rep: Any, where: str, problems: list[str]) -> Repetition |
     if len(raw) != len(order) + 1:
         problems.append(f"{where}.interactions: expected {len(order) + 1} (k = 0..{len(order)}), got {len(raw)}")
     interactions: list[Interaction] = []
-    previous, before = 0, cast(Tasks, {})
+    before: Tasks = {}
+    previous = 0
     for k, it in enumerate(raw):
         parsed = _parse_interaction(it, k, order, previous, before, f"{where}.interactions[{k}]", problems)
         if parsed is not None:
