@@ -9,11 +9,12 @@ Upright targets are checked by the compiled pass (sim/_native.c); --numpy checks
 numpy reference instead, --exact with pybullet for every pair.
 
     .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--numpy | --exact]
-    .venv/bin/python benchmarks/bench_plan.py --demos /work/data25/imperfect-s100.jsonl --densest 20
+    .venv/bin/python benchmarks/bench_plan.py --demos /work/data25/imperfect-s100.jsonl --densest 20 [--fit-first 1]
 
 With --demos FILE the tasks are the file's own (its demonstrations' initial scenes; --densest K:
 the K with the most objects, ties by id) and each relation's model is fitted to all of the file's
-demonstrations of it, so the plan time is measured where the clutter is greatest.
+demonstrations of it (--fit-first N: to its first N, as early in a learning scenario), so the plan
+time is measured where the clutter is greatest.
 """
 
 from __future__ import annotations
@@ -57,12 +58,14 @@ def densest_tasks(demos: list[Demonstration], k: int | None) -> list[Task]:
     return [d.task for d in ranked[:k]]
 
 
-def fitted_models(demos: list[Demonstration], relations: list[str], config: ModelConfig) -> dict[str, LearnedModel]:
-    """Each relation's model, fitted to every demonstration of it."""
+def fitted_models(demos: list[Demonstration], relations: list[str], config: ModelConfig,
+                  first: int | None = None) -> dict[str, LearnedModel]:
+    """Each relation's model, fitted to every demonstration of it (or to its first `first`: a
+    model early in a learning scenario, whose plans more often search long)."""
     registry = RelationRegistry()
     models = {}
     for rid in relations:
-        of_it = [d for d in demos if d.relation == rid]
+        of_it = [d for d in demos if d.relation == rid][:first]
         spec = registry[rid] if rid in registry else relation_spec(rid, of_it)
         models[rid] = LearnedModel(fit_demonstrations(of_it, spec, config), spec, config)
     return models
@@ -81,6 +84,8 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=60)
     ap.add_argument("--demos", type=Path, help="take the tasks (and fit the models) from this demonstration file")
     ap.add_argument("--densest", type=int, metavar="K", help="with --demos: only the K scenes with the most objects")
+    ap.add_argument("--fit-first", type=int, metavar="N",
+                    help="with --demos: fit each relation's model to its first N demonstrations only (default: all)")
     path = ap.add_mutually_exclusive_group()
     path.add_argument("--numpy", action="store_true", help="the numpy path instead of the compiled pass (its reference)")
     path.add_argument("--exact", action="store_true", help="no broad phase: pybullet for every pair (reference)")
@@ -90,13 +95,16 @@ def main() -> None:
 
     if args.densest is not None and (args.demos is None or args.densest < 1):
         ap.error("--densest takes a positive number and goes with --demos")
+    if args.fit_first is not None and (args.demos is None or args.fit_first < 1):
+        ap.error("--fit-first takes a positive number and goes with --demos")
     rng = np.random.default_rng(0)
     if args.demos:
         demos = read_demonstrations(args.demos)
         tasks = densest_tasks(demos, args.densest)
-        models = fitted_models(demos, sorted({t.relation for t in tasks}), config)
+        models = fitted_models(demos, sorted({t.relation for t in tasks}), config, args.fit_first)
         sizes = [len(t.scene.objects) for t in tasks]
-        where = f"{len(tasks)} scenes of {args.demos} with {min(sizes)}-{max(sizes)} objects (median {np.median(sizes):g})"
+        where = (f"{len(tasks)} scenes of {args.demos} with {min(sizes)}-{max(sizes)} objects (median {np.median(sizes):g}); "
+                 f"models fitted to {'all' if args.fit_first is None else f'the first {args.fit_first}'} of each relation's demonstrations")
     else:
         models = fitted_models(read_demonstrations(DATA), list(RELATIONS), config)
         tasks = tasks_in_cluttered_scenes(args.scenes, rng)
