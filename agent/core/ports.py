@@ -114,6 +114,11 @@ class SearchedModel(PlacementModel, Protocol):
         """(N,) log densities and (N,) bool "inside the `level` region" of world positions (level None: all inside)."""
         ...
 
+    def agrees(self, task: Task) -> bool:
+        """Do the demonstrations the model believes agree? False: it cannot tell where to place, and
+        with a gate the planner asks without searching (status "untypical", no candidates)."""
+        ...
+
 
 Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
 """agent.model.placement.plan, or a stand-in for it."""

@@ -29,6 +29,7 @@ from agent.model.frame import FrameConfig
 from agent.core.planning import PlanningConfig
 from agent.model.learning import LearnedModel, ModelConfig, add_sample, demonstration_coords, stream_of
 from agent.model.predictive import PriorConfig
+from agent.model.robust import RobustConfig
 from agent.memory.ports import RelationEntry as RelationEntry  # defined with the port, read from here too
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
 from agent.core.world import Demonstration
@@ -207,11 +208,12 @@ class LongTermMemory:
             return None
         try:
             d = json.loads(stored)
-            prior, planning = d.pop("prior", None), d.pop("planning", None)
+            prior, planning, robust = d.pop("prior", None), d.pop("planning", None), d.pop("robust", None)
             frame = d.pop("frame")
             config = ModelConfig(frame=FrameConfig(**frame | {"stacking": tuple(frame.get("stacking", ()))}),
                                  prior=None if prior is None else PriorConfig(**prior),
-                                 planning=None if planning is None else PlanningConfig(**planning), **d)
+                                 planning=None if planning is None else PlanningConfig(**planning),
+                                 robust=None if robust is None else RobustConfig(**robust), **d)
         except (ValueError, TypeError, KeyError, AttributeError):
             return None
         return config if _config_json(config) == stored else None
@@ -248,7 +250,13 @@ class LongTermMemory:
         if spec is None:
             return None
         dist = self.distribution(relation_id)
-        return None if dist is None else LearnedModel(dist, spec, self.config)
+        if dist is None:
+            return None
+        samples = None
+        if self.config.robust is not None:  # it weighs the samples against each other (agent.model.robust)
+            rows = self._query("SELECT r, phi, h FROM samples WHERE relation = ? ORDER BY seq", (relation_id,))
+            samples = np.array(rows.fetchall(), float).reshape(-1, 3)
+        return LearnedModel(dist, spec, self.config, samples)
 
     def entry(self, relation_id: str) -> RelationEntry | None:
         """Prior knowledge plus the learned state of a relation; None for an unknown relation."""

@@ -20,9 +20,10 @@ import numpy as np
 from agent.model.cylindrical import KAPPA_MAX, CylindricalDistribution
 from agent.model.frame import CylindricalFrame, FrameConfig, frame_case, frame_for, wrap_angle
 from agent.model.predictive import Predictive, PriorConfig
+from agent.model.robust import Consensus, RobustConfig, consensus, weighted_predictive
 from agent.core.defaults import DEFAULT_LEARNER, PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.planning import REDRAWS as REDRAWS, PlanningConfig  # REDRAWS re-exported with its config
-from agent.core.relations import RelationSpec
+from agent.core.relations import FrameMode, RelationSpec
 from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
@@ -52,6 +53,9 @@ class ModelConfig:
     """A pseudo-observation applied at prediction time (agent.model.predictive); None: the paper's MLE."""
     planning: PlanningConfig | None = None
     """The planner's search (agent.model.placement); None: the paper's one round of candidates."""
+    robust: RobustConfig | None = None
+    """Which samples the predictive believes (agent.model.robust; needs a prior and the samples);
+    None: every sample, as stored."""
 
     def __post_init__(self) -> None:
         if self.augment_copies < 0:
@@ -63,7 +67,7 @@ class ModelConfig:
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),
     DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware"), augment_copies=0, prior=PriorConfig(),
-                                 planning=PlanningConfig()),
+                                 planning=PlanningConfig(), robust=RobustConfig()),
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
@@ -145,14 +149,19 @@ def add_sample(distribution: CylindricalDistribution | None, x: np.ndarray, demo
 class LearnedModel:
     """A PlacementModel from a learned cylindrical distribution, evaluated in each task's own frame."""
 
-    def __init__(self, distribution: CylindricalDistribution, spec: RelationSpec, config: ModelConfig = ModelConfig()) -> None:
+    def __init__(self, distribution: CylindricalDistribution, spec: RelationSpec, config: ModelConfig = ModelConfig(),
+                 samples: np.ndarray | None = None) -> None:
+        """`samples`: the (N, 3) samples the distribution was fitted to, in order (the memory's), for
+        `config.robust`; without them every sample counts, as stored."""
         if distribution.n == 0:
             raise ValueError("a LearnedModel needs a distribution fitted to at least one sample")
         self.distribution = distribution
         self.spec = spec
         self.config = config
         self.planning = config.planning
+        self.samples = None if samples is None else np.asarray(samples, float).reshape(-1, 3)
         self._predictive: dict[str, Predictive] = {}
+        self._consensus: dict[str, Consensus] = {}
 
     def frame(self, task: Task) -> CylindricalFrame:
         """The task's frame, built once per task object (for every model of this relation)."""
@@ -178,8 +187,35 @@ class LearnedModel:
         else:
             case = frame_case(self.spec, self.config.frame, len(task.references))
         if case not in self._predictive:
-            self._predictive[case] = Predictive.of(self.distribution, self.config.prior, case)
+            agreement = self.consensus(case)
+            if agreement is None or agreement.unanimous:
+                self._predictive[case] = Predictive.of(self.distribution, self.config.prior, case)
+            else:
+                assert self.samples is not None
+                self._predictive[case] = weighted_predictive(self.samples, agreement.weights, self.config.prior,
+                                                             case, self.config.kappa_max)
         return self._predictive[case]
+
+    def consensus(self, case: str) -> Consensus | None:
+        """Which samples this frame case's predictive believes (agent.model.robust), worked out once
+        per model; None without `config.robust`, a prior or the samples: all of them."""
+        robust, prior = self.config.robust, self.config.prior
+        if robust is None or prior is None or self.samples is None or len(self.samples) < 2:
+            return None
+        if case not in self._consensus:
+            directional = case != "stacked" and self.spec.frame_mode is not FrameMode.TOWARD_TARGET
+            self._consensus[case] = consensus(self.samples, prior, case, self.config.kappa_max, robust, directional)
+        return self._consensus[case]
+
+    def agrees(self, task: Task) -> bool:
+        """Do the demonstrations this model believes agree for this task's frame case? False: two (or
+        more) contradict each other and none can be outvoted, so the robot should ask, not place."""
+        if self.config.prior is None:
+            return True
+        case = "stacked" if self.config.frame.kind == "paper" else frame_case(self.spec, self.config.frame,
+                                                                               len(task.references))
+        agreement = self.consensus(case)
+        return agreement is None or agreement.agreed
 
     def propose(self, task: Task, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:
         """(n, 3) world positions sampled from the distribution; negative radii are clipped to 0.

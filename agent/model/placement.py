@@ -104,6 +104,8 @@ def _search(task: Task, model: SearchedModel, checker: FeasibilityChecker, n: in
     gives the proposals with their log densities, `assess(task, positions, gate)` the log density
     and the gate's verdict at the resting positions.
     """
+    if planning.gate is not None and not model.agrees(task):  # contradicting demonstrations: nothing is typical
+        return _finish(UNTYPICAL, [], [], [], None)
     checked: list[np.ndarray] = []
     scored: list[np.ndarray] = []
     reasons: list[Reason] = []

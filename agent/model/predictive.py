@@ -28,7 +28,15 @@ from agent.model.frame import wrap_angle
 
 
 @lru_cache(maxsize=8)
-def _chi2_3(level: float) -> float:
+def chi2_1(level: float) -> float:
+    """The `level` quantile of chi-squared with 1 degree of freedom (the azimuth alone)."""
+    from scipy import special
+
+    return float(special.chdtri(1, 1.0 - level))
+
+
+@lru_cache(maxsize=8)
+def chi2_3(level: float) -> float:
     """The `level` quantile of chi-squared with 3 degrees of freedom ((r, h) and phi)."""
     from scipy import special  # at first use, not at import (start-up)
 
@@ -85,12 +93,19 @@ class Predictive:
         """The predictive of `dist` (n >= 1) under one pseudo-observation of `prior` (see module doc)."""
         if dist.n == 0:
             raise ValueError("an empty distribution has no predictive; add a sample first")
-        n, w = float(dist.n), prior.weight
+        return cls.of_statistics(float(dist.n), dist.mean, dist.m2, dist.mu_phi, dist.kappa, dist.kappa_max,
+                                 prior, case)
+
+    @classmethod
+    def of_statistics(cls, n: float, mean: np.ndarray, m2: np.ndarray, mu_phi: float, kappa: float,
+                      kappa_max: float, prior: PriorConfig, case: str) -> Predictive:
+        """The predictive of n > 0 (possibly weighted, agent.model.robust) samples' statistics."""
+        w = prior.weight
         widen = 1.0 + 1.0 / n
         prior_cov = np.diag([prior.radius_sd(case) ** 2, prior.height_sd**2])
-        cov = (np.asarray(dist.m2) + w * prior_cov) / (n + w) * widen + 1e-12 * np.eye(2)
-        phi_var = (n / max(dist.kappa, 1e-12) + w * prior.azimuth(case) ** 2) / (n + w) * widen
-        return cls(np.asarray(dist.mean, float), cov, dist.mu_phi, 1.0 / max(phi_var, 1.0 / dist.kappa_max))
+        cov = (np.asarray(m2) + w * prior_cov) / (n + w) * widen + 1e-12 * np.eye(2)
+        phi_var = (n / max(kappa, 1e-12) + w * prior.azimuth(case) ** 2) / (n + w) * widen
+        return cls(np.asarray(mean, float), cov, mu_phi, 1.0 / max(phi_var, 1.0 / kappa_max))
 
     @cached_property
     def _precision(self) -> tuple[float, float, float, float]:
@@ -107,6 +122,11 @@ class Predictive:
         dr, dh = c[:, 0] - self.mean[0], c[:, 2] - self.mean[1]
         return a * dr * dr + 2.0 * b * dr * dh + cc * dh * dh, np.cos(c[:, 1] - self.mu_phi)
 
+    def distance_parts(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) Mahalanobis distance² of (r, h) (~χ²₂) and (N,) 2κ(1 − cos Δφ) of the azimuth (~χ²₁)."""
+        z2, cos = self._quadratic(coords)
+        return z2, 2.0 * self.kappa * (1.0 - cos)
+
     def squared_distance(self, coords: np.ndarray) -> np.ndarray:
         """(N,) Mahalanobis distance² of (r, h) plus 2κ(1 − cos Δφ): ~χ²(3) under the predictive."""
         z2, cos = self._quadratic(coords)
@@ -114,7 +134,7 @@ class Predictive:
 
     def typical(self, coords: np.ndarray, level: float) -> np.ndarray:
         """(N,) bool: inside the `level` (e.g. 0.99) region of the predictive."""
-        return self.squared_distance(coords) <= _chi2_3(level)
+        return self.squared_distance(coords) <= chi2_3(level)
 
     def logpdf(self, coords: np.ndarray) -> np.ndarray:
         z2, cos = self._quadratic(coords)
@@ -123,7 +143,7 @@ class Predictive:
     def logpdf_and_typical(self, coords: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
         """`logpdf` and `typical` from one pass (level None: all typical)."""
         z2, cos = self._quadratic(coords)
-        typical = np.ones(len(z2), bool) if level is None else z2 + 2.0 * self.kappa * (1.0 - cos) <= _chi2_3(level)
+        typical = np.ones(len(z2), bool) if level is None else z2 + 2.0 * self.kappa * (1.0 - cos) <= chi2_3(level)
         return self._log_density(z2, cos), typical
 
     def _log_density(self, z2: np.ndarray, cos: np.ndarray) -> np.ndarray:
@@ -142,7 +162,7 @@ class Predictive:
         redraws use it: an acceptable candidate must lie in this region, and a widened Gaussian
         spends most of its extra draws outside it and few near its edge.
         """
-        c = _chi2_3(level)
+        c = chi2_3(level)
         chol = self._chol
         k = self.kappa
         widest = math.pi if 4.0 * k <= c else math.acos(1.0 - c / (2.0 * k))

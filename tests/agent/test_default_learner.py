@@ -10,7 +10,7 @@ from agent.memory.long_term import LongTermMemory
 from agent.model.cylindrical import CylindricalDistribution
 from agent.model.frame import FrameConfig, frame_case, frame_for
 from agent.model.learning import LEARNERS, LearnedModel, demonstration_coords, learner_config
-from agent.model.predictive import Predictive, PriorConfig, _chi2_3
+from agent.model.predictive import Predictive, PriorConfig, chi2_3
 from tests.agent.helpers import box, demo, table_scene, task
 
 REL = RelationRegistry()
@@ -123,7 +123,7 @@ def test_a_redraw_within_the_typical_region_stays_inside_it():
 def test_a_redraw_within_the_typical_region_reaches_its_edge_as_often_as_its_middle():
     """Evenly over the region, most of it lies in its outer part; the predictive's own draws seldom go there."""
     p = Predictive.of(one_sample(), PriorConfig(), "gap")
-    edge = _chi2_3(0.995) / 2
+    edge = chi2_3(0.995) / 2
     within = p.squared_distance(p.sample_within(5000, np.random.default_rng(4), 0.995))
     own = p.squared_distance(p.sample(5000, np.random.default_rng(4)))
     assert (within > edge).mean() > 0.5 > 0.1 > (own > edge).mean()

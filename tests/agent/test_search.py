@@ -38,6 +38,9 @@ class LineModel:
         typical = np.ones(len(positions), bool) if level is None else self.typical(task, positions, level)
         return self.log_density(task, positions), typical
 
+    def agrees(self, task):
+        return True
+
 
 class XChecker:
     """Feasible where x >= x_min; counts how many candidates it was asked about."""
