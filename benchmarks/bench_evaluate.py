@@ -106,6 +106,7 @@ def ablations() -> dict[str, Any]:
         "gate_99": replace(full, planning=replace(full.planning, gate=0.99)),
         "footprint_gap": replace(full, frame=replace(full.frame, gap="footprint")),
         "budget_1000": replace(full, planning=replace(full.planning, budget=1000)),
+        "no_robust": replace(full, robust=None),
     }
 
 

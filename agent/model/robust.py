@@ -7,9 +7,14 @@ relation's samples, and this module works out, once per model, a weight per samp
 it agrees with the rest, read in the same posterior predictive the planner gates with
 (agent.model.predictive: prior pseudo-observation, (1 + 1/n) widening):
 
-- "loo" (the default): leave-one-out consistency. With n >= `min_samples`, the sample farthest
+- "loo": leave-one-out consistency. With n >= `min_samples`, the sample farthest
   outside the predictive of the others (squared distance beyond the χ²₃ `level` quantile) is set
   aside, and again, while a majority remains. Weights are 0 or 1.
+- "vote" (the default, docs/model.md says why): samples vote in pairs. Two conflict when one lies beyond the conflict limits (below) of
+  the other's one-sample predictive; the believed samples are those in a largest group without a
+  conflict (if several tie, those in all of them: the ones that agree with every side), and the
+  model agrees when that group is a strict majority and someone is believed. A mirrored "right of" conflicts with every honest one, however sloppy they are among
+  themselves, where the leave-one-out test reads it against their pooled (wide) spread.
 - "huber": an M-estimator: weight min(1, c / d²) from each sample's distance to the weighted
   predictive of the others, iterated.
 - "student": a heavy-tailed (Student-t, ν dof) likelihood fitted by EM: weight (ν + 3) / (ν + d²)
@@ -31,6 +36,7 @@ Pure maths, deterministic (no random draws).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -39,14 +45,17 @@ import numpy as np
 from agent.model.cylindrical import mean_resultant_kappa
 from agent.model.predictive import Predictive, PriorConfig, chi2_1, chi2_3
 
-ROBUST_METHODS = ("loo", "huber", "student", "mixture")
+ROBUST_METHODS = ("loo", "vote", "huber", "student", "mixture")
+
+VOTE_LIMIT = 12
+"""Above this many samples "vote" falls back to "loo": it looks at groups of samples, up to 2^12 of them."""
 
 
 @dataclass(frozen=True)
 class RobustConfig:
     """How the default learner weighs its samples (module doc); None in ModelConfig: every sample counts."""
 
-    method: str = "loo"
+    method: str = "vote"
     level: float = 0.9999
     """The χ²₃ quantile beyond which a sample disagrees with the rest (loo, huber, mixture and the conflict test)."""
     min_samples: int = 3
@@ -63,6 +72,15 @@ class RobustConfig:
     nu: float = 3.0
     """Degrees of freedom of the Student-t ("student")."""
     iterations: int = 20
+    yardstick: bool = False
+    """"vote" with three or more samples: a sample the vote leaves out is set aside only if it also
+    lies beyond `level` of the believed samples' own (pooled) predictive, azimuth and (r, h) read
+    apart; and samples that all conflict with each other (no two agree: a wide spread, not two
+    camps) are all believed. False (the default: it did not help on the sets chosen on,
+    docs/model.md): the vote alone."""
+    ties: str = "intersection"
+    """"vote", when several largest groups without a conflict tie: believe the samples in all of
+    them ("intersection": those that agree with every side) or in any ("union")."""
 
     def __post_init__(self) -> None:
         if self.method not in ROBUST_METHODS:
@@ -70,6 +88,8 @@ class RobustConfig:
         for name in ("level", "conflict_azimuth", "conflict_rh"):
             if not 0.0 < getattr(self, name) < 1.0:
                 raise ValueError(f"{name} must be in (0, 1), got {getattr(self, name)!r}")
+        if self.ties not in ("intersection", "union"):
+            raise ValueError(f"ties must be 'intersection' or 'union', got {self.ties!r}")
         if self.min_samples < 2 or self.iterations < 1 or not self.nu > 0:
             raise ValueError("min_samples must be >= 2, iterations >= 1, nu > 0")
 
@@ -118,9 +138,16 @@ def consensus(samples: np.ndarray, prior: PriorConfig, case: str, kappa_max: flo
     if n < 2:
         return Consensus(np.ones(n), True)
     limit = chi2_3(config.level)
+    if config.method == "vote" and n <= VOTE_LIMIT:
+        conflicts = _conflicts(x, prior, case, kappa_max, config, azimuth)
+        if config.yardstick and n >= 3:
+            weights, agreed = _vote_measured(x, conflicts, prior, case, kappa_max, config, azimuth)
+        else:
+            weights, agreed = _vote(conflicts, config.ties == "union")
+        return Consensus(weights, agreed or not config.conflict)
     if n < config.min_samples:
         weights = np.ones(n)
-    elif config.method == "loo":
+    elif config.method in ("loo", "vote"):
         weights = _leave_out(x, prior, case, kappa_max, limit)
     else:
         weights = _reweighted(x, prior, case, kappa_max, config, limit)
@@ -181,6 +208,63 @@ def _reweighted(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, 
     if weights.sum() <= 1e-9:  # everything an outlier: nobody is believed more than another
         weights = np.ones(n)
     return weights
+
+
+def _conflicts(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, config: RobustConfig,
+               azimuth: bool) -> np.ndarray:
+    """(N, N) bool: sample i lies beyond the conflict limits of sample j's one-sample predictive, or j of i's."""
+    rh_limit = -2.0 * math.log1p(-config.conflict_rh)  # the χ²₂ quantile, in closed form
+    az_limit = chi2_1(config.conflict_azimuth) if azimuth else math.inf
+    n = len(x)
+    out = np.zeros((n, n), bool)
+    for j in range(n):
+        rh, az = weighted_predictive(x[j:j + 1], np.ones(1), prior, case, kappa_max).distance_parts(x)
+        out[:, j] = (rh > rh_limit) | (az > az_limit)
+    return out | out.T
+
+
+def _vote(conflicts: np.ndarray, union: bool) -> tuple[np.ndarray, bool]:
+    """Weights 1 for the samples of the largest groups that contain no conflict (in all of them, or
+    with `union` in any), 0 for the rest; agreed when such a group is a strict majority and someone
+    is believed (one against one, two against two: undecided)."""
+    n = len(conflicts)
+    groups = _largest_groups(conflicts)
+    believed = set().union(*groups) if union else set.intersection(*groups)
+    if not believed:
+        return np.ones(n), False
+    weights = np.zeros(n)
+    weights[sorted(believed)] = 1.0
+    return weights, 2 * len(groups[0]) > n
+
+
+def _largest_groups(conflicts: np.ndarray) -> list[set[int]]:
+    """The largest groups of samples with no conflict among them."""
+    n = len(conflicts)
+    for size in range(n, 0, -1):
+        groups = [set(g) for g in itertools.combinations(range(n), size) if not conflicts[np.ix_(g, g)].any()]
+        if groups:
+            return groups
+    return []
+
+
+def _vote_measured(x: np.ndarray, conflicts: np.ndarray, prior: PriorConfig, case: str, kappa_max: float,
+                   config: RobustConfig, azimuth: bool) -> tuple[np.ndarray, bool]:
+    """The vote, with the believed samples' own spread as the yardstick for those it leaves out
+    (RobustConfig.yardstick)."""
+    n = len(x)
+    groups = _largest_groups(conflicts)
+    size = len(groups[0])
+    if size == 1:  # nobody agrees with anybody: a spread wider than the prior, not a contradiction
+        return np.ones(n), True
+    believed = set.intersection(*groups)
+    if not believed or 2 * size <= n:  # two camps of equal size: undecided
+        return np.ones(n), False
+    weights = np.zeros(n)
+    weights[sorted(believed)] = 1.0
+    pooled = weighted_predictive(x, weights, prior, case, kappa_max)
+    rh, az = pooled.distance_parts(x)
+    outside = (rh > -2.0 * math.log1p(-config.level)) | ((az > chi2_1(config.level)) if azimuth else False)
+    return np.where((weights > 0) | ~outside, 1.0, 0.0), True
 
 
 def _agree(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, config: RobustConfig,

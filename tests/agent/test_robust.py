@@ -105,9 +105,38 @@ def test_every_method_gives_the_mistaken_sample_little_weight(method):
 
 
 def test_leave_one_out_never_sets_aside_a_majority():
-    x = samples([RIGHT[0], LEFT, (-0.37, 0.30)])  # three that all disagree: at most one set aside
-    c = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig())
+    x = samples([RIGHT[0], LEFT, (-0.15, 0.35)])  # right, left, behind: at most one set aside
+    c = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig(method="loo"))
     assert c.weights.sum() >= 2
+
+
+def test_the_vote_is_the_default_mechanism():
+    assert DEFAULT.robust == RobustConfig() and RobustConfig().method == "vote"
+
+
+def test_two_against_two_leaves_the_vote_undecided():
+    x = samples(RIGHT[:2] + [LEFT, (LEFT[0], LEFT[1] + 0.01)])
+    assert not consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig()).agreed
+
+
+def test_three_that_all_contradict_each_other_leave_the_vote_undecided():
+    x = np.array([[0.06, 0.0, 0.0], [0.06, -np.pi, 0.0], [0.5, np.pi / 2, 0.0]])  # right, left, far behind
+    assert not consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig()).agreed
+
+
+def test_when_two_groups_tie_the_vote_believes_the_sample_both_agree_with():
+    # a radius in the middle agrees with a near one and a far one, which contradict each other
+    x = np.array([[0.02, 0.0, 0.0], [0.15, 0.0, 0.0], [0.28, 0.0, 0.0]])
+    c = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig())
+    assert c.agreed and c.weights.tolist() == [0.0, 1.0, 0.0]
+    union = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig(ties="union"))
+    assert union.weights.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_a_careful_spread_of_azimuths_on_top_of_the_reference_is_no_conflict():
+    x = np.array([[0.3, -2.5, 1.0], [0.3, 0.5, 1.0]])  # either side of the top: the azimuth is free there
+    assert consensus(x, DEFAULT.prior, "stacked", DEFAULT.kappa_max, RobustConfig(), azimuth=False).agreed
+    assert not consensus(x, DEFAULT.prior, "stacked", DEFAULT.kappa_max, RobustConfig(), azimuth=True).agreed
 
 
 @pytest.mark.parametrize("points", [RIGHT + [LEFT], [RIGHT[0], LEFT]])
@@ -145,3 +174,16 @@ def test_a_bad_robust_setting_is_refused_with_its_name():
         RobustConfig(method="median")
     with pytest.raises(ValueError, match="level"):
         RobustConfig(level=1.0)
+
+
+def test_with_the_yardstick_three_far_apart_gaps_are_a_spread_not_a_contradiction():
+    x = np.array([[0.21, 0.0, 0.0], [0.45, 0.0, 0.0], [0.65, 0.0, 0.0]])  # "far from" at 21, 45 and 65 cm
+    assert not consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig()).agreed
+    measured = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig(yardstick=True))
+    assert measured.agreed and measured.weights.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_with_the_yardstick_a_mirrored_sample_is_still_set_aside():
+    x = samples(RIGHT + [LEFT])
+    c = consensus(x, DEFAULT.prior, "gap", DEFAULT.kappa_max, RobustConfig(yardstick=True))
+    assert c.agreed and c.weights.tolist() == [1.0, 1.0, 1.0, 0.0]
