@@ -7,14 +7,16 @@ relation's samples, and this module works out, once per model, a weight per samp
 it agrees with the rest, read in the same posterior predictive the planner gates with
 (agent.model.predictive: prior pseudo-observation, (1 + 1/n) widening):
 
-- "loo": leave-one-out consistency. With n >= `min_samples`, the sample farthest
-  outside the predictive of the others (squared distance beyond the χ²₃ `level` quantile) is set
-  aside, and again, while a majority remains. Weights are 0 or 1.
-- "vote" (the default, docs/model.md says why): samples vote in pairs. Two conflict when one lies beyond the conflict limits (below) of
-  the other's one-sample predictive; the believed samples are those in a largest group without a
-  conflict (if several tie, those in all of them: the ones that agree with every side), and the
-  model agrees when that group is a strict majority and someone is believed. A mirrored "right of" conflicts with every honest one, however sloppy they are among
-  themselves, where the leave-one-out test reads it against their pooled (wide) spread.
+- "vote" (the default; docs/model.md "Imperfect teachers" says why): samples vote in pairs. Two
+  conflict when one lies beyond the conflict limits (below) of the other's one-sample
+  predictive; the believed samples are those in a largest group without a conflict (if several
+  tie, those in all of them: the ones that agree with every side), and the model agrees when
+  that group is a strict majority and someone is believed. A mirrored "right of" conflicts with
+  every honest one, however sloppy they are among themselves, where the pooled methods below
+  read it against their (wide) spread. `yardstick` adds such a pooled check (not the default).
+- "loo": leave-one-out consistency. With n >= `min_samples`, the sample farthest outside the
+  predictive of the others (squared distance beyond the χ²₃ `level` quantile) is set aside, and
+  again, while a majority remains. Weights are 0 or 1.
 - "huber": an M-estimator: weight min(1, c / d²) from each sample's distance to the weighted
   predictive of the others, iterated.
 - "student": a heavy-tailed (Student-t, ν dof) likelihood fitted by EM: weight (ν + 3) / (ν + d²)
@@ -26,8 +28,9 @@ it agrees with the rest, read in the same posterior predictive the planner gates
 
 With `conflict`, two demonstrations that contradict each other (one's azimuth or its (r, h) far
 outside the predictive of the other, beyond `conflict_azimuth` or `conflict_rh`) leave the model
-without consensus: neither can be outvoted, so it does not place; the planner reports "untypical"
-and the robot asks for a third, which decides. The two parts are tested apart because the
+without consensus (for the pooled methods, only with two samples; for the vote, whenever no
+strict majority agrees): neither can be outvoted, so it does not place; the planner reports
+"untypical" and the robot asks for another, which decides. The two parts are tested apart because the
 azimuth's part is bounded (at most 4κ, for the opposite direction) and the radius's is not: a
 mirrored "right of" would drown in the sum's threshold that careful "far from" pairs need.
 
