@@ -126,6 +126,11 @@ class SearchedModel(PlacementModel, Protocol):
         inside), from one pass: at `planning.gate` the verdict is `accepts` with no tolerance."""
         ...
 
+    def agrees(self, task: Task) -> bool:
+        """Do the demonstrations the model believes agree? False: it cannot tell where to place, and
+        with a gate the planner asks without searching (status "untypical", no candidates)."""
+        ...
+
 
 Planner = Callable[[Task, "PlacementModel | None", FeasibilityChecker, int, np.random.Generator], PlanLike]
 """agent.model.placement.plan, or a stand-in for it."""

@@ -18,7 +18,7 @@ import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, cast
 
 import numpy as np
 from transitions import EventData, Machine
@@ -27,7 +27,8 @@ from agent.core.catalogue import lookup
 from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.errors import MemoryFileError
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
-from agent.core.ports import ExecutionResult, NullRecorder, PlanLike, Planner, Recorder, Simulator, Understander
+from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, PlanLike, Planner, Recorder, SearchedModel,
+                              Simulator, Understander)
 from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task
 from agent.dialogue.checking import holds, where_is
@@ -395,6 +396,8 @@ class DialogueManager:
         self._turn.task, self._turn.plan = task, plan
         if plan.status == "no_model":
             self._turn.query = "no_model"
+        elif plan.status == "untypical" and model is not None and not _agrees(model, task):
+            self._turn.query = "undecided"  # its demonstrations contradict each other, none outvoted
         elif plan.status == "untypical" and model is not None:
             key, fields = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
             self._turn.query = "untypical"
@@ -682,6 +685,8 @@ class DialogueManager:
                         start=self._start_of(request.target, now))
         if verdict is None:
             self._say("holds_too_few", **fields)
+        elif not verdict and not _agrees(model, Task(now, spec.id, request.target, tuple(request.references))):
+            self._say("holds_undecided", **fields)
         else:
             self._say("holds_yes" if verdict else "holds_no", **fields)
 
@@ -987,3 +992,9 @@ def mermaid() -> str:
     GraphMachine(model=model, states=[s.value for s in State], transitions=TRANSITIONS, initial=State.IDLE.value,
                  auto_transitions=False, graph_engine="mermaid", show_conditions=True, title="spatial-teach dialogue")
     return str(model.get_graph().source)  # type: ignore[attr-defined]  # GraphMachine adds get_graph to the model at run time
+
+
+def _agrees(model: PlacementModel, task: Task) -> bool:
+    """Do the model's demonstrations agree for this task (a robust model says; any other model always does)?"""
+    # The port's promise (agent.core.ports.PlacementModel): a model with a PlanningConfig is a SearchedModel.
+    return model.planning is None or cast(SearchedModel, model).agrees(task)

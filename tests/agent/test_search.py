@@ -41,6 +41,9 @@ class LineModel:
     def accepts(self, task, positions, tolerance=0.0):
         return np.abs(np.asarray(positions)[:, 0]) <= self.limit + tolerance
 
+    def agrees(self, task):
+        return True
+
 
 class XChecker:
     """Feasible where x >= x_min; counts how many candidates it was asked about."""
