@@ -178,7 +178,7 @@ def ceiling(demos: list[Any], step: float, areas_cm2: list[float] | None = None,
 
 
 def print_figures(report: dict[str, Any]) -> None:
-    from agent.evaluation.report import comparison_rows
+    from app.summary import comparison_rows
 
     s = report["summary"]
     o = s["overall"]

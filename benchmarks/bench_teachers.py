@@ -12,7 +12,7 @@ person also accepts it) after 10 interactions, their difference in points, the d
 and, under "corrections", how many of them corrected a wrong placement, seen / unseen after 1,
 and one plan's median / 95th percentile time. `--set FIELD=VALUE` changes a field of the
 learner's ModelConfig (`augment_copies=0`) or of its parts (`planning.gate=0.99`,
-`prior.weight=0`, `frame.gap=footprint`; agent/model/overrides.py), so variants are compared by
+`prior.weight=0`, `frame.gap=footprint`; app/overrides.py), so variants are compared by
 the same figures. `--json OUT` writes them (fractions, not percent).
 """
 
@@ -32,7 +32,7 @@ from agent.core.formats import read_demonstrations
 from agent.evaluation.report import CLAIM_AFTER, Report, claimed_rows
 from agent.evaluation.scenarios import EvaluationConfig, Parts, evaluate
 from agent.model.learning import ModelConfig, default_candidates, learner_config
-from agent.model.overrides import apply_overrides, describe
+from app.overrides import apply_overrides, describe
 
 DEFAULT_LABEL = "data/demos.jsonl"
 

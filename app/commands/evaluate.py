@@ -105,7 +105,7 @@ def file_sha256(path: Path) -> str:
 
 def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
     """report.json (formats.md, from the typed records), summary.md and the figures."""
-    from agent.evaluation.report import markdown_summary
+    from app.summary import markdown_summary
 
     from agent.core.outputs import write_atomically
 
@@ -125,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
     from agent.core.outputs import check_output, check_output_dir
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.core.formats import read_demonstrations
-    from agent.evaluation.report import CLAIM_AFTER, claimed_rows, comparison_rows
+    from agent.evaluation.report import CLAIM_AFTER, claimed_rows
+    from app.summary import comparison_rows
     from agent.model.learning import default_candidates, learner_config
 
     if args.candidates is None:

@@ -1,4 +1,4 @@
-"""FIELD=VALUE settings of a learner's configuration (agent/model/overrides.py), as benchmarks take them."""
+"""FIELD=VALUE settings of a learner's configuration (app/overrides.py), as benchmarks take them."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import re
 import pytest
 
 from agent.model.learning import LEARNERS
-from agent.model.overrides import apply_overrides
+from app.overrides import apply_overrides
 
 DEFAULT, PAPER = LEARNERS["default"], LEARNERS["paper"]
 

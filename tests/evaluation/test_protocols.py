@@ -12,7 +12,8 @@ from app.cli import main
 from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts
 from agent.core.formats import read_demonstrations
 from agent.core.world import Demonstration
-from agent.evaluation.report import Report, markdown_summary, validate_report
+from agent.evaluation.report import Report, validate_report
+from app.summary import markdown_summary
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, results_part, task_order
 
 RIGHT_OF = dict(relations=("right_of",), repetitions=1, seed=0, learner="default", candidates=1000, workers=1)

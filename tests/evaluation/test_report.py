@@ -6,7 +6,8 @@ import copy
 
 import pytest
 
-from agent.evaluation.report import Report, comparison_rows, markdown_summary, mean_std, validate_report
+from agent.evaluation.report import Report, mean_std, validate_report
+from app.summary import comparison_rows, markdown_summary
 
 NO = {"solved": False, "position": None, "correct": None}
 YES = {"solved": True, "position": [0.2, 0.0, 0.05], "correct": True}
