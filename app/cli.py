@@ -24,6 +24,7 @@ SUBCOMMANDS: dict[str, str] = {
     "nlu": "build the language pipeline from templates/",
     "demos": "generate demonstrations with the simulated person",
     "evaluate": "reproduce the paper's quantitative evaluation",
+    "sweep": "many evaluations (learners x data x seeds) from one spec, locally or on Ray",
     "memory": "inspect, export or reset the robot's long-term memory",
     "diagram": "write the dialogue state machine as a mermaid diagram",
     "view": "serve a recording in rerun's web viewer on localhost",

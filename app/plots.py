@@ -95,3 +95,31 @@ def plot_summary(summary: dict[str, Any], out_dir: str | Path) -> list[Path]:
         fig.savefig(paths[-1], dpi=100)
         plt.close(fig)
     return paths
+
+
+def plot_sweep(stats: dict[str, dict[str, tuple[float, float, int]]], labels: dict[str, str], out_dir: str | Path) -> list[Path]:
+    """One PNG per metric of a sweep: the configurations side by side, mean ± std over their cells."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    paths = []
+    names = list(stats)
+    for metric, label in labels.items():
+        present = [n for n in names if metric in stats[n]]
+        if not present:
+            continue
+        fig, ax = plt.subplots(figsize=(max(4.0, 1.1 * len(present) + 2.0), 4.0), layout="constrained")
+        means = [stats[n][metric][0] for n in present]
+        stds = [stats[n][metric][1] for n in present]
+        ax.bar(range(len(present)), means, yerr=stds, capsize=4, color=COLOURS["all"], alpha=0.8)
+        ax.set_xticks(range(len(present)), present, rotation=20 if len(present) > 3 else 0, ha="right" if len(present) > 3 else "center",
+                      fontsize="small")
+        ax.set_ylabel(label)
+        ax.set_title(f"{label}: mean ± std over each configuration's cells", fontsize="medium")
+        paths.append(out / f"{metric}.png")
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+    return paths

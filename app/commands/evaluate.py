@@ -58,8 +58,9 @@ def make_sim_parts() -> Any:
 class ProgressBar:
     """tqdm's bar on stderr: redrawn in place on a terminal, a line per 10 % otherwise (logs, CI)."""
 
-    def __init__(self, stream: Any = None) -> None:
+    def __init__(self, stream: Any = None, desc: str = "evaluating", unit: str = "run") -> None:
         self.stream = stream or sys.stderr
+        self.desc, self.unit = desc, unit
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.bar: Any = None
         self.start = time.perf_counter()
@@ -70,7 +71,7 @@ class ProgressBar:
 
         if self.tty:
             if self.bar is None:
-                self.bar = tqdm(total=total, desc="evaluating", unit="run", file=self.stream, mininterval=0.1)
+                self.bar = tqdm(total=total, desc=self.desc, unit=self.unit, file=self.stream, mininterval=0.1)
             self.bar.update(done - self.bar.n)
             if done >= total:
                 self.bar.close()
@@ -79,7 +80,7 @@ class ProgressBar:
         if decile > self.last_decile:  # tqdm redraws with \r, which a log file would keep: one line per tenth
             self.last_decile = decile
             elapsed = time.perf_counter() - self.start
-            meter = tqdm.format_meter(done, total, elapsed, ncols=80, prefix="evaluating", ascii=True, unit="run")
+            meter = tqdm.format_meter(done, total, elapsed, ncols=80, prefix=self.desc, ascii=True, unit=self.unit)
             self.stream.write(meter + "\n")
             self.stream.flush()
 
