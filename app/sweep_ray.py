@@ -21,6 +21,15 @@ class RayUnavailable(RobotError):
     """--ray without the extra, or no cluster at the address, in one sentence (exit status 1)."""
 
 
+LOOPBACK_VARIABLE = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+"""Ray's single-machine mode: "0" keeps every address of the head and its workers on 127.0.0.1."""
+
+
+def _loopback(address: str) -> bool:
+    host = address.rsplit(":", 1)[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")
+
+
 def _call(fn: Any, *args: Any) -> Outcome:
     return fn(*args)  # type: ignore[no-any-return]
 
@@ -30,6 +39,11 @@ class RayExecutor:
 
     def __init__(self, address: str) -> None:
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # never phone home
+        if _loopback(address):
+            # A head on loopback (ray start --head --node-ip-address 127.0.0.1 with this variable set):
+            # without it Ray 2.60 swaps 127.0.0.1 for the machine's network address, and a driver
+            # on loopback then waits for ever for a node it cannot see.
+            os.environ.setdefault(LOOPBACK_VARIABLE, "0")
         try:
             import ray
         except ImportError:

@@ -265,7 +265,8 @@ def summary_markdown(plan: Plan, table: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_tables(plan: Plan, plots: bool, redraw: bool) -> list[Path]:
+def write_tables(plan: Plan, plots: bool) -> list[Path]:
+    """results.csv and summary.md; results.parquet and the plots only when the results changed (or are missing)."""
     from agent.core.outputs import check_output, write_atomically
 
     table = rows(plan)
@@ -276,6 +277,10 @@ def write_tables(plan: Plan, plots: bool, redraw: bool) -> list[Path]:
     writer = csv.DictWriter(buffer, CSV_COLUMNS, lineterminator="\n")
     writer.writeheader()
     writer.writerows(table)
+    try:
+        redraw = paths[0].read_text(encoding="utf-8") != buffer.getvalue()
+    except OSError:
+        redraw = True
     write_atomically(paths[0], lambda fh: fh.write(buffer.getvalue()))
     write_atomically(paths[1], lambda fh: fh.write(summary_markdown(plan, table)))
     parquet = plan.out / "results.parquet"
@@ -342,7 +347,7 @@ def run(args: argparse.Namespace) -> int:
             ran = execute(plan, executor, ProgressBar(desc="sweeping", unit="cell"))
         finally:
             executor.close()
-    paths = write_tables(plan, plots=not args.no_plots, redraw=todo > 0)
+    paths = write_tables(plan, plots=not args.no_plots)
     table = rows(plan)
     failed = [r for r in table if r["status"] != "ok"]
     cells = len(dict.fromkeys(plan.keys))
