@@ -31,7 +31,7 @@ def _loopback(address: str) -> bool:
 
 
 def _call(fn: Any, *args: Any) -> Outcome:
-    return fn(*args)  # type: ignore[no-any-return]
+    return fn(*args)
 
 
 class RayExecutor:

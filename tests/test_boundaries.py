@@ -59,6 +59,8 @@ HOMES = {
     "pocketsphinx": ("voice/",),
     "faster_whisper": ("voice/",),
     "sounddevice": ("voice/microphone.py",),
+    "ray": ("app/sweep_ray.py",),
+    "pandas": ("app/commands/sweep.py",),
 }
 
 

@@ -115,7 +115,8 @@ def known_protocols() -> tuple[str, ...]:
     by_field = {f.name: f for f in fields(EvaluationConfig)}
     if "protocol" not in by_field:
         return ("paper",)
-    return tuple(getattr(scenarios, "PROTOCOLS", (by_field["protocol"].default,)))
+    default: tuple[str, ...] = (str(by_field["protocol"].default),)
+    return tuple(getattr(scenarios, "PROTOCOLS", default))
 
 
 # --- configurations: dotted overrides of a ModelConfig ----------------------------------------------
@@ -202,7 +203,7 @@ def resolve(base: ModelConfig, overrides: Mapping[str, Any], where: str = "") ->
     model = base
     for path, value in _flatten(overrides).items():
         model = _override(model, path.split("."), value, where)
-    return typing.cast(ModelConfig, model)
+    return model
 
 
 def _label(value: Any) -> str:

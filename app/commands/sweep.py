@@ -132,7 +132,7 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     """Run the pending cells (generating their data first); write each one as it finishes. Cells run."""
     from agent.core.outputs import write_atomically
     from agent.evaluation.sweep import evaluation_config, metrics
-    from app.sweep_tasks import CellTask, run_cell_task, run_generate_task
+    from app.sweep_tasks import Call, CellTask, run_cell_task, run_generate_task
 
     pending = plan.pending()
     failed_data: dict[str, str] = {}
@@ -144,11 +144,12 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     missing = [n for n in missing if n not in plan.texts]
     if missing:
         (plan.out / "data").mkdir(exist_ok=True)
-        calls = [(run_generate_task, (by_name[n].generate,)) for n in missing]
+        calls: list[Call] = [(run_generate_task, (by_name[n].generate,)) for n in missing]
         for i, (status, result) in executor.map(calls):
             name = missing[i]
             if status == "ok":
-                write_atomically(plan.data_files[name], lambda fh, text=result: fh.write(text))
+                text: str = result
+                write_atomically(plan.data_files[name], lambda fh: fh.write(text))
                 plan.texts[name] = result
             else:
                 failed_data[name] = f"generating {name} failed: {result}"
@@ -159,7 +160,7 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     if progress:
         progress(done, total)
     for i in pending:
-        cell, key = plan.cells[i], plan.keys[i]
+        cell = plan.cells[i]
         if cell.data.name in failed_data:
             _store(plan, i, {"status": "failed", "error": failed_data[cell.data.name]})
             done += 1
@@ -167,10 +168,10 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
                 progress(done, total)
             continue
         runnable.append(i)
-    calls = [(run_cell_task, (CellTask(plan.keys[i], evaluation_config(plan.spec, plan.cells[i]), plan.cells[i].configuration.model,
+    cell_calls: list[Call] = [(run_cell_task, (CellTask(plan.keys[i], evaluation_config(plan.spec, plan.cells[i]), plan.cells[i].configuration.model,
                                         plan.cells[i].data.name, _source(plan, plan.cells[i].data)),
                               plan.texts[plan.cells[i].data.name])) for i in runnable]
-    for j, (status, result) in executor.map(calls):
+    for j, (status, result) in executor.map(cell_calls):
         i = runnable[j]
         if status == "ok":
             cell_dir = plan.cell_dir(plan.keys[i])
