@@ -16,7 +16,7 @@ import json
 import time
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, TextIO
 
 from agent.core.errors import FormatError
 
@@ -128,6 +128,10 @@ def _source(plan: Plan, data: Any) -> dict[str, Any]:
     return {"generate": data.identity(None)["generate"], "sha256": plan.sha[data.name]}
 
 
+def _writer(text: str) -> Callable[[TextIO], object]:
+    return lambda fh: fh.write(text)
+
+
 def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     """Run the pending cells (generating their data first); write each one as it finishes. Cells run."""
     from agent.core.outputs import write_atomically
@@ -148,8 +152,7 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
         for i, (status, result) in executor.map(calls):
             name = missing[i]
             if status == "ok":
-                text: str = result
-                write_atomically(plan.data_files[name], lambda fh: fh.write(text))
+                write_atomically(plan.data_files[name], _writer(result))
                 plan.texts[name] = result
             else:
                 failed_data[name] = f"generating {name} failed: {result}"
