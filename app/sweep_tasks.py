@@ -14,6 +14,7 @@ import contextlib
 import io
 import signal
 import tempfile
+import time
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from multiprocessing import active_children, get_context
@@ -52,14 +53,21 @@ class CellTask:
 
 
 def run_cell_task(task: CellTask, data_text: str) -> Outcome:
-    """The cell's evaluation report (a dict), or why it failed."""
+    """(the cell's evaluation report as a dict, the CPU seconds it took in this worker), or why it failed.
+
+    CPU seconds, unlike the report's wall time, do not grow with the other jobs on a shared
+    machine: they are what the cost model (docs/evaluation.md "Scaling out") counts.
+    """
     try:
         from agent.evaluation.sweep import parse_demonstrations_text, run_cell
 
+        parts = _worker_parts()
+        start = time.process_time()
         demos = parse_demonstrations_text(data_text, task.data_name)
         if not demos:
             return "failed", f"{task.data_name} contains no demonstrations"
-        return "ok", run_cell(task.config, task.model, demos, _worker_parts(), task.source)
+        report = run_cell(task.config, task.model, demos, parts, task.source)
+        return "ok", (report, round(time.process_time() - start, 3))
     except Exception as e:  # a failing cell is reported in the table, not fatal to the sweep
         return _failed(e)
 
@@ -89,9 +97,11 @@ def generate_options() -> dict[str, Any]:
         flag = max(a.option_strings, key=len)
         if isinstance(a, argparse._StoreTrueAction):
             out[a.dest] = OptionSpec(bool, False, None, False, flag)
-        else:
-            kind = a.type if isinstance(a.type, type) else str
-            out[a.dest] = OptionSpec(kind, a.default, tuple(a.choices) if a.choices else None, a.nargs in ("+", "*"), flag)
+        else:  # a converter that is not a type (e.g. a rate in [0, 1]) checks the value; its default tells the kind
+            converter = a.type if callable(a.type) and not isinstance(a.type, type) else None
+            kind = a.type if isinstance(a.type, type) else type(a.default) if a.default is not None and converter else str
+            out[a.dest] = OptionSpec(kind, a.default, tuple(a.choices) if a.choices else None, a.nargs in ("+", "*"), flag,
+                                     converter)
     return out
 
 

@@ -70,13 +70,15 @@ def start_head(temp: str) -> tuple[subprocess.Popen[bytes], str]:
     return process, f"127.0.0.1:{port}"
 
 
-def cell_seconds(out: Path) -> dict[str, list[float]]:
-    """Per (learner, data) the cells' own evaluation seconds (report "run"), from cell.json."""
+def cell_seconds(out: Path, what: str = "cpu") -> dict[str, list[float]]:
+    """Per (learner, data) the cells' own CPU seconds ("cpu", which the other jobs on the machine do not
+    inflate) or wall seconds ("wall", the report's "run"), from cell.json."""
     seconds: dict[str, list[float]] = {}
     for cell in (out / "cells").glob("*/cell.json"):
         record = json.loads(cell.read_text())
         if record["status"] == "ok":
-            seconds.setdefault(f"{record['configuration']}, {record['data']}", []).append(record["run"]["total_seconds"])
+            value = record["cpu_seconds"] if what == "cpu" else record["run"]["total_seconds"]
+            seconds.setdefault(f"{record['configuration']}, {record['data']}", []).append(value)
     return seconds
 
 
@@ -110,18 +112,19 @@ def main() -> None:
         print(f"2 workers / serial: {med['2 workers'] / med['serial']:.2f}")
         if "ray" in med:
             print(f"ray / 2 workers: {med['ray'] / med['2 workers']:.2f}")
-        per_cell = cell_seconds(Path(temp) / "serial-0")
-        total_cell = sum(sum(v) for v in per_cell.values())
-        for key, values in sorted(per_cell.items()):
-            print(f"  one cell ({key}): median {statistics.median(values):.2f} s of evaluation")
-        print(f"serial: {med['serial']:.1f} s wall for {total_cell:.1f} s of cells: {med['serial'] - total_cell:.1f} s of start-up "
-              "(the command, one world)")
+        for r in range(args.rounds):
+            wall = cell_seconds(Path(temp) / f"serial-{r}", "wall")
+            total_cell = sum(sum(v) for v in wall.values())
+            print(f"serial round {r + 1}: {times['serial'][r]:.1f} s wall, of which cells {total_cell:.1f} s: "
+                  f"{times['serial'][r] - total_cell:.1f} s of start-up (the command, one world)")
+        for key, values in sorted(cell_seconds(Path(temp) / "serial-0").items()):
+            print(f"  one cell ({key}): median {statistics.median(values):.2f} CPU s")
         # Data size: the same learners on 5 demonstrations per relation (generated once).
         sizes = Path(temp) / "sizes.toml"
         sizes.write_text(SIZES.format(repetitions=args.repetitions, seeds=[0], demos=ROOT / "data" / "demos.jsonl"))
         sweep(sizes, Path(temp) / "sizes", "--workers", "1")
         for key, values in sorted(cell_seconds(Path(temp) / "sizes").items()):
-            print(f"  one cell ({key}): {statistics.median(values):.2f} s of evaluation")
+            print(f"  one cell ({key}): {statistics.median(values):.2f} CPU s")
     finally:
         if head is not None:
             head.send_signal(signal.SIGTERM)

@@ -22,7 +22,7 @@ import types
 import typing
 from dataclasses import asdict, dataclass, fields, is_dataclass, replace
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from agent.core.formats import Where, iter_json_lines, parse_demonstration
 from agent.core.world import Demonstration
@@ -53,6 +53,8 @@ class OptionSpec:
     many: bool = False
     flag: str = ""
     """The command-line spelling, e.g. "--per-relation"."""
+    check: Callable[[str], Any] | None = None
+    """The parser's own conversion of one value (e.g. a rate in [0, 1]), run on the spec's value."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,8 @@ class DataSource:
     name: str
     path: Path | None = None
     generate: tuple[tuple[str, Any], ...] | None = None
-    """Every option with its default filled in, sorted: {} and {seed = 0} are the same data."""
+    """The options that differ from their defaults, sorted: {} and {seed = 0} are the same data,
+    and an option added to `demos generate` later leaves the keys of the data sets that do not use it."""
 
     def identity(self, sha256: str | None) -> dict[str, Any]:
         if self.generate is not None:
@@ -112,11 +115,13 @@ def known_protocols() -> tuple[str, ...]:
     """The protocols this code's evaluation has: "paper" until EvaluationConfig has a `protocol`."""
     from agent.evaluation import scenarios
 
+    from agent.core import defaults
+
     by_field = {f.name: f for f in fields(EvaluationConfig)}
     if "protocol" not in by_field:
         return ("paper",)
     default: tuple[str, ...] = (str(by_field["protocol"].default),)
-    return tuple(getattr(scenarios, "PROTOCOLS", default))
+    return tuple(getattr(defaults, "PROTOCOLS", getattr(scenarios, "PROTOCOLS", default)))
 
 
 # --- configurations: dotted overrides of a ModelConfig ----------------------------------------------
@@ -283,8 +288,14 @@ def _generate_options(raw: Any, where: str, options: Mapping[str, OptionSpec]) -
                     raise SpecError(f"{where}.{name}: expected {spec.kind.__name__}, got {item!r}")
                 if spec.choices is not None and item not in spec.choices:
                     raise SpecError(f"{where}.{name}: {item!r} is not one of {', '.join(map(str, spec.choices))}")
+                if spec.check is not None:
+                    try:
+                        spec.check(str(item))
+                    except Exception as e:  # the parser's own reason (argparse.ArgumentTypeError, ValueError)
+                        raise SpecError(f"{where}.{name}: {e}") from None
             value = tuple(value) if spec.many else value
-        resolved[name] = value
+        if value != spec.default and value is not None:
+            resolved[name] = value
     return tuple(resolved.items())
 
 
@@ -310,8 +321,8 @@ def _data(raw: Any, base_dir: Path, options: Mapping[str, OptionSpec]) -> tuple[
             source = DataSource(str(entry.get("name", entry["file"])), path=path)
         else:
             generated = _generate_options(entry["generate"], f"{where}.generate", options)
-            label = "generated " + ", ".join(f"{k} {_label(v)}" for k, v in generated if v != options[k].default)
-            source = DataSource(str(entry.get("name", label if label != "generated " else "generated")), generate=generated)
+            label = "generated " + ", ".join(f"{k} {_label(v)}" for k, v in generated)
+            source = DataSource(str(entry.get("name", label.strip())), generate=generated)
         if not isinstance(entry.get("name", ""), str):
             raise SpecError(f"{where}.name: expected a string")
         out.append(source)

@@ -177,10 +177,11 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     for j, (status, result) in executor.map(cell_calls):
         i = runnable[j]
         if status == "ok":
+            report, cpu_seconds = result
             cell_dir = plan.cell_dir(plan.keys[i])
             cell_dir.mkdir(parents=True, exist_ok=True)
-            _write_json(cell_dir / "report.json", result)  # first: cell.json saying "ok" marks the cell done
-            _store(plan, i, {"status": "ok", "metrics": metrics(result), "run": result.get("run")})
+            _write_json(cell_dir / "report.json", report)  # first: cell.json saying "ok" marks the cell done
+            _store(plan, i, {"status": "ok", "metrics": metrics(report), "run": report.get("run"), "cpu_seconds": cpu_seconds})
         else:
             _store(plan, i, {"status": "failed", "error": result})
         done += 1

@@ -198,3 +198,25 @@ def test_the_command_writes_the_tables_and_says_which_cell_failed(tmp_path, caps
     assert "| default | seed 0 | 0 | paper | " in summary and "| default | uncatalogued | 0 | paper | failed: " in summary
     report = json.loads(next((out / "cells").glob("*/report.json")).read_text())
     assert report["config"]["learner"] == "default" and report["config"]["model"]["planning"]["gate"] == 0.995
+
+
+def test_an_option_the_parser_converts_is_checked_by_the_parser_s_own_converter():
+    from agent.evaluation.sweep import OptionSpec
+
+    def share(text):
+        if not 0.0 <= float(text) <= 1.0:
+            raise ValueError(f"a rate is between 0 and 1, got {text}")
+        return float(text)
+
+    options = {"mistakes": OptionSpec(float, 0.0, flag="--mistakes", check=share), "seed": OptionSpec(int, 0, flag="--seed")}
+    with pytest.raises(SpecError, match=r"^data\[0\]\.generate\.mistakes: a rate is between 0 and 1, got 1.5$"):
+        parse_spec({"data": [{"generate": {"mistakes": 1.5}}]}, ROOT, options)
+    ok = parse_spec({"data": [{"generate": {"mistakes": 0.1}}, {"generate": {"mistakes": 0}}]}, ROOT, options)
+    assert ok.data[0].generate == (("mistakes", 0.1),) and ok.data[1].generate == ()
+
+
+def test_protocols_pass_through_to_those_the_evaluation_has():
+    spec = parse_spec({"data": [{"file": str(DEMOS)}], "protocols": ["paper", "corrections"]}, ROOT, generate_options(),
+                      protocols=("paper", "corrections"))
+    assert [c.protocol for c in spec.cells()] == ["paper", "corrections"]
+    assert len(set(keys_of(spec))) == 2
