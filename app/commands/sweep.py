@@ -320,7 +320,8 @@ def _write_parquet(path: Path, table: list[dict[str, Any]]) -> Path | None:
     return path
 
 
-def make_executor(args: argparse.Namespace) -> Any:
+def make_executor(args: argparse.Namespace, cells: int) -> Any:
+    """Ray at --ray; else local processes, no more than there are cells to run."""
     import os
 
     if args.ray:
@@ -329,7 +330,7 @@ def make_executor(args: argparse.Namespace) -> Any:
         return RayExecutor(args.ray)
     from app.sweep_tasks import LocalExecutor
 
-    return LocalExecutor(args.workers if args.workers is not None else os.cpu_count() or 1)
+    return LocalExecutor(min(cells, args.workers if args.workers is not None else os.cpu_count() or 1))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -347,7 +348,7 @@ def run(args: argparse.Namespace) -> int:
     todo = len(plan.pending())
     ran = 0
     if todo:
-        executor = make_executor(args)
+        executor = make_executor(args, todo)
         try:
             ran = execute(plan, executor, ProgressBar(desc="sweeping", unit="cell"))
         finally:
