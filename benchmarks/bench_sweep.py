@@ -58,7 +58,9 @@ def start_head(temp: str) -> tuple[subprocess.Popen[bytes], str]:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     log = Path(temp) / "head.log"
-    env = os.environ | {"RAY_USAGE_STATS_ENABLED": "0", "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    # Ray starts its workers at niceness 15: on a machine shared with other jobs they would yield to all of
+    # them, while local workers do not. 0 compares the executors, not the priorities.
+    env = os.environ | {"RAY_USAGE_STATS_ENABLED": "0", "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_worker_niceness": "0"}
     with open(log, "w") as fh:
         process = subprocess.Popen([str(BIN / "ray"), "start", "--head", "--block", "--port", str(port), "--node-ip-address",
                                     "127.0.0.1", "--num-cpus", "2", "--include-dashboard", "false", "--disable-usage-stats",
