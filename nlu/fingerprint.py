@@ -35,6 +35,24 @@ def blis_kernel() -> str:
         return "unknown"
 
 
+SIMD_LEVELS = ("AVX512_SKX", "AVX512F", "AVX2", "AVX", "SSE42")
+"""numpy's dispatch targets, widest first: the first one this CPU has names its level."""
+
+
+def simd_level() -> str:
+    """The widest SIMD level numpy dispatches to on this CPU, e.g. 'AVX512_SKX' or 'AVX2'.
+
+    numpy picks its loops by CPU at run time, and wider loops round sums differently, so the same
+    inputs, versions and blis kernel can train other bits on another CPU (seen 2026-12-24: the model
+    shipped then, rebuilt on an AVX-512 machine, differed in every weight file).
+    """
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+    except ImportError:
+        return "unknown"
+    return next((level for level in SIMD_LEVELS if features.get(level)), "baseline")
+
+
 def _version(name: str) -> str:
     try:
         return version(name)
@@ -49,6 +67,7 @@ def training_environment() -> dict[str, str]:
         "machine": platform.machine(),
         **{name: _version(name) for name in LIBRARIES},
         "blis_kernel": blis_kernel(),
+        "numpy_simd": simd_level(),
     }
 
 
