@@ -84,7 +84,7 @@ RELATION_ID = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
 DEFINITIONS_FILE = "relations.toml"
-RECORD_KEYS = frozenset({"phrase", "command", "references", "frame", "stacks", "baseline", "judge", "task"})
+RECORD_KEYS = frozenset({"phrase", "command", "references", "frame", "stacks", "radius", "baseline", "judge", "task"})
 """The keys a record may have (a misspelt one is an error, not silently a default)."""
 
 
@@ -103,6 +103,9 @@ class RelationDefinition:
     """The target rests on its (first) reference, not on the table ("on top of")."""
     task: dict[str, Any] = field(default_factory=dict)
     """Which random tasks are worth demonstrating (sim/demos.py): {condition: threshold}."""
+    radius: str = "exact"
+    """Which way more of the radius is still the relation: "at_least" (far from), "at_most"
+    (close to), or "exact" (either way is less of it)."""
 
     @property
     def id(self) -> str:
@@ -128,13 +131,16 @@ def parse_definitions(data: dict[str, Any], source: str = DEFINITIONS_FILE) -> t
             stacks = rec.get("stacks", False)
             if not isinstance(stacks, bool):
                 raise ValueError(f"stacks must be true or false, got {stacks!r}")
+            radius = rec.get("radius", "exact")
+            if radius not in RADIUS_SIDES:
+                raise ValueError(f"radius must be one of {', '.join(RADIUS_SIDES)}, got {radius!r}")
         except KeyError as e:
             raise ValueError(f"{source}: relation {rid!r}: missing key {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:
             raise ValueError(f"{source}: relation {rid!r}: {e}") from None
         if not RELATION_ID.match(rid):
             raise ValueError(f"{source}: relation id must be lower_snake_case: {rid!r}")
-        out.append(RelationDefinition(spec, str(rec.get("command", spec.phrase)), baseline, judge, stacks, task))
+        out.append(RelationDefinition(spec, str(rec.get("command", spec.phrase)), baseline, judge, stacks, task, radius))
     return tuple(out)
 
 
@@ -163,6 +169,17 @@ def stacks(relation_id: str) -> bool:
     """
     record = definition(relation_id)
     return record is not None and record.stacks
+
+
+RADIUS_SIDES = {"exact": 0, "at_least": 1, "at_most": -1}
+"""A record's `radius` and the side (+1 larger, -1 smaller) on which more radius is still fine."""
+
+
+def radius_side(relation_id: str) -> int:
+    """+1 if a larger radius than demonstrated is still the relation ("far from"), -1 if a smaller
+    one is ("closer"), 0 otherwise; a relation taught at run time is exact."""
+    record = definition(relation_id)
+    return 0 if record is None else RADIUS_SIDES[record.radius]
 
 
 def command_phrase(spec: RelationSpec) -> str:

@@ -204,6 +204,7 @@ class LongTermMemory:
             frame = d.pop("frame")
             shares = tuple((str(rel), float(share)) for rel, share in frame.get("contact_shares", ()))
             frame |= {"stacking": tuple(frame.get("stacking", ())), "contact_shares": shares}
+            d["one_sided"] = tuple(str(rel) for rel in d.get("one_sided", ()))
             config = ModelConfig(frame=FrameConfig(**frame),
                                  prior=None if prior is None else PriorConfig(**prior),
                                  planning=None if planning is None else PlanningConfig(**planning),
@@ -610,11 +611,13 @@ def _command_of(demo_json: str) -> str | None:
 def _config_json(config: ModelConfig) -> str:
     """How a ModelConfig is stored (meta 'model_config'), and compared with the one a memory is opened with.
 
-    A frame without contact shares is stored without the field, as before it existed, so that the
-    files learned then still name their configuration."""
+    A frame without contact shares, and a config without one-sided radii, are stored without those
+    fields, as before they existed, so that the files learned then still name their configuration."""
     d = asdict(config)
     if not d["frame"]["contact_shares"]:
         del d["frame"]["contact_shares"]
+    if not d["one_sided"] and not d["one_sided_shift"]:
+        del d["one_sided"], d["one_sided_shift"]
     return json.dumps(d, sort_keys=True)
 
 

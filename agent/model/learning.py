@@ -12,7 +12,7 @@ them when that demonstration arrived) see the very same stream:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence, cast
 
 import numpy as np
@@ -23,7 +23,7 @@ from agent.model.predictive import Predictive, PriorConfig, region_bound
 from agent.model.robust import Consensus, RobustConfig, consensus, weighted_predictive
 from agent.core.defaults import DEFAULT_LEARNER, PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.planning import REDRAWS as REDRAWS, PlanningConfig  # REDRAWS re-exported with its config
-from agent.core.relations import FrameMode, RelationSpec
+from agent.core.relations import FrameMode, RelationSpec, radius_side
 from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
@@ -56,6 +56,13 @@ class ModelConfig:
     robust: RobustConfig | None = None
     """Which samples the predictive believes (agent.model.robust; needs a prior and the samples);
     None: every sample, as stored."""
+    one_sided: tuple[str, ...] = ()
+    """Relations whose radius counts one-sided, in the direction their record declares
+    (templates/relations.toml `radius`, agent.core.relations.radius_side): "far from" is at least
+    the demonstrated distance. Needs a prior (the predictive); () or none: both sides, as the paper."""
+    one_sided_shift: float = 0.0
+    """The ranking density's mean moved this many radius standard deviations to the safe side
+    (of the `one_sided` relations); the region `accepts` is not moved."""
 
     def __post_init__(self) -> None:
         if self.augment_copies < 0:
@@ -71,10 +78,17 @@ marble keeps half the centre distance a gap would lose and a tray half the gap a
 would (docs/model.md, "Sizes far from the demonstrated ones": 1/4 scored higher on seed 100 but
 gives large objects up; 1/2 held out as well or better)."""
 
+ONE_SIDED = ("far_from", "closer", "farther", "close_to")
+ONE_SIDED_SHIFT = 3.0
+"""The default learner reads these relations' radii one-sided and ranks 3 standard deviations to
+the safe side: a teacher shows "far from" near the limit, and half a Gaussian's region lies on
+its wrong side (docs/model.md, "Imperfect teachers"; chosen on the seed-100 teachers, 3 = 4 there)."""
+
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),
     DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware", contact_shares=FAR_FROM_SHARES),
-                                 augment_copies=0, prior=PriorConfig(), planning=PlanningConfig(), robust=RobustConfig()),
+                                 augment_copies=0, prior=PriorConfig(), planning=PlanningConfig(), robust=RobustConfig(),
+                                 one_sided=ONE_SIDED, one_sided_shift=ONE_SIDED_SHIFT),
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
@@ -212,6 +226,10 @@ class LearnedModel:
                 assert self.samples is not None
                 self._predictive[case] = weighted_predictive(self.samples, agreement.weights, self.config.prior,
                                                              case, self.config.kappa_max)
+            side = radius_side(self.spec.id) if self.spec.id in self.config.one_sided else 0
+            if side:
+                self._predictive[case] = replace(self._predictive[case], open_side=side,
+                                                             shift=self.config.one_sided_shift)
         return self._predictive[case]
 
     def consensus(self, case: str) -> Consensus | None:

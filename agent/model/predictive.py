@@ -92,6 +92,11 @@ class Predictive:
     cov: np.ndarray
     mu_phi: float
     kappa: float
+    open_side: int = 0
+    """+1: a radius beyond the mean counts as at the mean ("far from": at least that far), -1: one
+    below it does ("closer"), 0: both sides count (agent.core.relations.radius_side)."""
+    shift: float = 0.0
+    """The ranking density's mean moved this many radius standard deviations towards `open_side`."""
 
     @classmethod
     def of(cls, dist: CylindricalDistribution, prior: PriorConfig, case: str) -> Predictive:
@@ -120,11 +125,17 @@ class Predictive:
         det = s00 * s11 - s01 * s01
         return s11 / det, -s01 / det, s00 / det, -0.5 * math.log(det) - math.log(2 * math.pi)
 
-    def _quadratic(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(Mahalanobis distance² of (r, h), cos of the azimuth's offset from the mean)."""
+    def _quadratic(self, coords: np.ndarray, ranking: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(Mahalanobis distance² of (r, h), cos of the azimuth's offset from the mean); `ranking`:
+        from the shifted mean (`shift`)."""
         c = np.atleast_2d(np.asarray(coords, float))
         a, b, cc, _ = self._precision
-        dr, dh = c[:, 0] - self.mean[0], c[:, 2] - self.mean[1]
+        r0 = self.mean[0]
+        if ranking and self.shift and self.open_side:
+            r0 = r0 + self.open_side * self.shift * math.sqrt(float(self.cov[0, 0]))
+        dr, dh = c[:, 0] - r0, c[:, 2] - self.mean[1]
+        if self.open_side:
+            dr = np.where(self.open_side * dr > 0.0, 0.0, dr)
         return a * dr * dr + 2.0 * b * dr * dh + cc * dh * dh, np.cos(c[:, 1] - self.mu_phi)
 
     def distance_parts(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -142,13 +153,15 @@ class Predictive:
         return self.squared_distance(coords) <= chi2_3(level)
 
     def logpdf(self, coords: np.ndarray) -> np.ndarray:
-        z2, cos = self._quadratic(coords)
+        z2, cos = self._quadratic(coords, ranking=True)
         return self._log_density(z2, cos)
 
     def logpdf_and_typical(self, coords: np.ndarray, level: float | None) -> tuple[np.ndarray, np.ndarray]:
         """`logpdf` and `typical` from one pass (level None: all typical)."""
         z2, cos = self._quadratic(coords)
         typical = np.ones(len(z2), bool) if level is None else z2 + 2.0 * self.kappa * (1.0 - cos) <= chi2_3(level)
+        if self.shift and self.open_side:
+            z2 = self._quadratic(coords, ranking=True)[0]
         return self._log_density(z2, cos), typical
 
     def _log_density(self, z2: np.ndarray, cos: np.ndarray) -> np.ndarray:
