@@ -616,8 +616,8 @@ def _config_json(config: ModelConfig) -> str:
     d = asdict(config)
     if not d["frame"]["contact_shares"]:
         del d["frame"]["contact_shares"]
-    if not d["one_sided"] and not d["one_sided_shift"]:
-        del d["one_sided"], d["one_sided_shift"]
+    if not d["one_sided"] and not d["one_sided_shift"] and d["one_sided_closed"] == 1.0:
+        del d["one_sided"], d["one_sided_shift"], d["one_sided_closed"]
     return json.dumps(d, sort_keys=True)
 
 

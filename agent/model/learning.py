@@ -63,12 +63,17 @@ class ModelConfig:
     one_sided_shift: float = 0.0
     """The ranking density's mean moved this many radius standard deviations to the safe side
     (of the `one_sided` relations); the region `accepts` is not moved."""
+    one_sided_closed: float = 1.0
+    """The region of a `one_sided` relation on its closed side: radius offsets count this many
+    times (1.5: the region ends 1/1.5 as far below the mean as it did)."""
 
     def __post_init__(self) -> None:
         if self.augment_copies < 0:
             raise ValueError(f"augment_copies must be >= 0, got {self.augment_copies}")
         if not self.augment_sigma >= 0:
             raise ValueError(f"augment_sigma must be >= 0, got {self.augment_sigma}")
+        if not self.one_sided_closed >= 1.0:
+            raise ValueError(f"one_sided_closed must be >= 1, got {self.one_sided_closed}")
 
 
 FAR_FROM_SHARES = (("far_from", 0.5),)
@@ -80,15 +85,19 @@ gives large objects up; 1/2 held out as well or better)."""
 
 ONE_SIDED = ("far_from", "closer", "farther", "close_to")
 ONE_SIDED_SHIFT = 3.0
-"""The default learner reads these relations' radii one-sided and ranks 3 standard deviations to
-the safe side: a teacher shows "far from" near the limit, and half a Gaussian's region lies on
-its wrong side (docs/model.md, "Imperfect teachers"; chosen on the seed-100 teachers, 3 = 4 there)."""
+ONE_SIDED_CLOSED = 1.5
+"""The default learner reads these relations' radii one-sided, ranks 3 standard deviations to
+the safe side and ends the region 1/1.5 as far on the other: a teacher shows "far from" near the
+limit, and half a Gaussian's region lies on its wrong side (docs/model.md, "One-sided radii";
+chosen on the seed-100 teachers: shift 3 = 4 there; closed 2 and 3 scored higher but cost the
+careful teachers their "all after 10")."""
 
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),
     DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware", contact_shares=FAR_FROM_SHARES),
                                  augment_copies=0, prior=PriorConfig(), planning=PlanningConfig(), robust=RobustConfig(),
-                                 one_sided=ONE_SIDED, one_sided_shift=ONE_SIDED_SHIFT),
+                                 one_sided=ONE_SIDED, one_sided_shift=ONE_SIDED_SHIFT,
+                                 one_sided_closed=ONE_SIDED_CLOSED),
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
@@ -229,7 +238,8 @@ class LearnedModel:
             side = radius_side(self.spec.id) if self.spec.id in self.config.one_sided else 0
             if side:
                 self._predictive[case] = replace(self._predictive[case], open_side=side,
-                                                             shift=self.config.one_sided_shift)
+                                                 shift=self.config.one_sided_shift,
+                                                 closed_scale=self.config.one_sided_closed)
         return self._predictive[case]
 
     def consensus(self, case: str) -> Consensus | None:

@@ -97,6 +97,9 @@ class Predictive:
     below it does ("closer"), 0: both sides count (agent.core.relations.radius_side)."""
     shift: float = 0.0
     """The ranking density's mean moved this many radius standard deviations towards `open_side`."""
+    closed_scale: float = 1.0
+    """With `open_side`: the region's radius offsets on the other side count this many times (the
+    demonstrations lie near the limit, so less than them is suspect sooner); not the ranking's."""
 
     @classmethod
     def of(cls, dist: CylindricalDistribution, prior: PriorConfig, case: str) -> Predictive:
@@ -135,7 +138,7 @@ class Predictive:
             r0 = r0 + self.open_side * self.shift * math.sqrt(float(self.cov[0, 0]))
         dr, dh = c[:, 0] - r0, c[:, 2] - self.mean[1]
         if self.open_side:
-            dr = np.where(self.open_side * dr > 0.0, 0.0, dr)
+            dr = np.where(self.open_side * dr > 0.0, 0.0, dr if ranking else dr * self.closed_scale)
         return a * dr * dr + 2.0 * b * dr * dh + cc * dh * dh, np.cos(c[:, 1] - self.mu_phi)
 
     def distance_parts(self, coords: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -72,3 +72,20 @@ def test_a_shifted_ranking_prefers_the_safe_side_without_moving_the_region():
     coords = np.array([[0.3, 0.0, 0.0], [0.1, 0.0, 0.0]])
     assert shifted.logpdf(coords)[1] > shifted.logpdf(coords)[0]
     np.testing.assert_array_equal(shifted.squared_distance(coords), plain.squared_distance(coords))
+
+
+def test_on_the_closed_side_the_region_ends_sooner_by_the_closed_scale():
+    p = Predictive(np.array([0.3, 0.0]), np.diag([0.01, 0.01]), 0.0, 10.0, open_side=1, closed_scale=1.5)
+    assert p.squared_distance(np.array([[0.2, 0.0, 0.0]])) == pytest.approx([2.25])
+
+
+def test_the_closed_scale_does_not_move_the_ranking():
+    plain = Predictive(np.array([0.3, 0.0]), np.diag([0.01, 0.01]), 0.0, 10.0, open_side=1)
+    scaled = replace(plain, closed_scale=1.5)
+    coords = np.array([[0.2, 0.0, 0.0], [0.35, 0.0, 0.0]])
+    np.testing.assert_allclose(scaled.logpdf(coords), plain.logpdf(coords))
+
+
+def test_a_closed_scale_below_one_is_refused():
+    with pytest.raises(ValueError, match="one_sided_closed must be >= 1"):
+        replace(LEARNERS["default"], one_sided_closed=0.5)
