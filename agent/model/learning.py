@@ -12,7 +12,7 @@ them when that demonstration arrived) see the very same stream:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence, cast
 
 import numpy as np
@@ -23,7 +23,7 @@ from agent.model.predictive import Predictive, PriorConfig, region_bound
 from agent.model.robust import Consensus, RobustConfig, consensus, weighted_predictive
 from agent.core.defaults import DEFAULT_LEARNER, PAPER_CANDIDATES, PAPER_LEARNER
 from agent.core.planning import REDRAWS as REDRAWS, PlanningConfig  # REDRAWS re-exported with its config
-from agent.core.relations import FrameMode, RelationSpec
+from agent.core.relations import FrameMode, RelationSpec, radius_side
 from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
 
@@ -56,12 +56,24 @@ class ModelConfig:
     robust: RobustConfig | None = None
     """Which samples the predictive believes (agent.model.robust; needs a prior and the samples);
     None: every sample, as stored."""
+    one_sided: tuple[str, ...] = ()
+    """Relations whose radius counts one-sided, in the direction their record declares
+    (templates/relations.toml `radius`, agent.core.relations.radius_side): "far from" is at least
+    the demonstrated distance. Needs a prior (the predictive); () or none: both sides, as the paper."""
+    one_sided_shift: float = 0.0
+    """The ranking density's mean moved this many radius standard deviations to the safe side
+    (of the `one_sided` relations); the region `accepts` is not moved."""
+    one_sided_closed: float = 1.0
+    """The region of a `one_sided` relation on its closed side: radius offsets count this many
+    times (1.5: the region ends 1/1.5 as far below the mean as it did)."""
 
     def __post_init__(self) -> None:
         if self.augment_copies < 0:
             raise ValueError(f"augment_copies must be >= 0, got {self.augment_copies}")
         if not self.augment_sigma >= 0:
             raise ValueError(f"augment_sigma must be >= 0, got {self.augment_sigma}")
+        if not self.one_sided_closed >= 1.0:
+            raise ValueError(f"one_sided_closed must be >= 1, got {self.one_sided_closed}")
 
 
 FAR_FROM_SHARES = (("far_from", 0.5),)
@@ -71,10 +83,21 @@ marble keeps half the centre distance a gap would lose and a tray half the gap a
 would (docs/model.md, "Sizes far from the demonstrated ones": 1/4 scored higher on seed 100 but
 gives large objects up; 1/2 held out as well or better)."""
 
+ONE_SIDED = ("far_from", "closer", "farther", "close_to")
+ONE_SIDED_SHIFT = 3.0
+ONE_SIDED_CLOSED = 1.5
+"""The default learner reads these relations' radii one-sided, ranks 3 standard deviations to
+the safe side and ends the region 1/1.5 as far on the other: a teacher shows "far from" near the
+limit, and half a Gaussian's region lies on its wrong side (docs/model.md, "One-sided radii";
+chosen on the seed-100 teachers: shift 3 = 4 there; closed 2 and 3 scored higher but cost the
+careful teachers their "all after 10")."""
+
 LEARNERS: dict[str, ModelConfig] = {
     PAPER_LEARNER: ModelConfig(),
     DEFAULT_LEARNER: ModelConfig(frame=FrameConfig(kind="size_aware", contact_shares=FAR_FROM_SHARES),
-                                 augment_copies=0, prior=PriorConfig(), planning=PlanningConfig(), robust=RobustConfig()),
+                                 augment_copies=0, prior=PriorConfig(), planning=PlanningConfig(), robust=RobustConfig(),
+                                 one_sided=ONE_SIDED, one_sided_shift=ONE_SIDED_SHIFT,
+                                 one_sided_closed=ONE_SIDED_CLOSED),
 }
 """The learners a user can choose (`--learner`, agent.core.defaults.LEARNER_NAMES); DEFAULT_LEARNER
 is the command line's default, PAPER_LEARNER the library's."""
@@ -212,6 +235,11 @@ class LearnedModel:
                 assert self.samples is not None
                 self._predictive[case] = weighted_predictive(self.samples, agreement.weights, self.config.prior,
                                                              case, self.config.kappa_max)
+            side = radius_side(self.spec.id) if self.spec.id in self.config.one_sided else 0
+            if side:
+                self._predictive[case] = replace(self._predictive[case], open_side=side,
+                                                 shift=self.config.one_sided_shift,
+                                                 closed_scale=self.config.one_sided_closed)
         return self._predictive[case]
 
     def consensus(self, case: str) -> Consensus | None:
