@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import importlib
 import platform
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -47,8 +48,8 @@ def simd_level() -> str:
     shipped then, rebuilt on an AVX-512 machine, differed in every weight file).
     """
     try:
-        from numpy._core._multiarray_umath import __cpu_features__ as features
-    except ImportError:
+        features: dict[str, bool] = importlib.import_module("numpy._core._multiarray_umath").__cpu_features__
+    except (ImportError, AttributeError):
         return "unknown"
     return next((level for level in SIMD_LEVELS if features.get(level)), "baseline")
 
