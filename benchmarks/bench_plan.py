@@ -9,7 +9,7 @@ Upright targets are checked by the compiled pass (sim/_native.c); --numpy checks
 numpy reference instead, --exact with pybullet for every pair.
 
     .venv/bin/python benchmarks/bench_plan.py [--learner default|paper] [--plans 600] [--candidates N] [--numpy | --exact]
-    .venv/bin/python benchmarks/bench_plan.py --demos /work/data25/imperfect-s100.jsonl --densest 20 [--fit-first 1]
+    .venv/bin/python benchmarks/bench_plan.py --demos data/teachers/imperfect-s100.jsonl --densest 20 [--fit-first 1]
 
 With --demos FILE the tasks are the file's own (its demonstrations' initial scenes; --densest K:
 the K with the most objects, ties by id) and each relation's model is fitted to all of the file's

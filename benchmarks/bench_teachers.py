@@ -1,7 +1,7 @@
 """The learner table's figures: every data set x learner x teacher's protocol, by the real evaluation.
 
     .venv/bin/python benchmarks/bench_teachers.py                                  # data/demos.jsonl; paper, default; paper, corrections
-    .venv/bin/python benchmarks/bench_teachers.py --demos imperfect-s100=/work/data25/imperfect-s100.jsonl --markdown
+    .venv/bin/python benchmarks/bench_teachers.py --demos imperfect-s100=data/teachers/imperfect-s100.jsonl --markdown
     .venv/bin/python benchmarks/bench_teachers.py --learners default --set planning.gate=0.99 --json /tmp/gate.json
     .venv/bin/python benchmarks/bench_teachers.py --no-default-demos --demos s7=/tmp/demos7.jsonl --protocols corrections
 
