@@ -681,11 +681,11 @@ class DialogueManager:
             self._say("holds_unknown", **fields)
             return
         now = self.world.observe()
-        verdict = holds(model, Task(now, spec.id, request.target, tuple(request.references)), demos,
-                        start=self._start_of(request.target, now))
+        task = Task(now, spec.id, request.target, tuple(request.references))
+        verdict = holds(model, task, demos, start=self._start_of(request.target, now))
         if verdict is None:
             self._say("holds_too_few", **fields)
-        elif not verdict and not _agrees(model, Task(now, spec.id, request.target, tuple(request.references))):
+        elif not verdict and not _agrees(model, task):
             self._say("holds_undecided", **fields)
         else:
             self._say("holds_yes" if verdict else "holds_no", **fields)
