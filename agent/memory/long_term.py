@@ -137,7 +137,7 @@ class LongTermMemory:
             app_id = self._conn.execute("PRAGMA application_id").fetchone()[0]
             tables = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as e:
-            raise self._error(f"not a spatial-teach memory (not an SQLite database: {e})") from None
+            raise self._read_error(e, "not a spatial-teach memory (not an SQLite database: {})") from None
         return int(app_id), tables
 
     def _check_or_create(self) -> None:
@@ -536,10 +536,13 @@ class LongTermMemory:
         try:
             return self._conn.execute(sql, params)
         except sqlite3.DatabaseError as e:
-            raise self._error(f"cannot read the memory ({e})") from None
+            raise self._read_error(e, "cannot read the memory ({})") from None
 
     def _error(self, message: str) -> MemoryFileError:
         return MemoryFileError(f"{self.path}: {message}")
+
+    def _read_error(self, e: sqlite3.DatabaseError, message: str) -> MemoryFileError:
+        return _file_error(self.path, e, message)
 
     def _parse_spec(self, text: str) -> RelationSpec:
         try:
@@ -621,27 +624,43 @@ def _config_json(config: ModelConfig) -> str:
     return json.dumps(d, sort_keys=True)
 
 
+LOCK_WAIT = 10.0
+"""Seconds to wait for a memory another program holds locked before saying it is locked."""
+
+
 def _connect(path: str, read_only: bool) -> sqlite3.Connection:
     """An autocommit connection (we issue BEGIN/COMMIT ourselves) with a durable rollback journal.
 
     Never creates folders: a memory path in a folder that does not exist is a typo far more
     often than a wish (app.compose creates the default folder).
     """
-    target = path
+    target, uri = path, False
     if path != ":memory:":
         p = Path(path)
+        # A path the person gave is a plain path, even "file:x?mode=memory": this SQLite reads any name
+        # that starts with "file:" as a URI, so a relative one is given with its "./".
+        target = path if p.is_absolute() else f"./{path}"
         if p.is_dir():
             raise MemoryFileError(f"{path}: is a directory, not a memory file")
         if not p.parent.is_dir():
             raise MemoryFileError(f"{path}: its folder {p.parent} does not exist; create it or choose another path")
+        if p.exists() and not p.is_file():  # a pipe or a device: SQLite's open would hang or read garbage
+            raise MemoryFileError(f"{path}: not a regular file, so not a memory file")
         if read_only:
             if not p.exists():
                 raise MemoryFileError(f"{path}: no such memory file")
-            target = f"file:{quote(str(p.resolve()))}?mode=ro"
+            target, uri = f"file:{quote(str(p.resolve()))}?mode=ro", True
     try:
-        conn = sqlite3.connect(target, isolation_level=None, timeout=10.0, uri=target.startswith("file:"))
+        conn = sqlite3.connect(target, isolation_level=None, timeout=LOCK_WAIT, uri=uri)
         if not read_only:
             conn.execute("PRAGMA synchronous = FULL")
     except sqlite3.DatabaseError as e:
-        raise MemoryFileError(f"{path}: not a spatial-teach memory, or unreadable ({e})") from None
+        raise _file_error(path, e, "not a spatial-teach memory, or unreadable ({})") from None
     return conn
+
+
+def _file_error(path: str, e: sqlite3.DatabaseError, message: str) -> MemoryFileError:
+    """`message` (with the error for {}), except that a lock held past LOCK_WAIT by another program is said as such."""
+    if isinstance(e, sqlite3.OperationalError) and "locked" in str(e):
+        return MemoryFileError(f"{path}: locked by another program (waited {LOCK_WAIT:g} s); try again when it is done")
+    return MemoryFileError(f"{path}: {message.format(e)}")

@@ -50,20 +50,32 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.action in ("forget", "undo"):
         return _forget(path, args.id) if args.action == "forget" else _undo(path)
-    with LongTermMemory(path, read_only=args.action != "reset") as memory:
+    if args.action == "reset":
+        return _reset(path, args.yes)
+    with LongTermMemory(path, read_only=True) as memory:
         if args.action == "show":
             print(f"memory: {path} ({len(memory)} demonstration{'' if len(memory) == 1 else 's'})")
             for line in describe(memory):
                 print(line)
         elif args.action == "export":
             _export(args.file, memory.demonstrations())
-        elif args.action == "reset":
-            n = len(memory)
-            if not args.yes and not _confirm(f"Forget all {n} demonstrations and every learned model in {path}? [y/N] "):
-                print("nothing changed")
-                return 1
-            memory.reset()
-            print(f"forgot {n} demonstrations; {path} is empty now")
+    return 0
+
+
+def _reset(path: Path, yes: bool) -> int:
+    """Forget everything, having asked first: the question is put before the file is opened for writing,
+    and it is opened under the settings it was fitted with, so a declined reset changes no byte."""
+    from agent.memory.long_term import LongTermMemory
+
+    with LongTermMemory(path, read_only=True) as looked:
+        n, config = len(looked), looked.config
+    if not yes and not _confirm(f"Forget all {n} demonstrations and every learned model in {path}? [y/N] "):
+        print("nothing changed")
+        return 1
+    with LongTermMemory(path, config=config) as memory:
+        n = len(memory)
+        memory.reset()
+    print(f"forgot {n} demonstrations; {path} is empty now")
     return 0
 
 

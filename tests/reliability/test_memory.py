@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import multiprocessing
+import os
 import sqlite3
 
 import pytest
 
 from agent.core.errors import MemoryFileError
 from agent.core.relations import RelationSpec
+from agent.memory import long_term
 from agent.memory.long_term import LongTermMemory
+from agent.model.learning import learner_config
 from tests.agent.helpers import demo
 from tests.reliability.conftest import spatial_teach
 
@@ -120,3 +123,49 @@ def test_taught_ids_continue_after_the_newest_and_reuse_after_undo(tmp_path):
         assert ids == ["right_of-001", "right_of-002", "right_of-003"]
         assert m.add_taught(demo("right_of", (0.25, 0.1), "x"))[0].id == "right_of-003"
         assert m.add_taught(demo("behind", (0.0, 0.3), "x"))[0].id == "behind-001"
+
+
+def test_a_memory_path_that_looks_like_an_sqlite_uri_is_a_plain_file(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with LongTermMemory("file:x?mode=memory") as m:
+        m.add_taught(demo("right_of", (0.25, 0.1), "ignored"))
+    assert (tmp_path / "file:x?mode=memory").is_file()
+    with LongTermMemory("file:x?mode=memory", read_only=True) as m:
+        assert len(m) == 1
+
+
+def test_a_named_pipe_is_refused_before_sqlite_opens_it(tmp_path):
+    pipe = tmp_path / "memory.sqlite"
+    os.mkfifo(pipe)
+    with pytest.raises(MemoryFileError, match="not a regular file"):
+        LongTermMemory(pipe, read_only=True)
+    run = spatial_teach(tmp_path, "memory", "--memory", str(pipe), "show", timeout=60)
+    assert run.returncode == 3 and b"not a regular file" in run.stderr
+
+
+def test_a_memory_locked_by_another_program_is_reported_as_locked(tmp_path, monkeypatch):
+    path = tmp_path / "m.sqlite"
+    LongTermMemory(path).close()
+    holder = sqlite3.connect(path, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    monkeypatch.setattr(long_term, "LOCK_WAIT", 0.2)
+    try:
+        with pytest.raises(MemoryFileError, match="locked by another program"):
+            LongTermMemory(path)
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()
+
+
+def test_a_declined_reset_of_a_memory_fitted_by_another_learner_changes_no_byte(tmp_path):
+    path = tmp_path / "m.sqlite"
+    with LongTermMemory(path, config=learner_config("default")) as m:
+        m.add_taught(demo("right_of", (0.25, 0.1), "ignored"))
+    before = path.read_bytes()
+    run = spatial_teach(tmp_path, "memory", "--memory", str(path), "reset")
+    assert run.returncode == 1 and b"refusing to reset without --yes" in run.stderr
+    assert path.read_bytes() == before
+    run = spatial_teach(tmp_path, "memory", "--memory", str(path), "reset", "--yes")
+    assert run.returncode == 0, run.stderr
+    with LongTermMemory(path, read_only=True) as m:
+        assert len(m) == 0
