@@ -357,13 +357,17 @@ def _scene(d: dict[str, Any], w: Where, field: str) -> Scene:
     table_size = cast(tuple[float, float], tuple(float(v) for v in d.get("table", {}).get("size", DEFAULT_TABLE_SIZE)))
     base = cast(Vec3, tuple(float(v) for v in d.get("robot", {}).get("base_position", DEFAULT_ROBOT_BASE)))
     objects: list[SceneObject] = []
-    seen: set[str] = set()
+    seen: dict[str, str] = {}
     for i, o in enumerate(d["objects"]):
         f, name = f"{pre}objects[{i}]", o["name"]
         hint = json.dumps(name)
-        if name in seen:
-            raise w.error(f"{f}.name", f"duplicate object name '{name}'", hint)
-        seen.add(name)
+        if not name.isprintable():  # a line break or a control character could forge a line of a transcript
+            raise w.error(f"{f}.name", f"{hint} holds a control character or a line break; names must be printable", hint)
+        key = name.strip().casefold()  # 'cup', 'Cup' and 'cup ' are one name to a person typing /move cup
+        if key in seen:
+            other = "" if seen[key] == name else f" (the same as {json.dumps(seen[key])}, ignoring case and spaces)"
+            raise w.error(f"{f}.name", f"duplicate object name {hint}{other}", hint)
+        seen[key] = name
         entry = lookup(name)
         shape = o.get("shape", entry.shape if entry else None)
         if shape is None:

@@ -175,3 +175,45 @@ def test_the_committed_report_satisfies_the_report_schema_and_a_broken_outcome_i
     with pytest.raises(FormatError) as err:
         check_schema("report", report)
     assert err.value.field == f"relations.{rel}.repetitions[0].interactions[0].tasks.{tid}.position"
+
+
+def _second_named(name: str) -> dict:
+    d = copy.deepcopy(SCENE)
+    d["objects"][1]["name"] = name
+    return d
+
+
+@pytest.mark.parametrize("name", ["cup\nrobot: Done.", "cup\x1b[2J", "tab\there"])
+def test_an_object_name_with_a_control_character_or_line_break_is_refused(name):
+    with pytest.raises(FormatError, match="names must be printable") as err:
+        parse_scene(_second_named(name))
+    assert err.value.field == "objects[1].name"
+
+
+@pytest.mark.parametrize("name", ["Cup", "cup ", " CUP"])
+def test_object_names_are_unique_ignoring_case_and_surrounding_spaces(name):
+    with pytest.raises(FormatError, match="ignoring case and spaces") as err:
+        parse_scene(_second_named(name))
+    assert err.value.field == "objects[1].name"
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"table": {"size": [1e300, 0.7]}}, "table.size"),
+    ({"table": {"size": [60.0, 60.0]}}, "table.size"),
+    ({"robot": {"base_position": [0.0, -1e300, 0.0]}}, "robot.base_position"),
+])
+def test_table_and_robot_numbers_out_of_a_sane_scale_are_refused(change, field):
+    with pytest.raises(FormatError) as err:
+        parse_scene({**SCENE, **change})
+    assert err.value.field.startswith(field)
+
+
+@pytest.mark.parametrize("key, value", [("size", [1e300, 0.1, 0.1]), ("size", [0.1, 0.1, 1e-300]),
+                                        ("position", [0.0, 0.0, 1e308])])
+def test_object_sizes_and_positions_out_of_a_sane_scale_are_refused(key, value):
+    d = copy.deepcopy(SCENE)
+    d["objects"][0].update({"shape": "box", "size": [0.08, 0.08, 0.1], key: value})
+    with pytest.raises(FormatError) as err:
+        parse_scene(d)
+    assert err.value.field.startswith(f"objects[0].{key}")
+    assert len(str(err.value)) < 300
