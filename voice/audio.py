@@ -6,38 +6,20 @@ recogniser, the endpointer and the recordings agree on what a sample is.
 
 from __future__ import annotations
 
-import wave
 from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
 
 from agent.core.audio import SAMPLE_RATE, wav_bytes
-from voice.errors import AudioError
+from voice.wav import read_pcm
 
 __all__ = ["SAMPLE_RATE", "LEAD", "duration", "frames", "mix_at_snr", "read_wav", "resample", "stream_frames", "to_int16", "wav_bytes", "write_wav"]
 
 
 def read_wav(path: str | Path | BinaryIO) -> np.ndarray:
-    """The file's audio as 16 kHz mono int16 (channels mixed down, other rates resampled)."""
-    try:
-        with wave.open(path if hasattr(path, "read") else str(path), "rb") as w:  # type: ignore[arg-type]  # mypy does not narrow by hasattr
-            rate, channels, width, n = w.getframerate(), w.getnchannels(), w.getsampwidth(), w.getnframes()
-            raw = w.readframes(n)
-    except (wave.Error, EOFError) as e:
-        raise AudioError(f"{path} is not a PCM WAV file ({e})") from None
-    if width not in (1, 2, 4):
-        raise AudioError(f"{path}: {8 * width}-bit samples are not supported (use 16-bit PCM)")
-    dtype = {1: np.uint8, 2: np.int16, 4: np.int32}[width]
-    x = np.frombuffer(raw, dtype=dtype).astype(np.float64)
-    if width == 1:
-        x = (x - 128.0) * 256.0
-    elif width == 4:
-        x = x / 65536.0
-    if channels > 1:
-        x = x.reshape(-1, channels).mean(axis=1)
-    if x.size == 0:
-        raise AudioError(f"{path} holds no audio")
+    """The file's audio as 16 kHz mono int16: any PCM or float WAV (voice.wav), channels mixed down, other rates resampled."""
+    x, rate = read_pcm(path)
     return to_int16(resample(x, rate))
 
 

@@ -33,7 +33,7 @@ def test_a_file_that_is_not_a_wav_gets_one_sentence(tmp_path: Path, capsys) -> N
     bad.write_text("hello")
     assert main(["transcribe", str(bad)]) == 1
     err = capsys.readouterr().err
-    assert "is not a PCM WAV file" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "is not a WAV file" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def test_say_writes_a_16khz_wav(espeak, tmp_path: Path) -> None:
