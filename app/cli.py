@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import signal
 import sys
 
@@ -51,11 +52,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the program is, so that every `finally` runs (memory, recording, workers)."""
+    """SIGTERM or SIGHUP, raised where the program is, so that every `finally` runs (memory, recording, workers)."""
+
+    def __init__(self, signum: int = signal.SIGTERM) -> None:
+        super().__init__()
+        self.signum = signum
 
 
-def _on_sigterm(signum: int, frame: object) -> None:
-    raise Terminated()
+def _on_signal(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
+ENDING_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+"""Signals that end the program cleanly: killed politely, or its terminal closed (the recording still gets its footer)."""
 
 
 def tolerant_streams() -> None:
@@ -67,11 +76,24 @@ def tolerant_streams() -> None:
             reconfigure(errors=errors)
 
 
+def working_folder_gone() -> bool:
+    """Was the folder the program was started in deleted? Then every relative path is unusable."""
+    try:
+        os.getcwd()
+    except FileNotFoundError:
+        return True
+    return False
+
+
 def main(argv: list[str] | None = None) -> int:
     tolerant_streams()
     args = build_parser().parse_args(argv)
+    if working_folder_gone():
+        print("spatial-teach: the folder you are in no longer exists (it was deleted); "
+              "change to a folder that exists and run it again", file=sys.stderr)
+        return 1
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous = {sig: signal.signal(sig, _on_signal) for sig in ENDING_SIGNALS}
     try:
         return int(args._run(args) or 0)
     except RobotError as e:
@@ -85,9 +107,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spatial-teach: cannot use{where}: {e.strerror or e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as e:
-        terminated = isinstance(e, Terminated)
-        print(f"spatial-teach: {'terminated' if terminated else 'interrupted'}; what was learned so far is kept",
-              file=sys.stderr)
-        return 143 if terminated else 130
+        signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
+        how = {signal.SIGTERM: "terminated", signal.SIGHUP: "its terminal was closed"}.get(signum, "interrupted")
+        try:  # after SIGHUP there may be nowhere left to say it
+            print(f"spatial-teach: {how}; what was learned so far is kept", file=sys.stderr)
+        except OSError:
+            pass
+        return 128 + signum
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

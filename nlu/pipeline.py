@@ -38,7 +38,12 @@ def load(model_path: Path | None = None) -> Any:
     # them first), so building the language's default tokenizer beforehand, 2700 special cases
     # and four regexes, is wasted start-up: it is built bare instead.
     spacy.registry.tokenizers.register(BARE_TOKENIZER, func=_bare_tokenizer)
-    nlp = spacy.load(path, config={"nlp": {"tokenizer": {"@tokenizers": BARE_TOKENIZER}}})
+    try:
+        nlp = spacy.load(path, config={"nlp": {"tokenizer": {"@tokenizers": BARE_TOKENIZER}}})
+    except (ValueError, KeyError, TypeError, OSError) as e:  # a damaged meta.json, config.cfg or weights file
+        reason = next((line.strip()[:200] for line in str(e).splitlines() if line.strip()), type(e).__name__)
+        raise ModelMissingError(f"the language model at {path} cannot be loaded ({reason}); "
+                                f"rebuild it with `{rebuild_command(path)}`") from None
     nlp.add_pipe("entity_ruler", name=RULER, before="ner", config={"phrase_matcher_attr": "LOWER"})
     _install_direct_tok2vec(nlp)
     logger.debug("loaded %s: %s", path, nlp.pipe_names)

@@ -10,11 +10,11 @@ object against the scene, a statement as a command).
 from __future__ import annotations
 
 import re
-import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+from agent.core.template_files import read_toml
 from agent.core.outcomes import REQUESTS
 
 _QUOTES = "'\"`"
@@ -122,8 +122,7 @@ def _is_quoted(phrase: str | None) -> bool:
 
 @lru_cache(maxsize=4)
 def _load(path: Path) -> RequestGrammar:
-    with open(path, "rb") as f:
-        data = tomllib.load(f)
+    data = read_toml(path)
     patterns, stacked = [], []
     for name, body in data["requests"].items():
         if name not in REQUESTS:

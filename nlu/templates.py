@@ -10,10 +10,10 @@ nothing imports spaCy.
 from __future__ import annotations
 
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from agent.core.template_files import read_toml
 from agent.core.paths import templates_dir
 from agent.core.relations import load_definitions
 from agent.core.template_files import files_sha256
@@ -106,8 +106,7 @@ class Templates:
         polite = _lines(d / "polite.txt")
         cues = _lines(d / "cues.txt")
         places = _lines(d / "places.txt")
-        with open(d / "nlu_errors.toml", "rb") as fh:
-            messages = {str(k): str(v) for k, v in tomllib.load(fh).items()}
+        messages = {str(k): str(v) for k, v in read_toml(d / "nlu_errors.toml").items()}
         return cls(
             relations=relations,
             frames=tuple(_lines(d / "frames.txt")),

@@ -18,6 +18,10 @@ from voice.audio import SAMPLE_RATE, read_wav, wav_bytes, write_wav
 from voice.errors import AudioError, SpeakerError
 
 
+MAX_TEXT_CHARS = 2_000
+"""The longest text spoken at once: the robot's longest reply is a few hundred characters."""
+
+
 class EspeakSpeaker:
     """A Speaker (agent.core.ports). With `out_dir`, each reply is written as NNN.wav there instead of played."""
 
@@ -38,6 +42,8 @@ class EspeakSpeaker:
             self.out_dir.mkdir(parents=True, exist_ok=True)
 
     def synthesise(self, text: str) -> np.ndarray:
+        if len(text) > MAX_TEXT_CHARS:  # 131 KB of text made espeak-ng write 4.4 GB of audio
+            raise SpeakerError(f"that is {len(text):,} characters; the robot says at most {MAX_TEXT_CHARS:,} at a time")
         if self._exe is None:
             self.setup()
         assert self._exe is not None

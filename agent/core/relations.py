@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tomllib
 import unicodedata
 from dataclasses import dataclass, field
 from enum import Enum
@@ -24,7 +23,9 @@ from functools import cache
 from pathlib import Path
 from typing import Any, Iterator
 
+from agent.core.errors import FormatError
 from agent.core.paths import templates_dir
+from agent.core.template_files import read_toml
 
 
 class FrameMode(str, Enum):
@@ -148,8 +149,10 @@ def parse_definitions(data: dict[str, Any], source: str = DEFINITIONS_FILE) -> t
 def load_definitions(directory: Path | None = None) -> tuple[RelationDefinition, ...]:
     """The relation records of `directory`/relations.toml (default: the templates directory)."""
     path = Path(directory or templates_dir()) / DEFINITIONS_FILE
-    with open(path, "rb") as fh:
-        return parse_definitions(tomllib.load(fh), str(path))
+    try:
+        return parse_definitions(read_toml(path), str(path))
+    except ValueError as e:  # a record the rules do not allow: its message names the record and the key
+        raise FormatError(str(e).removeprefix(f"{path}: "), str(path)) from None
 
 
 def definition(relation_id: str) -> RelationDefinition | None:

@@ -8,8 +8,26 @@ from __future__ import annotations
 
 import hashlib
 import re
+import tomllib
 from pathlib import Path
-from typing import Iterable
+from typing import Any, Iterable
+
+from agent.core.errors import FormatError
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """A TOML file of templates/; a broken one is a FormatError naming the file and the line, not a traceback."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as e:
+        found = re.search(r"\(at line (\d+), column \d+\)", str(e))
+        reason = str(e)[:found.start()].strip() if found else str(e)
+        raise FormatError(f"not valid TOML: {reason}", str(path), int(found.group(1)) if found else None) from None
+    except UnicodeDecodeError as e:
+        raise FormatError(f"not UTF-8 text ({e.reason})", str(path)) from None
+    except OSError as e:
+        raise FormatError(f"cannot read it ({e.strerror or e})", str(path)) from None
 
 
 def read_lines(path: Path) -> list[str]:

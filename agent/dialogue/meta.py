@@ -10,11 +10,11 @@ that the recording's model panel, `spatial-teach memory show` and the chat's /mo
 from __future__ import annotations
 
 import math
-import tomllib
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from agent.core.template_files import read_toml
 from agent.core.paths import templates_dir
 from agent.core.relations import FrameMode
 from agent.dialogue.replies import render
@@ -165,8 +165,7 @@ def unfit_relation_name(phrase: str, path: Path | None = None) -> bool:
 
 @lru_cache(maxsize=4)
 def _name_words(path: Path) -> tuple[frozenset[str], frozenset[str]]:
-    with open(path, "rb") as f:
-        data = tomllib.load(f).get("new_relation", {})
+    data = read_toml(path).get("new_relation", {})
 
     def words_of(name: str) -> set[str]:
         lines = (path.parent / name).read_text(encoding="utf-8").splitlines()

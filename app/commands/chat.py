@@ -125,7 +125,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
             from app.cli import Terminated
 
-            if isinstance(e, Terminated):  # SIGTERM ends the program (exit 143) once the session is closed
+            if isinstance(e, Terminated):  # SIGTERM or SIGHUP ends the program (exit 143 / 129) once the session is closed
                 raise
             print()
         if interactive:

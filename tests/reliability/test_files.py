@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import shutil
 
 import pytest
 from hypothesis import given
@@ -19,7 +20,7 @@ from agent.core.formats import (
     read_demonstrations,
     read_scene,
 )
-from tests.reliability.conftest import BOUNDED, assert_one_readable_line, spatial_teach
+from tests.reliability.conftest import BOUNDED, ROOT, assert_one_readable_line, spatial_teach
 
 SCENE = {"objects": [{"name": "cup", "position": [0.1, 0.0, 0.05]}, {"name": "plate", "position": [-0.15, 0.1, 0.01]},
                      {"name": "bowl", "position": [-0.3, 0.1, 0.03]}]}
@@ -217,3 +218,23 @@ def test_object_sizes_and_positions_out_of_a_sane_scale_are_refused(key, value):
         parse_scene(d)
     assert err.value.field.startswith(f"objects[0].{key}")
     assert len(str(err.value)) < 300
+
+
+def test_a_broken_template_file_is_named_with_its_line(tmp_path):
+    templates = tmp_path / "templates"
+    shutil.copytree(ROOT / "templates", templates)
+    with open(templates / "relations.toml", "a", encoding="utf-8") as fh:
+        fh.write("\n[right_of]\n")
+    lines = (templates / "relations.toml").read_text(encoding="utf-8").count("\n")
+    run = spatial_teach(tmp_path, "nlu", "train", "--templates", str(templates), "--output", str(tmp_path / "m"))
+    assert run.returncode == 2
+    assert assert_one_readable_line(run.stderr) == f"spatial-teach: {templates}/relations.toml:{lines}: not valid TOML: Cannot declare ('right_of',) twice"
+
+
+def test_a_damaged_language_model_is_one_line_on_how_to_rebuild_it(tmp_path):
+    model = tmp_path / "model"
+    shutil.copytree(ROOT / "nlu" / "model", model)
+    (model / "meta.json").write_text("not json", encoding="utf-8")
+    run = spatial_teach(tmp_path, "parse", "put the cup right of the plate", "--model", str(model))
+    assert run.returncode == 4
+    assert "cannot be loaded" in assert_one_readable_line(run.stderr) and "nlu train --output" in run.stderr.decode()

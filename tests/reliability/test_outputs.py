@@ -116,3 +116,15 @@ def test_non_ascii_relation_names_get_distinct_ids():
     ids = [slug(n) for n in names]
     assert len(set(ids)) == len(ids) and all(RELATION_ID.match(i) for i in ids)
     assert slug("next to") == "next_to" and slug("à côté de") == "a_cote_de"
+
+
+@pytest.mark.parametrize("command", [["parse", "put the cup right of the plate"],
+                                     ["evaluate", "--no-plots", "--relations", "right_of", "--out", "results"]])
+def test_a_deleted_working_folder_is_said_at_once_in_one_line(tmp_path, command):
+    gone = tmp_path / "gone"
+    gone.mkdir()
+    args = " ".join(f"'{a}'" for a in command)
+    run = subprocess.run(["sh", "-c", f"cd '{gone}' && rmdir '{gone}' && exec '{sys.executable}' -m app {args}"],
+                         capture_output=True, timeout=120, env=cli_env(tmp_path))
+    assert run.returncode == 1
+    assert "the folder you are in no longer exists" in assert_one_readable_line(run.stderr)

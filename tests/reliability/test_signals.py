@@ -49,7 +49,10 @@ def alive(pid: int) -> bool:
         return False
 
 
-def test_sigterm_to_a_recording_chat_finalises_the_recording_and_keeps_what_was_acknowledged(tmp_path):
+@pytest.mark.parametrize("sig, status, said", [(signal.SIGTERM, 143, "terminated"),
+                                               (signal.SIGHUP, 129, "its terminal was closed")])
+def test_sigterm_or_sighup_to_a_recording_chat_finalises_the_recording_and_keeps_what_was_acknowledged(
+        tmp_path, sig, status, said):
     memory, rec = tmp_path / "m.sqlite", tmp_path / "rec.rrd"
     chat = popen(tmp_path, "chat", "--memory", str(memory), "--record", str(rec))
     chat.stdin.write(b"put the cup to the right of the plate\n/demo\nput it here\n")
@@ -57,10 +60,10 @@ def test_sigterm_to_a_recording_chat_finalises_the_recording_and_keeps_what_was_
     out = read_until(chat.stdout, b"Thanks")
     chat.stdin.write(b"put the cup to the left of the plate\n/demo\n")  # taught, never acknowledged
     chat.stdin.flush()
-    chat.send_signal(signal.SIGTERM)
+    chat.send_signal(sig)
     _, err = chat.communicate(timeout=60)
-    assert chat.returncode == 143
-    assert "terminated" in assert_one_readable_line(err)
+    assert chat.returncode == status
+    assert said in assert_one_readable_line(err)
     with LongTermMemory(memory, read_only=True) as m:
         assert [d.relation for d in m.demonstrations()] == ["right_of"] * out.count(b"Thanks")
     if not Path(RERUN).exists():

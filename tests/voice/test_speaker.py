@@ -30,3 +30,8 @@ def test_speaking_to_a_directory_writes_one_file_per_reply(espeak, tmp_path: Pat
 def test_a_missing_program_is_one_sentence_on_how_to_get_it() -> None:
     with pytest.raises(SpeakerError, match="apt-get install espeak-ng"):
         EspeakSpeaker(program="no-such-espeak").setup()
+
+
+def test_a_text_too_long_to_say_is_refused_before_espeak_runs() -> None:
+    with pytest.raises(SpeakerError, match="the robot says at most 2,000 at a time"):
+        EspeakSpeaker(program="no-such-espeak").synthesise("put the cup right of the plate " * 5000)
