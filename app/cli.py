@@ -107,8 +107,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spatial-teach: cannot use{where}: {e.strerror or e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt as e:
-        signum = e.signum if isinstance(e, Terminated) else signal.SIGINT
-        how = {signal.SIGTERM: "terminated", signal.SIGHUP: "its terminal was closed"}.get(signum, "interrupted")
+        signum = int(e.signum if isinstance(e, Terminated) else signal.SIGINT)
+        how = {int(signal.SIGTERM): "terminated", int(signal.SIGHUP): "its terminal was closed"}.get(signum, "interrupted")
         try:  # after SIGHUP there may be nowhere left to say it
             print(f"spatial-teach: {how}; what was learned so far is kept", file=sys.stderr)
         except OSError:

@@ -57,7 +57,7 @@ def read_pcm(path: str | Path | BinaryIO) -> tuple[np.ndarray, int]:
 
 def _read_bytes(path: str | Path | BinaryIO) -> bytes:
     if hasattr(path, "read"):
-        data = path.read(MAX_BYTES + 1)  # type: ignore[union-attr]  # mypy does not narrow by hasattr
+        data = path.read(MAX_BYTES + 1)
     else:
         p = Path(path)
         try:
