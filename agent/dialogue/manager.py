@@ -145,7 +145,7 @@ class Lesson:
     relation: str
     demonstrations: tuple[Demonstration, ...]
     forgotten: Forgotten | None = None
-    """forget_some: what the memory deleted, for `Memory.restore`."""
+    """forget and forget_some: what the memory deleted, for `Memory.restore`."""
 
 
 @dataclass(frozen=True)
@@ -512,8 +512,14 @@ class DialogueManager:
         self.recorder.log_state(event.transition.source, event.transition.dest, event.event.name)
 
     def _on_exception(self, event: EventData) -> None:
-        """A bug: put the machine back to listening, so the session can go on, and raise it."""
+        """A memory that cannot be read just now (locked by another program, gone): said, and the turn
+        is as if unsaid, the state it was heard in kept. Anything else is a bug: the machine goes back
+        to listening, so the session can go on, and it is raised."""
         logger.debug("exception in state %s on %s", self.state, event.event.name)
+        if isinstance(event.error, MemoryFileError):
+            self.machine.set_state(self._turn.source.value)
+            self._say("memory_unavailable", reason=str(event.error))
+            return
         self.machine.set_state(State.IDLE.value)
         self.pending, self.question = None, None
         assert event.error is not None
@@ -745,14 +751,21 @@ class DialogueManager:
             self._restore(lesson)
             return
         if lesson.kind == "forget":
-            for demo in lesson.demonstrations:
-                self.memory.add_demonstration(demo)
+            assert lesson.forgotten is not None
+            try:  # refused, nothing changed, if another session taught the relation again meanwhile
+                self.memory.restore(lesson.forgotten)
+            except (MemoryFileError, ValueError) as e:
+                self._say("memory_unchanged", reason=str(e) or type(e).__name__)
+                return
             self._log_model(lesson.relation)
             self._say("unforgotten", phrase=self._spoken(lesson.relation),
                       demonstrations=self._demonstrations_phrase(len(lesson.demonstrations)))
             return
-        demo = self.memory.undo_last(lesson.relation)
-        assert demo is None or demo.id == lesson.demonstrations[-1].id, "undo must remove the lesson it takes back"
+        # By id: the newest sample of the relation may be another session's lesson, not this one.
+        demo = self.memory.remove(lesson.demonstrations[-1].id, expected=lesson.demonstrations[-1])
+        if demo is None:
+            self._say("undo_gone", phrase=self._spoken(lesson.relation), id=lesson.demonstrations[-1].id)
+            return
         self._say_undone(lesson.relation)
 
     def _say_undone(self, relation: str) -> None:
@@ -777,11 +790,14 @@ class DialogueManager:
         fields = {"phrase": spoken_phrase(spec), "demonstrations": self._demonstrations_phrase(n)}
 
         def forget() -> None:
-            demos = tuple(self.memory.demonstrations(spec.id))
-            self.memory.forget(spec.id)
-            self.lessons.append(Lesson("forget", spec.id, demos))
+            forgotten = self.memory.forget_returning(spec.id)
+            if not forgotten.demonstrations:  # another session forgot or reset it while the question was open
+                self._say("nothing_to_forget", phrase=fields["phrase"])
+                return
+            self.lessons.append(Lesson("forget", spec.id, forgotten.demonstrations, forgotten))
             self._log_model(spec.id)
-            self._say("forgotten", **fields)
+            self._say("forgotten", phrase=fields["phrase"],
+                      demonstrations=self._demonstrations_phrase(len(forgotten.demonstrations)))
 
         self.question = Question(on_yes=forget, on_no=lambda: self._say("kept", **fields),
                                  dropped=lambda: self._say("kept", **fields), resume=self._turn.after)

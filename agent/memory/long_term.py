@@ -381,12 +381,13 @@ class LongTermMemory:
         row = self._query("SELECT demonstration FROM samples ORDER BY seq DESC LIMIT 1").fetchone()
         return None if row is None else self._parse_demo(row[0])
 
-    def remove(self, demo_id: str) -> Demonstration | None:
+    def remove(self, demo_id: str, expected: Demonstration | None = None) -> Demonstration | None:
         """Remove one demonstration by id and refit its relation exactly; None if it is not stored
-        (another session may have removed it)."""
+        (another session may have removed it) or, given `expected`, if what is stored under that id
+        now is another demonstration (ids are reused after an undo or a reset)."""
         with self._transaction():
             row = self._query("SELECT seq, relation, demonstration FROM samples WHERE id = ?", (demo_id,)).fetchone()
-            if row is None:
+            if row is None or (expected is not None and self._parse_demo(row[2]) != expected):
                 return None
             self._conn.execute("DELETE FROM samples WHERE seq = ?", (row[0],))
             self._refit(row[1])

@@ -100,8 +100,17 @@ class Memory(Protocol):
         """Remove the newest demonstration (of a relation, or of any) and refit from the rest."""
         ...
 
+    def remove(self, demo_id: str, expected: Demonstration | None = None) -> Demonstration | None:
+        """Remove one demonstration by id and refit its relation; None if it is not stored (another
+        session may have removed it), or is not `expected`: undo takes back this session's own lesson."""
+        ...
+
     def forget(self, relation_id: str) -> int:
         """Drop a relation's samples and model (its prior knowledge stays); how many were dropped."""
+        ...
+
+    def forget_returning(self, relation_id: str) -> Forgotten:
+        """As `forget`, returning what was deleted, for `restore`."""
         ...
 
     def forget_demonstrations(self, ids: Sequence[str]) -> Forgotten:

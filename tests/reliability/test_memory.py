@@ -169,3 +169,79 @@ def test_a_declined_reset_of_a_memory_fitted_by_another_learner_changes_no_byte(
     assert run.returncode == 0, run.stderr
     with LongTermMemory(path, read_only=True) as m:
         assert len(m) == 0
+
+
+def _taught_dialogue(path):
+    """A dialogue on the memory file `path` that has just been taught right_of once (its own lesson)."""
+    import numpy as np
+
+    from agent.dialogue.manager import DialogueManager
+    from tests.dialogue.doubles import RegexUnderstander, TableWorld
+
+    world = TableWorld()
+    dialogue = DialogueManager(understander=RegexUnderstander(), world=world, memory=LongTermMemory(path),
+                               rng=np.random.default_rng(0))
+    dialogue.respond("put the cup right of the plate")
+    world.move("cup", 0.25, 0.05)
+    assert dialogue.respond("put it here")[0].startswith("Thanks")
+    return dialogue
+
+
+def test_undo_takes_back_this_sessions_lesson_not_another_sessions_newer_one(tmp_path):
+    path = tmp_path / "m.sqlite"
+    dialogue = _taught_dialogue(path)
+    with LongTermMemory(path) as other:
+        theirs, _ = other.add_taught(demo("right_of", (0.3, 0.1), "ignored"))
+    dialogue.respond("undo")
+    with LongTermMemory(path, read_only=True) as m:
+        assert [d.id for d in m.demonstrations()] == [theirs.id]
+
+
+def test_undo_of_a_lesson_another_session_took_back_says_so_and_changes_nothing(tmp_path):
+    path = tmp_path / "m.sqlite"
+    dialogue = _taught_dialogue(path)
+    with LongTermMemory(path) as other:
+        other.reset()
+        theirs, _ = other.add_taught(demo("right_of", (0.3, 0.1), "ignored"))
+    (reply,) = dialogue.respond("undo")
+    assert "no longer in my memory: another session" in reply
+    with LongTermMemory(path, read_only=True) as m:
+        assert [d.id for d in m.demonstrations()] == [theirs.id]
+
+
+def test_undoing_a_forget_after_another_session_taught_the_relation_again_is_refused_in_a_sentence(tmp_path):
+    path = tmp_path / "m.sqlite"
+    dialogue = _taught_dialogue(path)
+    dialogue.respond("forget 'right of'")
+    assert dialogue.respond("yes")[0].startswith("OK, I forgot everything")
+    with LongTermMemory(path) as other:
+        other.add_taught(demo("right_of", (0.3, 0.1), "ignored"))
+    (reply,) = dialogue.respond("undo")
+    assert reply.startswith("Sorry, I could not change my memory") and "taught again" in reply
+    with LongTermMemory(path, read_only=True) as m:
+        assert len(m.demonstrations()) == 1
+
+
+def test_a_forget_confirmed_after_another_session_reset_the_memory_says_there_was_nothing(tmp_path):
+    path = tmp_path / "m.sqlite"
+    dialogue = _taught_dialogue(path)
+    dialogue.respond("forget 'right of'")
+    with LongTermMemory(path) as other:
+        other.reset()
+    (reply,) = dialogue.respond("yes")
+    assert reply.startswith("I don't know anything about 'to the right of' yet")
+
+
+def test_a_memory_locked_mid_session_is_said_as_locked_and_the_session_goes_on(tmp_path, monkeypatch):
+    monkeypatch.setattr(long_term, "LOCK_WAIT", 0.2)
+    path = tmp_path / "m.sqlite"
+    dialogue = _taught_dialogue(path)
+    holder = sqlite3.connect(path, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    try:
+        replies = dialogue.respond("put the cup left of the plate")
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()
+    assert "locked by another program" in replies[-1] and dialogue.state == "idle"
+    assert dialogue.respond("put the cup left of the plate")[-1].startswith("I am sorry, I don't know what")
