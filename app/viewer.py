@@ -7,11 +7,13 @@ file; `spatial-teach chat --serve` streams the live session to the same server.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -38,6 +40,12 @@ class WebViewer:
         self.web_port, self.grpc_port = web_port, grpc_port
         self.rerun, self.memory_limit = rerun, memory_limit
         self.process: Any = None
+        self._claims: list[Any] = []
+
+    def _release(self) -> None:
+        for fh in self._claims:
+            fh.close()  # closing the file lets go of its lock
+        self._claims.clear()
 
     @property
     def grpc_url(self) -> str:
@@ -49,10 +57,19 @@ class WebViewer:
         return f"http://127.0.0.1:{self.web_port}/?url={quote(self.grpc_url, safe='')}"
 
     def start(self, timeout: float = 30.0) -> WebViewer:
-        """Start serving; returns once both ports accept connections (or raises ViewerError)."""
-        for port in (self.web_port, self.grpc_port):
-            if _port_open(port):
-                raise ViewerError(f"port {port} on localhost is already in use; choose others with --web-port/--grpc-port")
+        """Start serving; returns once both ports accept connections (or raises ViewerError).
+
+        Each port is claimed with a lock file first, so two viewers started at the same moment
+        cannot both find a port free and then share one server (one of them says the port is taken).
+        """
+        try:
+            for port in (self.web_port, self.grpc_port):
+                self._claims.append(_claim(port))
+                if _port_open(port):
+                    raise ViewerError(f"port {port} on localhost is already in use; choose others with --web-port/--grpc-port")
+        except ViewerError:
+            self._release()
+            raise
         cmd = [self.rerun, "--serve-web", "--bind", "127.0.0.1", "--port", str(self.grpc_port),
                "--web-viewer-port", str(self.web_port), "--server-memory-limit", self.memory_limit]
         if self.rrd is not None:
@@ -94,6 +111,7 @@ class WebViewer:
             while (_port_open(self.web_port) or _port_open(self.grpc_port)) and time.monotonic() < deadline:
                 time.sleep(0.1)  # the child may outlive the launcher by a moment
         self.process = None
+        self._release()
 
     def __enter__(self) -> WebViewer:
         return self.start() if self.process is None else self
@@ -104,6 +122,18 @@ class WebViewer:
 
 class ViewerError(RobotError):
     """The web viewer could not be served (port taken, rerun missing)."""
+
+
+def _claim(port: int) -> Any:
+    """An open lock file held for `port` (ViewerError if another viewer of this machine holds it)."""
+    fh = open(Path(tempfile.gettempdir()) / f"spatial-teach-port-{port}.lock", "a+")  # noqa: SIM115  # held while serving
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        raise ViewerError(f"port {port} on localhost is already taken by another spatial-teach viewer; "
+                          "choose others with --web-port/--grpc-port") from None
+    return fh
 
 
 def _port_open(port: int) -> bool:

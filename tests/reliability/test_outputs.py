@@ -128,3 +128,18 @@ def test_a_deleted_working_folder_is_said_at_once_in_one_line(tmp_path, command)
                          capture_output=True, timeout=120, env=cli_env(tmp_path))
     assert run.returncode == 1
     assert "the folder you are in no longer exists" in assert_one_readable_line(run.stderr)
+
+
+def test_a_second_viewer_on_ports_another_viewer_is_claiming_says_so():
+    from app.viewer import ViewerError, WebViewer, _claim
+
+    held = _claim(59_123)
+    try:
+        with pytest.raises(ViewerError, match="port 59123 on localhost is already taken by another spatial-teach viewer"):
+            WebViewer(web_port=59_123, grpc_port=59_124).start()
+        second = WebViewer(web_port=59_125, grpc_port=59_123)
+        with pytest.raises(ViewerError, match="already taken"):
+            second.start()
+        assert second._claims == []  # the port it did claim first is let go again
+    finally:
+        held.close()
