@@ -483,7 +483,13 @@ def dump_demonstration(demo: Demonstration) -> dict[str, Any]:
 
 def read_demonstrations(path: str | Path, relations: RelationRegistry | None = None,
                         known_only: bool = False) -> list[Demonstration]:
-    demos: list[Demonstration] = []
+    return list(iter_demonstrations(path, relations, known_only))
+
+
+def iter_demonstrations(path: str | Path, relations: RelationRegistry | None = None,
+                        known_only: bool = False) -> Iterator[Demonstration]:
+    """The file's demonstrations one at a time, as read: a checker of a large file holds one, not all
+    (only the ids are kept, to refuse a duplicate naming its line)."""
     ids: set[str] = set()
     for lineno, d in iter_jsonl(path):
         w = Where(str(path), lineno)
@@ -491,8 +497,7 @@ def read_demonstrations(path: str | Path, relations: RelationRegistry | None = N
         if demo.id in ids:
             raise w.error("id", f"duplicate id '{demo.id}'")
         ids.add(demo.id)
-        demos.append(demo)
-    return demos
+        yield demo
 
 
 def demonstration_lines(demos: Iterable[Demonstration]) -> Iterator[str]:

@@ -135,20 +135,23 @@ def _intended_mistakes(path: str) -> dict[str, str] | None:
     return {str(k): v for k, v in mistakes.items()}
 
 
+PROGRESS_EVERY = 10_000
+"""demos check says how far it got on stderr after this many demonstrations (a 100k-line file takes minutes)."""
+
+
 def _check(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
-    from agent.core.formats import read_demonstrations
+    from agent.core.formats import iter_demonstrations
     from sim.demos import JUDGE_REJECTS, DemoValidator
     from sim.person import SimulatedPerson
 
-    demos = read_demonstrations(args.file)
-    if not demos:
-        raise FormatError("contains no demonstrations", args.file)
     intended = _intended_mistakes(args.file)
     validator = DemoValidator.create(SimulatedPerson())
-    bad = expected = 0
+    bad = expected = n = 0
     try:
-        for demo in demos:
+        for n, demo in enumerate(iter_demonstrations(args.file), 1):  # streamed: a large file is never held whole
+            if n % PROGRESS_EVERY == 0:
+                print(f"checked {n:,} demonstrations ...", file=sys.stderr, flush=True)
             if not validator.person.knows(demo.relation):
                 print(f"{demo.id}: no ground truth for relation '{demo.relation}' (not judged)")
                 continue
@@ -166,7 +169,9 @@ def _check(args: argparse.Namespace) -> int:
                 print(f"{demo.id}: {problem}")
     finally:
         validator.close()
-    print(f"{len(demos) - bad - expected} of {len(demos)} demonstrations are judged correct and feasible")
+    if n == 0:
+        raise FormatError("contains no demonstrations", args.file)
+    print(f"{n - bad - expected} of {n} demonstrations are judged correct and feasible")
     if intended:
         print(f"{expected} of the {len(intended)} intended mistakes (sidecar) are judged wrong and physically sound")
     elif intended is not None:

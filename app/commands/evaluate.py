@@ -121,11 +121,38 @@ def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
     return paths
 
 
+MAX_TASKS_PER_RELATION = 200
+"""The most demonstrations of one relation evaluated: the paper's scenario plans every task after each
+of n interactions (n² plans a repetition), so 200 is about 13 minutes a relation and 8,000 would be weeks."""
+
+
+def _read_bounded(args: argparse.Namespace) -> list:
+    """The file's demonstrations; a file too large for the scenario is refused as soon as one relation
+    passes the bound, with the reason, not read whole and then run for days."""
+    from collections import Counter
+
+    from agent.core.errors import FormatError
+    from agent.core.formats import iter_demonstrations
+
+    demos, counts = [], Counter[str]()
+    for demo in iter_demonstrations(args.demos):
+        demos.append(demo)
+        if args.relations and demo.relation not in args.relations:
+            continue
+        counts[demo.relation] += 1
+        if counts[demo.relation] > MAX_TASKS_PER_RELATION:
+            raise FormatError(
+                f"has more than {MAX_TASKS_PER_RELATION} demonstrations of '{demo.relation}'; the learning scenario "
+                f"plans every one of a relation's n tasks after each of its n interactions (n² plans a repetition), "
+                f"so at most {MAX_TASKS_PER_RELATION} of a relation are evaluated: take a part of the file",
+                str(args.demos))
+    return demos
+
+
 def run(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
     from agent.core.outputs import check_output, check_output_dir
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
-    from agent.core.formats import read_demonstrations
     from agent.evaluation.report import CLAIM_AFTER, claimed_rows
     from app.summary import comparison_rows
     from agent.model.learning import default_candidates, learner_config
@@ -145,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     if check_output_dir(args.out).exists():
         for name in ("report.json", "summary.md"):
             check_output(args.out / name, "json" if name.endswith(".json") else "text")
-    demos = read_demonstrations(args.demos)
+    demos = _read_bounded(args)
     if not demos:
         raise FormatError("contains no demonstrations", str(args.demos))
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,

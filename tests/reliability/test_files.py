@@ -238,3 +238,16 @@ def test_a_damaged_language_model_is_one_line_on_how_to_rebuild_it(tmp_path):
     run = spatial_teach(tmp_path, "parse", "put the cup right of the plate", "--model", str(model))
     assert run.returncode == 4
     assert "cannot be loaded" in assert_one_readable_line(run.stderr) and "nlu train --output" in run.stderr.decode()
+
+
+def test_an_evaluation_too_large_for_the_scenario_is_refused_before_the_file_is_read_whole(tmp_path):
+    lines = [json.loads(line) for line in (ROOT / "data" / "demos.jsonl").read_text(encoding="utf-8").splitlines()]
+    right = [d for d in lines if d["relation"] == "right_of"]
+    big = tmp_path / "big.jsonl"
+    with open(big, "w", encoding="utf-8") as fh:
+        for i in range(400):
+            fh.write(json.dumps({**right[i % len(right)], "id": f"r{i:04d}"}) + "\n")
+        fh.write("not json\n")  # never reached: the refusal comes at the 201st demonstration of right_of
+    run = spatial_teach(tmp_path, "evaluate", "--no-plots", "--demos", str(big), "--out", str(tmp_path / "ev"))
+    assert run.returncode == 2 and not (tmp_path / "ev").exists()
+    assert "has more than 200 demonstrations of 'right_of'" in assert_one_readable_line(run.stderr)
