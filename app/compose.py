@@ -80,7 +80,7 @@ def open_session(
         person = _simulated_person()
         dialogue = DialogueManager(
             understander=understander, world=world, memory=memory, recorder=recorder,
-            rng=np.random.default_rng([options.seed, 0]), config=DialogueConfig(candidates=options.candidates),
+            rng=np.random.default_rng([options.seed, 0]), config=DialogueConfig(candidates=options.candidates, confirmations=options.confirmations),
             on_say=on_say,
         )
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),

@@ -55,6 +55,8 @@ class SessionOptions:
     """Also stream the recording to this rerun server (chat --serve: app.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
+    confirmations: bool = False
+    """Where unsure, place and ask "Like this?" (agent.dialogue.manager.DialogueConfig); chat's command line turns it on."""
 
 
 def rounded_mm(v: float) -> float:

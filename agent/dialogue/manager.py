@@ -97,7 +97,9 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
     {"trigger": "stored", "source": "command", "dest": "plan"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "plan_ok"},
+    {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "placing_unsure"},
     {"trigger": "planned", "source": "plan", "dest": "query"},
+    {"trigger": "executed", "source": "execute", "dest": "confirm", "conditions": ["execution_ok", "asking"]},
     {"trigger": "executed", "source": "execute", "dest": "done", "conditions": "execution_ok"},
     {"trigger": "executed", "source": "execute", "dest": "query"},
     {"trigger": "asked", "source": "query", "dest": "wait_for_cue"},
@@ -122,6 +124,9 @@ class DialogueConfig:
     """Metres an object must move to count as moved by the person."""
     validity: ValidityConfig = ValidityConfig()
     """What makes a demonstration fit to learn from (agent.dialogue.validity)."""
+    confirmations: bool = False
+    """Where unsure (`DialogueManager._unsure`), place the target and ask "Like this?" rather than
+    asking to be shown; a yes is learned as a demonstration (issue 27, docs/dialogue.md)."""
 
 
 @dataclass
@@ -187,6 +192,8 @@ class _Turn:
     result: ExecutionResult | None = None
     query: str = "no_model"
     query_fields: dict[str, object] = field(default_factory=dict)
+    unsure: tuple[np.ndarray, str] | None = None
+    """Where the robot places though unsure, and why it is unsure (it then asks "Like this?")."""
     replies: list[str] = field(default_factory=list)
 
 
@@ -335,6 +342,9 @@ class DialogueManager:
     def plan_ok(self, event: EventData) -> bool:
         return self._turn.plan is not None and self._turn.plan.ok
 
+    def placing_unsure(self, event: EventData) -> bool:
+        return self._turn.unsure is not None
+
     def execution_ok(self, event: EventData) -> bool:
         return self._turn.result is not None and self._turn.result.ok
 
@@ -406,17 +416,23 @@ class DialogueManager:
             key, fields = why_infeasible(task, plan.candidates, plan.reasons)
             self._turn.query = "insufficient_model"
             self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
+        self._turn.unsure = None if plan.ok else self._unsure(task, plan, model)
         self.planned()
 
     def on_enter_execute(self, event: EventData) -> None:
-        assert self.pending is not None and self._turn.plan is not None and self._turn.plan.position is not None
+        assert self.pending is not None and self._turn.plan is not None
+        unsure = self._turn.unsure
+        position = self._turn.plan.position if unsure is None else unsure[0]
+        assert position is not None
         c = self.pending.command
         self._say("executing", **self._task_fields(c))
-        result = self.world.pick_and_place(c.target, [float(v) for v in self._turn.plan.position])
+        result = self.world.pick_and_place(c.target, [float(v) for v in position])
         self._turn.result = result
         scene = self._observe_and_log()
         self.pending.t_baseline = self.working.observe(scene)
-        if result.ok:
+        if result.ok and unsure is not None:
+            self._ask_like_this(unsure[1])
+        elif result.ok:
             self._say("done")
         else:
             self._turn.query = "execution_failed"
@@ -627,8 +643,8 @@ class DialogueManager:
     def _answer_cancel(self, request: Request) -> None:
         if self.question is not None:
             question, self.question = self.question, None
-            question.on_no()
             self._turn.after = question.resume
+            question.on_no()
         elif self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
             self._say("cancelled", **self._task_fields(self.pending.command))
             self._drop_pending()
@@ -822,18 +838,67 @@ class DialogueManager:
         def decline() -> None:
             self._say("surprise_not_learned", **fields)
 
-        def open_for(outcome: Outcome) -> bool:
-            # Questions and chit-chat are answered and the question stays; a new command, a new
-            # cue, or a change to what is learned drops it. "That one was wrong" is a no.
-            if isinstance(outcome, NluError):
-                return True
-            return isinstance(outcome, Request) and (outcome.request in _ANSWERED_AROUND_A_QUESTION or (
-                outcome.request == "forget" and outcome.relation is None and outcome.count == 1))
-
         self.question = Question(on_yes=learn, on_no=decline, dropped=lambda: self._say("surprise_dropped", **fields),
-                                 resume=resume, stays_open=open_for,
+                                 resume=resume, stays_open=_answered_around,
                                  again=lambda: self._say("surprise_again", **fields))
         self._say("surprising", **fields)
+
+    # --- "Like this?": placing where unsure, and asking (issue 27) ------------------------------
+
+    def _unsure(self, task: Task, plan: PlanLike, model: PlacementModel | None) -> tuple[np.ndarray, str] | None:
+        """Where to place and ask "Like this?" instead of asking to be shown, and why the robot is
+        unsure; None: ask to be shown (or act, on a plan that is ok). The one place that decides it.
+
+        Unsure: a feasible place exists but none the model accepts (an "untypical" plan; its
+        densest feasible candidate is placed). Off unless `DialogueConfig.confirmations`.
+        """
+        if not self.config.confirmations or model is None:
+            return None
+        position = placement.tentative_position(plan)
+        if position is None:
+            return None
+        key, fields = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
+        return position, render(key, **fields)
+
+    def _ask_like_this(self, why: str) -> None:
+        """The target stands where the robot was unsure: "Like this?". Yes learns it as a demonstration;
+        no asks to be shown (the target stays where the robot put it); anything else leaves it placed (done)."""
+        assert self.pending is not None
+        fields = self._task_fields(self.pending.command)
+
+        def accept() -> None:
+            if self._learn_placement():
+                self._say("like_this_learned", phrase=fields["phrase"])
+                self._drop_pending()
+                self._turn.after = State.IDLE
+
+        def show_me() -> None:
+            self._say("like_this_show_me", **fields)
+            self._turn.after = State.WAIT_FOR_CUE
+
+        self.question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
+                                 resume=State.DONE, stays_open=_answered_around,
+                                 again=lambda: self._say("like_this_again", **fields))
+        self._turn.after = State.CONFIRM
+        self._say("like_this", why=why, **fields)
+
+    def _learn_placement(self) -> bool:
+        """The person accepted the robot's placement: learn the scene as it stands, as a demonstration.
+
+        The validity check of a demonstration applies (a reference the arm knocked over is not
+        learned); the surprise check does not: the person has just said that it is right.
+        """
+        assert self.pending is not None
+        c = self.pending.command
+        now = self.world.observe()
+        start = self.working.scene_at(self.pending.t_command)
+        problem = demonstration_problem(start, now, c.relation, c.target, tuple(c.references), self.config.validity)
+        if problem is not None:
+            self._say(problem.key, **problem.fields)
+            self._say("show_again", **self._task_fields(c))
+            self._turn.after = State.WAIT_FOR_CUE
+            return False
+        return self._learn(self._sample(now))
 
     def _ask_again(self) -> None:
         """After an answer given while a question stays open, ask it again."""
@@ -992,6 +1057,16 @@ def mermaid() -> str:
     GraphMachine(model=model, states=[s.value for s in State], transitions=TRANSITIONS, initial=State.IDLE.value,
                  auto_transitions=False, graph_engine="mermaid", show_conditions=True, title="spatial-teach dialogue")
     return str(model.get_graph().source)  # type: ignore[attr-defined]  # GraphMachine adds get_graph to the model at run time
+
+
+def _answered_around(outcome: Outcome) -> bool:
+    """Whether an utterance is answered while a learning question stays open ("shall I learn it
+    anyway?", "like this?"): questions and chit-chat are; a new command, a new cue, or a change to
+    what is learned drops it. "That one was wrong" stays, and is a no."""
+    if isinstance(outcome, NluError):
+        return True
+    return isinstance(outcome, Request) and (outcome.request in _ANSWERED_AROUND_A_QUESTION or (
+        outcome.request == "forget" and outcome.relation is None and outcome.count == 1))
 
 
 def _agrees(model: PlacementModel, task: Task) -> bool:

@@ -24,6 +24,10 @@ METRICS = ("seen", "unseen", "all", "seen_correct", "unseen_correct", "all_corre
 
 DECIMALS = 6
 
+CONFIRMATION_SERIES = ("confirmations", "cost")
+"""Summary series of a report with confirmations ("Like this?", config "confirmations"): the
+questions answered so far, and demonstrations + weight x confirmations."""
+
 
 # --- per scenario ---------------------------------------------------------------------------------
 
@@ -34,10 +38,15 @@ def _ratio(outcomes: Sequence[TaskOutcome], correct: bool) -> float | None:
     return sum(1 for o in outcomes if (o.correct if correct else o.solved) is True) / len(outcomes)
 
 
-def scenario_curves(repetition: Repetition) -> dict[str, list[float | None]]:
-    """Per interaction k = 0..n: the success ratios and the number of demonstrations so far."""
+def scenario_curves(repetition: Repetition, confirmation_weight: float | None = None) -> dict[str, list[float | None]]:
+    """Per interaction k = 0..n: the success ratios and the number of demonstrations so far; with a
+    `confirmation_weight` (a report with confirmations) also the "Like this?" questions answered so far
+    and the cost, demonstrations + weight x confirmations."""
     order = repetition.order
     curves: dict[str, list[float | None]] = {m: [] for m in (*METRICS, "demonstrations")}
+    if confirmation_weight is not None:
+        asked = 0
+        curves |= {m: [] for m in CONFIRMATION_SERIES}
     for it in repetition.interactions:
         k, tasks = it.after, it.tasks
         groups = {"seen": order[:k], "unseen": order[k:], "all": order}
@@ -46,6 +55,10 @@ def scenario_curves(repetition: Repetition) -> dict[str, list[float | None]]:
             curves[name].append(_ratio(outcomes, False))
             curves[f"{name}_correct"].append(_ratio(outcomes, True))
         curves["demonstrations"].append(float(it.demonstrations))
+        if confirmation_weight is not None:
+            asked += it.confirmation is not None
+            curves["confirmations"].append(float(asked))
+            curves["cost"].append(it.demonstrations + confirmation_weight * asked)
     return curves
 
 
@@ -79,14 +92,17 @@ def _stack(curves: Sequence[dict[str, list[float | None]]], metric: str, k: int)
 
 def _series(curves: Sequence[dict[str, list[float | None]]], n_interactions: int) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for metric in (*METRICS, "demonstrations"):
+    for metric in curves[0] if curves else (*METRICS, "demonstrations"):
         stats = [mean_std(_stack(curves, metric, k)) for k in range(n_interactions)]
         out[metric] = {"mean": [m for m, _ in stats], "std": [s for _, s in stats]}
     return out
 
 
-def summarize(relations: dict[str, RelationResults]) -> dict[str, Any]:
+def summarize(relations: dict[str, RelationResults], confirmation_weight: float | None = None) -> dict[str, Any]:
     """Means and standard deviations per interaction, per relation and over all relations.
+
+    With a `confirmation_weight` (a report with confirmations) the series include "confirmations"
+    and "cost" (CONFIRMATION_SERIES); without one the summary is what it was before them.
 
     Per relation: over its repetitions. Overall: "mean" and "std" pool every (relation, repetition)
     scenario; "std_relations" is the standard deviation of the per-relation means, which is the
@@ -100,7 +116,7 @@ def summarize(relations: dict[str, RelationResults]) -> dict[str, Any]:
     baselines: list[dict[str, float | None]] = []
     longest = 0
     for rel, entry in relations.items():
-        curves = [scenario_curves(rep) for rep in entry.repetitions]
+        curves = [scenario_curves(rep, confirmation_weight) for rep in entry.repetitions]
         n_int = max((len(c["all"]) for c in curves), default=0)
         longest = max(longest, n_int)
         series = _series(curves, n_int)
@@ -154,6 +170,19 @@ class TaskOutcome:
 Tasks = dict[str, TaskOutcome]
 
 
+@dataclass(frozen=True)
+class Confirmation:
+    """"Like this?": the robot placed the target where it was unsure, and the person answered."""
+
+    position: tuple[float, float, float]
+    """Where the robot put it (a feasible candidate outside its acceptance test)."""
+    accepted: bool
+    """Yes: the placement was learned as a sample (no demonstration); no: the person demonstrated."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"position": list(self.position), "accepted": self.accepted}
+
+
 def _tasks_dict(tasks: Tasks) -> dict[str, Any]:
     return {tid: o.to_dict() for tid, o in tasks.items()}
 
@@ -171,11 +200,15 @@ class Interaction:
     corrected: bool = False
     """The demonstration corrected a placement the person judged wrong (the "corrections"
     protocol); written only when true, so the paper protocol's reports keep their shape."""
+    confirmation: Confirmation | None = None
+    """The robot asked "Like this?" about its attempt (evaluate --confirmations on); written only then."""
 
     def to_dict(self) -> dict[str, Any]:
-        attempt = {} if self.task is None else {"task": self.task, "demonstrated": self.demonstrated}
+        attempt: dict[str, Any] = {} if self.task is None else {"task": self.task, "demonstrated": self.demonstrated}
         if self.corrected:
             attempt["corrected"] = True
+        if self.confirmation is not None:
+            attempt["confirmation"] = self.confirmation.to_dict()
         return {"after": self.after, **attempt, "demonstrations": self.demonstrations, "tasks": _tasks_dict(self.tasks)}
 
 
@@ -314,7 +347,30 @@ def _parse_interaction(it: Any, k: int, order: list[str], previous: int, before:
         elif n != previous + 1 or attempt is None or not attempt.solved:
             problems.append(f"{where}.corrected: only a demonstration after a placement can correct it")
         corrected = corrected is True
-    return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None, corrected)
+    confirmation = _parse_confirmation(it.get("confirmation"), n - previous, before.get(task) if task else None,
+                                       f"{where}.confirmation", problems)
+    return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None, corrected, confirmation)
+
+
+def _parse_confirmation(c: Any, added: int, attempt: TaskOutcome | None, where: str,
+                        problems: list[str]) -> Confirmation | None:
+    """An interaction's "Like this?" (None when it has none): asked only about an attempt the robot did
+    not claim; a yes adds no demonstration, a no is followed by one."""
+    if c is None:
+        return None
+    if not isinstance(c, dict) or not isinstance(c.get("accepted"), bool):
+        problems.append(f"{where}: expected an object with a position and accepted true or false")
+        return None
+    pos = c.get("position")
+    if not (isinstance(pos, list) and len(pos) == 3
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pos)):
+        problems.append(f"{where}.position: expected 3 finite numbers")
+        return None
+    if attempt is None or attempt.solved:
+        problems.append(f"{where}: the robot asks only about a task it did not place by its model")
+    if added != (0 if c["accepted"] else 1):
+        problems.append(f"{where}.accepted: a yes adds no demonstration, a no is followed by one")
+    return Confirmation((float(pos[0]), float(pos[1]), float(pos[2])), c["accepted"])
 
 
 def _parse_repetition(rep: Any, where: str, problems: list[str]) -> Repetition | None:
@@ -382,10 +438,27 @@ def _parse_report(data: Any, problems: list[str], with_summary: bool = True) -> 
     relations = {rel: r for rel, r in parsed.items() if r is not None}
     if problems:
         return None
-    summary = summarize(relations)
+    weight = confirmation_weight(config, problems)
+    if weight is None and "confirmations" not in config and any(
+            it.confirmation is not None for r in relations.values() for rep in r.repetitions for it in rep.interactions):
+        problems.append("config.confirmations: the interactions hold confirmations; the config must give their weight")
+    summary = summarize(relations, weight)
     if with_summary and data["summary"] != summary:
         problems.append("summary: does not match the per-task outcomes (recompute with agent.evaluation.report.summarize)")
     return Report(config, relations, summary, data.get("run"))
+
+
+def confirmation_weight(config: dict[str, Any], problems: list[str] | None = None) -> float | None:
+    """The weight of a confirmation in the cost (config "confirmations": {"weight": w}); None: a report without them."""
+    c = config.get("confirmations")
+    if c is None:
+        return None
+    w = c.get("weight") if isinstance(c, dict) else None
+    if not (isinstance(w, (int, float)) and not isinstance(w, bool) and 0 <= w <= 1):
+        if problems is not None:
+            problems.append("config.confirmations.weight: expected a number in [0, 1]")
+        return None
+    return float(w)
 
 
 # --- claimed and correct --------------------------------------------------------------------------
@@ -428,4 +501,32 @@ def claimed_rows(report: Report, k: int = CLAIM_AFTER) -> list[tuple[str, float 
         kr = _clamped(r["all"], k)
         rows.append((rel, r["all"]["mean"][kr], r["all_correct"]["mean"][kr], r["demonstrations"]["mean"][kr],
                      corrections_after(report.relations[rel].repetitions, kr)))
+    return rows
+
+
+def accepted_after(repetitions: Sequence[Repetition], k: int) -> float | None:
+    """Mean number of the first k interactions' "Like this?" answered yes (learned without a demonstration)."""
+    if not repetitions:
+        return None
+    return sum(sum(1 for it in rep.interactions if 0 < it.after <= k and it.confirmation is not None
+                   and it.confirmation.accepted) for rep in repetitions) / len(repetitions)
+
+
+def confirmation_rows(report: Report, k: int = CLAIM_AFTER) -> list[tuple[str, float, float, float, float]]:
+    """(relation or "all relations", demonstrations, confirmations, of them accepted, cost) after k
+    interactions, means over scenarios; empty for a report without confirmations."""
+    s = report.summary
+    o = s["overall"]
+    if "confirmations" not in o or not o["demonstrations"]["mean"]:
+        return []
+    ko = _clamped(o["demonstrations"], k)
+    every = [rep for entry in report.relations.values() for rep in entry.repetitions]
+    rows = [("all relations", o["demonstrations"]["mean"][ko], o["confirmations"]["mean"][ko],
+             accepted_after(every, ko) or 0.0, o["cost"]["mean"][ko])]
+    for rel, r in s["relations"].items():
+        if not r["demonstrations"]["mean"]:
+            continue
+        kr = _clamped(r["demonstrations"], k)
+        rows.append((rel, r["demonstrations"]["mean"][kr], r["confirmations"]["mean"][kr],
+                     accepted_after(report.relations[rel].repetitions, kr) or 0.0, r["cost"]["mean"][kr]))
     return rows

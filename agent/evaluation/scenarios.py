@@ -3,7 +3,10 @@
 A learning scenario for relation s starts with no model. For k = 1..n the robot attempts task T_k
 with its current model and is given demonstration D_k only when it fails (the paper's protocol)
 or, with the "corrections" protocol, also when the person judges its placement wrong ("no, put
-it here": D_k is the right place, counted as a demonstration); after each interaction
+it here": D_k is the right place, counted as a demonstration). With confirmations, where the
+robot is unsure (a feasible place outside its acceptance test) it places there and asks "Like
+this?": the person's judge answers; yes stores that placement as a sample (no demonstration),
+no is followed by D_k as a failure is. After each interaction
 (and once before the first) the current model is evaluated on all n tasks. Repeated with a seeded
 shuffle of the task order. The baselines (Table 1) are evaluated once on all tasks.
 
@@ -33,7 +36,8 @@ from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Plann
 from agent.core.relations import FrameMode, RelationRegistry, RelationSpec
 from agent.core.seeds import stable_key
 from agent.core.world import Demonstration, Task
-from agent.evaluation.report import Interaction, RelationResults, Repetition, Report, Tasks, TaskOutcome, summarize
+from agent.evaluation.report import (Confirmation, Interaction, RelationResults, Repetition, Report, Tasks, TaskOutcome,
+                                     summarize)
 from agent.memory.long_term import LongTermMemory
 from agent.model.baselines import baseline_model
 from agent.model import placement
@@ -41,6 +45,9 @@ from agent.model import placement
 POSITION_DECIMALS = 6
 """Positions are rounded to 1e-6 m in the report, so that batch and incremental learning, whose
 float parameters may differ in the last bits, give byte-identical reports."""
+
+CONFIRMATION_WEIGHT = 0.2
+"""What one "Like this?" answered costs the person, in demonstrations (docs/evaluation.md says why 0.2)."""
 
 _LEARNED, _BASELINE, _ORDER = 0, 1, 2
 """Tags that keep the three kinds of random stream apart."""
@@ -101,6 +108,10 @@ class EvaluationConfig:
     """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
     protocol: str = PAPER_PROTOCOL
     """Who demonstrates when (agent.core.defaults.PROTOCOLS); the report names it unless it is the paper's."""
+    confirmations: bool = False
+    """Where unsure, the robot places and asks "Like this?" (the report says so, with the weight, only when on)."""
+    confirmation_weight: float = CONFIRMATION_WEIGHT
+    """A confirmation's cost in demonstrations, for the summary's "cost" series."""
 
 
 # --- seeds ----------------------------------------------------------------------------------------
@@ -109,7 +120,8 @@ class EvaluationConfig:
 def plan_rng(seed: int, relation: str, repetition: int, n_demonstrations: int, task_id: str) -> np.random.Generator:
     """The generator for planning one task with the model learned from the first n demonstrations.
 
-    Keyed on the model's state (how many demonstrations of this repetition's order it has seen)
+    Keyed on the model's state (how many samples of this repetition's order it has seen: its
+    demonstrations, and with confirmations the placements the person accepted)
     rather than on the interaction: an interaction without a demonstration leaves the model, and
     therefore its evaluation, unchanged; and the robot's attempt at T_k is the very plan the
     evaluation after k-1 interactions made of T_k.
@@ -142,6 +154,7 @@ class Unit:
     mode: str
     learner: str = PAPER_LEARNER
     protocol: str = PAPER_PROTOCOL
+    confirmations: bool = False
 
 
 @dataclass
@@ -168,6 +181,23 @@ def _outcome(task: Task, plan: PlanLike, judge: Judge) -> TaskOutcome:
         return TaskOutcome(False)
     x, y, z = (round(float(v), POSITION_DECIMALS) + 0.0 for v in plan.position)  # +0.0: no "-0.0"
     return TaskOutcome(True, (x, y, z), bool(judge(task, [x, y, z])))
+
+
+def tentative(plan: PlanLike) -> tuple[float, float, float] | None:
+    """Where the robot would place and ask "Like this?" (the dialogue's `_unsure`), rounded as the report's positions."""
+    position = placement.tentative_position(plan)
+    if position is None:
+        return None
+    x, y, z = (round(float(v), POSITION_DECIMALS) + 0.0 for v in position)
+    return x, y, z
+
+
+def confirmed_sample(demo: Demonstration, position: Sequence[float]) -> Demonstration:
+    """The robot's placement the person accepted, as a sample: the task's scene, the target where the robot put it."""
+    start = demo.scene.get(demo.target)
+    x, y, z = (float(v) for v in position)
+    return Demonstration(id=f"{demo.id}-confirmed", relation=demo.relation, target=demo.target,
+                         references=demo.references, scene=demo.scene, final={demo.target: ((x, y, z), start.orientation)})
 
 
 def needs_demonstration(attempt: TaskOutcome, protocol: str) -> bool:
@@ -199,25 +229,35 @@ def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
         if rel not in memory.relations:
             memory.add_relation(relation_spec(rel, unit.demos))
 
-        def evaluate_model(model: PlacementModel | None, n_demos: int) -> Tasks:
+        unsure: dict[str, tuple[float, float, float] | None] = {}
+
+        def evaluate_model(model: PlacementModel | None, n_samples: int) -> Tasks:
             out = {}
+            unsure.clear()
             for d in unit.demos:
-                rng = plan_rng(unit.seed, rel, rep, n_demos, d.id)
-                out[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
+                rng = plan_rng(unit.seed, rel, rep, n_samples, d.id)
+                plan = _timed_plan(parts, d.task, model, unit.candidates, rng, times)
+                out[d.id] = _outcome(d.task, plan, parts.judge)
+                unsure[d.id] = tentative(plan) if unit.confirmations else None
             return out
 
-        n_demos = 0
+        n_demos = n_samples = 0  # samples: the demonstrations and the placements confirmed
         tasks = evaluate_model(None, 0)
         interactions = [Interaction(0, 0, tasks)]
         for k, task_id in enumerate(order, 1):
             # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
-            attempt = tasks[task_id]
-            demonstrated = needs_demonstration(attempt, unit.protocol)
-            if demonstrated:
-                memory.add_demonstration(demos[task_id])
-                n_demos += 1
-                tasks = evaluate_model(memory.model(rel), n_demos)
-            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated, demonstrated and attempt.solved))
+            attempt, asked = tasks[task_id], unsure[task_id]
+            confirmation = None
+            if asked is not None and not attempt.solved:
+                confirmation = Confirmation(asked, bool(parts.judge(demos[task_id].task, list(asked))))
+            demonstrated = needs_demonstration(attempt, unit.protocol) and not (confirmation and confirmation.accepted)
+            if demonstrated or confirmation is not None and confirmation.accepted:
+                memory.add_demonstration(demos[task_id] if demonstrated else confirmed_sample(demos[task_id], asked or ()))
+                n_demos += demonstrated
+                n_samples += 1
+                tasks = evaluate_model(memory.model(rel), n_samples)
+            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated, demonstrated and attempt.solved,
+                                            confirmation))
     finally:
         memory.close()
     return UnitResult(rel, rep, Repetition(tuple(order), tuple(interactions)), times)
@@ -348,6 +388,8 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         raise ValueError(f"mode must be incremental or batch, got {config.mode!r}")
     if config.protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be {' or '.join(PROTOCOLS)}, got {config.protocol!r}")
+    if not 0.0 <= config.confirmation_weight <= 1.0:
+        raise ValueError(f"a confirmation's weight must be in [0, 1] (a share of a demonstration), got {config.confirmation_weight!r}")
     learner_config(config.learner)  # an unknown learner fails here, not in every worker
     start = time.perf_counter()
     groups = group_by_relation(demos, config.relations)
@@ -355,7 +397,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
     for rel, group in groups.items():
         for rep in [None, *range(config.repetitions)]:
             units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner,
-                              config.protocol))
+                              config.protocol, config.confirmations))
     results = _execute(units, make_parts, config.workers, progress)
 
     baselines: dict[str, Tasks | None] = {rel: None for rel in groups}
@@ -368,6 +410,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         else:
             repetitions[r.relation].append(cast(Repetition, r.payload))
     relations = {rel: RelationResults(baselines[rel], tuple(repetitions[rel])) for rel in groups}
+    weight = config.confirmation_weight if config.confirmations else None
     report_config = {
         "version": __version__,
         "seed": config.seed,
@@ -379,6 +422,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         # The paper learner's reports keep the format they had before learners were named.
         **({} if config.learner == PAPER_LEARNER else {"learner": config.learner}),
         **({} if config.protocol == PAPER_PROTOCOL else {"protocol": config.protocol}),
+        **({} if weight is None else {"confirmations": {"weight": weight}}),
     }
     run = {
         "mode": config.mode,
@@ -386,7 +430,7 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         "total_seconds": round(time.perf_counter() - start, 3),
         "plans": plan_time_stats(plan_seconds),
     }
-    return Report(report_config, relations, summarize(relations), run)
+    return Report(report_config, relations, summarize(relations, weight), run)
 
 
 def results_part(report: dict[str, Any]) -> dict[str, Any]:

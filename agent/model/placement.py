@@ -13,7 +13,7 @@ import numpy as np
 
 from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.planning import PlanningConfig
-from agent.core.ports import FeasibilityChecker, PlacementModel, Reason, SearchedModel
+from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Reason, SearchedModel
 from agent.core.world import Task
 
 OK, NO_MODEL, INSUFFICIENT_MODEL, UNTYPICAL = "ok", "no_model", "insufficient_model", "untypical"
@@ -163,3 +163,21 @@ def _finish(status: str, checked: list[np.ndarray], scored: list[np.ndarray], re
     scores = np.concatenate(scored) if scored else np.zeros(0)
     position = None if best is None else candidates[best].copy()
     return Plan(status, position, candidates, scores, reasons, best)
+
+
+def tentative_position(plan: PlanLike) -> np.ndarray | None:
+    """Where the robot could place the target though unsure: the densest feasible candidate of an
+    "untypical" plan (feasible, but outside the model's acceptance test), or None.
+
+    A plan whose demonstrations contradict each other checks no candidate, so it has none: the
+    robot cannot tell which side is meant, and a guess would be a coin toss.
+    """
+    if plan.status != UNTYPICAL:
+        return None
+    feasible = np.array([r is Reason.OK for r in plan.reasons], bool)
+    if not feasible.any():
+        return None
+    scores = np.asarray(plan.scores, float)
+    idx = np.flatnonzero(feasible)
+    ranked = np.where(np.isnan(scores[idx]), -np.inf, scores[idx])
+    return np.asarray(plan.candidates, float)[int(idx[int(np.argmax(ranked))])].copy()

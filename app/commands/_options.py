@@ -34,6 +34,14 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
                         help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
 
 
+def add_confirmations_argument(parser: argparse.ArgumentParser, default: str | None) -> None:
+    """--confirmations on|off (issue 27): where unsure, place and ask "Like this?" instead of "show me"."""
+    parser.add_argument("--confirmations", choices=("on", "off"), default=default,
+                        help="where the robot is unsure (a free place, but none it would call typical), it places "
+                             "there and asks 'Like this?': yes is learned as a demonstration, no asks to be shown"
+                             + (f" (default: {default})" if default else " (default: the script's @confirmations, else off)"))
+
+
 def add_viewer_arguments(parser: argparse.ArgumentParser) -> None:
     """The two localhost ports rerun's web viewer is served on (view, chat --serve)."""
     parser.add_argument("--web-port", type=port, default=9090, metavar="PORT",
@@ -94,7 +102,7 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
         "scene": getattr(args, "scene", None) or "breakfast",
         "memory": args.memory, "record": args.record, "no_record": args.no_record,
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
-        "learner": learner,
+        "learner": learner, "confirmations": getattr(args, "confirmations", None) == "on",
     }
     values.update(overrides)
     if not values["no_record"]:

@@ -26,7 +26,12 @@ if TYPE_CHECKING:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from app.commands._options import add_confirmations_argument
+
     add_session_arguments(parser)
+    # On: a person at the table gives a yes or no far more easily than a demonstration, and the
+    # robot asks only where it has a free place it doubts, saying why (docs/dialogue.md).
+    add_confirmations_argument(parser, "on")
     parser.add_argument("--serve", action="store_true",
                         help="show the session live in rerun's web viewer on localhost (prints the URL)")
     add_viewer_arguments(parser)

@@ -19,6 +19,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", metavar="SCRIPT", help="the conversation script (format: docs/dialogue.md)")
     add_session_arguments(parser, memory_help="long-term memory file (default: a fresh, empty one)")
     parser.set_defaults(learner=None)  # None: the script's @learner, else the command line's default
+    from app.commands._options import add_confirmations_argument
+
+    add_confirmations_argument(parser, None)  # None: the script's @confirmations, else off (scripts mean one thing)
     parser.add_argument("-q", "--quiet", action="store_true", help="print only the verdict, not the transcript")
     from app.commands._voice_options import add_asr_argument
 
@@ -35,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     script = read_script(args.script)
     args.learner = args.learner or script.learner or DEFAULT_LEARNER
+    if args.confirmations is None:
+        args.confirmations = "on" if script.confirmations else "off"
     with tempfile.TemporaryDirectory(prefix="spatial-teach-run-") as tmp:
         memory = args.memory or str(Path(tmp) / "memory.sqlite")
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
