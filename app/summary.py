@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any, Callable, Sequence
 
-from agent.evaluation.report import CLAIM_AFTER, Report, claimed_rows
+from agent.evaluation.report import CLAIM_AFTER, Report, claimed_rows, confirmation_rows
 
 PAPER = {
     "baseline": (52.5, 24.9),
@@ -154,4 +154,14 @@ def markdown_summary(report: Report) -> str:
             for name, claimed, correct, demonstrations, fixed in claimed_rows(report)]
     out += _table(["relation", "claimed", "correct", "claimed − correct", "demonstrations"]
                   + (["corrections"] if corrections else []), rows)
+    confirmed = confirmation_rows(report)
+    if confirmed:
+        weight = cfg["confirmations"]["weight"]
+        out += ["", "## Demonstrations and confirmations", "",
+                f"After {CLAIM_AFTER} interactions, means over scenarios. *Confirmations*: \"Like this?\" asked where the "
+                "robot was unsure and answered by the person's judge (*yes*: the placement was learned; a no is followed "
+                f"by a demonstration). *Cost*: demonstrations + {weight:g} × confirmations.", ""]
+        out += _table(["relation", "demonstrations", "confirmations", "of them yes", "cost"],
+                      [[name if name == "all relations" else f"`{name}`", _num(d), _num(c), _num(a), _num(cost)]
+                       for name, d, c, a, cost in confirmed])
     return "\n".join(out) + "\n"

@@ -34,6 +34,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--protocol", choices=PROTOCOLS, default=PAPER_PROTOCOL,
                         help="paper: a demonstration only when the robot finds no feasible place (default); "
                              "corrections: also when the person judges its placement wrong (docs/evaluation.md)")
+    parser.add_argument("--confirmations", choices=("on", "off"), default="off",
+                        help="on: where unsure the robot places and asks 'Like this?', the person's judge answers "
+                             "(yes: learned, no confirmation is a demonstration; docs/evaluation.md); default off")
+    parser.add_argument("--confirmation-weight", type=float, default=None, metavar="W",
+                        help="a confirmation's cost in demonstrations, in [0, 1] (default 0.2; needs --confirmations on)")
     parser.add_argument("--candidates", type=int, default=None,
                         help=f"placing candidates sampled per plan (default: the learner's, {PlanningConfig().candidates} drawn and "
                              f"checked densest first, or the paper's {PAPER_CANDIDATES})")
@@ -124,9 +129,9 @@ def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
 def run(args: argparse.Namespace) -> int:
     from agent.core.errors import FormatError
     from agent.core.outputs import check_output, check_output_dir
-    from agent.evaluation.scenarios import EvaluationConfig, evaluate
+    from agent.evaluation.scenarios import CONFIRMATION_WEIGHT, EvaluationConfig, evaluate
     from agent.core.formats import read_demonstrations
-    from agent.evaluation.report import CLAIM_AFTER, claimed_rows
+    from agent.evaluation.report import CLAIM_AFTER, claimed_rows, confirmation_rows
     from app.summary import comparison_rows
     from agent.model.learning import default_candidates, learner_config
 
@@ -141,6 +146,11 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError(f"--candidates must be at most {MAX_CANDIDATES}")
     if args.seed < 0:
         raise FormatError("--seed must be zero or positive")
+    if args.confirmation_weight is not None and args.confirmations != "on":
+        raise FormatError("--confirmation-weight weighs confirmations: give it with --confirmations on")
+    weight = CONFIRMATION_WEIGHT if args.confirmation_weight is None else args.confirmation_weight
+    if not 0.0 <= weight <= 1.0:
+        raise FormatError("--confirmation-weight must be between 0 and 1 (a share of a demonstration)")
     # The outputs are checked before the evaluation runs for minutes, not after.
     if check_output_dir(args.out).exists():
         for name in ("report.json", "summary.md"):
@@ -150,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError("contains no demonstrations", str(args.demos))
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
-                              workers=args.workers, learner=args.learner, protocol=args.protocol)
+                              workers=args.workers, learner=args.learner, protocol=args.protocol,
+                              confirmations=args.confirmations == "on", confirmation_weight=weight)
     source = {"path": display_path(args.demos), "sha256": file_sha256(args.demos)}
     try:
         report = evaluate(demos, config, make_sim_parts, progress=ProgressBar(), source=source)
@@ -170,4 +181,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  after {CLAIM_AFTER}: claimed {100 * claimed:.1f} %, correct {100 * right:.1f} %, "
               f"claimed − correct {100 * (claimed - right):.1f} points"
               + (f", {fixed:.2f} corrections" if args.protocol != PAPER_PROTOCOL and fixed is not None else ""))
+    for _, demonstrations, asked, accepted, cost in confirmation_rows(report)[:1]:
+        print(f"  after {CLAIM_AFTER}: {demonstrations:.2f} demonstrations, {asked:.2f} confirmations ({accepted:.2f} yes), "
+              f"cost {cost:.2f} (a confirmation = {weight:g} demonstration)")
     return 0
