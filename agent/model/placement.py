@@ -180,4 +180,5 @@ def tentative_position(plan: PlanLike) -> np.ndarray | None:
     scores = np.asarray(plan.scores, float)
     idx = np.flatnonzero(feasible)
     ranked = np.where(np.isnan(scores[idx]), -np.inf, scores[idx])
-    return np.asarray(plan.candidates, float)[int(idx[int(np.argmax(ranked))])].copy()
+    best: np.ndarray = np.asarray(plan.candidates, float)[int(idx[int(np.argmax(ranked))])].copy()
+    return best
