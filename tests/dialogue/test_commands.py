@@ -33,6 +33,34 @@ def test_a_piped_chat_prints_the_golden_transcript(tmp_path: Path) -> None:
     assert done.stdout == (TRANSCRIPTS / "teach_and_perform.out").read_text()
 
 
+UNSURE = SCRIPTS / "44_like_this_yes.txt"
+"""Its first lines leave the robot unsure of 'right of' (the bowl stands where it would put the cup)."""
+
+
+def unsure_lines() -> str:
+    """Script 44's person up to the command the robot is unsure of, as chat input."""
+    lines = [ln for ln in UNSURE.read_text().splitlines() if ln.startswith((">", "/"))]
+    upto = lines.index("/move bowl 0.25 0.05") + 2
+    return "\n".join(ln.lstrip("> ") if ln.startswith(">") else ln for ln in lines[:upto]) + "\n"
+
+
+@pytest.mark.parametrize("flag, asks", [([], True), (["--confirmations", "off"], False)])
+def test_chat_asks_like_this_where_unsure_unless_confirmations_are_off(tmp_path: Path, flag: list[str], asks: bool) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "app", "chat", "--scene", str(SCRIPTS / "scene.json"), "--memory", str(tmp_path / "m.sqlite"),
+         "--no-record", *flag], input=unsure_lines(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1]
+    assert ("Like this? Say yes or no." in last) is asks
+    assert ("Can you show me?" in last) is not asks
+
+
+def test_run_follows_the_scripts_confirmations_unless_told_otherwise(capsys) -> None:
+    assert main(["run", str(UNSURE), "--no-record", "--quiet"]) == 0
+    assert main(["run", str(UNSURE), "--no-record", "--quiet", "--confirmations", "off"]) == 1
+    assert "Can you show me?" in capsys.readouterr().err
+
+
 def test_a_failing_expectation_exits_non_zero_with_a_diff(tmp_path: Path, capsys) -> None:
     script = tmp_path / "wrong.txt"
     script.write_text(f"@scene {SCRIPTS / 'scene.json'}\n> put the cup to the right of the plate\n? reply ~ ^Done\n")

@@ -19,6 +19,12 @@ def test_every_kind_of_line_is_parsed() -> None:
                             Step(8, "expect", "state idle"))
 
 
+def test_confirmations_are_off_unless_the_script_says_on() -> None:
+    assert parse_script("> hello\n").confirmations is None
+    assert parse_script("@confirmations on\n> hello\n").confirmations is True
+    assert parse_script("@confirmations off\n> hello\n").confirmations is False
+
+
 @pytest.mark.parametrize("text, line, fieldname", [
     ("> a\n? weather sunny\n", 2, "expectation"),
     ("> a\n? reply ~ (\n", 2, "reply"),
@@ -34,6 +40,7 @@ def test_every_kind_of_line_is_parsed() -> None:
     ("@colour red\n", 1, "directive"),
     ("@seed -1\n", 1, "directive"),
     ("@learner clever\n", 1, "directive"),
+    ("@confirmations maybe\n", 1, "directive"),
 ])
 def test_a_malformed_line_is_named(text: str, line: int, fieldname: str) -> None:
     with pytest.raises(FormatError) as e:
