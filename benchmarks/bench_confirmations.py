@@ -4,6 +4,7 @@
     .venv/bin/python benchmarks/bench_confirmations.py --demos s7=/tmp/demos7.jsonl s11=/tmp/demos11.jsonl \\
         imperfect-s100=data/teachers/imperfect-s100.jsonl --markdown
     .venv/bin/python benchmarks/bench_confirmations.py --per-relation --weights 0.1 0.2 0.5
+    .venv/bin/python benchmarks/bench_confirmations.py --protocol corrections
 
 For each data set, one full evaluation with confirmations off and one with them on (12 relations x
 10 repetitions, seed 0, the learner's own candidates, `--workers 2`), through
@@ -11,7 +12,8 @@ agent.evaluation.scenarios.evaluate with the parts `evaluate` builds. Printed af
 interactions: claimed and correct, demonstrations, confirmations ("Like this?" asked) and how many
 of them the judge answered yes, and the cost, demonstrations + w x confirmations, for each weight
 w of `--weights` (the report's own weight is the first). Where the demonstrations that remain come
-from: the first (always: nothing is known), after a "no", and where the robot had no place to offer.
+from: the first (always: nothing is known), after a "no", corrections of a wrong placement (under
+`--protocol corrections`), and tasks the robot neither placed nor asked about (no free place to offer).
 `--json OUT` writes the figures (fractions, not percent).
 """
 
@@ -25,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from app.commands.evaluate import DEFAULT_DEMOS, display_path, file_sha256, make_sim_parts
-from agent.core.defaults import LEARNER_NAMES
+from agent.core.defaults import LEARNER_NAMES, PAPER_PROTOCOL, PROTOCOLS
 from agent.core.formats import read_demonstrations
 from agent.evaluation.report import CLAIM_AFTER, Report, Repetition, claimed_rows, confirmation_rows
 from agent.evaluation.scenarios import EvaluationConfig, evaluate
@@ -42,7 +44,7 @@ def data_set(text: str) -> tuple[str, Path]:
 
 def sources(repetitions: list[Repetition], k: int) -> dict[str, float]:
     """Where the demonstrations of the first k interactions come from, means over scenarios."""
-    first = after_no = no_place = 0
+    first = after_no = corrected = no_place = 0
     for rep in repetitions:
         for it in rep.interactions:
             if not 0 < it.after <= k or not it.demonstrated:
@@ -51,10 +53,12 @@ def sources(repetitions: list[Repetition], k: int) -> dict[str, float]:
                 first += 1
             elif it.confirmation is not None:
                 after_no += 1
+            elif it.corrected:
+                corrected += 1
             else:
                 no_place += 1
     n = max(len(repetitions), 1)
-    return {"first": first / n, "after_no": after_no / n, "no_place": no_place / n}
+    return {"first": first / n, "after_no": after_no / n, "corrected": corrected / n, "no_place": no_place / n}
 
 
 def rows_of(report: Report, label: str, confirmations: bool, weights: list[float]) -> list[dict[str, Any]]:
@@ -84,13 +88,13 @@ def cells(row: dict[str, Any]) -> list[str]:
     return [row["data"], row["relation"], "on" if row["confirmations_on"] else "off",
             f"{_pct(row['claimed'])} / {_pct(row['correct'])}", f"{row['demonstrations']:.2f}",
             f"{row['confirmations']:.2f} ({row['yes']:.2f})", " / ".join(f"{v:.2f}" for v in row["cost"].values()),
-            f"{s['first']:.2f} / {s['after_no']:.2f} / {s['no_place']:.2f}"]
+            f"{s['first']:.2f} / {s['after_no']:.2f} / {s['corrected']:.2f} / {s['no_place']:.2f}"]
 
 
 def header(weights: list[float]) -> list[str]:
     return ["data", "relation", "confirmations", f"claimed / correct after {CLAIM_AFTER} (%)",
             f"demonstrations after {CLAIM_AFTER}", "confirmations (yes)",
-            "cost, w = " + " / ".join(f"{w:g}" for w in weights), "demonstrations: first / after a no / no place"]
+            "cost, w = " + " / ".join(f"{w:g}" for w in weights), "demonstrations: first / after a no / corrections / not placed, not asked"]
 
 
 def table(rows: list[dict[str, Any]], weights: list[float], markdown: bool) -> str:
@@ -109,6 +113,8 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"more data sets, after {DEFAULT_LABEL} (FILE alone: labelled by its name)")
     ap.add_argument("--no-default-demos", action="store_true", help=f"leave out {DEFAULT_LABEL}")
     ap.add_argument("--learner", choices=LEARNER_NAMES, default="default")
+    ap.add_argument("--protocol", choices=PROTOCOLS, default=PAPER_PROTOCOL,
+                    help="the teacher's protocol (corrections: a wrong placement is corrected as well)")
     ap.add_argument("--weights", nargs="+", type=float, default=[0.2], metavar="W",
                     help="a confirmation's cost in demonstrations (the first is the report's; default 0.2)")
     ap.add_argument("--per-relation", action="store_true", help="a row per relation as well")
@@ -141,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         source = {"path": display_path(path), "sha256": file_sha256(path)}
         for on in (False, True):
             config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=candidates,
-                                      workers=args.workers, learner=args.learner, confirmations=on,
+                                      workers=args.workers, learner=args.learner, protocol=args.protocol, confirmations=on,
                                       confirmation_weight=args.weights[0],
                                       relations=tuple(args.relations) if args.relations else None)
             report = evaluate(demos, config, make_sim_parts, source=source)
@@ -151,11 +157,11 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr, flush=True)
     total = time.perf_counter() - start
     print(table(rows, args.weights, args.markdown), end="")
-    print(f"{2 * len(sets)} evaluations ({args.learner} learner, {args.repetitions} repetitions, seed {args.seed}, "
+    print(f"{2 * len(sets)} evaluations ({args.learner} learner, {args.protocol} protocol, {args.repetitions} repetitions, seed {args.seed}, "
           f"{args.workers} workers) in {total:.1f} s")
     if args.json:
         out = {"rows": rows, "seconds": round(total, 3), "repetitions": args.repetitions, "seed": args.seed,
-               "learner": args.learner, "weights": args.weights}
+               "learner": args.learner, "protocol": args.protocol, "weights": args.weights}
         write_atomically(args.json, lambda fh: fh.write(json.dumps(out, indent=1) + "\n"))
         print(f"wrote {args.json}")
     return 0
