@@ -416,7 +416,7 @@ class DialogueManager:
             key, fields = why_infeasible(task, plan.candidates, plan.reasons)
             self._turn.query = "insufficient_model"
             self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
-        self._turn.unsure = None if plan.ok else self._unsure(task, plan, model)
+        self._turn.unsure = self._unsure(task, plan, model)
         self.planned()
 
     def on_enter_execute(self, event: EventData) -> None:
@@ -850,9 +850,10 @@ class DialogueManager:
         unsure; None: ask to be shown (or act, on a plan that is ok). The one place that decides it.
 
         Unsure: a feasible place exists but none the model accepts (an "untypical" plan; its
-        densest feasible candidate is placed). Off unless `DialogueConfig.confirmations`.
+        densest feasible candidate is placed). A plan that is ok is acted on without asking.
+        Off unless `DialogueConfig.confirmations`.
         """
-        if not self.config.confirmations or model is None:
+        if not self.config.confirmations or model is None or plan.ok:
             return None
         position = placement.tentative_position(plan)
         if position is None:
