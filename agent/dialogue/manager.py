@@ -139,6 +139,9 @@ class PendingTask:
     """Working-memory time of the scene when the command was given (where the target starts)."""
     t_baseline: int
     """Scene a cue is compared with to see what the person moved (command time, or after execution)."""
+    guess_declined: bool = False
+    """The person said no to the robot's "Like this?": the place then shown is expected to differ from
+    what the robot believes, so it is not questioned again ("shall I learn it anyway?")."""
 
 
 @dataclass(frozen=True)
@@ -467,7 +470,7 @@ class DialogueManager:
             self.rejected()
             return
         sample = self._sample(now)
-        if self._surprising(sample, now):
+        if not self.pending.guess_declined and self._surprising(sample, now):
             self._ask_to_learn_anyway(sample)
             self.doubted()
             return
@@ -890,6 +893,8 @@ class DialogueManager:
                 self._turn.after = State.IDLE
 
         def show_me() -> None:
+            assert self.pending is not None
+            self.pending.guess_declined = True
             self._say("like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
