@@ -252,3 +252,65 @@ def slug(phrase: str) -> str:
         digest = hashlib.sha256(" ".join(phrase.lower().split()).encode("utf-8", "surrogatepass")).hexdigest()[:8]
         s = f"{s}_{digest}" if s else digest
     return s if s and s[0].isalpha() else f"r_{s}"
+
+
+# --- transfer between relations (templates/transfer.toml, issue 27) ----------------------------------
+
+TRANSFER_FILE = "transfer.toml"
+TRANSFER_KINDS = {"mirrored": "both", "rotated": "both", "complement": "both", "widened": "one"}
+"""The tables of transfer.toml and whether a pair [a, b] lends both ways or only a -> b."""
+LIKE = "like"
+"""The kind of a pair taught in conversation ("'next to' is like 'close to'"), kept in the memory."""
+
+
+@dataclass(frozen=True)
+class TransferLink:
+    """`relation` may start from `source`'s demonstrations, changed by the rule `kind` (agent.model.transfer).
+
+    `inverse` is the pair read backwards (for "rotated": a quarter turn clockwise, not counter-)."""
+
+    relation: str
+    source: str
+    kind: str
+    inverse: bool = False
+
+
+def parse_transfer(data: dict[str, Any], known: set[str], source: str = TRANSFER_FILE) -> tuple[TransferLink, ...]:
+    """The links of a parsed transfer.toml, in file order; ValueError names the table and pair."""
+    links: list[TransferLink] = []
+    for kind, table in data.items():
+        if kind not in TRANSFER_KINDS:
+            raise ValueError(f"{source}: unknown table [{kind}] (the rules are {', '.join(TRANSFER_KINDS)})")
+        if not isinstance(table, dict) or set(table) != {"pairs"} or not isinstance(table["pairs"], list):
+            raise ValueError(f"{source}: [{kind}] must have exactly one key, pairs = [[a, b], ...]")
+        for pair in table["pairs"]:
+            if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)):
+                raise ValueError(f"{source}: [{kind}] pair {pair!r} is not two relation ids")
+            a, b = pair
+            unknown = [p for p in pair if p not in known]
+            if unknown or a == b:
+                raise ValueError(f"{source}: [{kind}] pair {pair!r}: "
+                                 + (f"no relation {unknown[0]!r} in relations.toml" if unknown else "a relation and itself"))
+            links.append(TransferLink(b, a, kind))
+            if TRANSFER_KINDS[kind] == "both":
+                links.append(TransferLink(a, b, kind, inverse=True))
+    return tuple(links)
+
+
+@cache
+def load_transfer(directory: Path | None = None) -> tuple[TransferLink, ...]:
+    """The transfer links of `directory`/transfer.toml (default: the templates directory); none if it is absent."""
+    path = Path(directory or templates_dir()) / TRANSFER_FILE
+    if not path.exists():
+        return ()
+    with open(path, "rb") as fh:
+        data = tomllib.load(fh)
+    known = {d.id for d in load_definitions(directory)}
+    return parse_transfer(data, known, str(path))
+
+
+def transfer_sources(relation_id: str, taught: dict[str, str] | None = None) -> list[TransferLink]:
+    """The relations `relation_id` may borrow from, in order of preference: one taught as "like"
+    in conversation (`taught`: relation -> source, from the memory) first, then transfer.toml's."""
+    out = [TransferLink(relation_id, taught[relation_id], LIKE)] if taught and relation_id in taught else []
+    return out + [link for link in load_transfer() if link.relation == relation_id]

@@ -54,6 +54,8 @@ class Learner(Protocol):
 
     relations: RelationRegistry
 
+    transfer: bool
+
     def add_relation(self, spec: RelationSpec) -> None: ...
     def add_demonstration(self, demo: Demonstration) -> object: ...
     def model(self, relation_id: str) -> PlacementModel | None: ...
@@ -101,6 +103,12 @@ class EvaluationConfig:
     """A preset of agent.model.learning.LEARNERS; the report names it unless it is the paper's."""
     protocol: str = PAPER_PROTOCOL
     """Who demonstrates when (agent.core.defaults.PROTOCOLS); the report names it unless it is the paper's."""
+    order: tuple[str, ...] | None = None
+    """Teach these relations one after another in one memory per repetition (each its scenario as
+    without, but the memory keeps what the earlier ones taught); None: each relation from nothing."""
+    transfer: bool = False
+    """A relation without demonstrations of its own plans with a model borrowed from a related one
+    (agent.model.transfer); only an `order` gives it anything to borrow from."""
 
 
 # --- seeds ----------------------------------------------------------------------------------------
@@ -142,6 +150,10 @@ class Unit:
     mode: str
     learner: str = PAPER_LEARNER
     protocol: str = PAPER_PROTOCOL
+    chain: tuple[tuple[str, tuple[Demonstration, ...]], ...] = ()
+    """With an `order`: every relation's (id, demonstrations), taught in this order in one memory;
+    `relation` and `demos` are then the first's. Empty: one relation's scenario in its own memory."""
+    transfer: bool = False
 
 
 @dataclass
@@ -189,37 +201,54 @@ def _timed_plan(parts: Parts, task: Task, model: PlacementModel | None, n: int, 
 
 def run_scenario(unit: Unit, parts: Parts) -> UnitResult:
     """One learning scenario: the repetition's order and the evaluation after each interaction."""
-    assert unit.repetition is not None
-    rel, rep = unit.relation, unit.repetition
-    demos = {d.id: d for d in unit.demos}
-    order = task_order(unit.seed, rel, rep, [d.id for d in unit.demos])
-    times: list[float] = []
     memory = parts.new_memory(unit.mode, unit.learner)
+    memory.transfer = unit.transfer
     try:
-        if rel not in memory.relations:
-            memory.add_relation(relation_spec(rel, unit.demos))
-
-        def evaluate_model(model: PlacementModel | None, n_demos: int) -> Tasks:
-            out = {}
-            for d in unit.demos:
-                rng = plan_rng(unit.seed, rel, rep, n_demos, d.id)
-                out[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
-            return out
-
-        n_demos = 0
-        tasks = evaluate_model(None, 0)
-        interactions = [Interaction(0, 0, tasks)]
-        for k, task_id in enumerate(order, 1):
-            # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
-            attempt = tasks[task_id]
-            demonstrated = needs_demonstration(attempt, unit.protocol)
-            if demonstrated:
-                memory.add_demonstration(demos[task_id])
-                n_demos += 1
-                tasks = evaluate_model(memory.model(rel), n_demos)
-            interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated, demonstrated and attempt.solved))
+        return _scenario(unit.relation, unit.demos, unit, parts, memory)
     finally:
         memory.close()
+
+
+def run_chain(unit: Unit, parts: Parts) -> list[UnitResult]:
+    """The scenarios of `unit.chain`'s relations one after another, in one memory: each starts
+    with what the earlier ones taught (and, with `transfer`, may borrow from it)."""
+    memory = parts.new_memory(unit.mode, unit.learner)
+    memory.transfer = unit.transfer
+    try:
+        return [_scenario(rel, demos, unit, parts, memory) for rel, demos in unit.chain]
+    finally:
+        memory.close()
+
+
+def _scenario(rel: str, unit_demos: tuple[Demonstration, ...], unit: Unit, parts: Parts, memory: Learner) -> UnitResult:
+    assert unit.repetition is not None
+    rep = unit.repetition
+    demos = {d.id: d for d in unit_demos}
+    order = task_order(unit.seed, rel, rep, [d.id for d in unit_demos])
+    times: list[float] = []
+    if rel not in memory.relations:
+        memory.add_relation(relation_spec(rel, unit_demos))
+
+    def evaluate_model(model: PlacementModel | None, n_demos: int) -> Tasks:
+        out = {}
+        for d in unit_demos:
+            rng = plan_rng(unit.seed, rel, rep, n_demos, d.id)
+            out[d.id] = _outcome(d.task, _timed_plan(parts, d.task, model, unit.candidates, rng, times), parts.judge)
+        return out
+
+    n_demos = 0
+    # Before its first demonstration a relation has no model, or (transfer) one borrowed from another.
+    tasks = evaluate_model(memory.model(rel) if unit.transfer else None, 0)
+    interactions = [Interaction(0, 0, tasks)]
+    for k, task_id in enumerate(order, 1):
+        # The attempt at T_k is the plan the last evaluation made of T_k: same model, same rng.
+        attempt = tasks[task_id]
+        demonstrated = needs_demonstration(attempt, unit.protocol)
+        if demonstrated:
+            memory.add_demonstration(demos[task_id])
+            n_demos += 1
+            tasks = evaluate_model(memory.model(rel), n_demos)
+        interactions.append(Interaction(k, n_demos, tasks, task_id, demonstrated, demonstrated and attempt.solved))
     return UnitResult(rel, rep, Repetition(tuple(order), tuple(interactions)), times)
 
 
@@ -237,8 +266,10 @@ def run_baseline(unit: Unit, parts: Parts) -> UnitResult:
     return UnitResult(unit.relation, None, tasks, times)
 
 
-def run_unit(unit: Unit, parts: Parts) -> UnitResult:
-    return run_baseline(unit, parts) if unit.repetition is None else run_scenario(unit, parts)
+def run_unit(unit: Unit, parts: Parts) -> list[UnitResult]:
+    if unit.repetition is None:
+        return [run_baseline(unit, parts)]
+    return run_chain(unit, parts) if unit.chain else [run_scenario(unit, parts)]
 
 
 # --- worker processes -------------------------------------------------------------------------------
@@ -257,7 +288,7 @@ def _init_worker(make_parts: PartsFactory) -> None:
     _WORKER_PARTS = make_parts()
 
 
-def _run_in_worker(unit: Unit) -> UnitResult:
+def _run_in_worker(unit: Unit) -> list[UnitResult]:
     assert _WORKER_PARTS is not None, "worker not initialised"
     return run_unit(unit, _WORKER_PARTS)
 
@@ -265,7 +296,7 @@ def _run_in_worker(unit: Unit) -> UnitResult:
 def _execute(units: list[Unit], make_parts: PartsFactory, workers: int,
              progress: Callable[[int, int], None] | None) -> list[UnitResult]:
     """Run the units in-process (workers=1) or in a process pool; results in the units' order."""
-    results: list[UnitResult | None] = [None] * len(units)
+    results: list[list[UnitResult] | None] = [None] * len(units)
     done = 0
     if progress:
         progress(0, len(units))
@@ -304,7 +335,7 @@ def _execute(units: list[Unit], make_parts: PartsFactory, workers: int,
                 child.terminate()
             raise
         pool.shutdown()
-    return [r for r in results if r is not None]
+    return [r for rs in results if rs is not None for r in rs]
 
 
 # --- the whole evaluation ----------------------------------------------------------------------------
@@ -350,12 +381,18 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         raise ValueError(f"protocol must be {' or '.join(PROTOCOLS)}, got {config.protocol!r}")
     learner_config(config.learner)  # an unknown learner fails here, not in every worker
     start = time.perf_counter()
-    groups = group_by_relation(demos, config.relations)
+    groups = group_by_relation(demos, config.order or config.relations)
     units = []
     for rel, group in groups.items():
-        for rep in [None, *range(config.repetitions)]:
+        for rep in [None, *([] if config.order else range(config.repetitions))]:
             units.append(Unit(rel, rep, tuple(group), config.seed, config.candidates, config.mode, config.learner,
-                              config.protocol))
+                              config.protocol, transfer=config.transfer))
+    if config.order:
+        chain = tuple((rel, tuple(group)) for rel, group in groups.items())
+        first, first_demos = chain[0]
+        for rep in range(config.repetitions):
+            units.append(Unit(first, rep, first_demos, config.seed, config.candidates, config.mode, config.learner,
+                              config.protocol, chain, config.transfer))
     results = _execute(units, make_parts, config.workers, progress)
 
     baselines: dict[str, Tasks | None] = {rel: None for rel in groups}
@@ -379,6 +416,9 @@ def evaluate(demos: Sequence[Demonstration], config: EvaluationConfig, make_part
         # The paper learner's reports keep the format they had before learners were named.
         **({} if config.learner == PAPER_LEARNER else {"learner": config.learner}),
         **({} if config.protocol == PAPER_PROTOCOL else {"protocol": config.protocol}),
+        # Optional (issue 27): only a run that taught the relations in one memory or borrowed models says so.
+        **({} if not config.order else {"order": list(config.order)}),
+        **({} if not config.transfer else {"transfer": True}),
     }
     run = {
         "mode": config.mode,

@@ -33,7 +33,8 @@ from agent.memory.ports import Forgotten as Forgotten  # defined with the port, 
 from agent.memory.ports import RelationEntry as RelationEntry
 from agent.memory.ports import StoredDemonstration
 from agent.model.robust import RobustConfig
-from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec
+from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec, transfer_sources
+from agent.model.transfer import transferred_model
 from agent.core.world import Demonstration
 
 logger = logging.getLogger(__name__)
@@ -44,6 +45,8 @@ SCHEMA_VERSION = 1
 MODES = ("incremental", "batch")
 _KEPT = "kept_forgets"
 """meta key: what `memory forget` deleted, newest last, for `memory undo` (JSON)."""
+_LIKES = "transfer_likes"
+"""meta key: relations taught as like another ("'next to' is like 'close to'"), {relation: source} (JSON)."""
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -80,8 +83,11 @@ class LongTermMemory:
     """
 
     def __init__(self, path: str | Path, *, mode: str = "incremental", config: ModelConfig = ModelConfig(),
-                 clock: Callable[[], datetime] = _utc_now, read_only: bool = False) -> None:
+                 clock: Callable[[], datetime] = _utc_now, read_only: bool = False, transfer: bool = False) -> None:
         """Open (or create) a memory; `read_only` opens an existing file for inspection and never writes.
+
+        `transfer`: a relation without demonstrations of its own is modelled from a related one
+        it has been shown (agent.model.transfer); off, `model` is None for it, as before.
 
         A read-only memory of an empty (0-byte) file reads as a memory that learned nothing.
         """
@@ -91,6 +97,7 @@ class LongTermMemory:
         self.mode = mode
         self.config = config
         self.read_only = False  # until opened: an empty read-only file gets an empty in-memory schema
+        self.transfer = transfer
         self.config_known = True
         """Are the models read under the settings they were fitted with? False only for a read-only
         file whose stored settings this version cannot read (then `config` is the caller's guess)."""
@@ -246,12 +253,43 @@ class LongTermMemory:
             return None
         dist = self.distribution(relation_id)
         if dist is None:
-            return None
+            return self._transferred(spec) if self.transfer else None
         samples = None
         if self.config.robust is not None:  # it weighs the samples against each other (agent.model.robust)
             rows = self._query("SELECT r, phi, h FROM samples WHERE relation = ? ORDER BY seq", (relation_id,))
             samples = np.array(rows.fetchall(), float).reshape(-1, 3)
         return LearnedModel(dist, spec, self.config, samples)
+
+    def _transferred(self, spec: RelationSpec) -> LearnedModel | None:
+        """The relation's model borrowed from the first related relation that has demonstrations, if any."""
+        for link in transfer_sources(spec.id, self.likes()):
+            source = self.relations.get(link.source)
+            demos = self.demonstrations(link.source) if source is not None else []
+            if source is not None and demos:
+                return transferred_model(link, demos, source, spec, self.config)
+        return None
+
+    def likes(self) -> dict[str, str]:
+        """The relations taught as like another, {relation: source}."""
+        (text,) = self._query("SELECT value FROM meta WHERE key = ?", (_LIKES,)).fetchone() or ("{}",)
+        try:
+            likes = json.loads(text)
+        except ValueError:
+            raise self._error(f"meta {_LIKES} is not JSON") from None
+        if not (isinstance(likes, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in likes.items())):
+            raise self._error(f"meta {_LIKES} is not an object of relation ids")
+        return likes
+
+    def add_like(self, relation_id: str, source_id: str) -> None:
+        """Remember that `relation_id` is like `source_id` (persisted): it borrows its model while it has none."""
+        for rid in (relation_id, source_id):
+            if rid not in self.relations:
+                raise ValueError(f"unknown relation {rid!r}")
+        if relation_id == source_id:
+            raise ValueError("a relation cannot be like itself")
+        with self._transaction():
+            likes = self.likes() | {relation_id: source_id}
+            self._conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (_LIKES, json.dumps(likes, sort_keys=True)))
 
     def entry(self, relation_id: str) -> RelationEntry | None:
         """Prior knowledge plus the learned state of a relation; None for an unknown relation."""
@@ -515,7 +553,7 @@ class LongTermMemory:
         with self._transaction():
             for table in ("samples", "models", "relations"):
                 self._conn.execute(f"DELETE FROM {table}")
-            self._conn.execute("DELETE FROM meta WHERE key = ?", (_KEPT,))
+            self._conn.execute("DELETE FROM meta WHERE key IN (?, ?)", (_KEPT, _LIKES))
         self.relations.reset(DEFAULT_RELATIONS)
 
     # --- plumbing ------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ says which candidates are feasible and where they would rest. Nothing here knows
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeGuard
 
 import numpy as np
@@ -14,7 +14,9 @@ import numpy as np
 from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.planning import PlanningConfig
 from agent.core.ports import FeasibilityChecker, PlacementModel, Reason, SearchedModel
+from agent.core.relations import TransferLink
 from agent.core.world import Task
+from agent.model.transfer import transfer_of
 
 OK, NO_MODEL, INSUFFICIENT_MODEL, UNTYPICAL = "ok", "no_model", "insufficient_model", "untypical"
 
@@ -37,6 +39,8 @@ class Plan:
     """Feasibility verdict per candidate."""
     best: int | None
     """Index of the chosen candidate."""
+    transfer: TransferLink | None = None
+    """The model was borrowed from a related relation (agent.model.transfer): which, and how; None: its own."""
 
     @property
     def ok(self) -> bool:
@@ -60,7 +64,15 @@ def plan(
     where the object would really be; a model proposing floating points is not rewarded for it.
     A model with a `planning` configuration (agent.core.planning.PlanningConfig, a SearchedModel)
     is planned by `_search` instead: density order, early stop, widen-and-retry, typicality gate.
+    A model borrowed from a related relation (agent.model.transfer) gives a plan that says so (`transfer`).
     """
+    result = _plan(task, model, checker, n, rng)
+    link = transfer_of(model)
+    return result if link is None else replace(result, transfer=link)
+
+
+def _plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
+          rng: np.random.Generator | None) -> Plan:
     if model is None:
         return Plan(NO_MODEL, None, np.zeros((0, 3)), np.zeros(0), [], None)
     if rng is None:

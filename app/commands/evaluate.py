@@ -34,6 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--protocol", choices=PROTOCOLS, default=PAPER_PROTOCOL,
                         help="paper: a demonstration only when the robot finds no feasible place (default); "
                              "corrections: also when the person judges its placement wrong (docs/evaluation.md)")
+    parser.add_argument("--transfer", choices=("on", "off"), default="off",
+                        help="on: a relation not yet shown plans with a model borrowed from a related one "
+                             "(templates/transfer.toml; needs --order to have one to borrow from); default off")
+    parser.add_argument("--order", type=_relation_list, default=None, metavar="ID,ID,...",
+                        help="teach these relations one after another in one memory (each its scenario as "
+                             "without; the memory keeps what the earlier ones taught); default: each from nothing")
     parser.add_argument("--candidates", type=int, default=None,
                         help=f"placing candidates sampled per plan (default: the learner's, {PlanningConfig().candidates} drawn and "
                              f"checked densest first, or the paper's {PAPER_CANDIDATES})")
@@ -44,6 +50,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("evaluation"), metavar="DIR",
                         help="output directory (default ./evaluation)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+
+
+def _relation_list(text: str) -> tuple[str, ...]:
+    ids = tuple(p.strip() for p in text.split(","))
+    if not all(ids) or len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"expected distinct relation ids separated by commas, got {text!r}")
+    return ids
 
 
 def make_sim_parts() -> Any:
@@ -141,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError(f"--candidates must be at most {MAX_CANDIDATES}")
     if args.seed < 0:
         raise FormatError("--seed must be zero or positive")
+    if args.order and args.relations:
+        raise FormatError("give --order or --relations, not both (--order names the relations too)")
     # The outputs are checked before the evaluation runs for minutes, not after.
     if check_output_dir(args.out).exists():
         for name in ("report.json", "summary.md"):
@@ -150,7 +165,8 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError("contains no demonstrations", str(args.demos))
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
-                              workers=args.workers, learner=args.learner, protocol=args.protocol)
+                              workers=args.workers, learner=args.learner, protocol=args.protocol,
+                              order=args.order, transfer=args.transfer == "on")
     source = {"path": display_path(args.demos), "sha256": file_sha256(args.demos)}
     try:
         report = evaluate(demos, config, make_sim_parts, progress=ProgressBar(), source=source)
@@ -170,4 +186,20 @@ def run(args: argparse.Namespace) -> int:
         print(f"  after {CLAIM_AFTER}: claimed {100 * claimed:.1f} %, correct {100 * right:.1f} %, "
               f"claimed − correct {100 * (claimed - right):.1f} points"
               + (f", {fixed:.2f} corrections" if args.protocol != PAPER_PROTOCOL and fixed is not None else ""))
+    if args.order:
+        print(f"  taught in one memory, in this order (transfer {args.transfer}):")
+        for rel, zero, demos in transfer_rows(report.summary):
+            print(f"    {rel:14s} correct before its own first demonstration {100 * zero:5.1f} %, "
+                  f"demonstrations after all {demos:.2f}")
+        total = sum(demos for _, _, demos in transfer_rows(report.summary))
+        print(f"  demonstrations over all {len(report.relations)} relations: {total:.2f}")
     return 0
+
+
+def transfer_rows(summary: dict[str, Any]) -> list[tuple[str, float, float]]:
+    """Per relation: the share of its tasks solved correctly before its own first demonstration, and the
+    demonstrations it took (means over the repetitions), from the report's summary."""
+    rows = []
+    for rel, entry in summary["relations"].items():
+        rows.append((rel, float(entry["all_correct"]["mean"][0] or 0.0), float(entry["demonstrations"]["mean"][-1] or 0.0)))
+    return rows
