@@ -57,7 +57,7 @@ def open_session(
         memory_path = Path(options.memory) if options.memory else default_memory_path()
         if not options.memory:
             memory_path.parent.mkdir(parents=True, exist_ok=True)  # the default folder; a given one must exist
-        memory = LongTermMemory(memory_path, config=learner_config(options.learner))
+        memory = LongTermMemory(memory_path, config=learner_config(options.learner), transfer=options.transfer)
         closers.append(memory.close)
         # The arm's meshes are for the eye: no window and no recording, no meshes (0.5 s).
         world = PybulletWorld(SimConfig(gui=options.gui, arm_visuals=not options.no_record and bool(options.image_size)))

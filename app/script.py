@@ -2,7 +2,8 @@
 
     # a comment                      blank lines and comments are ignored
     @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N,
-                                     @learner default|paper (the test suite's default is the library's, paper)
+                                     @learner default|paper (the test suite's default is the library's, paper),
+                                     @transfer on|off (borrowing models between relations; default off)
     > put the cup right of the plate  the person says something
     ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
                                      script); the transcript is handled as heard, so a command is
@@ -56,6 +57,8 @@ class Script:
     path: str | None = None
     learner: str | None = None
     """@learner: the learner the script is written for (None: whoever runs it chooses)."""
+    transfer: bool = False
+    """@transfer on: the session borrows models between relations (SessionOptions.transfer)."""
 
 
 def parse_script(text: str, path: str | None = None) -> Script:
@@ -64,6 +67,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
     scene: str | None = None
     seed: int | None = None
     learner: str | None = None
+    transfer = False
     for i, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -79,9 +83,11 @@ def parse_script(text: str, path: str | None = None) -> Script:
                 seed = int(value)
             elif name == "learner" and value in LEARNER_NAMES:
                 learner = value
+            elif name == "transfer" and value in ("on", "off"):
+                transfer = value == "on"
             else:
-                raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N or @learner "
-                                  f"{'|'.join(LEARNER_NAMES)})", path, i, "directive")
+                raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N, @learner "
+                                  f"{'|'.join(LEARNER_NAMES)} or @transfer on|off)", path, i, "directive")
         elif line.startswith(">"):
             utterance = line[1:].strip()
             if not utterance:
@@ -105,7 +111,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             steps.append(Step(i, "expect", body))
         else:
             raise FormatError("a line starts with '>', '~', '/', '?', '@' or '#'", path, i, "line")
-    return Script(tuple(steps), scene, seed, path, learner)
+    return Script(tuple(steps), scene, seed, path, learner, transfer)
 
 
 def read_script(path: str | Path) -> Script:

@@ -49,6 +49,9 @@ class SessionOptions:
     learner: str = PAPER_LEARNER
     """The library's default learner, with its candidates (agent.core.defaults says why the command line's differs);
     give both together: `candidates` is not derived from `learner`."""
+    transfer: bool = False
+    """A relation not yet shown is planned with a model borrowed from a related one it knows, and the
+    robot says so (agent.model.transfer; `chat --transfer`). The library's default is off, as the paper."""
     image_size: tuple[int, int] = (480, 360)
     """Width and height of the camera image logged at each step (rendered on the CPU, stored as JPEG)."""
     stream_to: str | None = None

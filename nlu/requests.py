@@ -38,6 +38,8 @@ class RequestMatch:
     number: int | None = None
     """forget: how many of the newest demonstrations (a pattern's `number` group, "two" or "2"; a
     `one` group says one): "forget the last two demonstrations of left of", "that one was wrong"."""
+    like: str | None = None
+    """new_relation: the relation the new one is like, as said (a pattern's `like` group)."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ class RequestGrammar:
                 phrase = g.get("phrase") or g.get("term")
                 return RequestMatch(request, _unquote(phrase), g.get("statement"), g.get("object"),
                                     g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")),
-                                    _number(g.get("number"), g.get("one")))
+                                    _number(g.get("number"), g.get("one")), _unquote(g.get("like")))
         for request, pattern in self.stacked:
             if pattern.fullmatch(norm):
                 return RequestMatch(request)

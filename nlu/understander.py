@@ -218,6 +218,11 @@ class SpacyUnderstander:
         if said.request == "where_is":
             found = ground_object(said.object or "", scene, lexicon, context_target)
             return found if isinstance(found, NluError) else Request("where_is", target=found)
+        if said.request == "new_relation" and said.like is not None:  # "'next to' is like 'close to'"
+            like = relation_of_phrase(said.like, lexicon)
+            if like is None:  # "the cup is like a mug": no relation named, so the ordinary reading
+                return None
+            return Request("new_relation", phrase=said.phrase, relation=like)
         if said.request == "new_relation":
             return Request("new_relation", phrase=said.phrase, reference_count=2 if said.two_references else None)
         if said.request == "forget":

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any, Callable, Iterator, cast
 
@@ -38,6 +38,7 @@ from agent.dialogue.replies import counted, objects_phrase, plural, render, spok
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
 from agent.model import placement
+from agent.model.transfer import transfer_of
 from agent.memory.ports import Forgotten, Memory
 from agent.memory.working import WorkingMemory
 
@@ -394,6 +395,8 @@ class DialogueManager:
         if not isinstance(self.recorder, NullRecorder):  # drawing the model costs a little; nobody would see it
             self.recorder.log_plan(plan_view(task, plan, model))
         self._turn.task, self._turn.plan = task, plan
+        if plan.ok and self._unsure(plan):
+            self._say_borrowed(plan)
         if plan.status == "no_model":
             self._turn.query = "no_model"
         elif plan.status == "untypical" and model is not None and not _agrees(model, task):
@@ -407,6 +410,18 @@ class DialogueManager:
             self._turn.query = "insufficient_model"
             self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
         self.planned()
+
+    def _unsure(self, plan: PlanLike) -> bool:
+        """Is the robot unsure of a plan it could carry out? The one place to ask "Like this?"
+        instead of just acting (issue 27, part 2). Now: a plan from a model borrowed from a related relation."""
+        return transfer_of(plan) is not None
+
+    def _say_borrowed(self, plan: PlanLike) -> None:
+        """Say that the plan comes from another relation's model ("I haven't been shown 'left of', but ...")."""
+        link = transfer_of(plan)
+        if link is not None:
+            self._say("transferred", phrase=self._spec(link.relation).phrase, source=self._spec(link.source).phrase,
+                      guess=render(f"transferred_{link.kind}"))
 
     def on_enter_execute(self, event: EventData) -> None:
         assert self.pending is not None and self._turn.plan is not None and self._turn.plan.position is not None
@@ -953,13 +968,21 @@ class DialogueManager:
         if known is not None or rid in self.memory.relations:
             self._say("relation_known", phrase=spoken_phrase(known) if known else phrase)
             return
-        references = request.reference_count or 1
-        self.memory.add_relation(RelationSpec(rid, phrase, references, references))
+        like = self.memory.relations.get(request.relation) if request.relation else None
+        if like is not None:  # "'next to' is like 'close to'": measured as that one is, borrowing its model (issue 27)
+            self.memory.add_relation(replace(like, id=rid, phrase=phrase))
+            self.memory.add_like(rid, like.id)
+        else:
+            references = request.reference_count or 1
+            self.memory.add_relation(RelationSpec(rid, phrase, references, references))
         self.understander.set_relations(self.memory.relations)
         held_up, self._held_up = self._held_up, None
         if held_up is not None:
             self._say("new_relation_carry_on", phrase=phrase)
             self._turn.carry = held_up
+            return
+        if like is not None:
+            self._say("relation_like", phrase=phrase, source=like.phrase)
             return
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))

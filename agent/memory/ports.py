@@ -67,6 +67,10 @@ class Memory(Protocol):
         """Learn a new relation name (persisted); re-adding the same spec is a no-op."""
         ...
 
+    def add_like(self, relation_id: str, source_id: str) -> None:
+        """Remember that one relation is like another (persisted): it borrows the other's model while it has none."""
+        ...
+
     def distribution(self, relation_id: str) -> CylindricalDistribution | None: ...
 
     def model(self, relation_id: str) -> LearnedModel | None:

@@ -96,6 +96,8 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
         "learner": learner,
     }
+    if getattr(args, "transfer", None) is not None:
+        values["transfer"] = args.transfer == "on"
     values.update(overrides)
     if not values["no_record"]:
         check_recording(values["record"], values["memory"])

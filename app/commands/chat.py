@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_session_arguments(parser)
+    parser.add_argument("--transfer", choices=("on", "off"), default="on",
+                        help="on (default): a relation not yet shown borrows a related one's model, and the robot "
+                             "says so, so a correction can follow at once (docs/model.md, \"Transfer\"); off: it asks to be shown")
     parser.add_argument("--serve", action="store_true",
                         help="show the session live in rerun's web viewer on localhost (prints the URL)")
     add_viewer_arguments(parser)

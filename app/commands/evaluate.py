@@ -188,10 +188,11 @@ def run(args: argparse.Namespace) -> int:
               + (f", {fixed:.2f} corrections" if args.protocol != PAPER_PROTOCOL and fixed is not None else ""))
     if args.order:
         print(f"  taught in one memory, in this order (transfer {args.transfer}):")
-        for rel, zero, demos in transfer_rows(report.summary):
+        rows = transfer_rows(report.summary)
+        for rel, zero, taken in rows:
             print(f"    {rel:14s} correct before its own first demonstration {100 * zero:5.1f} %, "
-                  f"demonstrations after all {demos:.2f}")
-        total = sum(demos for _, _, demos in transfer_rows(report.summary))
+                  f"demonstrations after all {taken:.2f}")
+        total = sum(taken for _, _, taken in rows)
         print(f"  demonstrations over all {len(report.relations)} relations: {total:.2f}")
     return 0
 

@@ -28,6 +28,8 @@ def play(path: Path, memory: Path, understander, **options) -> None:
     if script.learner is not None:  # the script's @learner, with its candidates (SessionOptions: give both)
         config = learner_config(script.learner)
         options = {"learner": script.learner, "candidates": default_candidates(config)} | options
+    if script.transfer:
+        options = {"transfer": True} | options
     driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
                                           **options), understander=understander)
     try:
