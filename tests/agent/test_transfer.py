@@ -1,0 +1,157 @@
+"""Transfer between relations (issue 27): the rules, the borrowed model as a prior, the data file."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from agent.core.formats import read_demonstrations
+from agent.core.paths import data_dir
+from agent.core.relations import DEFAULT_RELATIONS, TransferLink, load_transfer, parse_transfer, transfer_sources
+from agent.memory.long_term import LongTermMemory
+from agent.model.learning import demonstration_coords, learner_config
+from agent.model.placement import plan
+from agent.model.transfer import TransferredModel, transferred_samples
+
+CONFIG = learner_config("default")
+DEMOS = read_demonstrations(data_dir() / "demos.jsonl")
+SPECS = {s.id: s for s in DEFAULT_RELATIONS}
+KNOWN = set(SPECS)
+
+
+def demos_of(relation: str, n: int = 10) -> list:
+    return [d for d in DEMOS if d.relation == relation][:n]
+
+
+def angle_between(a: float, b: float) -> float:
+    return abs(math.remainder(a - b, 2 * math.pi))
+
+
+def test_a_mirrored_sample_is_the_source_sample_turned_half_a_turn() -> None:
+    source = demos_of("right_of", 3)
+    own = np.array([demonstration_coords(d, SPECS["right_of"], CONFIG) for d in source])
+    borrowed = transferred_samples(TransferLink("left_of", "right_of", "mirrored"), source, SPECS["right_of"],
+                                   SPECS["left_of"], CONFIG)
+    assert np.allclose(borrowed[:, [0, 2]], own[:, [0, 2]])
+    assert all(angle_between(b, o + math.pi) < 1e-9 for b, o in zip(borrowed[:, 1], own[:, 1]))
+
+
+@pytest.mark.parametrize("inverse, turn", [(False, math.pi / 2), (True, -math.pi / 2)])
+def test_a_rotated_sample_is_turned_a_quarter_turn_either_way(inverse: bool, turn: float) -> None:
+    source = demos_of("right_of", 2)
+    own = np.array([demonstration_coords(d, SPECS["right_of"], CONFIG) for d in source])
+    borrowed = transferred_samples(TransferLink("behind", "right_of", "rotated", inverse), source, SPECS["right_of"],
+                                   SPECS["behind"], CONFIG)
+    assert all(angle_between(b, o + turn) < 1e-9 for b, o in zip(borrowed[:, 1], own[:, 1]))
+
+
+def test_a_mirrored_model_points_the_other_way() -> None:
+    memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    source, mirrored = memory.model("right_of"), memory.model("left_of")
+    assert isinstance(mirrored, TransferredModel) and source is not None
+    assert angle_between(mirrored.distribution.mu_phi, source.distribution.mu_phi + math.pi) < 1e-9
+    assert mirrored.distribution.kappa == pytest.approx(source.distribution.kappa)
+
+
+def test_the_complement_of_closer_is_farther_by_the_inverse_factor() -> None:
+    source = demos_of("closer", 4)
+    own = np.array([demonstration_coords(d, SPECS["closer"], CONFIG) for d in source])
+    borrowed = transferred_samples(TransferLink("farther", "closer", "complement"), source, SPECS["closer"],
+                                   SPECS["farther"], CONFIG)
+    assert np.allclose(borrowed[:, 0], 1.0 / own[:, 0], rtol=0.05)
+    assert (borrowed[:, 0] > 1.0).all()
+
+
+def test_without_transfer_a_relation_not_shown_has_no_model() -> None:
+    memory = LongTermMemory(":memory:", config=CONFIG)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    assert memory.model("left_of") is None
+
+
+def test_the_borrowed_model_is_never_stored_and_gives_way_to_the_first_own_demonstration() -> None:
+    memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    assert isinstance(memory.model("left_of"), TransferredModel)
+    assert memory.distribution("left_of") is None and memory.entry("left_of").n_demonstrations == 0
+    memory.add_demonstration(demos_of("left_of", 1)[0])
+    own = memory.model("left_of")
+    assert own is not None and not isinstance(own, TransferredModel) and own.distribution.n == 1
+
+
+@pytest.mark.parametrize("learner", ["default", "paper"])
+def test_batch_equals_incremental_for_the_own_statistics_with_transfer_on(learner: str) -> None:
+    config = learner_config(learner)
+    dists = []
+    for mode, transfer in (("batch", True), ("incremental", True), ("incremental", False)):
+        memory = LongTermMemory(":memory:", mode=mode, config=config, transfer=transfer)
+        for d in demos_of("right_of", 3) + demos_of("left_of", 4):
+            memory.model("left_of")  # whatever is borrowed on the way is never part of the stored model
+            memory.add_demonstration(d)
+        dists.append(memory.distribution("left_of"))
+    first = dists[0]
+    for other in dists[1:]:
+        assert other.n == first.n
+        assert np.allclose(other.mean, first.mean) and np.allclose(other.m2, first.m2, atol=1e-12)
+        assert np.allclose(other.resultant, first.resultant)
+
+
+def test_a_plan_from_a_borrowed_model_names_its_source() -> None:
+    from sim import PybulletWorld
+
+    memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    task = demos_of("left_of", 1)[0].task
+    world = PybulletWorld()
+    world.setup()
+    try:
+        result = plan(task, memory.model("left_of"), world, 50, np.random.default_rng(0))
+        own = plan(task, memory.model("right_of"), world, 50, np.random.default_rng(0))
+    finally:
+        world.shutdown()
+    assert result.transfer == TransferLink("left_of", "right_of", "mirrored")
+    assert own.transfer is None
+
+
+def test_a_mirror_is_preferred_to_a_rotation() -> None:
+    kinds = [link.kind for link in transfer_sources("left_of")]
+    assert kinds[0] == "mirrored" and "rotated" in kinds
+
+
+def test_a_relation_taught_as_like_another_borrows_from_it_first() -> None:
+    assert transfer_sources("far_from", {"far_from": "among"})[0] == TransferLink("far_from", "among", "like")
+
+
+def test_the_committed_transfer_file_names_only_known_relations() -> None:
+    links = load_transfer()
+    assert {link.relation for link in links} | {link.source for link in links} <= KNOWN
+    assert TransferLink("among", "between", "widened") in links
+    assert not any(link.relation == "between" for link in links)  # widened lends one way only
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"flipped": {"pairs": [["left_of", "right_of"]]}}, "unknown table"),
+    ({"mirrored": {"pairs": [["left_of", "under"]]}}, "no relation 'under'"),
+    ({"mirrored": {"pairs": [["left_of", "left_of"]]}}, "itself"),
+    ({"mirrored": {"pairs": [["left_of"]]}}, "is not two relation ids"),
+    ({"mirrored": {"pairs": [], "rule": "x"}}, "exactly one key"),
+])
+def test_a_malformed_transfer_file_is_refused_with_the_table_named(data: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        parse_transfer(data, KNOWN)
+
+
+def test_a_like_is_kept_in_the_memory_file(tmp_path) -> None:
+    path = tmp_path / "memory.sqlite"
+    with LongTermMemory(path, config=CONFIG) as memory:
+        memory.add_like("far_from", "close_to")
+    with LongTermMemory(path, config=CONFIG) as memory:
+        assert memory.likes() == {"far_from": "close_to"}
+        with pytest.raises(ValueError, match="unknown relation"):
+            memory.add_like("under", "close_to")
