@@ -296,6 +296,8 @@ class PlanView:
     accepted: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     """(N,) bool: the candidate is feasible and the model accepts it (PlacementModel.accepts, the
     test the robot places by and answers "is it ...?" by); (0,) when not computed."""
+    borrowed: str | None = None
+    """The model was borrowed from a related relation (issue 27): "right_of, mirrored"; None: its own."""
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import numpy as np
 
 from agent.core.ports import ModelView, PlacementModel, PlanLike, PlanView, Reason
 from agent.core.world import Task, references_aabb
+from agent.model.transfer import transfer_of
 from agent.dialogue.meta import learned_in_units, model_rows, where_taught
 from agent.dialogue.replies import render
 
@@ -36,6 +37,7 @@ def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: 
     if model is not None and points > 0:
         drawn = np.asarray(model.propose(task, points, np.random.default_rng(0)), float).reshape(-1, 3)
         densities = np.asarray(model.log_density(task, drawn), float).reshape(-1)
+    link = transfer_of(plan)
     candidates = np.asarray(plan.candidates, float).reshape(-1, 3)
     feasible = np.array([r is Reason.OK for r in plan.reasons], bool).reshape(-1)
     accepted = np.zeros(len(candidates), bool)
@@ -46,6 +48,7 @@ def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: 
         candidates=candidates, scores=np.asarray(plan.scores, float).reshape(-1), reasons=tuple(plan.reasons),
         chosen=None if plan.position is None else np.asarray(plan.position, float).reshape(3),
         references_box=(lo, hi), distribution=drawn, densities=densities, accepted=accepted,
+        borrowed=None if link is None else f"{link.source}, {link.kind}",
     )
 
 

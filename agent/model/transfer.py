@@ -11,9 +11,10 @@ The rules, one per kind of link:
   mirrored    the source's sample turned half a turn: azimuth + pi
   rotated     a quarter turn: azimuth + pi/2 (counter-clockwise), - pi/2 read backwards
   complement  the final position moved along the line from the reference so that its distance d
-              becomes d0**2 / d (d0: where the target started), then measured in the relation's
-              frame: "closer" by a factor f becomes "farther" by 1/f, "close to" becomes as far
-              beyond the start as it was inside it
+              becomes 2 d0 - d (d0: where the target started), then measured in the relation's
+              frame: as far beyond the start as it was inside it ("closer" by a factor f becomes
+              "farther" by 2 - f, "close to" becomes "far from"); the reciprocal d0**2 / d was
+              measured too and lost (docs/model.md, "Transfer between relations")
   widened     the same final position, measured as the relation measures it (between -> among)
   like        the same, for a pair taught in conversation ("'next to' is like 'close to'")
 """
@@ -53,7 +54,7 @@ def measured_as(demo: Demonstration, spec: RelationSpec, config: ModelConfig, fi
 
 def complement_position(demo: Demonstration) -> np.ndarray:
     """The final position moved along the horizontal line from the references' centre so that its
-    distance d becomes d0**2 / d, d0 the target's initial distance (height kept)."""
+    distance d becomes 2 d0 - d (never below 0), d0 the target's initial distance (height kept)."""
     centre = np.mean([demo.scene.position(r) for r in demo.references], axis=0)
     start = demo.scene.position(demo.target)
     final = np.asarray(demo.target_final_position, float).copy()
@@ -62,7 +63,7 @@ def complement_position(demo: Demonstration) -> np.ndarray:
     d = float(np.hypot(*offset))
     if d < 1e-6 or d0 < 1e-6:
         return final  # on the centre (or started there): no direction to move along
-    final[:2] = centre[:2] + offset * (d0 * d0 / (d * d))
+    final[:2] = centre[:2] + offset * (max(2 * d0 - d, 0.0) / d)
     return final
 
 

@@ -57,12 +57,12 @@ def test_a_mirrored_model_points_the_other_way() -> None:
     assert mirrored.distribution.kappa == pytest.approx(source.distribution.kappa)
 
 
-def test_the_complement_of_closer_is_farther_by_the_inverse_factor() -> None:
+def test_the_complement_of_closer_is_as_far_beyond_the_start_as_it_was_inside() -> None:
     source = demos_of("closer", 4)
     own = np.array([demonstration_coords(d, SPECS["closer"], CONFIG) for d in source])
     borrowed = transferred_samples(TransferLink("farther", "closer", "complement"), source, SPECS["closer"],
                                    SPECS["farther"], CONFIG)
-    assert np.allclose(borrowed[:, 0], 1.0 / own[:, 0], rtol=0.05)
+    assert np.allclose(borrowed[:, 0], 2.0 - own[:, 0], atol=0.05)  # the relative frame: radius / start distance
     assert (borrowed[:, 0] > 1.0).all()
 
 
@@ -117,6 +117,16 @@ def test_a_plan_from_a_borrowed_model_names_its_source() -> None:
         world.shutdown()
     assert result.transfer == TransferLink("left_of", "right_of", "mirrored")
     assert own.transfer is None
+
+
+def test_the_recorded_plan_names_the_borrowed_model() -> None:
+    from agent.dialogue.views import plan_view
+    from agent.model.placement import Plan
+
+    task = demos_of("left_of", 1)[0].task
+    borrowed = Plan("no_model", None, np.zeros((0, 3)), np.zeros(0), [], None, TransferLink("left_of", "right_of", "mirrored"))
+    assert plan_view(task, borrowed, None).borrowed == "right_of, mirrored"
+    assert plan_view(task, Plan("no_model", None, np.zeros((0, 3)), np.zeros(0), [], None), None).borrowed is None
 
 
 def test_a_mirror_is_preferred_to_a_rotation() -> None:

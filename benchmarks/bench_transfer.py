@@ -1,0 +1,124 @@
+"""Transfer between relations (issue 27): the goals' figures, by the real evaluation.
+
+    .venv/bin/python benchmarks/bench_transfer.py                                  # data/demos.jsonl
+    .venv/bin/python benchmarks/bench_transfer.py --demos s7=/tmp/demos7.jsonl --demos s11=/tmp/demos11.jsonl
+
+Per data set (default learner, seed 0, 10 repetitions, the learner's candidates):
+- mirrored: for each mirrored pair, either way round, the partner is given its first two
+  demonstrations (in each repetition's seeded task order) and the other relation, never shown,
+  plans every one of its tasks with the borrowed model: the share the simulated person judges
+  correct (goal: >= 80 %).
+- order: `evaluate --order` (the relations in file order, one memory) with transfer off and on,
+  under both teachers' protocols: demonstrations over all twelve relations and correct after 10
+  (goal: >= 30 % fewer at equal or better correct), and per relation the share correct before
+  its own first demonstration.
+- off: `--order` with transfer off gives per relation the very results of the plain evaluation
+  (each relation from nothing): "identical" (no regression with transfer off).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.commands.evaluate import DEFAULT_DEMOS, make_sim_parts, transfer_rows
+from agent.core.defaults import DEFAULT_LEARNER, PROTOCOLS
+from agent.core.formats import read_demonstrations
+from agent.core.relations import DEFAULT_RELATIONS, load_transfer
+from agent.core.world import Demonstration
+from agent.evaluation.report import Report, claimed_rows
+from agent.evaluation.scenarios import EvaluationConfig, evaluate, group_by_relation, plan_rng, task_order
+from agent.memory.long_term import LongTermMemory
+from agent.model.learning import default_candidates, learner_config
+from agent.model.placement import plan
+
+
+def mirrored_shares(demos: list[Demonstration], repetitions: int, seed: int = 0) -> dict[str, float]:
+    """"partner -> relation": the share of the relation's tasks correct with the model borrowed from two
+    demonstrations of its mirrored partner (mean over repetitions)."""
+    config = learner_config(DEFAULT_LEARNER)
+    candidates = default_candidates(config)
+    groups = group_by_relation(demos, None)
+    parts = make_sim_parts()
+    out = {}
+    try:
+        for link in (lnk for lnk in load_transfer() if lnk.kind == "mirrored"):
+            source, target = groups[link.source], groups[link.relation]
+            by_id = {d.id: d for d in source}
+            shares = []
+            for rep in range(repetitions):
+                memory = LongTermMemory(":memory:", config=config, transfer=True)
+                for task_id in task_order(seed, link.source, rep, [d.id for d in source])[:2]:
+                    memory.add_demonstration(by_id[task_id])
+                model = memory.model(link.relation)
+                correct = 0
+                for d in target:
+                    p = plan(d.task, model, parts.checker, candidates, plan_rng(seed, link.relation, rep, 0, d.id))
+                    correct += bool(p.ok and p.position is not None and parts.judge(d.task, [float(v) for v in p.position]))
+                shares.append(correct / len(target))
+                memory.close()
+            out[f"{link.source} -> {link.relation}"] = float(np.mean(shares))
+    finally:
+        parts.close()
+    return out
+
+
+def run(demos: list[Demonstration], protocol: str, transfer: bool, order: bool, repetitions: int,
+        workers: int) -> Report:
+    config = learner_config(DEFAULT_LEARNER)
+    relations = tuple(s.id for s in DEFAULT_RELATIONS)
+    return evaluate(demos, EvaluationConfig(repetitions=repetitions, candidates=default_candidates(config),
+                                            mode="incremental", workers=workers, learner=DEFAULT_LEARNER,
+                                            protocol=protocol, order=relations if order else None,
+                                            relations=None if order else relations, transfer=transfer),
+                    make_sim_parts)
+
+
+def figures(report: Report) -> tuple[float, float]:
+    """(demonstrations over all relations, correct after 10 over all)."""
+    rows = transfer_rows(report.summary)
+    correct = claimed_rows(report)[0][2]
+    return sum(taken for _, _, taken in rows), float(correct or 0.0)
+
+
+def per_relation(report: Report) -> dict[str, Any]:
+    return {rel: entry.to_dict() for rel, entry in report.relations.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--demos", action="append", metavar="LABEL=FILE",
+                        help="a data set (repeatable); default data/demos.jsonl")
+    parser.add_argument("--repetitions", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--protocols", nargs="+", choices=PROTOCOLS, default=list(PROTOCOLS))
+    args = parser.parse_args(argv)
+    sets = [s.split("=", 1) for s in (args.demos or [f"data/demos.jsonl={DEFAULT_DEMOS}"])]
+    for label, path in sets:
+        demos = read_demonstrations(Path(path))
+        start = time.perf_counter()
+        print(f"== {label}")
+        for pair, share in mirrored_shares(demos, args.repetitions).items():
+            print(f"  mirrored, partner shown twice: {pair:26s} correct before its own first {100 * share:5.1f} %")
+        for protocol in args.protocols:
+            off, on = (run(demos, protocol, t, True, args.repetitions, args.workers) for t in (False, True))
+            (d_off, c_off), (d_on, c_on) = figures(off), figures(on)
+            print(f"  order, protocol {protocol:11s}: demonstrations {d_off:6.2f} -> {d_on:6.2f} "
+                  f"({100 * (d_on - d_off) / d_off:+.1f} %), correct after 10 {100 * c_off:.1f} -> {100 * c_on:.1f} %")
+            zero = ", ".join(f"{rel} {100 * z:.0f}" for rel, z, _ in transfer_rows(on.summary) if z > 0)
+            print(f"    correct before the own first demonstration (%, transfer on): {zero}")
+            plain = run(demos, protocol, False, False, args.repetitions, args.workers)
+            same = per_relation(plain) == per_relation(off)
+            print(f"    transfer off, --order vs each relation from nothing: {'identical' if same else 'DIFFERENT'}")
+        print(f"  ({time.perf_counter() - start:.0f} s)")
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
