@@ -55,6 +55,8 @@ SAID = [
     ("please forget what far from means", Request("forget", relation="far_from")),
     ("'next to' is a new relation", Request("new_relation", phrase="next to")),
     ("'amid' is a new relation with two objects", Request("new_relation", phrase="amid", reference_count=2)),
+    ("'next to' is like 'close to'", Request("new_relation", phrase="next to", relation="close_to")),
+    ("beside is just like close to", Request("new_relation", phrase="beside", relation="close_to")),
 ]
 
 
@@ -65,6 +67,11 @@ def test_every_request_of_formats_md_has_an_example_here():
 @pytest.mark.parametrize("text,expected", SAID, ids=[t for t, _ in SAID])
 def test_a_request_is_understood_with_its_arguments(understander, text, expected):
     assert understander.understand(text, list(SCENE)) == expected
+
+
+def test_a_likeness_that_names_no_relation_is_no_new_relation(understander):
+    out = understander.understand("the cup is like a mug", list(SCENE))
+    assert not (isinstance(out, Request) and out.request == "new_relation")
 
 
 def test_a_request_about_it_means_the_previous_target(understander):
