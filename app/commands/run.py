@@ -39,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
         memory = args.memory or str(Path(tmp) / "memory.sqlite")
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
         seed = args.seed if args.seed is not None else (script.seed or 0)
-        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed), asr=args.asr)
+        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed,
+                                               transfer=script.transfer), asr=args.asr)
         recording = driver.session.recording_path
         try:
             result = run_script(script, driver, echo=None if args.quiet else print)

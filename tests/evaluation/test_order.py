@@ -1,0 +1,44 @@
+"""`evaluate --order` and `--transfer` (issue 27): relations taught one after another in one memory."""
+
+from __future__ import annotations
+
+import pytest
+
+from agent.core.formats import read_demonstrations
+from agent.core.paths import data_dir
+from agent.evaluation.scenarios import EvaluationConfig, evaluate
+from app.commands.evaluate import make_sim_parts
+
+DEMOS = [d for d in read_demonstrations(data_dir() / "demos.jsonl") if d.relation in ("right_of", "left_of")]
+ORDER = ("right_of", "left_of")
+
+
+def run(**options):
+    config = EvaluationConfig(repetitions=2, candidates=200, learner="default", protocol="corrections", **options)
+    return evaluate(DEMOS, config, make_sim_parts)
+
+
+@pytest.fixture(scope="module")
+def plain():
+    return run(relations=ORDER)
+
+
+def test_an_order_without_transfer_gives_each_relation_its_results_alone(plain) -> None:
+    ordered = run(order=ORDER)
+    assert {r: e.to_dict() for r, e in ordered.relations.items()} == {r: e.to_dict() for r, e in plain.relations.items()}
+    assert ordered.config["order"] == list(ORDER) and "transfer" not in ordered.config
+
+
+def test_a_plain_evaluation_names_neither_order_nor_transfer(plain) -> None:
+    assert "order" not in plain.config and "transfer" not in plain.config
+
+
+def test_with_transfer_the_second_relation_places_before_its_first_demonstration(plain) -> None:
+    borrowed = run(order=ORDER, transfer=True)
+    assert borrowed.config["transfer"] is True
+    before = [o.correct for rep in borrowed.relations["left_of"].repetitions for o in rep.interactions[0].tasks.values()]
+    assert sum(bool(c) for c in before) > len(before) / 2
+    alone = [o.solved for rep in plain.relations["left_of"].repetitions for o in rep.interactions[0].tasks.values()]
+    assert not any(alone)
+    # the first relation has nothing to borrow from: its results are as without transfer
+    assert borrowed.relations["right_of"].to_dict() == plain.relations["right_of"].to_dict()
