@@ -139,3 +139,21 @@ def test_ctrl_c_ends_chat_cleanly_with_the_memory_intact(tmp_path: Path) -> None
     assert "Traceback" not in err
     with LongTermMemory(memory) as m:
         assert len(m) == 1
+
+
+@pytest.mark.parametrize("given, transfer", [([], True), (["--transfer", "off"], False), (["--transfer", "on"], True)])
+def test_chat_borrows_models_between_relations_unless_told_not_to(given, transfer) -> None:
+    from app.cli import build_parser
+    from app.commands._options import session_options
+
+    args = build_parser().parse_args(["chat", "--no-record", *given])
+    assert session_options(args).transfer is transfer
+
+
+def test_run_and_the_library_do_not_borrow_unless_the_script_says_so() -> None:
+    from app.script import parse_script
+    from app.session import SessionOptions
+
+    assert SessionOptions().transfer is False
+    assert parse_script("> hello").transfer is False
+    assert parse_script("@transfer on\n> hello").transfer is True
