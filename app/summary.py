@@ -154,4 +154,14 @@ def markdown_summary(report: Report) -> str:
             for name, claimed, correct, demonstrations, fixed in claimed_rows(report)]
     out += _table(["relation", "claimed", "correct", "claimed − correct", "demonstrations"]
                   + (["corrections"] if corrections else []), rows)
+    if "order" in cfg:  # evaluate --order (issue 27): only such a report has this section
+        out += ["", "## Taught one after another", "",
+                f"In one memory, in this order; models borrowed between relations: {'on' if cfg.get('transfer') else 'off'}. "
+                "*Correct before its first*: the share of its tasks solved correctly before its own first "
+                "demonstration; *demonstrations*: how many it took, means over repetitions.", ""]
+        rows = [[f"`{rel}`", _pct(r["all_correct"]["mean"][0]), _num(r["demonstrations"]["mean"][-1])]
+                for rel, r in s["relations"].items()]
+        total = sum(r["demonstrations"]["mean"][-1] or 0.0 for r in s["relations"].values())
+        out += _table(["relation", "correct before its first", "demonstrations"], rows)
+        out += ["", f"Demonstrations over all {len(rows)} relations: {total:.2f}."]
     return "\n".join(out) + "\n"

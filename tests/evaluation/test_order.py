@@ -42,3 +42,17 @@ def test_with_transfer_the_second_relation_places_before_its_first_demonstration
     assert not any(alone)
     # the first relation has nothing to borrow from: its results are as without transfer
     assert borrowed.relations["right_of"].to_dict() == plain.relations["right_of"].to_dict()
+
+
+def test_the_summary_of_an_ordered_run_lists_what_each_relation_got_right_before_its_first() -> None:
+    from app.summary import markdown_summary
+
+    text = markdown_summary(run(order=ORDER, transfer=True))
+    assert "## Taught one after another" in text and "models borrowed between relations: on" in text
+    assert "| `left_of` |" in text.split("## Taught one after another")[1]
+
+
+def test_the_summary_of_a_plain_run_has_no_such_section(plain) -> None:
+    from app.summary import markdown_summary
+
+    assert "Taught one after another" not in markdown_summary(plain)
