@@ -7,7 +7,7 @@ Per data set (default learner, seed 0, 10 repetitions, the learner's candidates)
 - mirrored: for each mirrored pair, either way round, the partner is given its first two
   demonstrations (in each repetition's seeded task order) and the other relation, never shown,
   plans every one of its tasks with the borrowed model: the share the simulated person judges
-  correct (goal: >= 80 %).
+  correct (goal: >= 80 %); beside it, the same relation taught its own first two instead.
 - order: `evaluate --order` (the relations in file order, one memory) with transfer off and on,
   under both teachers' protocols: demonstrations over all twelve relations and correct after 10
   (goal: >= 30 % fewer at equal or better correct), and per relation the share correct before
@@ -38,31 +38,34 @@ from agent.model.learning import default_candidates, learner_config
 from agent.model.placement import plan
 
 
-def mirrored_shares(demos: list[Demonstration], repetitions: int, seed: int = 0) -> dict[str, float]:
+def mirrored_shares(demos: list[Demonstration], repetitions: int, seed: int = 0) -> dict[str, tuple[float, float]]:
     """"partner -> relation": the share of the relation's tasks correct with the model borrowed from two
-    demonstrations of its mirrored partner (mean over repetitions)."""
+    demonstrations of its mirrored partner, and with its own from two of its own (means over repetitions)."""
     config = learner_config(DEFAULT_LEARNER)
     candidates = default_candidates(config)
     groups = group_by_relation(demos, None)
     parts = make_sim_parts()
+
+    def share(relation: str, taught: str, rep: int) -> float:
+        memory = LongTermMemory(":memory:", config=config, transfer=True)
+        by_id = {d.id: d for d in groups[taught]}
+        for task_id in task_order(seed, taught, rep, list(by_id))[:2]:
+            memory.add_demonstration(by_id[task_id])
+        model = memory.model(relation)
+        n = 2 if taught == relation else 0
+        correct = 0
+        for d in groups[relation]:
+            p = plan(d.task, model, parts.checker, candidates, plan_rng(seed, relation, rep, n, d.id))
+            correct += bool(p.ok and p.position is not None and parts.judge(d.task, [float(v) for v in p.position]))
+        memory.close()
+        return correct / len(groups[relation])
+
     out = {}
     try:
         for link in (lnk for lnk in load_transfer() if lnk.kind == "mirrored"):
-            source, target = groups[link.source], groups[link.relation]
-            by_id = {d.id: d for d in source}
-            shares = []
-            for rep in range(repetitions):
-                memory = LongTermMemory(":memory:", config=config, transfer=True)
-                for task_id in task_order(seed, link.source, rep, [d.id for d in source])[:2]:
-                    memory.add_demonstration(by_id[task_id])
-                model = memory.model(link.relation)
-                correct = 0
-                for d in target:
-                    p = plan(d.task, model, parts.checker, candidates, plan_rng(seed, link.relation, rep, 0, d.id))
-                    correct += bool(p.ok and p.position is not None and parts.judge(d.task, [float(v) for v in p.position]))
-                shares.append(correct / len(target))
-                memory.close()
-            out[f"{link.source} -> {link.relation}"] = float(np.mean(shares))
+            borrowed = np.mean([share(link.relation, link.source, rep) for rep in range(repetitions)])
+            own = np.mean([share(link.relation, link.relation, rep) for rep in range(repetitions)])
+            out[f"{link.source} -> {link.relation}"] = (float(borrowed), float(own))
     finally:
         parts.close()
     return out
@@ -103,8 +106,9 @@ def main(argv: list[str] | None = None) -> int:
         demos = read_demonstrations(Path(path))
         start = time.perf_counter()
         print(f"== {label}")
-        for pair, share in mirrored_shares(demos, args.repetitions).items():
-            print(f"  mirrored, partner shown twice: {pair:26s} correct before its own first {100 * share:5.1f} %")
+        for pair, (borrowed, own) in mirrored_shares(demos, args.repetitions).items():
+            print(f"  mirrored, partner shown twice: {pair:26s} correct before its own first {100 * borrowed:5.1f} % "
+                  f"(from two of its own: {100 * own:5.1f} %)")
         for protocol in args.protocols:
             off, on = (run(demos, protocol, t, True, args.repetitions, args.workers) for t in (False, True))
             (d_off, c_off), (d_on, c_on) = figures(off), figures(on)
