@@ -4,6 +4,7 @@
     @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N,
                                      @learner default|paper (the test suite's default is the library's, paper),
                                      @confirmations on|off ("Like this?" where unsure; default off)
+                                     @transfer on|off (borrowing models between relations; default off)
     > put the cup right of the plate  the person says something
     ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
                                      script); the transcript is handled as heard, so a command is
@@ -59,6 +60,8 @@ class Script:
     """@learner: the learner the script is written for (None: whoever runs it chooses)."""
     confirmations: bool | None = None
     """@confirmations on|off: whether the robot asks "Like this?" where unsure (None: off, unless the runner says)."""
+    transfer: bool = False
+    """@transfer on: the session borrows models between relations (SessionOptions.transfer)."""
 
 
 def parse_script(text: str, path: str | None = None) -> Script:
@@ -68,6 +71,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
     seed: int | None = None
     learner: str | None = None
     confirmations: bool | None = None
+    transfer = False
     for i, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -85,9 +89,11 @@ def parse_script(text: str, path: str | None = None) -> Script:
                 learner = value
             elif name == "confirmations" and value in ("on", "off"):
                 confirmations = value == "on"
+            elif name == "transfer" and value in ("on", "off"):
+                transfer = value == "on"
             else:
                 raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N, @learner "
-                                  f"{'|'.join(LEARNER_NAMES)} or @confirmations on|off)", path, i, "directive")
+                                  f"{'|'.join(LEARNER_NAMES)}, @confirmations on|off or @transfer on|off)", path, i, "directive")
         elif line.startswith(">"):
             utterance = line[1:].strip()
             if not utterance:
@@ -111,7 +117,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             steps.append(Step(i, "expect", body))
         else:
             raise FormatError("a line starts with '>', '~', '/', '?', '@' or '#'", path, i, "line")
-    return Script(tuple(steps), scene, seed, path, learner, confirmations)
+    return Script(tuple(steps), scene, seed, path, learner, confirmations, transfer)
 
 
 def read_script(path: str | Path) -> Script:

@@ -164,4 +164,14 @@ def markdown_summary(report: Report) -> str:
         out += _table(["relation", "demonstrations", "confirmations", "of them yes", "cost"],
                       [[name if name == "all relations" else f"`{name}`", _num(d), _num(c), _num(a), _num(cost)]
                        for name, d, c, a, cost in confirmed])
+    if "order" in cfg:  # evaluate --order (issue 27): only such a report has this section
+        out += ["", "## Taught one after another", "",
+                f"In one memory, in this order; models borrowed between relations: {'on' if cfg.get('transfer') else 'off'}. "
+                "*Correct before its first*: the share of its tasks solved correctly before its own first "
+                "demonstration; *demonstrations*: how many it took, means over repetitions.", ""]
+        rows = [[f"`{rel}`", _pct(r["all_correct"]["mean"][0]), _num(r["demonstrations"]["mean"][-1])]
+                for rel, r in s["relations"].items()]
+        total = sum(r["demonstrations"]["mean"][-1] or 0.0 for r in s["relations"].values())
+        out += _table(["relation", "correct before its first", "demonstrations"], rows)
+        out += ["", f"Demonstrations over all {len(rows)} relations: {total:.2f}."]
     return "\n".join(out) + "\n"

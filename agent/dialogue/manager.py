@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any, Callable, Iterator, cast
 
@@ -38,6 +38,7 @@ from agent.dialogue.replies import counted, objects_phrase, plural, render, spok
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
 from agent.dialogue.views import model_view, plan_view
 from agent.model import placement
+from agent.model.transfer import transfer_of
 from agent.memory.ports import Forgotten, Memory
 from agent.memory.working import WorkingMemory
 
@@ -195,7 +196,7 @@ class _Turn:
     result: ExecutionResult | None = None
     query: str = "no_model"
     query_fields: dict[str, object] = field(default_factory=dict)
-    unsure: tuple[np.ndarray, str] | None = None
+    unsure: tuple[np.ndarray, str | None] | None = None
     """Where the robot places though unsure, and why it is unsure (it then asks "Like this?")."""
     replies: list[str] = field(default_factory=list)
 
@@ -407,6 +408,8 @@ class DialogueManager:
         if not isinstance(self.recorder, NullRecorder):  # drawing the model costs a little; nobody would see it
             self.recorder.log_plan(plan_view(task, plan, model))
         self._turn.task, self._turn.plan = task, plan
+        if plan.ok and transfer_of(plan) is not None:
+            self._say_borrowed(plan)
         if plan.status == "no_model":
             self._turn.query = "no_model"
         elif plan.status == "untypical" and model is not None and not _agrees(model, task):
@@ -421,6 +424,13 @@ class DialogueManager:
             self._turn.query_fields = self._task_fields(c) | {"why": render(key, **fields)}
         self._turn.unsure = self._unsure(task, plan, model)
         self.planned()
+
+    def _say_borrowed(self, plan: PlanLike) -> None:
+        """Say that the plan comes from another relation's model ("I haven't been shown 'left of', but ...")."""
+        link = transfer_of(plan)
+        if link is not None:
+            self._say("transferred", phrase=self._spec(link.relation).phrase, source=self._spec(link.source).phrase,
+                      guess=render(f"transferred_{link.kind}"))
 
     def on_enter_execute(self, event: EventData) -> None:
         assert self.pending is not None and self._turn.plan is not None
@@ -864,23 +874,26 @@ class DialogueManager:
 
     # --- "Like this?": placing where unsure, and asking (issue 27) ------------------------------
 
-    def _unsure(self, task: Task, plan: PlanLike, model: PlacementModel | None) -> tuple[np.ndarray, str] | None:
+    def _unsure(self, task: Task, plan: PlanLike, model: PlacementModel | None) -> tuple[np.ndarray, str | None] | None:
         """Where to place and ask "Like this?" instead of asking to be shown, and why the robot is
         unsure; None: ask to be shown (or act, on a plan that is ok). The one place that decides it.
 
-        Unsure: a feasible place exists but none the model accepts (an "untypical" plan; its
-        densest feasible candidate is placed). A plan that is ok is acted on without asking.
-        Off unless `DialogueConfig.confirmations`.
+        Unsure: the plan comes from a model borrowed from a related relation (why: None, for the
+        robot said so before acting), or a feasible place exists but none the model accepts (an
+        "untypical" plan; its densest feasible candidate is placed). Any other plan that is ok is
+        acted on without asking. Off unless `DialogueConfig.confirmations`.
         """
-        if not self.config.confirmations or model is None or plan.ok:
+        if not self.config.confirmations or model is None:
             return None
-        position = placement.tentative_position(plan)
+        position = placement.asked_position(plan)
         if position is None:
             return None
+        if plan.ok:
+            return position, None
         key, fields = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
         return position, render(key, **fields)
 
-    def _ask_like_this(self, why: str) -> None:
+    def _ask_like_this(self, why: str | None) -> None:
         """The target stands where the robot was unsure: "Like this?". Yes learns it as a demonstration;
         no asks to be shown (the target stays where the robot put it); anything else leaves it placed (done)."""
         assert self.pending is not None
@@ -902,7 +915,10 @@ class DialogueManager:
                                  resume=State.DONE, stays_open=_answered_around,
                                  again=lambda: self._say("like_this_again", **fields))
         self._turn.after = State.CONFIRM
-        self._say("like_this", why=why, **fields)
+        if why is None:  # a borrowed model: the robot said so before it acted
+            self._say("like_this_borrowed")
+        else:
+            self._say("like_this", why=why, **fields)
 
     def _learn_placement(self) -> bool:
         """The person accepted the robot's placement: learn the scene as it stands, as a demonstration.
@@ -1040,13 +1056,21 @@ class DialogueManager:
         if known is not None or rid in self.memory.relations:
             self._say("relation_known", phrase=spoken_phrase(known) if known else phrase)
             return
-        references = request.reference_count or 1
-        self.memory.add_relation(RelationSpec(rid, phrase, references, references))
+        like = self.memory.relations.get(request.relation) if request.relation else None
+        if like is not None:  # "'next to' is like 'close to'": measured as that one is, borrowing its model (issue 27)
+            self.memory.add_relation(replace(like, id=rid, phrase=phrase))
+            self.memory.add_like(rid, like.id)
+        else:
+            references = request.reference_count or 1
+            self.memory.add_relation(RelationSpec(rid, phrase, references, references))
         self.understander.set_relations(self.memory.relations)
         held_up, self._held_up = self._held_up, None
         if held_up is not None:
             self._say("new_relation_carry_on", phrase=phrase)
             self._turn.carry = held_up
+            return
+        if like is not None:
+            self._say("relation_like", phrase=phrase, source=like.phrase)
             return
         self._say("new_relation", phrase=phrase,
                   example=render("new_relation_example_two" if references == 2 else "new_relation_example_one"))

@@ -348,14 +348,15 @@ def _parse_interaction(it: Any, k: int, order: list[str], previous: int, before:
             problems.append(f"{where}.corrected: only a demonstration after a placement can correct it")
         corrected = corrected is True
     confirmation = _parse_confirmation(it.get("confirmation"), n - previous, before.get(task) if task else None,
-                                       f"{where}.confirmation", problems)
+                                       f"{where}.confirmation", problems, demonstrated_before=previous > 0)
     return Interaction(k, n, tasks, task, (n == previous + 1) if task is not None else None, corrected, confirmation)
 
 
 def _parse_confirmation(c: Any, added: int, attempt: TaskOutcome | None, where: str,
-                        problems: list[str]) -> Confirmation | None:
+                        problems: list[str], demonstrated_before: bool = True) -> Confirmation | None:
     """An interaction's "Like this?" (None when it has none): asked only about an attempt the robot did
-    not claim; a yes adds no demonstration, a no is followed by one."""
+    not claim, or (--transfer on) one it placed with a model borrowed from a related relation, which
+    it has only before the relation's first demonstration; a yes adds no demonstration, a no is followed by one."""
     if c is None:
         return None
     if not isinstance(c, dict) or not isinstance(c.get("accepted"), bool):
@@ -366,8 +367,9 @@ def _parse_confirmation(c: Any, added: int, attempt: TaskOutcome | None, where: 
             and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pos)):
         problems.append(f"{where}.position: expected 3 finite numbers")
         return None
-    if attempt is None or attempt.solved:
-        problems.append(f"{where}: the robot asks only about a task it did not place by its model")
+    if attempt is None or (attempt.solved and demonstrated_before):
+        problems.append(f"{where}: the robot asks only about a task it did not place by its model, "
+                        "or one placed by a borrowed model before the relation's first demonstration")
     if added != (0 if c["accepted"] else 1):
         problems.append(f"{where}.accepted: a yes adds no demonstration, a no is followed by one")
     return Confirmation((float(pos[0]), float(pos[1]), float(pos[2])), c["accepted"])

@@ -6,7 +6,7 @@ says which candidates are feasible and where they would rest. Nothing here knows
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeGuard
 
 import numpy as np
@@ -14,7 +14,9 @@ import numpy as np
 from agent.core.defaults import PAPER_CANDIDATES
 from agent.core.planning import PlanningConfig
 from agent.core.ports import FeasibilityChecker, PlacementModel, PlanLike, Reason, SearchedModel
+from agent.core.relations import TransferLink
 from agent.core.world import Task
+from agent.model.transfer import transfer_of
 
 OK, NO_MODEL, INSUFFICIENT_MODEL, UNTYPICAL = "ok", "no_model", "insufficient_model", "untypical"
 
@@ -37,6 +39,8 @@ class Plan:
     """Feasibility verdict per candidate."""
     best: int | None
     """Index of the chosen candidate."""
+    transfer: TransferLink | None = None
+    """The model was borrowed from a related relation (agent.model.transfer): which, and how; None: its own."""
 
     @property
     def ok(self) -> bool:
@@ -60,7 +64,15 @@ def plan(
     where the object would really be; a model proposing floating points is not rewarded for it.
     A model with a `planning` configuration (agent.core.planning.PlanningConfig, a SearchedModel)
     is planned by `_search` instead: density order, early stop, widen-and-retry, typicality gate.
+    A model borrowed from a related relation (agent.model.transfer) gives a plan that says so (`transfer`).
     """
+    result = _plan(task, model, checker, n, rng)
+    link = transfer_of(model)
+    return result if link is None else replace(result, transfer=link)
+
+
+def _plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker, n: int,
+          rng: np.random.Generator | None) -> Plan:
     if model is None:
         return Plan(NO_MODEL, None, np.zeros((0, 3)), np.zeros(0), [], None)
     if rng is None:
@@ -163,6 +175,15 @@ def _finish(status: str, checked: list[np.ndarray], scored: list[np.ndarray], re
     scores = np.concatenate(scored) if scored else np.zeros(0)
     position = None if best is None else candidates[best].copy()
     return Plan(status, position, candidates, scores, reasons, best)
+
+
+def asked_position(plan: PlanLike) -> np.ndarray | None:
+    """Where the robot places and asks "Like this?" (confirmations on): a plan from a model borrowed
+    from a related relation (it has never been shown this one), or the tentative place of an
+    "untypical" plan; None: act on the plan, or ask to be shown."""
+    if plan.ok and getattr(plan, "transfer", None) is not None and plan.position is not None:
+        return np.asarray(plan.position, float).copy()
+    return tentative_position(plan)
 
 
 def tentative_position(plan: PlanLike) -> np.ndarray | None:

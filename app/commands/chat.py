@@ -32,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     # On: a person at the table gives a yes or no far more easily than a demonstration, and the
     # robot asks only where it has a free place it doubts, saying why (docs/dialogue.md).
     add_confirmations_argument(parser, "on")
+    parser.add_argument("--transfer", choices=("on", "off"), default="on",
+                        help="on (default): a relation not yet shown borrows a related one's model, and the robot "
+                             "says so, so a correction can follow at once (docs/model.md, \"Transfer\"); off: it asks to be shown")
     parser.add_argument("--serve", action="store_true",
                         help="show the session live in rerun's web viewer on localhost (prints the URL)")
     add_viewer_arguments(parser)

@@ -39,6 +39,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(yes: learned, no confirmation is a demonstration; docs/evaluation.md); default off")
     parser.add_argument("--confirmation-weight", type=float, default=None, metavar="W",
                         help="a confirmation's cost in demonstrations, in [0, 1] (default 0.2; needs --confirmations on)")
+    parser.add_argument("--transfer", choices=("on", "off"), default="off",
+                        help="on: a relation not yet shown plans with a model borrowed from a related one "
+                             "(templates/transfer.toml; needs --order to have one to borrow from); default off")
+    parser.add_argument("--order", type=_relation_list, default=None, metavar="ID,ID,...",
+                        help="teach these relations one after another in one memory (each its scenario as "
+                             "without; the memory keeps what the earlier ones taught); default: each from nothing")
     parser.add_argument("--candidates", type=int, default=None,
                         help=f"placing candidates sampled per plan (default: the learner's, {PlanningConfig().candidates} drawn and "
                              f"checked densest first, or the paper's {PAPER_CANDIDATES})")
@@ -49,6 +55,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("evaluation"), metavar="DIR",
                         help="output directory (default ./evaluation)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+
+
+def _relation_list(text: str) -> tuple[str, ...]:
+    ids = tuple(p.strip() for p in text.split(","))
+    if not all(ids) or len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"expected distinct relation ids separated by commas, got {text!r}")
+    return ids
 
 
 def make_sim_parts() -> Any:
@@ -178,6 +191,8 @@ def run(args: argparse.Namespace) -> int:
     weight = CONFIRMATION_WEIGHT if args.confirmation_weight is None else args.confirmation_weight
     if not 0.0 <= weight <= 1.0:
         raise FormatError("--confirmation-weight must be between 0 and 1 (a share of a demonstration)")
+    if args.order and args.relations:
+        raise FormatError("give --order or --relations, not both (--order names the relations too)")
     # The outputs are checked before the evaluation runs for minutes, not after.
     if check_output_dir(args.out).exists():
         for name in ("report.json", "summary.md"):
@@ -188,7 +203,8 @@ def run(args: argparse.Namespace) -> int:
     config = EvaluationConfig(seed=args.seed, repetitions=args.repetitions, candidates=args.candidates,
                               relations=tuple(args.relations) if args.relations else None, mode=args.mode,
                               workers=args.workers, learner=args.learner, protocol=args.protocol,
-                              confirmations=args.confirmations == "on", confirmation_weight=weight)
+                              confirmations=args.confirmations == "on", confirmation_weight=weight,
+                              order=args.order, transfer=args.transfer == "on")
     source = {"path": display_path(args.demos), "sha256": file_sha256(args.demos)}
     try:
         report = evaluate(demos, config, make_sim_parts, progress=ProgressBar(), source=source)
@@ -211,4 +227,21 @@ def run(args: argparse.Namespace) -> int:
     for _, demonstrations, asked, accepted, cost in confirmation_rows(report)[:1]:
         print(f"  after {CLAIM_AFTER}: {demonstrations:.2f} demonstrations, {asked:.2f} confirmations ({accepted:.2f} yes), "
               f"cost {cost:.2f} (a confirmation = {weight:g} demonstration)")
+    if args.order:
+        print(f"  taught in one memory, in this order (transfer {args.transfer}):")
+        rows = transfer_rows(report.summary)
+        for rel, zero, taken in rows:
+            print(f"    {rel:14s} correct before its own first demonstration {100 * zero:5.1f} %, "
+                  f"demonstrations after all {taken:.2f}")
+        total = sum(taken for _, _, taken in rows)
+        print(f"  demonstrations over all {len(report.relations)} relations: {total:.2f}")
     return 0
+
+
+def transfer_rows(summary: dict[str, Any]) -> list[tuple[str, float, float]]:
+    """Per relation: the share of its tasks solved correctly before its own first demonstration, and the
+    demonstrations it took (means over the repetitions), from the report's summary."""
+    rows = []
+    for rel, entry in summary["relations"].items():
+        rows.append((rel, float(entry["all_correct"]["mean"][0] or 0.0), float(entry["demonstrations"]["mean"][-1] or 0.0)))
+    return rows

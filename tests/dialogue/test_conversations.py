@@ -30,6 +30,8 @@ def play(path: Path, memory: Path, understander, **options) -> None:
         options = {"learner": script.learner, "candidates": default_candidates(config)} | options
     if script.confirmations is not None:
         options = {"confirmations": script.confirmations} | options
+    if script.transfer:
+        options = {"transfer": True} | options
     driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
                                           **options), understander=understander)
     try:
