@@ -75,7 +75,7 @@ def open_session(
 
             path = Path(options.record) if options.record else default_recording_path()
             config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}
-            recorder = RerunRecorder(path, config=config, stream_to=options.stream_to)
+            recorder = RerunRecorder(path, config=config, stream_to=options.stream_to, protect=[memory_path])
             stream_execution(world, recorder, options.execution_frames)
         person = _simulated_person()
         dialogue = DialogueManager(

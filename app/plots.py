@@ -55,6 +55,20 @@ def _panel(ax: Any, series: dict[str, Any], x: list[int], spread: str, baseline:
     return lines + lines2, labels + labels2
 
 
+def _save(fig: Any, path: Path, dpi: int) -> None:
+    """A figure as PNG through the output door: checked (never over the memory or another kind of
+    file), written atomically, a link at `path` replaced rather than written through."""
+    from agent.core.outputs import check_output, write_binary_atomically
+    from agent.core.paths import default_memory_path
+
+    check_output(path, "png", protect=[default_memory_path()])
+    write_binary_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
+
+
+FIGURES = ("aggregate.png", "relations.png")
+"""The figures plot_summary writes (evaluate checks them before it runs)."""
+
+
 def plot_summary(summary: dict[str, Any], out_dir: str | Path) -> list[Path]:
     """Write aggregate.png (all relations) and relations.png (one panel per relation); their paths."""
     import matplotlib
@@ -72,7 +86,7 @@ def plot_summary(summary: dict[str, Any], out_dir: str | Path) -> list[Path]:
     _panel(ax, o, x, "std_relations", base,
            f"All relations ({o['relations']} relations, {o['scenarios']} scenarios; bands: std between relations)", True)
     paths.append(out / "aggregate.png")
-    fig.savefig(paths[-1], dpi=120)
+    _save(fig, paths[-1], 120)
     plt.close(fig)
 
     rels = summary["relations"]
@@ -92,7 +106,7 @@ def plot_summary(summary: dict[str, Any], out_dir: str | Path) -> list[Path]:
         for j in range(len(rels), nrows * ncols):
             axes[j // ncols][j % ncols].set_visible(False)
         paths.append(out / "relations.png")
-        fig.savefig(paths[-1], dpi=100)
+        _save(fig, paths[-1], 100)
         plt.close(fig)
     return paths
 
@@ -120,6 +134,6 @@ def plot_sweep(stats: dict[str, dict[str, tuple[float, float, int]]], labels: di
         ax.set_ylabel(label)
         ax.set_title(f"{label}: mean ± std over each configuration's cells", fontsize="medium")
         paths.append(out / f"{metric}.png")
-        fig.savefig(paths[-1], dpi=100)
+        _save(fig, paths[-1], 100)
         plt.close(fig)
     return paths

@@ -14,7 +14,6 @@ import hashlib
 import json
 import logging
 import re
-import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +21,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from agent.core.outputs import OutputError
+from agent.core.outputs import check_folder, replace_folder, write_atomically
 from nlu.fingerprint import training_environment
 from nlu.synthesis import SYNTHESIS_VERSION, Annotated, synthesise
 from nlu.templates import Templates, templates_hash, training_files
@@ -116,49 +115,33 @@ def _forget_corpus_paths(config: Path) -> None:
     """The saved config names the temporary corpus files; blank them so that two trainings with the
     same seed leave byte-identical model directories (and no dangling /tmp paths)."""
     text = re.sub(r'(?m)^(train|dev) = ".*"$', r"\1 = null", config.read_text(encoding="utf-8"))
-    config.write_text(text, encoding="utf-8")
+    write_atomically(config, lambda fh: fh.write(text))
 
 
 _MODEL_FILES = frozenset({"config.cfg", "meta.json", "tokenizer", "vocab", RECORD_NAME})
+_RECORD_KEYS = frozenset({"templates_sha256", "config_sha256", "synthesis_version", "spacy_version", "environment"})
+"""The project's marker: a record file this module wrote carries these (training_record's) fields."""
 
 
-def _check_replaceable(output: Path) -> None:
-    """Refuse, before training, to replace anything but nothing, an empty directory or a model this
-    module wrote (its record, meta.json, and only the files and component folders of a spaCy model)."""
-    if not output.exists():
-        return
-    if not output.is_dir():
-        raise OutputError(f"{output} is a file, not a model directory; refusing to overwrite it")
-    entries = {p.name for p in output.iterdir()}
-    if not entries:
-        return
-    try:
-        components = set(json.loads((output / "meta.json").read_text(encoding="utf-8")).get("pipeline", []))
-    except (OSError, ValueError, AttributeError):
-        components = set()
-    if {RECORD_NAME, "meta.json"} <= entries and entries <= _MODEL_FILES | components:
-        return
-    foreign = sorted(entries - _MODEL_FILES - components) or sorted({RECORD_NAME, "meta.json"} - entries)
-    raise OutputError(
-        f"{output} is not a model `spatial-teach nlu train` wrote ({', '.join(foreign[:3])}); "
-        "refusing to replace it: name a new or empty directory"
-    )
+def _not_ours(output: Path) -> str | None:
+    """None if `output` is a model this module wrote: only the files and component folders of a spaCy
+    model, and its own record (training.json with the fields training_record writes, the project's
+    marker); else what is foreign about it, in a few words."""
+    def load(name: str) -> object:
+        try:
+            return json.loads((output / name).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
 
-
-def _install(best: Path, output: Path, record: dict[str, Any]) -> None:
-    """Put the finished model at `output`, replacing the old one only once the new one is complete."""
-    output.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{output.name}-", dir=output.parent))
-    try:
-        new = staging / "new"
-        shutil.copytree(best, new)
-        _forget_corpus_paths(new / "config.cfg")
-        (new / RECORD_NAME).write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-        if output.exists():
-            output.rename(staging / "old")
-        new.rename(output)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    meta, record = load("meta.json"), load(RECORD_NAME)
+    pipeline = meta.get("pipeline", []) if isinstance(meta, dict) else []
+    components = {c for c in pipeline if isinstance(c, str)} if isinstance(pipeline, list) else set()
+    foreign = sorted({p.name for p in output.iterdir()} - _MODEL_FILES - components)
+    if foreign:
+        return ", ".join(foreign[:3])
+    if not isinstance(record, dict) or not _RECORD_KEYS <= record.keys() or not isinstance(meta, dict):
+        return f"no {RECORD_NAME} and meta.json of a model `spatial-teach nlu train` wrote"
+    return None
 
 
 def train_model(
@@ -172,7 +155,8 @@ def train_model(
     from spacy.cli.train import train
 
     output = Path(output)
-    _check_replaceable(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    check_folder(output, _not_ours)  # before minutes of training
     templates = Templates.load(templates_dir)
     record = training_record(templates_dir, settings)
     with tempfile.TemporaryDirectory(prefix="spatial-teach-nlu-") as tmp:
@@ -194,5 +178,7 @@ def train_model(
         best = work / "out" / "model-best"
         meta = json.loads((best / "meta.json").read_text(encoding="utf-8"))
         record["dev_scores"] = {k: v for k, v in meta.get("performance", {}).items() if k.startswith("ents")}
-        _install(best, output, record)
+        _forget_corpus_paths(best / "config.cfg")
+        write_atomically(best / RECORD_NAME, lambda fh: fh.write(json.dumps(record, indent=2, sort_keys=True) + "\n"))
+        replace_folder(output, best, _not_ours)
     return record

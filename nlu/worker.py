@@ -27,6 +27,8 @@ import traceback
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Iterable, Sequence
 
+from agent.core.errors import RobotError
+
 if TYPE_CHECKING:  # the parent starts the worker before it imports numpy & co
     from agent.core.outcomes import Outcome
     from agent.core.relations import RelationSpec
@@ -38,8 +40,28 @@ _METHODS = ("set_relations", "understand")
 """What the parent may ask of the child's SpacyUnderstander."""
 
 
-class WorkerError(RuntimeError):
-    """The worker process ended unexpectedly, or an exception from it could not be sent whole."""
+ANSWER_SECONDS = 30.0
+"""The longest wait for one answer of a ready worker (a sentence takes well under a second):
+past it the worker is taken as hung. $SPATIAL_TEACH_NLU_TIMEOUT overrides it (seconds)."""
+START_SECONDS = 300.0
+"""The longest wait for the worker to load its pipeline ($SPATIAL_TEACH_NLU_START_TIMEOUT)."""
+
+
+def _seconds(variable: str, default: float) -> float:
+    try:
+        value = float(os.environ.get(variable, default))
+    except ValueError:
+        return default
+    return value if 0 < value < 1e6 else default
+
+
+class WorkerError(RobotError):
+    """The worker process ended unexpectedly or stopped answering (and a restart did not help), or an
+    exception from it could not be sent whole; the CLI says it in one line."""
+
+
+class WorkerHung(WorkerError):
+    """The worker did not answer within its bound."""
 
 
 def send(stream: IO[bytes], message: object) -> None:
@@ -87,6 +109,9 @@ class NluWorker:
         self._owed = 0
         """Replies to calls the parent stopped waiting for (Ctrl-C): dropped before the next call's."""
         self._lock = threading.Lock()
+        self._relations: list[RelationSpec] | None = None
+        """The relations last set: a restarted worker is told them again before it answers."""
+        self.restarts = 0
 
     def start(self) -> None:
         """Launch the child (idempotent); it loads the pipeline while the caller goes on."""
@@ -132,11 +157,12 @@ class NluWorker:
         self.start()
         with self._lock:
             if not self._ready:
-                self._reply()
+                self._reply(_seconds("SPATIAL_TEACH_NLU_START_TIMEOUT", START_SECONDS))
                 self._ready = True
 
     def set_relations(self, relations: Iterable[RelationSpec]) -> None:
-        self._call("set_relations", list(relations))
+        self._relations = list(relations)
+        self._call("set_relations", self._relations)
 
     def understand(self, text: str, objects: Sequence[str], context_target: str | None = None) -> Outcome:
         return self._call("understand", text, list(objects), context_target)
@@ -168,13 +194,49 @@ class NluWorker:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    MAX_RESTARTS = 3
+    """Restarts in one session; each failed call is retried once on a fresh worker."""
+
     def _call(self, method: str, *args: object) -> Any:
+        """The worker's answer; a dead or hung worker is said in one line, restarted and asked again, once."""
+        try:
+            return self._call_once(method, *args)
+        except WorkerError as e:
+            if self._closed or self.restarts >= self.MAX_RESTARTS or not isinstance(e, (WorkerHung, WorkerEnded)):
+                raise
+            logger.warning("%s; restarting it", e)
+            self._restart()
+        try:
+            return self._call_once(method, *args)
+        except WorkerError as e:
+            raise WorkerError(f"{e}, again after a restart; the chat ends here (every lesson acknowledged so far "
+                              "is kept)") from None
+
+    def _restart(self) -> None:
+        """A fresh child in place of the dead or hung one, ready and told the relations."""
+        process, self._process, self._ready, self._owed = self._process, None, False, 0
+        self.restarts += 1
+        if process is not None:
+            process.kill()  # SIGKILL also ends a stopped (SIGSTOP) process
+            process.wait()
+            for stream in (process.stdin, process.stdout):
+                try:
+                    if stream is not None:
+                        stream.close()
+                except OSError:
+                    pass
+        self.setup()
+        if self._relations is not None:
+            self._call_once("set_relations", self._relations)
+
+    def _call_once(self, method: str, *args: object) -> Any:
         self.setup()
         with self._lock:
             process = self._process
             assert process is not None and process.stdin is not None
+            timeout = _seconds("SPATIAL_TEACH_NLU_TIMEOUT", ANSWER_SECONDS)
             while self._owed:
-                self._next()
+                self._next(timeout)
                 self._owed -= 1
             try:
                 send(process.stdin, (method, args))
@@ -184,22 +246,25 @@ class NluWorker:
                 self.close()
                 raise
             self._owed += 1
-            ok, value = self._next()  # Ctrl-C while waiting leaves the reply owed
+            ok, value = self._next(timeout)  # Ctrl-C while waiting leaves the reply owed
             self._owed -= 1
         if not ok:
             raise value
         return value
 
-    def _reply(self) -> Any:
+    def _reply(self, timeout: float | None = None) -> Any:
         """The child's next answer; an exception it sent is raised."""
-        ok, value = self._next()
+        ok, value = self._next(timeout)
         if not ok:
             raise value
         return value
 
-    def _next(self) -> tuple[bool, Any]:
-        """(ok, result or exception): the child's next answer, whole."""
-        reply = self._replies.get()
+    def _next(self, timeout: float | None = None) -> tuple[bool, Any]:
+        """(ok, result or exception): the child's next answer, whole; WorkerHung after `timeout` seconds."""
+        try:
+            reply = self._replies.get(timeout=timeout)
+        except queue.Empty:
+            raise WorkerHung(f"the language worker process (pid {self.pid}) did not answer within {timeout:g} s") from None
         if reply is None:
             self._replies.put(None)  # every later call learns it too
             raise self._ended()
@@ -207,7 +272,11 @@ class NluWorker:
 
     def _ended(self) -> WorkerError:
         code = self._process.wait() if self._process is not None else None
-        return WorkerError(f"the language worker process ended unexpectedly (exit code {code}); see its messages above")
+        return WorkerEnded(f"the language worker process ended unexpectedly (exit code {code})")
+
+
+class WorkerEnded(WorkerError):
+    """The worker process is gone (killed, crashed)."""
 
 
 def _exception(error: BaseException) -> BaseException:

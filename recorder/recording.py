@@ -37,7 +37,7 @@ from __future__ import annotations
 import json
 import re
 from pathlib import Path
-from typing import Any, Literal, Mapping, cast
+from typing import Any, Iterable, Literal, Mapping, cast
 
 import numpy as np
 import rerun as rr
@@ -45,6 +45,7 @@ import rerun.blueprint as rrb
 
 from agent import __version__
 from agent.core.audio import wav_bytes
+from agent.core.outputs import claim_stream
 from agent.core.outcomes import NluError, Outcome, outcome_to_dict
 from agent.core.ports import LinkPose, ModelView, PlanView, Reason
 from agent.core.world import Scene, SceneObject
@@ -190,9 +191,13 @@ class RerunRecorder:
         recording_id: str | None = None,
         stream_to: str | None = None,
         image_quality: int = 75,
+        protect: Iterable[str | Path] = (),
     ) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        # Through the output door: never over `protect` (the memory) or another kind of file, never
+        # through a link, and locked until close() so a second session cannot write into it too.
+        self._claim = claim_stream(self.path, "rrd", protect)
         self.image_quality = image_quality
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id or self.path.stem)
         if stream_to:  # also to a rerun server (chat --serve, app.viewer.WebViewer.grpc_url)
@@ -358,6 +363,7 @@ class RerunRecorder:
         if not self._closed:
             self.rec.disconnect()
             self._closed = True
+            self._claim.release()
 
     def __enter__(self) -> RerunRecorder:
         return self

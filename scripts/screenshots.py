@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from agent.core.outputs import check_output, write_binary_atomically
 from tests.viewer.chat import Chat, checkout_env
 from tests.viewer.desktop import Desktop, missing
 
@@ -30,16 +31,20 @@ def record_demo(tmp: Path) -> Path:
     return rrd
 
 
-def photograph_recording(rrd: Path, out: Path) -> None:
+def photograph_recording(rrd: Path, out: Path, tmp: Path) -> None:
     """rerun's native viewer draws the file's own layout, then saves a screenshot and quits."""
+    shot = tmp / "recording.png"  # the programs write into the temporary folder; `out` only through the door
     with Desktop(1600, 1000) as desktop:
-        subprocess.run([str(BIN / "rerun"), str(rrd), "--window-size", "1600x1000", "--screenshot-to", str(out)],
+        subprocess.run([str(BIN / "rerun"), str(rrd), "--window-size", "1600x1000", "--screenshot-to", str(shot)],
                        env=desktop.env, check=True, timeout=1800, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     from PIL import Image
 
-    with Image.open(out) as im:  # rerun saves at twice the window size; half keeps the repository small
+    with Image.open(shot) as im:  # rerun saves at twice the window size; half keeps the repository small
         if im.width > 1600:
-            im.resize((1600, round(im.height * 1600 / im.width)), Image.LANCZOS).save(out, optimize=True)
+            small = im.resize((1600, round(im.height * 1600 / im.width)), Image.LANCZOS)
+            write_binary_atomically(check_output(out, "png"), lambda fh: small.save(fh, format="PNG", optimize=True))
+        else:
+            write_binary_atomically(check_output(out, "png"), shot.read_bytes())
 
 
 def photograph_gui(out: Path, tmp: Path) -> None:
@@ -50,7 +55,8 @@ def photograph_gui(out: Path, tmp: Path) -> None:
             chat.say("/scene", first_timeout=1200)
             window = desktop.wait_for_window("Bullet", timeout=120)
             time.sleep(5)  # let the first frames settle
-            subprocess.run(["import", "-window", window, str(out)], env=desktop.env, check=True, timeout=120)
+            subprocess.run(["import", "-window", window, str(tmp / "gui.png")], env=desktop.env, check=True, timeout=120)
+            write_binary_atomically(check_output(out, "png"), (tmp / "gui.png").read_bytes())
         finally:
             chat.close()
 
@@ -68,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(d)
         rrd = record_demo(tmp)
         print(f"demo recording: {rrd.stat().st_size / 1024:.0f} KiB")
-        photograph_recording(rrd, args.out / "recording.png")
+        photograph_recording(rrd, args.out / "recording.png", tmp)
         print(f"wrote {args.out / 'recording.png'}")
         photograph_gui(args.out / "gui.png", tmp)
         print(f"wrote {args.out / 'gui.png'}")

@@ -20,6 +20,7 @@ from typing import Callable, cast
 import numpy as np
 import pybullet as p
 
+from agent.core.outputs import OutputError, check_output, write_binary_atomically
 from sim import client as sim_client
 from sim.client import BulletClient
 
@@ -217,7 +218,7 @@ def reach_map(tolerance: float = 0.01, dr: float = 0.02, dz: float = 0.04, r_max
     computed = compute_reach_map(*grid)
     try:
         _write_reach_map(computed, key, cached)
-    except OSError as e:  # a read-only home: compute again next time
+    except (OSError, OutputError) as e:  # a read-only home: compute again next time
         logger.warning("could not cache the reachability map in %s: %s", cached, e)
     return computed
 
@@ -257,10 +258,10 @@ def _user_cache(key: str) -> Path:
 
 def _write_reach_map(m: ReachMap, key: str, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        np.savez(f, key=np.array(key), r=m.r, z=m.z, ok=m.ok, azimuth=np.array(m.azimuth))
-    os.replace(tmp, path)  # never a half-written map for another process to read
+    check_output(path, "npz")
+    # Atomic: never a half-written map for another process to read.
+    write_binary_atomically(path, lambda f: np.savez(f, key=np.array(key), r=m.r, z=m.z, ok=m.ok,
+                                                     azimuth=np.array(m.azimuth)))
 
 
 def _read_reach_map(path: Path, key: str) -> ReachMap | None:

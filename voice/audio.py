@@ -7,11 +7,12 @@ recogniser, the endpointer and the recordings agree on what a sample is.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import BinaryIO
+from typing import BinaryIO, Iterable
 
 import numpy as np
 
 from agent.core.audio import SAMPLE_RATE, wav_bytes
+from agent.core.outputs import check_output, write_binary_atomically
 from voice.wav import read_pcm
 
 __all__ = ["SAMPLE_RATE", "LEAD", "duration", "frames", "mix_at_snr", "read_wav", "resample", "stream_frames", "to_int16", "wav_bytes", "write_wav"]
@@ -37,10 +38,13 @@ def to_int16(x: np.ndarray) -> np.ndarray:
     return np.clip(np.round(x), -32768, 32767).astype(np.int16)
 
 
-def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE) -> Path:
+def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE, protect: Iterable[str | Path] = ()) -> Path:
+    """Write the samples as a WAV file through the output door: never over the memory (`protect`) or a
+    file that is not a WAV, never through a link, atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(wav_bytes(pcm, rate))
+    check_output(path, "wav", protect)
+    write_binary_atomically(path, wav_bytes(pcm, rate))
     return path
 
 

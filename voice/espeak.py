@@ -8,12 +8,15 @@ there is a sound device, or written to a directory (`--speak-to DIR`).
 from __future__ import annotations
 
 import io
+import re
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
 
+from agent.core.outputs import check_output, check_output_dir
 from voice.audio import SAMPLE_RATE, read_wav, wav_bytes, write_wav
 from voice.errors import AudioError, SpeakerError
 
@@ -28,6 +31,8 @@ class EspeakSpeaker:
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.program = program
         self.written: list[Path] = []
+        self._first = 1
+        """The number of the first reply written to out_dir: after every NNN.wav already there, which are kept."""
         self._exe: str | None = None
 
     def setup(self) -> None:
@@ -35,7 +40,9 @@ class EspeakSpeaker:
         if self._exe is None:
             raise SpeakerError(f"{self.program} is not installed (apt-get install espeak-ng)")
         if self.out_dir is not None:
-            self.out_dir.mkdir(parents=True, exist_ok=True)
+            check_output_dir(self.out_dir).mkdir(exist_ok=True)
+            taken = [int(p.stem) for p in self.out_dir.iterdir() if re.fullmatch(r"[0-9]{3,9}\.wav", p.name)]
+            self._first = max(taken, default=0) + 1
 
     def synthesise(self, text: str) -> np.ndarray:
         if self._exe is None:
@@ -53,14 +60,16 @@ class EspeakSpeaker:
     def speak(self, text: str) -> np.ndarray:
         pcm = self.synthesise(text)
         if self.out_dir is not None:
-            path = self.out_dir / f"{len(self.written) + 1:03d}.wav"
+            path = self.out_dir / f"{self._first + len(self.written):03d}.wav"
             self.written.append(write_wav(path, pcm))
         else:
             play(pcm)
         return pcm
 
-    def write(self, text: str, path: str | Path) -> Path:
-        return write_wav(path, self.synthesise(text))
+    def write(self, text: str, path: str | Path, protect: Iterable[str | Path] = ()) -> Path:
+        """Say `text` into the WAV file `path` (checked before synthesis: never over `protect`, the memory)."""
+        check_output(path, "wav", protect)
+        return write_wav(path, self.synthesise(text), protect=protect)
 
 
 def player() -> str:

@@ -17,6 +17,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
+from agent.core.outputs import check_output, write_atomically
 from agent.core.ports import Heard
 from voice.audio import SAMPLE_RATE
 from voice.denoise import Denoiser
@@ -81,11 +82,12 @@ def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 2
             kept.append(s.split())
     words = sorted({w for s in kept for w in s})
     model_dir.mkdir(parents=True, exist_ok=True)
-    (model_dir / LM_FILE).write_text(arpa(kept), encoding="utf-8")
-    (model_dir / DICT_FILE).write_text(dictionary(words, lexicon, variants), encoding="utf-8")
+    lm, dic = arpa(kept), dictionary(words, lexicon, variants)
+    write_atomically(check_output(model_dir / LM_FILE, "text"), lambda fh: fh.write(lm))
+    write_atomically(check_output(model_dir / DICT_FILE, "text"), lambda fh: fh.write(dic))
     record = {"corpus_sha256": corpus_hash(templates), "sentences": len(kept), "words": len(words),
               "unpronounceable": sorted(oov), "seed": seed, "seconds": round(time.perf_counter() - t0, 2)}
-    (model_dir / RECORD_FILE).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    write_atomically(check_output(model_dir / RECORD_FILE, "json"), lambda fh: fh.write(json.dumps(record, indent=2) + "\n"))
     return record
 
 

@@ -70,15 +70,23 @@ def at_least(minimum: int, maximum: int | None = None) -> Callable[[str], int]:
 
 
 def check_recording(record: str | None, memory: str | None) -> None:
-    """Refuse a --record path before the session starts: never the memory file, a directory, a
-    file that is not a recording, or a disk without room."""
+    """Refuse a --record path before the session starts: never the memory file (or its journal), a
+    directory, a file that is not a recording, one another session is recording into, or a disk
+    without room. No --record: the same for the folder of the default recording (logs/)."""
     from agent.core.outputs import OutputError, check_output
-    from agent.core.paths import default_memory_path
+    from agent.core.paths import default_memory_path, logs_dir
 
     if record is None:
-        return
-    path = check_output(record, "rrd", protect=[memory or default_memory_path()])
-    free = shutil.disk_usage(path.parent).free
+        folder = logs_dir()
+        existing = next((p for p in (folder, *folder.parents) if p.exists()), folder)
+        if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+            raise OutputError(f"cannot record the session into {folder}: "
+                              f"{existing} is {'not a directory' if not existing.is_dir() else 'not writable'}; "
+                              "give --record PATH or --no-record")
+        path = folder / "session.rrd"
+    else:
+        path = check_output(record, "rrd", protect=[memory or default_memory_path()])
+    free = shutil.disk_usage(next(p for p in (path.parent, *path.parents) if p.exists())).free
     if free < MIN_FREE_BYTES:
         raise OutputError(f"cannot record to {path}: only {free // 1_000_000} MB free on its disk "
                           f"(a session needs {MIN_FREE_BYTES // 1_000_000} MB); free some space or use --no-record")

@@ -97,11 +97,12 @@ class Voice:
         """
         if self.speaker is None:
             return
+        from agent.core.outputs import OutputError
         from voice.errors import SpeakerError
 
         try:
             pcm = self.speaker.speak(text)
-        except SpeakerError as e:
+        except (SpeakerError, OutputError) as e:  # OutputError: --speak-to's disk is full, its folder gone
             self.speaker = None
             print(f"spatial-teach: {e}, so the robot's replies are only printed from now on "
                   "(--speak-to DIR writes them as WAV files instead)", file=sys.stderr, flush=True)

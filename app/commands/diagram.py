@@ -27,6 +27,8 @@ def embed(markdown: str, diagram: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agent.core.outputs import OutputError, check_output, write_atomically
+    from agent.core.paths import default_memory_path
     from agent.dialogue.manager import mermaid
 
     text = mermaid().rstrip("\n") + "\n"
@@ -35,12 +37,16 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    write_atomically(check_output(out, "text", protect=[default_memory_path()]), lambda fh: fh.write(text))
     print(f"wrote {out}")
     doc = Path(args.doc)
-    if doc.exists() and BEGIN in (md := doc.read_text(encoding="utf-8")):
+    try:
+        md = doc.read_text(encoding="utf-8") if doc.is_file() else ""
+    except (OSError, UnicodeDecodeError):
+        raise OutputError(f"cannot refresh the diagram in {doc}: it is not readable UTF-8 text") from None
+    if BEGIN in md:
         new = embed(md, text)
         if new != md:
-            doc.write_text(new, encoding="utf-8")
+            write_atomically(check_output(doc, "text", protect=[default_memory_path()]), lambda fh: fh.write(new))
             print(f"updated the diagram in {doc}")
     return 0

@@ -108,12 +108,15 @@ def write_outputs(report: Any, out: Path, plots: bool = True) -> list[Path]:
     """report.json (formats.md, from the typed records), summary.md and the figures."""
     from app.summary import markdown_summary
 
-    from agent.core.outputs import write_atomically
+    from agent.core.outputs import check_output, write_atomically
+    from agent.core.paths import default_memory_path
 
     out.mkdir(exist_ok=True)
     paths = [out / "report.json", out / "summary.md"]
-    write_atomically(paths[0], lambda fh: fh.write(json.dumps(report.to_dict(), separators=(",", ":")) + "\n"))
-    write_atomically(paths[1], lambda fh: fh.write(markdown_summary(report)))
+    protect = [default_memory_path()]
+    write_atomically(check_output(paths[0], "json", protect),
+                     lambda fh: fh.write(json.dumps(report.to_dict(), separators=(",", ":")) + "\n"))
+    write_atomically(check_output(paths[1], "text", protect), lambda fh: fh.write(markdown_summary(report)))
     if plots:
         from app.plots import plot_summary
 
@@ -143,8 +146,12 @@ def run(args: argparse.Namespace) -> int:
         raise FormatError("--seed must be zero or positive")
     # The outputs are checked before the evaluation runs for minutes, not after.
     if check_output_dir(args.out).exists():
-        for name in ("report.json", "summary.md"):
-            check_output(args.out / name, "json" if name.endswith(".json") else "text")
+        from agent.core.paths import default_memory_path
+        from app.plots import FIGURES
+
+        kinds = {"report.json": "json", "summary.md": "text"} | ({} if args.no_plots else dict.fromkeys(FIGURES, "png"))
+        for name, kind in kinds.items():
+            check_output(args.out / name, kind, protect=[default_memory_path()])
     demos = read_demonstrations(args.demos)
     if not demos:
         raise FormatError("contains no demonstrations", str(args.demos))

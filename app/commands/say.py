@@ -11,13 +11,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from agent.core.outputs import check_output
+    from agent.core.paths import default_memory_path
     from voice.errors import SpeakerError
     from voice.espeak import EspeakSpeaker
 
+    protect = [default_memory_path()]
+    if args.out:
+        check_output(args.out, "wav", protect)  # before espeak-ng is even looked for
     speaker = EspeakSpeaker()
     speaker.setup()
     if args.out:
-        print(f"wrote {speaker.write(args.text, args.out)}")
+        print(f"wrote {speaker.write(args.text, args.out, protect)}")
     else:
         try:
             speaker.speak(args.text)

@@ -134,7 +134,7 @@ def _writer(text: str) -> Callable[[TextIO], object]:
 
 def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
     """Run the pending cells (generating their data first); write each one as it finishes. Cells run."""
-    from agent.core.outputs import write_atomically
+    from agent.core.outputs import check_output, write_atomically
     from app.sweep import evaluation_config, metrics
     from app.sweep_tasks import Call, CellTask, run_cell_task, run_generate_task
 
@@ -152,7 +152,7 @@ def execute(plan: Plan, executor: Any, progress: Any = None) -> int:
         for i, (status, result) in executor.map(calls):
             name = missing[i]
             if status == "ok":
-                write_atomically(plan.data_files[name], _writer(result))
+                write_atomically(check_output(plan.data_files[name], "jsonl"), _writer(result))
                 plan.texts[name] = result
             else:
                 failed_data[name] = f"generating {name} failed: {result}"
@@ -308,15 +308,10 @@ def _write_parquet(path: Path, table: list[dict[str, Any]]) -> Path | None:
     if importlib.util.find_spec("pandas") is None or importlib.util.find_spec("pyarrow") is None:
         return None
     import pandas
-    from agent.core.outputs import OutputError
+    from agent.core.outputs import check_output, write_binary_atomically
 
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        pandas.DataFrame(table, columns=list(CSV_COLUMNS)).to_parquet(tmp, index=False)
-        tmp.replace(path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise OutputError(f"cannot write {path}: {e.strerror or e}") from None
+    frame = pandas.DataFrame(table, columns=list(CSV_COLUMNS))
+    write_binary_atomically(check_output(path, "parquet"), lambda fh: frame.to_parquet(fh, index=False))
     return path
 
 

@@ -117,7 +117,7 @@ def test_nlu_train_refuses_to_replace_a_folder_it_did_not_write(tmp_path: Path, 
     (folder / "meta.json").write_text("{}")
     (folder / "notes.txt").write_text("keep me")
     assert main(["nlu", "train", "--output", str(folder), *TINY]) == 1
-    assert "not a model `spatial-teach nlu train` wrote (notes.txt)" in capsys.readouterr().err
+    assert "is not a folder this program wrote (notes.txt); refusing to replace it" in capsys.readouterr().err
     assert sorted(p.name for p in folder.iterdir()) == ["meta.json", "notes.txt"]
 
 
