@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from agent.core.outputs import write_atomically
+
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 SPEC = """
@@ -93,7 +95,8 @@ def main() -> None:
     args = ap.parse_args()
     temp = tempfile.mkdtemp(prefix="st-bench-", dir="/tmp")
     spec = Path(temp) / "bench.toml"
-    spec.write_text(SPEC.format(repetitions=args.repetitions, seeds=list(range(args.seeds)), demos=ROOT / "data" / "demos.jsonl"))
+    spec_text = SPEC.format(repetitions=args.repetitions, seeds=list(range(args.seeds)), demos=ROOT / "data" / "demos.jsonl")
+    write_atomically(spec, lambda fh: fh.write(spec_text))
     head = None
     try:
         if not args.no_ray:
@@ -123,7 +126,8 @@ def main() -> None:
             print(f"  one cell ({key}): median {statistics.median(values):.2f} CPU s")
         # Data size: the same learners on 5 demonstrations per relation (generated once).
         sizes = Path(temp) / "sizes.toml"
-        sizes.write_text(SIZES.format(repetitions=args.repetitions, seeds=[0], demos=ROOT / "data" / "demos.jsonl"))
+        sizes_text = SIZES.format(repetitions=args.repetitions, seeds=[0], demos=ROOT / "data" / "demos.jsonl")
+        write_atomically(sizes, lambda fh: fh.write(sizes_text))
         sweep(sizes, Path(temp) / "sizes", "--workers", "1")
         for key, values in sorted(cell_seconds(Path(temp) / "sizes").items()):
             print(f"  one cell ({key}): {statistics.median(values):.2f} CPU s")

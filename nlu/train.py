@@ -21,7 +21,7 @@ from typing import Any, cast
 
 import numpy as np
 
-from agent.core.outputs import check_folder, replace_folder, write_atomically
+from agent.core.outputs import check_folder, replace_folder, write_atomically, write_binary_atomically
 from nlu.fingerprint import training_environment
 from nlu.synthesis import SYNTHESIS_VERSION, Annotated, synthesise
 from nlu.templates import Templates, templates_hash, training_files
@@ -60,7 +60,7 @@ def _docbin(sentences: list[Annotated], path: Path) -> None:
             raise ValueError(f"span not on token boundaries in synthesised sentence {a.text!r}")
         doc.ents = cast("list[Span]", spans)  # none is None: checked just above
         db.add(doc)
-    db.to_disk(path)
+    write_binary_atomically(path, db.to_bytes())
 
 
 def training_record(templates_dir: Path | None, settings: TrainingSettings) -> dict[str, Any]:

@@ -205,8 +205,8 @@ class NluWorker:
             if self._closed or self.restarts >= self.MAX_RESTARTS or not isinstance(e, (WorkerHung, WorkerEnded)):
                 raise
             logger.warning("%s; restarting it", e)
-            self._restart()
         try:
+            self._restart()
             return self._call_once(method, *args)
         except WorkerError as e:
             raise WorkerError(f"{e}, again after a restart; the chat ends here (every lesson acknowledged so far "

@@ -108,3 +108,18 @@ def test_the_worker_ends_when_its_parent_is_killed() -> None:
         parent.kill()  # no clean-up in the parent: the worker must notice by itself
         parent.wait()
     assert wait_until(lambda: gone(child), 10), f"the worker {child} outlived its parent"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL, SIGSTOP")
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGSTOP])
+def test_a_dead_or_hung_worker_is_restarted_told_the_relations_and_answers(monkeypatch, sig) -> None:
+    monkeypatch.setenv("SPATIAL_TEACH_NLU_TIMEOUT", "2")
+    registry = RelationRegistry()
+    registry.add(RelationSpec("next_to", "next to"))
+    with NluWorker() as w:
+        w.set_relations(registry)
+        first = w.pid
+        assert first is not None
+        os.kill(first, sig)
+        assert w.understand("put the cup next to the plate", SCENE) == GroundedCommand("cup", "next_to", ("plate",))
+        assert w.restarts == 1 and w.pid != first and wait_until(lambda: gone(first), 5)
