@@ -69,14 +69,14 @@ def run_one(demos: str, name: str, out: Path) -> dict[str, Any]:
     from agent.evaluation.scenarios import EvaluationConfig, evaluate
     from agent.model.learning import LEARNERS, default_candidates
     from app.commands.evaluate import make_sim_parts
-    from agent.core.outputs import write_atomically
+    from agent.core.outputs import check_output, write_atomically
 
     config = variant(name)
     LEARNERS[f"variant:{name}"] = config
     ev = EvaluationConfig(learner=f"variant:{name}", candidates=default_candidates(config), workers=1)
     report = evaluate(read_demonstrations(demos), ev, make_sim_parts).to_dict()
     out.mkdir(parents=True, exist_ok=True)
-    write_atomically(out / "report.json", lambda fh: fh.write(json.dumps(report, separators=(",", ":")) + "\n"))
+    write_atomically(check_output(out / "report.json", "json"), lambda fh: fh.write(json.dumps(report, separators=(",", ":")) + "\n"))
     return report
 
 

@@ -142,6 +142,12 @@ def write_binary_atomically(path: str | Path, write: Callable[[BinaryIO], object
 
 
 def _write(p: Path, opener: Callable[[int], IO], write: Callable[..., object]) -> None:  # type: ignore[type-arg]
+    try:  # whatever the caller checked: a database is never replaced (the memory is SQLite's to write)
+        with open(p, "rb") as fh:
+            if fh.read(len(SQLITE_MAGIC)) == SQLITE_MAGIC:
+                raise OutputError(f"refusing to overwrite {p}: it is an SQLite database")
+    except OSError:
+        pass
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     except OSError as e:

@@ -199,3 +199,14 @@ def test_an_atomic_write_through_a_link_replaces_the_link_not_its_target(tmp_pat
     write_binary_atomically(check_output(tmp_path / "link.png", "png"), PNG + b"new")
     assert target.read_bytes() == PNG and (tmp_path / "link.png").read_bytes() == PNG + b"new"
     assert not (tmp_path / "link.png").is_symlink()
+
+
+def test_an_atomic_write_never_replaces_a_database_even_unchecked(tmp_path, memory_file):
+    from agent.core.outputs import write_atomically
+
+    before = memory_file.read_bytes()
+    with pytest.raises(OutputError, match="SQLite database"):
+        write_atomically(memory_file, lambda fh: fh.write("{}\n"))
+    with pytest.raises(OutputError, match="SQLite database"):
+        write_binary_atomically(memory_file, PNG)
+    assert memory_file.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["memory.sqlite"]
