@@ -73,9 +73,17 @@ def open_session(
         if not options.no_record:
             from recorder.recording import RerunRecorder
 
-            path = Path(options.record) if options.record else default_recording_path()
-            config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}
-            recorder = RerunRecorder(path, config=config, stream_to=options.stream_to, protect=[memory_path])
+            from agent.core.outputs import OutputInUse
+
+            for attempt in range(1 if options.record else 5):  # the default name: another session may take it first
+                path = Path(options.record) if options.record else default_recording_path()
+                config = asdict(options) | {"memory": str(memory_path), "recording": str(path)}
+                try:
+                    recorder = RerunRecorder(path, config=config, stream_to=options.stream_to, protect=[memory_path])
+                    break
+                except OutputInUse:
+                    if options.record or attempt == 4:
+                        raise
             stream_execution(world, recorder, options.execution_frames)
         person = _simulated_person()
         dialogue = DialogueManager(

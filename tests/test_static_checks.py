@@ -52,7 +52,7 @@ ALLOWED = {
     ("benchmarks/bench_sweep.py", "open"): "the Ray head's log in the benchmark's own scratch folder (mkdtemp)",
     ("benchmarks/bench_sweep.py", "rmtree"): "removes the benchmark's own scratch folder (mkdtemp) at the end",
 }
-"""What cannot go through the door, each with the reason; nothing else may write a file."""
+"""What cannot go through the door, each with the reason: one call each; nothing else may write a file."""
 
 
 def _writes_mode(node: ast.Call) -> bool:
@@ -121,14 +121,14 @@ def test_the_scan_lets_reading_and_writes_through_the_door_pass() -> None:
 
 def test_no_file_is_written_outside_the_output_door() -> None:
     found = []
-    used = set()
+    used: set[tuple[str, str]] = set()
     for package in SCANNED:
         for path in sorted((ROOT / package).rglob("*.py")):
             rel = path.relative_to(ROOT).as_posix()
             if rel == DOOR:
                 continue
             for line, name in direct_writes(path.read_text(encoding="utf-8")):
-                if (rel, name) in ALLOWED:
+                if (rel, name) in ALLOWED and (rel, name) not in used:
                     used.add((rel, name))
                 else:
                     found.append(f"{rel}:{line}: {name}")

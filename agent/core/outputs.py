@@ -50,6 +50,10 @@ class OutputError(RobotError):
     """An output path the command refuses to write (or could not write), in one sentence (exit status 1)."""
 
 
+class OutputInUse(OutputError):
+    """The path is being written by another process (a claimed recording)."""
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve() or (a.exists() and b.exists() and os.path.samefile(a, b))
@@ -108,7 +112,7 @@ def check_output(path: str | Path, kind: str, protect: Iterable[str | Path] = ()
             found = "an SQLite database" if head.startswith(SQLITE_MAGIC) else "a file of another kind"
             raise OutputError(f"refusing to overwrite {p}: it is {found}, not {what}")
         if busy:
-            raise OutputError(f"cannot write {p}: another process is writing it (a session recording there?); "
+            raise OutputInUse(f"cannot write {p}: another process is writing it (a session recording there?); "
                               "choose another path")
     if not os.access(p.parent, os.W_OK):
         raise OutputError(f"cannot write {p}: its folder {p.parent} is not writable")
@@ -203,7 +207,7 @@ def claim_stream(path: str | Path, kind: str, protect: Iterable[str | Path] = ()
         locked = _try_lock(probe, fcntl.LOCK_EX)
     if not locked:
         os.close(fd)
-        raise OutputError(f"cannot write {p}: another process is writing it (a session recording there?); "
+        raise OutputInUse(f"cannot write {p}: another process is writing it (a session recording there?); "
                           "choose another path")
     return Claim(p, fd)
 

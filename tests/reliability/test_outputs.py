@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from agent.core.outputs import OutputError, check_output, write_atomically
+from agent.core.outputs import KINDS, OutputError, check_output, write_atomically
 from tests.agent.helpers import taught_memory
 from tests.reliability.conftest import assert_one_readable_line, cli_env, spatial_teach
 
@@ -22,10 +22,17 @@ def memory_file(tmp_path):
     return taught_memory(tmp_path / "memory.sqlite")
 
 
-@pytest.mark.parametrize("kind", ["jsonl", "rrd", "json", "text"])
+@pytest.mark.parametrize("kind", sorted(KINDS))
 def test_no_output_kind_may_be_written_over_the_memory_file(memory_file, kind):
     with pytest.raises(OutputError, match="memory file"):
         check_output(memory_file, kind, protect=[memory_file])
+
+
+@pytest.mark.parametrize("kind", sorted(KINDS))
+@pytest.mark.parametrize("suffix", ["-journal", "-wal", "-shm"])
+def test_no_output_kind_may_be_written_over_the_memorys_sqlite_files(memory_file, kind, suffix):
+    with pytest.raises(OutputError, match="memory file"):
+        check_output(f"{memory_file}{suffix}", kind, protect=[memory_file])
 
 
 @pytest.mark.parametrize("kind", ["jsonl", "rrd"])
