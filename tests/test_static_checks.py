@@ -51,6 +51,7 @@ ALLOWED = {
     ("nlu/worker.py", "fdopen"): "the worker's answers: a duplicate of its stdout descriptor (a pipe), not a file",
     ("benchmarks/bench_sweep.py", "open"): "the Ray head's log in the benchmark's own scratch folder (mkdtemp)",
     ("benchmarks/bench_sweep.py", "rmtree"): "removes the benchmark's own scratch folder (mkdtemp) at the end",
+    ("benchmarks/bench_outputs.py", "open"): "the direct write the door is measured against, in a temporary folder",
 }
 """What cannot go through the door, each with the reason: one call each; nothing else may write a file."""
 
