@@ -195,12 +195,18 @@ def claim_stream(path: str | Path, kind: str, protect: Iterable[str | Path] = ()
     For files another library streams into in place (rerun's recording): it may open and write the
     path once this returns; `check_output` in any other process refuses the path while it is held.
     """
-    p = check_output(path, kind, protect)
+    return hold_lock(check_output(path, kind, protect), what=KINDS[kind])
+
+
+def hold_lock(path: str | Path, what: str = "a lock file") -> Claim:
+    """`path` created if need be (never through a link, its content untouched) and locked by this
+    process until `release()`; OutputInUse if another process holds it (e.g. a viewer's port lock)."""
+    p = Path(path)
     try:
         fd = os.open(p, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
     except OSError as e:
         if e.errno == errno.ELOOP:
-            raise OutputError(f"cannot write {p}: it is a symbolic link, and {KINDS[kind]} is written in place; "
+            raise OutputError(f"cannot write {p}: it is a symbolic link, and {what} is written in place; "
                               "give it a path of its own") from None
         raise OutputError(f"cannot write {p}: {e.strerror or e}") from None
     with os.fdopen(os.dup(fd), "rb") as probe:

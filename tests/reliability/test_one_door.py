@@ -210,3 +210,22 @@ def test_an_atomic_write_never_replaces_a_database_even_unchecked(tmp_path, memo
     with pytest.raises(OutputError, match="SQLite database"):
         write_binary_atomically(memory_file, PNG)
     assert memory_file.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["memory.sqlite"]
+
+
+def test_a_held_lock_file_is_refused_to_another_holder_and_never_followed_through_a_link(tmp_path):
+    from agent.core.outputs import OutputInUse, hold_lock
+
+    root = str(Path(__file__).resolve().parents[2])
+    probe = [sys.executable, "-c", "import sys; from agent.core.outputs import hold_lock; hold_lock(sys.argv[1])",
+             str(tmp_path / "port.lock")]
+    held = hold_lock(tmp_path / "port.lock")
+    other = subprocess.run(probe, capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=root), timeout=60)
+    assert other.returncode != 0 and "OutputInUse" in other.stderr
+    held.release()
+    assert subprocess.run(probe, env=dict(os.environ, PYTHONPATH=root), timeout=60).returncode == 0
+    (tmp_path / "victim").write_text("keep")
+    (tmp_path / "evil.lock").symlink_to(tmp_path / "victim")
+    with pytest.raises(OutputError, match="symbolic link"):
+        hold_lock(tmp_path / "evil.lock")
+    assert (tmp_path / "victim").read_text() == "keep"
+    assert OutputInUse.__mro__[1] is OutputError
