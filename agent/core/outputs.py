@@ -188,6 +188,9 @@ class Claim:
             os.close(self._fd)
             self._fd = -1
 
+    close = release
+    """As for a file: closing it lets go of its lock."""
+
 
 def claim_stream(path: str | Path, kind: str, protect: Iterable[str | Path] = ()) -> Claim:
     """Check `path` for `kind`, then create it (not through a link) and lock it against any other writer.
