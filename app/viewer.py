@@ -7,7 +7,6 @@ file; `spatial-teach chat --serve` streams the live session to the same server.
 
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
 import socket
@@ -43,8 +42,8 @@ class WebViewer:
         self._claims: list[Any] = []
 
     def _release(self) -> None:
-        for fh in self._claims:
-            fh.close()  # closing the file lets go of its lock
+        for claim in self._claims:
+            claim.release()  # closing the file lets go of its lock
         self._claims.clear()
 
     @property
@@ -125,15 +124,14 @@ class ViewerError(RobotError):
 
 
 def _claim(port: int) -> Any:
-    """An open lock file held for `port` (ViewerError if another viewer of this machine holds it)."""
-    fh = open(Path(tempfile.gettempdir()) / f"spatial-teach-port-{port}.lock", "a+")  # noqa: SIM115  # held while serving
+    """The lock file held for `port` (ViewerError if another viewer of this machine holds it)."""
+    from agent.core.outputs import OutputInUse, hold_lock
+
     try:
-        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        fh.close()
+        return hold_lock(Path(tempfile.gettempdir()) / f"spatial-teach-port-{port}.lock")
+    except OutputInUse:
         raise ViewerError(f"port {port} on localhost is already taken by another spatial-teach viewer; "
                           "choose others with --web-port/--grpc-port") from None
-    return fh
 
 
 def _port_open(port: int) -> bool:
