@@ -30,12 +30,16 @@ def open_session(
     on_say: Callable[[str], None] | None = None,
     understander: Understander | None = None,
     worker: NluWorker | None = None,
+    clock: str = "sim",
 ) -> Session:
     """Build a session on the real adapters. Pass `understander` to share one loaded NLU pipeline
     (it stays yours), or `worker`, one started earlier with start_worker() (the session takes it over).
 
     Otherwise the NLU runs in a worker process (nlu.worker) started first, so that spaCy loads on
     another core while the memory, the dialogue and the world are built; the session owns it.
+
+    `clock` (with options.no_cue): the tracker's, "sim" (deterministic: time passes as the world
+    steps) or "wall" (a thread samples in real time: the GUI, a chat at a terminal).
     """
     if understander is not None and worker is not None:
         raise ValueError("open_session takes an understander or a worker, not both")
@@ -83,8 +87,18 @@ def open_session(
             rng=np.random.default_rng([options.seed, 0]), config=DialogueConfig(candidates=options.candidates),
             on_say=on_say,
         )
+        watch, tracker = None, None
+        if options.no_cue:
+            from app.watch import DemoWatch
+            from sim.tracker import PoseTracker
+
+            watch = DemoWatch(recorder, waiting=lambda: dialogue.state == "wait_for_cue")
+            tracker = PoseTracker(world, watch.feed, clock=clock)
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
-                          options.image_size, closers=closers, recording_path=path)
+                          options.image_size, closers=closers, recording_path=path, hands=world, watch=watch,
+                          clock=tracker)
+        if tracker is not None:
+            tracker.start()
     except BaseException:
         for close in reversed(closers):
             close()
@@ -146,12 +160,15 @@ class SessionDriver:
         return heard.text, (self.session.say(heard.text, heard=heard) if heard.text else [])
 
     def act(self, line: str) -> list[str]:
+        """The action's lines, then the robot's replies to a demonstration it saw end meanwhile (issue 26)."""
         if line.split()[0] == "/restart":
             self.session.close()
             self.session = open_session(replace(self.options, record=None, no_record=True),
                                         understander=self.understander)
             return []
-        return world_action(self.session, line)
+        seen = len(self.session.ends)
+        lines = world_action(self.session, line)
+        return lines + [reply for _, _, replies in self.session.ends[seen:] for reply in replies]
 
     def state(self) -> str:
         return self.session.dialogue.state

@@ -2,12 +2,17 @@
 
     # a comment                      blank lines and comments are ignored
     @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N,
-                                     @learner default|paper (the test suite's default is the library's, paper)
+                                     @learner default|paper (the test suite's default is the library's, paper),
+                                     @cue optional (as --no-cue: the robot watches for a demonstration's
+                                     end and learns without "put it here"; default: the cue is required)
     > put the cup right of the plate  the person says something
     ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
                                      script); the transcript is handled as heard, so a command is
                                      read back and waits for "yes" / "no" (docs/speech.md)
     /move cup 0.3 0.1                a world action, as in `spatial-teach chat` (/demo, /scene, /models ...)
+    /wait 2                          2 seconds pass (the "wait 2 s" step): physics runs while the robot
+                                     watches; with @cue optional, its replies to a demonstration it saw
+                                     end are the step's replies (as after any action that moves things)
     /restart                         close the session and open a new one on the same memory file
     ? reply ~ REGEX                  a robot reply of the last step matches (case-insensitive search)
     ? reply !~ REGEX                 no robot reply of the last step matches
@@ -36,7 +41,7 @@ from agent.core.errors import FormatError
 from agent.core.formats import Where, decode_text, read_bytes
 
 EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
-ACTIONS = ("/move", "/demo", "/drag", "/scene", "/models", "/restart", "/help")
+ACTIONS = ("/move", "/demo", "/drag", "/wait", "/scene", "/models", "/restart", "/help")
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,8 @@ class Script:
     path: str | None = None
     learner: str | None = None
     """@learner: the learner the script is written for (None: whoever runs it chooses)."""
+    cue_optional: bool = False
+    """@cue optional: the script runs as `--no-cue` (issue 26)."""
 
 
 def parse_script(text: str, path: str | None = None) -> Script:
@@ -64,6 +71,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
     scene: str | None = None
     seed: int | None = None
     learner: str | None = None
+    cue_optional = False
     for i, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
@@ -79,9 +87,11 @@ def parse_script(text: str, path: str | None = None) -> Script:
                 seed = int(value)
             elif name == "learner" and value in LEARNER_NAMES:
                 learner = value
+            elif name == "cue" and value in ("optional", "required"):
+                cue_optional = value == "optional"
             else:
-                raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N or @learner "
-                                  f"{'|'.join(LEARNER_NAMES)})", path, i, "directive")
+                raise FormatError(f"unknown directive {line!r} (expected @scene NAME, @seed N, @learner "
+                                  f"{'|'.join(LEARNER_NAMES)} or @cue optional|required)", path, i, "directive")
         elif line.startswith(">"):
             utterance = line[1:].strip()
             if not utterance:
@@ -98,6 +108,8 @@ def parse_script(text: str, path: str | None = None) -> Script:
             args = line.split()[1:]
             if line.split()[0] == "/move" and (len(args) < 3 or not all(_is_number(w) for w in args[-2:])):
                 raise FormatError("expected '/move OBJECT X Y'", path, i, "action")
+            if line.split()[0] == "/wait" and (len(args) != 1 or not _is_number(args[0]) or not 0 <= float(args[0]) <= 60):
+                raise FormatError("expected '/wait SECONDS' (0 to 60)", path, i, "action")
             steps.append(Step(i, "action", line))
         elif line.startswith("?"):
             body = line[1:].strip()
@@ -105,7 +117,7 @@ def parse_script(text: str, path: str | None = None) -> Script:
             steps.append(Step(i, "expect", body))
         else:
             raise FormatError("a line starts with '>', '~', '/', '?', '@' or '#'", path, i, "line")
-    return Script(tuple(steps), scene, seed, path, learner)
+    return Script(tuple(steps), scene, seed, path, learner, cue_optional)
 
 
 def read_script(path: str | Path) -> Script:

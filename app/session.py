@@ -10,10 +10,11 @@ from __future__ import annotations
 import difflib
 import logging
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, cast
+from typing import TYPE_CHECKING, Callable, Protocol, cast
 
 import numpy as np
 
@@ -27,7 +28,9 @@ from agent.dialogue.views import model_view
 from agent.core.world import Scene, Vec3
 
 if TYPE_CHECKING:  # the manager (and scipy under it) loads while the NLU does: see app.compose
+    from agent.dialogue.demo_end import End
     from agent.dialogue.manager import DialogueManager
+    from app.watch import DemoWatch
 
 logger = logging.getLogger(__name__)
 
@@ -55,6 +58,32 @@ class SessionOptions:
     """Also stream the recording to this rerun server (chat --serve: app.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
+    no_cue: bool = False
+    """The cue is optional (issue 26): the robot watches for the end of a demonstration and learns when it sees it."""
+
+
+class Hands(Protocol):
+    """A world with physics, as the person's hands and the passing of time need it (sim.PybulletWorld)."""
+
+    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+        """As Simulator.move, over time: lift, carry, put down (or let go at z)."""
+        ...
+
+    def advance(self, seconds: float) -> None:
+        """Let `seconds` of simulated time pass (physics runs)."""
+        ...
+
+
+class Clock(Protocol):
+    """The tracker's clock and lifetime (sim.tracker.PoseTracker)."""
+
+    def now(self) -> float: ...
+    def stop(self) -> None: ...
+
+
+WAIT_CHUNK = 1.0 / 30.0
+"""Sim seconds a /wait runs between looks at the watch: a decided end is answered within this."""
+MAX_WAIT = 60.0
 
 
 def rounded_mm(v: float) -> float:
@@ -85,12 +114,41 @@ class Session:
     step: int = 0
     closers: list[Callable[[], None]] = field(default_factory=list)
     recording_path: Path | None = None
+    hands: Hands | None = None
+    """Moves over time (/move, /drag, /wait); None: a world without physics, where /move teleports."""
+    watch: DemoWatch | None = None
+    """The cue is optional (issue 26): watches for the end of a demonstration; None: the cue is required."""
+    clock: Clock | None = None
+    lock: threading.RLock = field(default_factory=threading.RLock)
+    """Held for each step, so a typed line and an end seen by the tracker's thread never interleave."""
+    ends: list[tuple[End, float, list[str]]] = field(default_factory=list)
+    """Every end the watch decided: (the end, the clock when the robot replied, the replies)."""
     _imaged_key: tuple[float, ...] | None = None
     _image: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self._log_models()
         self._log_step()
+        if self.watch is not None:
+            self.watch.on_end = self._seen_live
+
+    def wait(self, seconds: float, *, until_reply: bool = False) -> list[str]:
+        """Time passes: physics runs `seconds` while the tracker watches; the robot's replies to an end it saw.
+
+        `until_reply`: stop as soon as the robot has replied.
+        """
+        with self.lock:
+            self._next_step()
+            replies: list[str] = []
+            left = seconds
+            while left > 1e-9 and not (until_reply and replies):
+                dt = min(WAIT_CHUNK, left)
+                if self.hands is not None:
+                    self.hands.advance(dt)
+                left -= dt
+                replies += self._seen_end()
+            self._log_step()
+            return replies
 
     # --- steps ---------------------------------------------------------------------------------
 
@@ -99,30 +157,44 @@ class Session:
 
         `heard`: the text was transcribed from this audio (recorded; a command is read back first).
         """
-        self._next_step()
-        if heard is not None:
-            self.recorder.log_audio("person", heard.text, heard.audio)
-        replies = self.dialogue.respond(text, heard=heard is not None)
-        self._log_step()
-        return replies
+        with self.lock:
+            self._next_step()
+            if heard is not None:
+                self.recorder.log_audio("person", heard.text, heard.audio)
+            replies = self.dialogue.respond(text, heard=heard is not None)
+            self._log_step()
+            self._arm(again=self.dialogue.last_grounding()[0] == "cue")
+            return replies
 
     def move(self, name: str, x: float, y: float) -> Scene:
         """The person moves an object by hand (it comes to rest on whatever is below)."""
         if name not in self.world.observe():
             raise KeyError(name)
-        self._next_step()
-        scene = self.world.move(name, x, y)
-        self._log_step()
-        return scene
+        with self.lock:
+            self._next_step()
+            scene = self.world.move(name, x, y)
+            self._log_step()
+            return scene
+
+    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+        """The person carries an object there over time, as a hand would (a world without physics: `move`)."""
+        if name not in self.world.observe():
+            raise KeyError(name)
+        with self.lock:
+            self._next_step()
+            scene = self.hands.carry(name, x, y, z) if self.hands is not None else self.world.move(name, x, y, z)
+            self._log_step()
+            return scene
 
     def demonstrate(self) -> tuple[str, tuple[float, float, float]] | None:
         """The simulated person performs the pending task; (target, where it went), or None if none/impossible."""
         task = self.dialogue.pending_task()
         if task is None or self.person is None:
             return None
-        self._next_step()
-        scene = self.person.demonstrate(self.world, task, self.rng)
-        self._log_step()
+        with self.lock:
+            self._next_step()
+            scene = self.person.demonstrate(self.world, task, self.rng)
+            self._log_step()
         if scene is None:
             return None
         return task.target, cast(Vec3, tuple(float(v) for v in scene.get(task.target).position))
@@ -149,6 +221,8 @@ class Session:
     # --- lifetime ------------------------------------------------------------------------------
 
     def close(self) -> None:
+        if self.clock is not None:  # first, and not under the lock: its thread may be waiting for it
+            self.clock.stop()
         self.recorder.close()
         for close in reversed(self.closers):
             close()
@@ -159,6 +233,40 @@ class Session:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    # --- the end of a demonstration without a cue (issue 26) ---------------------------------------
+
+    def _arm(self, again: bool = False) -> None:
+        """Watch the pending target while the dialogue waits for a demonstration (`again`: after an attempt)."""
+        watch, dialogue = self.watch, self.dialogue
+        if watch is None or self.clock is None:
+            return
+        if dialogue.state != "wait_for_cue" or dialogue.pending is None:
+            if watch.armed:
+                watch.disarm()
+            return
+        if watch.armed and watch.pending is dialogue.pending and not again:
+            return
+        watch.arm(dialogue.pending.command.target, self.clock.now(), self.world.observe(), dialogue.pending)
+
+    def _seen_end(self, generation: int | None = None) -> list[str]:
+        """If the watch decided an end, hand it to the dialogue (call with the lock held); the replies."""
+        end = self.watch.take(generation) if self.watch is not None else None
+        if end is None:
+            return []
+        replies = self.dialogue.demonstration_ended(end.doubt, end.others)
+        self.ends.append((end, self.clock.now() if self.clock is not None else end.t, replies))
+        self._arm()
+        return replies
+
+    def _seen_live(self, generation: int) -> None:
+        """An end decided on the tracker's own thread (the wall clock): reply at once, as its own step."""
+        with self.lock:
+            if self.watch is None or self.watch.generation != generation:
+                return  # a step came first and re-armed the watch
+            self._next_step()
+            self._seen_end(generation)
+            self._log_step()
 
     # --- recording -----------------------------------------------------------------------------
 
@@ -195,15 +303,20 @@ class Session:
 
 
 def world_action(session: Session, line: str) -> list[str]:
-    """A chat/script world action (/move, /demo, /scene, /models, /help) -> the lines to show.
+    """A chat/script world action (/move, /demo, /drag, /wait, /scene, /models, /help) -> the lines to show.
 
     What the person did to the world is also written to the recording's dialogue log ("world: ...").
+    With the cue optional, the robot may reply to a demonstration it saw end meanwhile: as any
+    reply, through the dialogue's on_say, and in `session.ends`.
     """
-    lines = _world_action(session, line)
-    if line.split()[0] in ("/move", "/demo", "/drag"):
-        for out in lines:
-            session.recorder.log_utterance("world", out)
-    return lines
+    with session.lock:
+        lines = _world_action(session, line)
+        if line.split()[0] in ("/move", "/demo", "/drag", "/wait"):
+            for out in lines:
+                session.recorder.log_utterance("world", out)
+            session._arm()
+            session._seen_end()  # an end the watch saw while the world stepped (replies: on_say and session.ends)
+        return lines
 
 
 def _world_action(session: Session, line: str) -> list[str]:
@@ -214,6 +327,8 @@ def _world_action(session: Session, line: str) -> list[str]:
         return _demo(session)
     if word == "/drag":
         return _drag(session, args)
+    if word == "/wait":
+        return _wait(session, args)
     if word == "/scene":
         return session.scene_lines()
     if word == "/models":
@@ -243,7 +358,7 @@ def _move(session: Session, args: list[str]) -> list[str]:
     spot = free_spot(scene, name, x, y)
     if spot is None:
         return lines + [render("chat_move_no_room", name=name, x=args[-2], y=args[-1])]
-    p = session.move(name, *spot).get(name).position
+    p = session.carry(name, *spot).get(name).position
     if math.hypot(p[0] - x, p[1] - y) > MOVE_TOLERANCE:
         return lines + [render("chat_moved_elsewhere", name=name, x=args[-2], y=args[-1], fx=rounded_mm(p[0]), fy=rounded_mm(p[1]))]
     return lines + [render("chat_moved", name=name, x=rounded_mm(p[0]), y=rounded_mm(p[1]))]
@@ -259,10 +374,20 @@ def _drag(session: Session, args: list[str]) -> list[str]:
     found = object_named(name, session.world.observe().names) if name else None
     if found is None or not all(math.isfinite(v) for v in (x, y, z)):
         return [render("chat_usage_drag")] if found is None and not name else [render("chat_no_object", name=name)]
-    session._next_step()
-    p = session.world.move(found, x, y, z).get(found).position
-    session._log_step()
+    p = session.carry(found, x, y, z).get(found).position
     return [render("chat_dragged", name=found, x=rounded_mm(p[0]), y=rounded_mm(p[1]), z=rounded_mm(p[2]))]
+
+
+def _wait(session: Session, args: list[str]) -> list[str]:
+    """/wait SECONDS: time passes; the robot may reply to a demonstration it saw end (issue 26)."""
+    try:
+        (seconds,) = (float(a) for a in args)
+    except ValueError:
+        return [render("chat_usage_wait")]
+    if not (math.isfinite(seconds) and 0 <= seconds <= MAX_WAIT):
+        return [render("chat_usage_wait")]
+    session.wait(seconds)  # the robot's replies, if any, are said (on_say) and kept in session.ends
+    return [render("chat_waited", seconds=seconds)]
 
 
 def _demo(session: Session) -> list[str]:

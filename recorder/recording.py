@@ -21,6 +21,9 @@ Entity layout (what the blueprint arranges; docs/recording.md shows it):
     /model/<relation>/cm/*     mean distance (or gap) and height, centimetres, over time
     /model/<relation>/deg/*    mean direction and angular spread, degrees, over time
     /model/<relation>/demonstrations   how many demonstrations the model has
+    /steps/demo_end            the watch for a demonstration's end without a cue (issue 26): when it started, its decision
+    /watch/moved_cm, /resting_s, /carried   that watch's samples: the target's distance from its start,
+                               how long everything has rested, whether a hand carries something ("watch_time")
     /session/config            the configuration and version (static text document)
     /audio/person, /robot      heard utterances and spoken replies as WAV assets, with transcripts
 
@@ -28,7 +31,8 @@ The recorder is an adapter of agent.core.ports.Recorder: plans and models arrive
 (PlanView, ModelView) the dialogue computed, worded as the robot words them (agent.dialogue.meta);
 it draws them as given and computes nothing about the task or the model.
 
-Timelines: "step" (dialogue step, set by the session) and "sim_time" (simulation seconds).
+Timelines: "step" (dialogue step, set by the session) and "sim_time" (simulation seconds);
+"watch_time" is the tracker's clock (sim seconds headless, wall seconds in the GUI).
 Logging is cheap by design: few entities, objects re-logged only when they moved, JPEG images.
 """
 
@@ -232,6 +236,16 @@ class RerunRecorder:
     def log_outcome(self, outcome: Outcome) -> None:
         level = rr.TextLogLevel.WARN if isinstance(outcome, NluError) else rr.TextLogLevel.INFO
         self.rec.log("/steps/nlu", rr.TextLog(json.dumps(outcome_to_dict(outcome)), level=level))
+
+    def log_demo_watch(self, t: float, moved: float, resting: float, carried: bool) -> None:
+        self.rec.set_time("watch_time", duration=float(t))
+        self.rec.log("/watch/moved_cm", rr.Scalars(100.0 * float(moved)))
+        self.rec.log("/watch/resting_s", rr.Scalars(float(resting)))
+        self.rec.log("/watch/carried", rr.Scalars(1.0 if carried else 0.0))
+
+    def log_demo_end(self, t: float, text: str) -> None:
+        self.rec.set_time("watch_time", duration=float(t))
+        self.rec.log("/steps/demo_end", rr.TextLog(text, level=rr.TextLogLevel.INFO))
 
     # --- scene ---------------------------------------------------------------------------------
 

@@ -20,6 +20,7 @@ import pybullet as p
 from agent.core.ports import CandidateCheck, ExecutionResult, LinkPose
 from agent.core.world import DEFAULT_ROBOT_BASE, DEFAULT_TABLE_SIZE, Quat, Scene, Task, quat_to_matrix
 from sim import arm, bodies, geometry
+from sim import drag_geometry
 from sim.drag import MouseDrag
 from sim import client as sim_client
 from sim.config import SimConfig
@@ -31,6 +32,30 @@ logger = logging.getLogger(__name__)
 
 UPRIGHT_TOLERANCE = math.radians(10)
 """Radians an object's up axis may lean before `move` stands it up again."""
+
+
+HAND_SPEED = 0.6
+"""Metres per second a hand carries an object across the table (the carry takes at least CARRY_TIME)."""
+LIFT_TIME = 0.15
+"""Seconds to lift an object off the table, and to lower it again."""
+CARRY_TIME = 0.3
+
+
+def _hand_path(scene: Scene, name: str, end: np.ndarray, dt: float) -> list[np.ndarray]:
+    """The carried object's centre at each physics step: up, across (clear of everything below), down."""
+    start = np.asarray(scene.get(name).position, float)
+    across = np.linspace(start[:2], end[:2], 20)
+    high = max(max(drag_geometry.carry_height(scene, name, xy) for xy in across), float(start[2]), float(end[2]))
+    legs = [(start, np.array([*start[:2], high]), LIFT_TIME),
+            (np.array([*start[:2], high]), np.array([*end[:2], high]),
+             max(CARRY_TIME, float(np.linalg.norm(end[:2] - start[:2])) / HAND_SPEED)),
+            (np.array([*end[:2], high]), end, LIFT_TIME)]
+    path: list[np.ndarray] = []
+    for a, b, seconds in legs:
+        n = max(1, int(round(seconds / dt)))
+        s = (1 - np.cos(np.pi * np.arange(1, n + 1) / n)) / 2  # starts and stops gently
+        path.extend(a + (b - a) * t for t in s)
+    return path
 
 
 def _tilt(a: Sequence[float], b: Sequence[float]) -> float:
@@ -62,6 +87,8 @@ class PybulletWorld:
         """Held while this world changes the scene or steps physics itself; the mouse drag waits for it."""
         self.mouse: MouseDrag | None = None
         """The person's mouse in the window (GUI only)."""
+        self._carried: str | None = None
+        """What a `carry` (a person's /move or /drag) holds while it runs."""
 
     # --- lifecycle ---------------------------------------------------------------------------
 
@@ -180,6 +207,17 @@ class PybulletWorld:
         with self._stepping():
             self.driver.step(n)
 
+    def advance(self, seconds: float) -> None:
+        """Let `seconds` of simulated time pass: physics runs (whole steps; a step listener samples meanwhile)."""
+        n = int(round(seconds / self.config.time_step))
+        if n > 0:
+            self.step(n)
+
+    @property
+    def lock(self) -> threading.RLock:
+        """Held while the world steps or changes the scene (the mouse drag and the tracker take it too)."""
+        return self._lock
+
     # --- the person's hands ------------------------------------------------------------------
 
     def move(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
@@ -210,6 +248,52 @@ class PybulletWorld:
             self.c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
             self.step(self.config.settle_steps)
             return self.observe()
+
+    @property
+    def carrying(self) -> str | None:
+        """The object a person's hand holds now (a /move or /drag under way, or a mouse drag in the window), if any."""
+        if self._carried is not None:
+            return self._carried
+        return self.mouse.carrying if self.mouse is not None else None
+
+    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+        """As `move`, but over time, as a hand would: lift `name`, carry it over the others, put it down (or let go at `z`).
+
+        The carried object touches nothing on the way (the hand keeps it clear), and it ends
+        exactly where `move` would put it: the last step is `move`'s own. Physics runs all
+        the while, so whoever watches the scene (sim.tracker) sees it move, then rest.
+        """
+        self.setup()
+        with self._lock:
+            if name not in self._bodies:
+                raise KeyError(name)
+            if self.mouse is not None:
+                self.mouse.cancel()
+            scene = self.observe()
+            obj = scene.get(name)
+            upright = self._scene.get(name).orientation
+            orientation = upright if _tilt(obj.orientation, upright) > UPRIGHT_TOLERANCE else obj.orientation
+            if z is None:
+                _, height = geometry.supports(scene, np.array([[x, y]]), exclude=name)
+                end_z = float(geometry.rest_z(obj.moved(obj.position, orientation), height)[0]) + 5e-4
+            else:
+                end_z = float(z)
+            carried = scene.with_pose(name, obj.position, orientation)
+            path = _hand_path(carried, name, np.array([x, y, end_z]), self.config.time_step)
+            body, c = self._bodies[name], self.c
+            assert c is not None and self.driver is not None
+            c.setCollisionFilterGroupMask(body, -1, 0, 0)
+            self._carried = name
+            try:
+                with self._stepping():
+                    for point in path:
+                        c.resetBasePositionAndOrientation(body, [float(v) for v in point], list(orientation))
+                        c.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+                        self.driver.step(1)
+            finally:
+                c.setCollisionFilterGroupMask(body, -1, 1, -1)  # pybullet's default for a dynamic body
+                self._carried = None
+            return self.move(name, x, y, z)
 
     # --- feasibility -------------------------------------------------------------------------
 

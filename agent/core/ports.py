@@ -337,6 +337,13 @@ class Recorder(Protocol):
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None:
         """What was heard or said aloud (16 kHz mono int16), with its transcript."""
         ...
+    def log_demo_watch(self, t: float, moved: float, resting: float, carried: bool) -> None:
+        """The watch for a demonstration's end (issue 26) at tracker time `t`: the target's distance from
+        its start (m), how long everything has rested (s), whether a hand carries something."""
+        ...
+    def log_demo_end(self, t: float, text: str) -> None:
+        """The watch's decision (or that it started watching), in words."""
+        ...
     def close(self) -> None: ...
 
 
@@ -355,4 +362,6 @@ class NullRecorder:
     def log_model(self, model: ModelView) -> None: pass
     def log_image(self, image: np.ndarray) -> None: pass
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: pass
+    def log_demo_watch(self, t: float, moved: float, resting: float, carried: bool) -> None: pass
+    def log_demo_end(self, t: float, text: str) -> None: pass
     def close(self) -> None: pass

@@ -95,6 +95,8 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "grounded", "source": "understand", "dest": "command", "conditions": "heard_command"},
     {"trigger": "grounded", "source": "understand", "dest": "update", "conditions": ["heard_cue", "has_task"]},
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
+    {"trigger": "saw_end", "source": "wait_for_cue", "dest": "update"},
+    {"trigger": "wondered", "source": "wait_for_cue", "dest": "confirm"},
     {"trigger": "stored", "source": "command", "dest": "plan"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "plan_ok"},
     {"trigger": "planned", "source": "plan", "dest": "query"},
@@ -107,6 +109,7 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "rejected", "source": "update", "dest": "wait_for_cue"},
     {"trigger": "thanked", "source": "thank", "dest": "idle"},
     {"trigger": "resume", "source": "answer", "dest": "understand", "conditions": "carry_on"},
+    {"trigger": "resume", "source": "answer", "dest": "update", "conditions": "end_confirmed"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "confirm", "conditions": "asking"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "wait_for_cue", "conditions": "back_to_waiting"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "done", "conditions": "back_to_done"},
@@ -180,6 +183,8 @@ class _Turn:
     """The text is a recogniser's transcript (issue 13): a command in it is read back first."""
     confirmed: bool = False
     """The person said yes to the command read back: it is carried on without asking again."""
+    end_confirmed: bool = False
+    """The person said yes to "Is this where it goes?" (issue 26): learn as if the cue had been said."""
     kept: Question | None = None
     """The open question this utterance was answered around (asked again after the answer)."""
     task: Task | None = None
@@ -300,6 +305,30 @@ class DialogueManager:
         c = self.pending.command
         return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
 
+    def demonstration_ended(self, doubt: str | None = None, others: tuple[str, ...] = ()) -> list[str]:
+        """The robot saw the person finish showing the pending task, without a cue (issue 26); the replies.
+
+        A sure end is learned as if the cue had been said; an uncertain one (`doubt`, from
+        agent.dialogue.demo_end) asks "Is this where it goes?" first: yes learns, no keeps waiting.
+        Nothing happens unless the robot is waiting for a demonstration.
+        """
+        if self.current is not State.WAIT_FOR_CUE or self.pending is None:
+            return []
+        self._turn = _Turn("", source=State.WAIT_FOR_CUE, after=State.WAIT_FOR_CUE)
+        if doubt is None:
+            self.saw_end()
+            return list(self._turn.replies)
+        fields = self._task_fields(self.pending.command)
+
+        def learn() -> None:
+            self._turn.end_confirmed = True
+
+        self.question = Question(on_yes=learn, on_no=lambda: self._say("end_not_yet", **fields), dropped=lambda: None,
+                                 resume=State.WAIT_FOR_CUE)
+        self._say("end_doubt", **fields, why=render(f"end_why_{doubt}", **fields, others=objects_phrase(list(others))))
+        self.wondered()
+        return list(self._turn.replies)
+
     # --- triggers: stubs the machine replaces (model_override), so readers and type checkers see them
 
     def hear(self) -> bool: raise _unbound()
@@ -312,6 +341,8 @@ class DialogueManager:
     def rejected(self) -> bool: raise _unbound()
     def doubted(self) -> bool: raise _unbound()
     def thanked(self) -> bool: raise _unbound()
+    def saw_end(self) -> bool: raise _unbound()
+    def wondered(self) -> bool: raise _unbound()
     def resume(self) -> bool: raise _unbound()
 
     # --- conditions (pure predicates over the turn) ----------------------------------------------
@@ -340,6 +371,9 @@ class DialogueManager:
 
     def carry_on(self, event: EventData) -> bool:
         return self._turn.carry is not None
+
+    def end_confirmed(self, event: EventData) -> bool:
+        return self._turn.end_confirmed and self.pending is not None
 
     def asking(self, event: EventData) -> bool:
         return self._turn.after is State.CONFIRM

@@ -32,6 +32,9 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
                              f"first; the paper's {PAPER_CANDIDATES}; at most {MAX_CANDIDATES})")
     parser.add_argument("--learner", choices=LEARNER_NAMES, default=DEFAULT_LEARNER,
                         help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
+    parser.add_argument("--no-cue", action="store_true",
+                        help="the cue is optional: the robot watches for the end of a demonstration (the object put "
+                             "down and left) and learns without 'put it here' (default: the cue is required)")
 
 
 def add_viewer_arguments(parser: argparse.ArgumentParser) -> None:
@@ -94,7 +97,7 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
         "scene": getattr(args, "scene", None) or "breakfast",
         "memory": args.memory, "record": args.record, "no_record": args.no_record,
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
-        "learner": learner,
+        "learner": learner, "no_cue": bool(getattr(args, "no_cue", False)),
     }
     values.update(overrides)
     if not values["no_record"]:

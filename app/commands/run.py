@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 
@@ -39,7 +40,10 @@ def run(args: argparse.Namespace) -> int:
         memory = args.memory or str(Path(tmp) / "memory.sqlite")
         scene = args.scene or resolve_scene(script.scene, Path(args.script).parent) or "breakfast"
         seed = args.seed if args.seed is not None else (script.seed or 0)
-        driver = SessionDriver(session_options(args, scene=scene, memory=memory, seed=seed), asr=args.asr)
+        options = session_options(args, scene=scene, memory=memory, seed=seed)
+        if script.cue_optional:  # @cue optional: the script is written for --no-cue
+            options = replace(options, no_cue=True)
+        driver = SessionDriver(options, asr=args.asr)
         recording = driver.session.recording_path
         try:
             result = run_script(script, driver, echo=None if args.quiet else print)

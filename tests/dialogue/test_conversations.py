@@ -29,7 +29,7 @@ def play(path: Path, memory: Path, understander, **options) -> None:
         config = learner_config(script.learner)
         options = {"learner": script.learner, "candidates": default_candidates(config)} | options
     driver = SessionDriver(SessionOptions(scene=scene, memory=str(memory), seed=script.seed or 0, no_record=True,
-                                          **options), understander=understander)
+                                          no_cue=script.cue_optional, **options), understander=understander)
     try:
         result = run_script(script, driver)
     finally:
