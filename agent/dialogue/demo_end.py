@@ -61,10 +61,9 @@ class Watch:
     carried: bool
 
 
-def _angle(a: Quat, b: Quat) -> float:
-    """Radians between two orientations' up axes."""
-    za, zb = quat_to_matrix(a)[:, 2], quat_to_matrix(b)[:, 2]
-    return math.acos(float(np.clip(za @ zb, -1.0, 1.0)))
+def _lean(q: Quat) -> float:
+    """Radians an object's up axis leans from the vertical (objects stand on their local z axis, formats.md)."""
+    return math.acos(float(np.clip(quat_to_matrix(q)[2, 2], -1.0, 1.0)))
 
 
 def _turn(a: Quat, b: Quat) -> float:
@@ -123,7 +122,7 @@ class EndDetector:
         x, y, z = obj.position
         if z < 0 or abs(x) > sx / 2 or abs(y) > sy / 2:
             return "off_table", ()
-        lean = _angle(obj.orientation, self.start.get(self.target).orientation)
+        lean = _lean(obj.orientation)
         if lean > cfg.fallen_tilt:
             return "fallen_over", ()
         others = tuple(n for n in self.start.moved_objects(scene, cfg.moved) if n != self.target)
