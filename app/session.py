@@ -65,8 +65,8 @@ class SessionOptions:
 class Hands(Protocol):
     """A world with physics, as the person's hands and the passing of time need it (sim.PybulletWorld)."""
 
-    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
-        """As Simulator.move, over time: lift, carry, put down (or let go at z)."""
+    def carry(self, name: str, x: float, y: float, z: float | None = None, pause: float = 0.0) -> Scene:
+        """As Simulator.move, over time: lift, carry (stopping `pause` seconds half-way), put down (or let go at z)."""
         ...
 
     def advance(self, seconds: float) -> None:
@@ -176,13 +176,13 @@ class Session:
             self._log_step()
             return scene
 
-    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+    def carry(self, name: str, x: float, y: float, z: float | None = None, pause: float = 0.0) -> Scene:
         """The person carries an object there over time, as a hand would (a world without physics: `move`)."""
         if name not in self.world.observe():
             raise KeyError(name)
         with self.lock:
             self._next_step()
-            scene = self.hands.carry(name, x, y, z) if self.hands is not None else self.world.move(name, x, y, z)
+            scene = self.hands.carry(name, x, y, z, pause) if self.hands is not None else self.world.move(name, x, y, z)
             self._log_step()
             return scene
 

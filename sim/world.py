@@ -256,12 +256,13 @@ class PybulletWorld:
             return self._carried
         return self.mouse.carrying if self.mouse is not None else None
 
-    def carry(self, name: str, x: float, y: float, z: float | None = None) -> Scene:
+    def carry(self, name: str, x: float, y: float, z: float | None = None, pause: float = 0.0) -> Scene:
         """As `move`, but over time, as a hand would: lift `name`, carry it over the others, put it down (or let go at `z`).
 
         The carried object touches nothing on the way (the hand keeps it clear), and it ends
         exactly where `move` would put it: the last step is `move`'s own. Physics runs all
         the while, so whoever watches the scene (sim.tracker) sees it move, then rest.
+        `pause`: seconds the hand stops half-way, holding it still in the air.
         """
         self.setup()
         with self._lock:
@@ -280,6 +281,9 @@ class PybulletWorld:
                 end_z = float(z)
             carried = scene.with_pose(name, obj.position, orientation)
             path = _hand_path(carried, name, np.array([x, y, end_z]), self.config.time_step)
+            if pause > 0:
+                half = len(path) // 2
+                path[half:half] = [path[half]] * int(round(pause / self.config.time_step))
             body, c = self._bodies[name], self.c
             assert c is not None and self.driver is not None
             c.setCollisionFilterGroupMask(body, -1, 0, 0)

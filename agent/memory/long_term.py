@@ -639,7 +639,10 @@ def _connect(path: str, read_only: bool) -> sqlite3.Connection:
                 raise MemoryFileError(f"{path}: no such memory file")
             target = f"file:{quote(str(p.resolve()))}?mode=ro"
     try:
-        conn = sqlite3.connect(target, isolation_level=None, timeout=10.0, uri=target.startswith("file:"))
+        # check_same_thread=False: with the cue optional the end of a demonstration is seen, and
+        # learned, on the tracker's thread (app.watch); the session's lock keeps one thread at a time.
+        conn = sqlite3.connect(target, isolation_level=None, timeout=10.0, uri=target.startswith("file:"),
+                               check_same_thread=False)
         if not read_only:
             conn.execute("PRAGMA synchronous = FULL")
     except sqlite3.DatabaseError as e:

@@ -5,7 +5,9 @@ stdin is not a terminal (a transcript piped in), lines are read one at a time an
 robot utterance is printed as its own "robot: ..." line, so sessions can be scripted and diffed.
 
 --gui opens pybullet's window, seen from behind the robot: drag an object with the mouse and
-say "put it here" to demonstrate. --serve streams the session to rerun's web viewer on
+say "put it here" to demonstrate. With --no-cue the cue is optional: let go and leave the object,
+and the robot sees the demonstration end (issue 26); in the window and at a terminal it watches
+on the wall clock, in a piped chat time passes only as the world steps (/move, /drag, /wait). --serve streams the session to rerun's web viewer on
 localhost and prints its URL (on stderr, so transcripts stay clean); on a terminal it keeps
 serving after /quit until Ctrl-C, so the finished session can still be looked at.
 """
@@ -82,7 +84,9 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         options = replace(options, stream_to=viewer.grpc_url)
         print(render("chat_serving", url=viewer.url), file=sys.stderr, flush=True)
     try:
-        session = open_session(options, on_say=speak, worker=worker)
+        # The tracker's clock (--no-cue): real time where a person acts in real time, else the world's own.
+        clock = "wall" if interactive or options.gui else "sim"
+        session = open_session(options, on_say=speak, worker=worker, clock=clock)
     except BaseException:
         if viewer is not None:
             viewer.close()

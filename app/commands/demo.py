@@ -4,7 +4,8 @@ The robot starts knowing nothing (a fresh memory, unless --memory is given). It 
 put the cup to the right of the plate, asks to be shown, the simulated person demonstrates,
 the robot thanks; then, with the table rearranged, it performs the task itself. The same
 again for "between", a relation with two references. Every line is printed as it is said,
-and the session is recorded for the rerun viewer.
+and the session is recorded for the rerun viewer. With --no-cue the person gives no cue: the
+robot sees each demonstration end (issue 26).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ ACTS: tuple[tuple[str, ...], ...] = (
     ("say", "What do you know?"),
 )
 CUE = "Put it here."
+END_WAIT = 5.0
+"""--no-cue: sim seconds the person waits after a demonstration for the robot to see it end."""
 MAX_DEMONSTRATIONS = 3
 """Per command: if the robot still cannot do it after this many demonstrations, the demo moves on."""
 
@@ -86,8 +89,12 @@ def run(args: argparse.Namespace) -> int:
                         break
                     name, (x, y, _) = shown
                     print(render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y)), flush=True)
-                    person(CUE)
-                    session.say(CUE)
+                    if options.no_cue:
+                        print(render("chat_waited", seconds=END_WAIT), flush=True)
+                        session.wait(END_WAIT, until_reply=True)  # the robot's reply is printed as it is said
+                    else:
+                        person(CUE)
+                        session.say(CUE)
     finally:
         session.close()
     print(file=sys.stderr)
