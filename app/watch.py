@@ -24,9 +24,9 @@ LOG_PERIOD = 0.1
 class DemoWatch:
     """One pending target at a time; `feed` is the tracker's sink, `take` hands a decided end over once."""
 
-    def __init__(self, recorder: Recorder, config: EndConfig = EndConfig(),
+    def __init__(self, recorder: Recorder, config: EndConfig | None = None,
                  waiting: Callable[[], bool] = lambda: True) -> None:
-        self.recorder, self.config, self.waiting = recorder, config, waiting
+        self.recorder, self.config, self.waiting = recorder, config or EndConfig(), waiting
         self.on_end: Callable[[int], None] | None = None
         """Called (with the generation) when an end is decided; the wall clock's thread uses it to reply at once."""
         self.generation = 0

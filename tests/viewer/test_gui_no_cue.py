@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import queue
 import time
-from pathlib import Path
 from typing import Iterator
 
 import pytest
