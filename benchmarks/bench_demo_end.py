@@ -12,6 +12,7 @@ does one of:
     room_first  first moves the spoon out of the way, waits 0.5-3 s, then carries the cup
     drop        lets go of the cup 2-8 cm above its goal (it lands, bounces, wobbles)
     off_table   lets go of it past the table's edge (it falls to the floor)
+    onto_rim    lets go of it over the plate's rim (it lands leaning, or falls over, or slides off)
     early_cue   says "put it here" before moving anything, then carries the cup
     cue         carries the cup and says "put it here" (the cue still works; nothing more may come)
     idle        does nothing for the whole wait (no end may be seen)
@@ -25,7 +26,12 @@ from the first moment after which no object moves more than 1 mm up to the robot
     missed     a demonstration and no reply within 4 s
     latency    sim seconds from rest to the robot's reply (median, p95)
 
-    .venv/bin/python benchmarks/bench_demo_end.py [--per-kind 5] [--seed 0] [--rest 0.8]
+`--gui N` adds N real drags in `chat --gui --no-cue` under Xvfb (xdotool moves the mouse; the
+cup is found on the screen by its colour, as in tests/viewer/test_gui_drag.py): each holds the
+cup still at its goal for 3 s (no reply may come), lets go, and times the wall seconds from
+letting go to the robot's thanks (which include the cup's drop and settling).
+
+    .venv/bin/python benchmarks/bench_demo_end.py [--per-kind 5] [--seed 0] [--rest 0.8] [--gui 0]
 """
 
 from __future__ import annotations
@@ -43,7 +49,7 @@ from app.compose import open_session
 from app.session import Session, SessionOptions, world_action
 
 SCENE = Path(__file__).resolve().parents[1] / "tests" / "dialogue" / "scripts" / "scene.json"
-KINDS = ("plain", "pause", "regrasp", "nudge", "room_first", "drop", "off_table", "early_cue", "cue", "idle")
+KINDS = ("plain", "pause", "regrasp", "nudge", "room_first", "drop", "off_table", "onto_rim", "early_cue", "cue", "idle")
 NO_END = ("cue", "idle")
 """Kinds in which the watch must say nothing."""
 COMMANDS = {  # the command and where the cup may go for it (x and y ranges, metres)
@@ -120,6 +126,10 @@ def act(session: Session, episode: Episode) -> None:
         side = int(v["side"])
         where = [(0.5 + v["edge"], y), (-0.5 - v["edge"], y), (x, 0.35 + v["edge"])][side]
         world_action(session, f"/drag cup {where[0]:.3f} {where[1]:.3f} 0.15")
+    elif k == "onto_rim":  # the plate: centre (0, 0.05), radius 0.12
+        angle = np.pi * (0.5 + v["side"] * 0.4 + v["gap"])
+        rx, ry = 0.12 * np.cos(angle), 0.05 + 0.12 * np.sin(angle)
+        world_action(session, f"/drag cup {rx:.3f} {ry:.3f} {0.09 + v['drop']:.3f}")
     elif k != "idle":
         raise ValueError(k)
 
@@ -192,11 +202,78 @@ def report(outcomes: list[Outcome]) -> None:
         print(f"  {o.kind}: ends {o.ends}, let go at {o.let_go:.2f}, replies {o.replies}")
 
 
+GUI_TASKS = (("put the cup to the right of the plate", (150, 0)), ("put the cup in front of the plate", (0, 110)),
+             ("put the cup behind the plate", (0, -110)), ("put the cup to the left of the plate", (-150, 0)),
+             ("put the cup close to the plate", (120, 70)), ("put the cup far from the plate", (-220, -90)))
+"""GUI drags: a command the robot cannot do yet, and the goal's pixel offset from the plate."""
+
+
+def gui_drags(n: int) -> None:
+    """N real mouse drags without a cue in pybullet's window under Xvfb; wall seconds from letting go to the reply."""
+    import json
+    import queue
+    import sys
+    import time
+
+    sys.path.insert(0, str(SCENE.parents[3]))  # the checkout: the GUI helpers live with the tests
+    from tests.viewer.chat import Chat
+    from tests.viewer.desktop import Desktop, missing
+    from tests.viewer.test_gui_drag import plate_and_cup
+
+    if missing("Xvfb", "xdotool", "import"):
+        print(f"GUI drags skipped: missing {', '.join(missing('Xvfb', 'xdotool', 'import'))}")
+        return
+    waits, false_ends, missed = [], 0, 0
+    with tempfile.TemporaryDirectory() as tmp, Desktop(1280, 900) as desktop:
+        scene = Path(tmp) / "scene.json"
+        scene.write_text(json.dumps({"table": {"size": [1.0, 0.7]}, "robot": {"base_position": [0.0, -0.45, 0.0]},
+                                     "objects": [{"name": "plate", "position": [0.0, 0.0, 0.01]},
+                                                 {"name": "cup", "position": [-0.25, -0.1, 0.05]}]}))
+        chat = Chat(["--gui", "--no-cue", "--scene", str(scene), "--memory", str(Path(tmp) / "m.sqlite"), "--no-record"],
+                    env=desktop.env)
+        try:
+            chat.say("/scene", first_timeout=900)
+            desktop.wait_for_window("Bullet", timeout=120)
+            for k in range(n):
+                command, offset = GUI_TASKS[k % len(GUI_TASKS)]
+                chat.say("/move cup -0.25 -0.1")
+                if not any("show me" in line for line in chat.say(command)):
+                    continue
+                shot = Path(tmp) / f"screen-{k}.png"
+                plate, cup = plate_and_cup(desktop.screenshot(shot))
+                goal = plate + offset
+                desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=20, pause=0.2, hold=3.0)
+                let_go = time.monotonic()
+                early = []
+                while True:
+                    try:
+                        early.append(chat.out.get_nowait())
+                    except queue.Empty:
+                        break
+                false_ends += any(line.startswith("robot:") for line in early)
+                try:
+                    line = chat.out.get(timeout=20)
+                    waits.append(time.monotonic() - let_go)
+                    print(f"  GUI drag {k + 1} ({command}): {waits[-1]:.2f} s -> {line}")
+                    chat.read(first_timeout=1, quiet=2.0)
+                    if "Say yes or no" in line:
+                        chat.say("no")
+                        chat.say("cancel")
+                except queue.Empty:
+                    missed += 1
+        finally:
+            chat.close()
+    if waits:
+        print(f"GUI drags: {len(waits)} replied of {n}, false ends {false_ends}, missed {missed}; let go -> reply (wall s): "
+              f"median {statistics.median(waits):.2f}, max {max(waits):.2f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--per-kind", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rest", type=float, default=EndConfig().rest_time, help="the detector's rest time (s)")
+    parser.add_argument("--gui", type=int, default=0, metavar="N", help="also N real GUI drags under Xvfb")
     args = parser.parse_args()
     from nlu import SpacyUnderstander
 
@@ -206,6 +283,9 @@ def main() -> None:
     outcomes = [run(e, understander, config) for e in episodes(args.seed, args.per_kind)]
     print(f"bench_demo_end: seed {args.seed}, rest time {config.rest_time} s, tracker 30 Hz on the sim clock")
     report(outcomes)
+    if args.gui:
+        print()
+        gui_drags(args.gui)
 
 
 if __name__ == "__main__":
