@@ -168,6 +168,7 @@ class ListRecorder:
     models: list[ModelView] = field(default_factory=list)
     scenes: int = 0
     audio: list[tuple[str, str, int]] = field(default_factory=list)
+    demo_ends: list[str] = field(default_factory=list)
 
     def set_step(self, step: int) -> None: pass
     def log_state(self, source: str, dest: str, trigger: str) -> None: self.states.append((source, dest, trigger))
@@ -179,6 +180,8 @@ class ListRecorder:
     def log_model(self, model: ModelView) -> None: self.models.append(model)
     def log_image(self, image: np.ndarray) -> None: pass
     def log_audio(self, speaker: str, text: str, pcm: np.ndarray) -> None: self.audio.append((speaker, text, len(pcm)))
+    def log_demo_watch(self, t: float, moved: float, resting: float, carried: bool) -> None: pass
+    def log_demo_end(self, t: float, text: str) -> None: self.demo_ends.append(text)
     def close(self) -> None: pass
 
 
