@@ -1,10 +1,10 @@
 """Scripted conversations: utterances, world actions and expectations in a small line format.
 
     # a comment                      blank lines and comments are ignored
+    @cue optional                    header (issue 26): as --no-cue, the robot watches for a demonstration's
+                                     end and learns without "put it here" (default: the cue is required)
     @scene breakfast                 header directives (before the first step): @scene NAME|FILE, @seed N,
-                                     @learner default|paper (the test suite's default is the library's, paper),
-                                     @cue optional (as --no-cue: the robot watches for a demonstration's
-                                     end and learns without "put it here"; default: the cue is required)
+                                     @learner default|paper (the test suite's default is the library's, paper)
     > put the cup right of the plate  the person says something
     ~ speech/put-cup.wav             the person says what this recording holds (path relative to the
                                      script); the transcript is handled as heard, so a command is

@@ -47,6 +47,8 @@ class SessionOptions:
     """The .rrd file; None: logs/<timestamp>.rrd."""
     no_record: bool = False
     gui: bool = False
+    no_cue: bool = False
+    """The cue is optional (issue 26): the robot watches for the end of a demonstration and learns when it sees it."""
     seed: int = 0
     candidates: int = PAPER_CANDIDATES
     learner: str = PAPER_LEARNER
@@ -58,8 +60,9 @@ class SessionOptions:
     """Also stream the recording to this rerun server (chat --serve: app.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
-    no_cue: bool = False
-    """The cue is optional (issue 26): the robot watches for the end of a demonstration and learns when it sees it."""
+def rounded_mm(v: float) -> float:
+    """A coordinate rounded to the millimetre, without printing "-0.000"."""
+    return round(float(v), 3) + 0.0
 
 
 class Hands(Protocol):
@@ -84,11 +87,6 @@ class Clock(Protocol):
 WAIT_CHUNK = 1.0 / 30.0
 """Sim seconds a /wait runs between looks at the watch: a decided end is answered within this."""
 MAX_WAIT = 60.0
-
-
-def rounded_mm(v: float) -> float:
-    """A coordinate rounded to the millimetre, without printing "-0.000"."""
-    return round(float(v), 3) + 0.0
 
 
 def default_recording_path(prefix: str = "") -> Path:

@@ -97,8 +97,9 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
         "scene": getattr(args, "scene", None) or "breakfast",
         "memory": args.memory, "record": args.record, "no_record": args.no_record,
         "gui": args.gui, "seed": args.seed if args.seed is not None else 0, "candidates": candidates,
-        "learner": learner, "no_cue": bool(getattr(args, "no_cue", False)),
+        "learner": learner,
     }
+    values["no_cue"] = bool(getattr(args, "no_cue", False))  # issue 26
     values.update(overrides)
     if not values["no_record"]:
         check_recording(values["record"], values["memory"])
