@@ -60,6 +60,8 @@ class SessionOptions:
     """Also stream the recording to this rerun server (chat --serve: app.viewer.WebViewer.grpc_url)."""
     execution_frames: float = 0.1
     """Sim seconds between arm poses logged during a pick-and-place (0: only before and after)."""
+
+
 def rounded_mm(v: float) -> float:
     """A coordinate rounded to the millimetre, without printing "-0.000"."""
     return round(float(v), 3) + 0.0
