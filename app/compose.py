@@ -93,7 +93,7 @@ def open_session(
             from sim.tracker import PoseTracker
 
             watch = DemoWatch(recorder, waiting=lambda: dialogue.state == "wait_for_cue")
-            tracker = PoseTracker(world, watch.feed, clock=clock)
+            tracker = PoseTracker(world, watch.feed, clock=clock, wanted=lambda: watch.armed)
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
                           options.image_size, closers=closers, recording_path=path, hands=world, watch=watch,
                           clock=tracker)

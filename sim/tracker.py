@@ -37,10 +37,13 @@ PERIOD = 1.0 / 30.0
 class PoseTracker:
     """Samples the world's object poses on one clock and passes them on (see the module docstring)."""
 
-    def __init__(self, world: PybulletWorld, sink: Sink, clock: str = "sim", period: float = PERIOD) -> None:
+    def __init__(self, world: PybulletWorld, sink: Sink, clock: str = "sim", period: float = PERIOD,
+                 wanted: Callable[[], bool] = lambda: True) -> None:
         if clock not in ("sim", "wall"):
             raise ValueError(f"clock is 'sim' or 'wall', not {clock!r}")
         self.world, self.sink, self.clock, self.period = world, sink, clock, period
+        self.wanted = wanted
+        """Whether anyone looks now: no samples are taken otherwise (in the GUI each pybullet call costs a frame)."""
         self._last = -float("inf")
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -71,11 +74,13 @@ class PoseTracker:
         self.sink(self._last, scene, carried)
 
     def _on_step(self) -> None:
-        if not self._stop.is_set() and self.world.sim_time - self._last >= self.period - 1e-9:
+        if not self._stop.is_set() and self.world.sim_time - self._last >= self.period - 1e-9 and self.wanted():
             self.sample()
 
     def _run(self) -> None:
         while not self._stop.wait(self.period):
+            if not self.wanted():
+                continue
             try:
                 self.sample()
             except Exception:  # the world is shutting down under us
