@@ -690,7 +690,9 @@ def _connect(path: str, read_only: bool) -> sqlite3.Connection:
                 raise MemoryFileError(f"{path}: no such memory file")
             target, uri = f"file:{quote(str(p.resolve()))}?mode=ro", True
     try:
-        conn = sqlite3.connect(target, isolation_level=None, timeout=LOCK_WAIT, uri=uri)
+        # check_same_thread=False: with the cue optional the end of a demonstration is seen, and
+        # learned, on the tracker's thread (app.watch); the session's lock keeps one thread at a time.
+        conn = sqlite3.connect(target, isolation_level=None, timeout=LOCK_WAIT, uri=uri, check_same_thread=False)
         if not read_only:
             conn.execute("PRAGMA synchronous = FULL")
     except sqlite3.DatabaseError as e:

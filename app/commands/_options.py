@@ -32,6 +32,9 @@ def add_session_arguments(parser: argparse.ArgumentParser, *, scene: bool = True
                              f"first; the paper's {PAPER_CANDIDATES}; at most {MAX_CANDIDATES})")
     parser.add_argument("--learner", choices=LEARNER_NAMES, default=DEFAULT_LEARNER,
                         help="default: size-aware, asks when unsure (docs/model.md); paper: as published")
+    parser.add_argument("--no-cue", action="store_true",
+                        help="the cue is optional: the robot watches for the end of a demonstration (the object put "
+                             "down and left) and learns without 'put it here' (default: the cue is required)")
 
 
 def add_confirmations_argument(parser: argparse.ArgumentParser, default: str | None) -> None:
@@ -114,6 +117,7 @@ def session_options(args: argparse.Namespace, **overrides: object) -> SessionOpt
     }
     if getattr(args, "transfer", None) is not None:
         values["transfer"] = args.transfer == "on"
+    values["no_cue"] = bool(getattr(args, "no_cue", False))  # issue 26
     values.update(overrides)
     if not values["no_record"]:
         check_recording(values["record"], values["memory"])
