@@ -217,6 +217,7 @@ def gui_drags(n: int) -> None:
 
     sys.path.insert(0, str(SCENE.parents[3]))  # the checkout: the GUI helpers live with the tests
     from tests.viewer.chat import Chat
+    from agent.core.outputs import check_output, write_atomically
     from tests.viewer.desktop import Desktop, missing
     from tests.viewer.test_gui_drag import plate_and_cup
 
@@ -226,9 +227,10 @@ def gui_drags(n: int) -> None:
     waits, false_ends, missed = [], 0, 0
     with tempfile.TemporaryDirectory() as tmp, Desktop(1280, 900) as desktop:
         scene = Path(tmp) / "scene.json"
-        scene.write_text(json.dumps({"table": {"size": [1.0, 0.7]}, "robot": {"base_position": [0.0, -0.45, 0.0]},
-                                     "objects": [{"name": "plate", "position": [0.0, 0.0, 0.01]},
-                                                 {"name": "cup", "position": [-0.25, -0.1, 0.05]}]}))
+        layout = {"table": {"size": [1.0, 0.7]}, "robot": {"base_position": [0.0, -0.45, 0.0]},
+                  "objects": [{"name": "plate", "position": [0.0, 0.0, 0.01]},
+                              {"name": "cup", "position": [-0.25, -0.1, 0.05]}]}
+        write_atomically(check_output(scene, "json"), lambda fh: fh.write(json.dumps(layout)))
         chat = Chat(["--gui", "--no-cue", "--scene", str(scene), "--memory", str(Path(tmp) / "m.sqlite"), "--no-record"],
                     env=desktop.env)
         try:

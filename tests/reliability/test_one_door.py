@@ -133,10 +133,20 @@ def test_the_default_recording_folder_is_checked_like_record(tmp_path):
     assert "logs" in line and "not a directory" in line and "--no-record" in line
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def _read_only_folder(tmp_path) -> str:
+    """A folder this process may not write into: a mode-555 one, or for root (who writes anywhere
+    mode bits forbid) the kernel's /proc/sys, which nobody may create files in."""
+    if os.geteuid() != 0:
+        (tmp_path / "logs").mkdir(mode=0o555)
+        return str(tmp_path / "logs")
+    assert not os.access("/proc/sys", os.W_OK), "no folder here that root may not write into"
+    return "/proc/sys"
+
+
 def test_a_read_only_default_recording_folder_is_said_in_one_line(tmp_path):
-    (tmp_path / "logs").mkdir(mode=0o555)
-    run = spatial_teach(tmp_path, "chat", "--memory", str(tmp_path / "m.sqlite"), input=b"hello\n")
+    logs = _read_only_folder(tmp_path)
+    run = spatial_teach(tmp_path, "chat", "--memory", str(tmp_path / "m.sqlite"), input=b"hello\n",
+                        SPATIAL_TEACH_LOGS=logs)
     assert run.returncode == 1 and "not writable" in assert_one_readable_line(run.stderr)
 
 
