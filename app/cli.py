@@ -86,6 +86,25 @@ def working_folder_gone() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
+    return _exit_past_a_lost_window(_main(argv))
+
+
+def _exit_past_a_lost_window(code: int) -> int:
+    """After a pybullet window lost its display (sim.client.DISPLAY_LOST), end the process at once:
+    pybullet's own exit function would wait for the window thread, which waits for good. Everything
+    the session owns has been closed by now (the recording's footer written, the memory committed)."""
+    window = sys.modules.get("sim.client")
+    if window is not None and window.DISPLAY_LOST.is_set():
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except OSError:
+                pass
+        os._exit(code)
+    return code
+
+
+def _main(argv: list[str] | None) -> int:
     tolerant_streams()
     args = build_parser().parse_args(argv)
     if working_folder_gone():

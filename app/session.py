@@ -376,9 +376,13 @@ def _drag(session: Session, args: list[str]) -> list[str]:
         name, (x, y, z) = " ".join(args[:-3]), (float(v) for v in args[-3:])
     except ValueError:
         return [render("chat_usage_drag")]
-    found = object_named(name, session.world.observe().names) if name else None
-    if found is None or not all(math.isfinite(v) for v in (x, y, z)):
-        return [render("chat_usage_drag")] if found is None and not name else [render("chat_no_object", name=name)]
+    if not name:
+        return [render("chat_usage_drag")]
+    if not (all(math.isfinite(v) for v in (x, y, z)) and max(abs(x), abs(y)) <= DRAG_REACH and 0 < z <= DRAG_HEIGHT):
+        return [render("chat_drag_out_of_reach", x=args[-3], y=args[-2], z=args[-1], reach=DRAG_REACH, height=DRAG_HEIGHT)]
+    found = object_named(name, session.world.observe().names)
+    if found is None:
+        return [render("chat_no_object", name=name)]
     p = session.carry(found, x, y, z).get(found).position
     return [render("chat_dragged", name=found, x=rounded_mm(p[0]), y=rounded_mm(p[1]), z=rounded_mm(p[2]))]
 
@@ -408,6 +412,9 @@ def _demo(session: Session) -> list[str]:
     return [render("chat_demonstrated", name=name, x=rounded_mm(x), y=rounded_mm(y))]
 
 
+DRAG_REACH, DRAG_HEIGHT = 2.0, 2.0
+"""Metres from the table's centre (x and y) and above the floor (z) a person's hand can let go of an
+object: beyond them a /drag is refused, so no demonstration can hold a pose at 1e308 m."""
 MOVE_TOLERANCE = 0.005
 """Metres between typed and resting position beyond which /move says where the object really went."""
 

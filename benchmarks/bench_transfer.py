@@ -31,7 +31,7 @@ from agent.core.defaults import DEFAULT_LEARNER, PROTOCOLS
 from agent.core.formats import read_demonstrations
 from agent.core.relations import DEFAULT_RELATIONS, load_transfer
 from agent.core.world import Demonstration
-from agent.evaluation.report import Report, claimed_rows
+from agent.evaluation.report import Report, claimed_rows, confirmation_rows
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, group_by_relation, plan_rng, task_order
 from agent.memory.long_term import LongTermMemory
 from agent.model.learning import default_candidates, learner_config
@@ -72,13 +72,14 @@ def mirrored_shares(demos: list[Demonstration], repetitions: int, seed: int = 0)
 
 
 def run(demos: list[Demonstration], protocol: str, transfer: bool, order: bool, repetitions: int,
-        workers: int) -> Report:
+        workers: int, confirmations: bool = False) -> Report:
     config = learner_config(DEFAULT_LEARNER)
     relations = tuple(s.id for s in DEFAULT_RELATIONS)
     return evaluate(demos, EvaluationConfig(repetitions=repetitions, candidates=default_candidates(config),
                                             mode="incremental", workers=workers, learner=DEFAULT_LEARNER,
                                             protocol=protocol, order=relations if order else None,
-                                            relations=None if order else relations, transfer=transfer),
+                                            relations=None if order else relations, transfer=transfer,
+                                            confirmations=confirmations),
                     make_sim_parts)
 
 
@@ -100,6 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repetitions", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--protocols", nargs="+", choices=PROTOCOLS, default=list(PROTOCOLS))
+    parser.add_argument("--confirmations", action="store_true",
+                        help='also the four combinations of transfer and "Like this?" (paper protocol): '
+                             "demonstrations per relation, confirmations and correct after 10")
     args = parser.parse_args(argv)
     sets = [s.split("=", 1) for s in (args.demos or [f"data/demos.jsonl={DEFAULT_DEMOS}"])]
     for label, path in sets:
@@ -119,6 +123,16 @@ def main(argv: list[str] | None = None) -> int:
             plain = run(demos, protocol, False, False, args.repetitions, args.workers)
             same = per_relation(plain) == per_relation(off)
             print(f"    transfer off, --order vs each relation from nothing: {'identical' if same else 'DIFFERENT'}")
+        if args.confirmations:
+            for transfer, confirm in ((False, False), (True, False), (False, True), (True, True)):
+                report = run(demos, "paper", transfer, True, args.repetitions, args.workers, confirm)
+                _, claimed, right, _, _ = claimed_rows(report)[0]
+                asked = confirmation_rows(report)[:1]
+                n, questions, yes = (asked[0][1], asked[0][2], asked[0][3]) if asked else (
+                    report.summary["overall"]["demonstrations"]["mean"][-1], 0.0, 0.0)
+                print(f"  transfer {'on ' if transfer else 'off'} confirmations {'on ' if confirm else 'off'}: "
+                      f"demonstrations after 10 {n:.2f} a relation, confirmations {questions:.2f} ({yes:.2f} yes), "
+                      f"claimed {100 * (claimed or 0):.1f} %, correct {100 * (right or 0):.1f} %")
         print(f"  ({time.perf_counter() - start:.0f} s)")
         sys.stdout.flush()
     return 0

@@ -13,6 +13,8 @@ import contextlib
 import io
 import os
 import sys
+import threading
+import time
 from typing import IO, Iterator, TypeAlias
 
 logger = logging.getLogger(__name__)
@@ -103,6 +105,49 @@ def display_available() -> bool:
     return bool(handle)
 
 
+DISPLAY_LOST = threading.Event()
+"""Set once the X display of a pybullet window went away (the X server ended, or its connection broke)."""
+DISPLAY_LOST_MESSAGE = b"spatial-teach: the window's display went away; going on without the window\n"
+
+_X_IO_HANDLER = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p)
+_x_io_handler: object = None
+"""Kept referenced: Xlib holds only the C pointer of the callback."""
+
+
+_gui_clients: set[int] = set()
+"""The physics client ids connected with a window (asked without a pybullet call, which may wait on the window)."""
+
+
+def _on_display_lost(display: object) -> int:
+    """Xlib's fatal I/O error handler, in pybullet's window thread.
+
+    Returning would let Xlib end the whole process (exit code 1, no `finally`, the recording
+    without its footer, the lines typed after never answered). So the window thread says so once
+    and then waits for good; physics and every other pybullet call go on without the window
+    (checked under Xvfb: stepping and poses still work), and the session carries on headless.
+    """
+    if not DISPLAY_LOST.is_set():
+        DISPLAY_LOST.set()
+        try:
+            os.write(2, DISPLAY_LOST_MESSAGE)
+        except OSError:  # no terminal left either
+            pass
+    while True:
+        time.sleep(3600)
+
+
+def _survive_display_loss() -> None:
+    """Install `_on_display_lost` as Xlib's I/O error handler (once, before the window opens)."""
+    global _x_io_handler
+    lib = ctypes.util.find_library("X11")
+    if _x_io_handler is not None or lib is None:
+        return
+    x11 = ctypes.cdll.LoadLibrary(lib)
+    x11.XSetIOErrorHandler.argtypes = [_X_IO_HANDLER]
+    _x_io_handler = _X_IO_HANDLER(_on_display_lost)
+    x11.XSetIOErrorHandler(_x_io_handler)
+
+
 def connect(gui: bool = False) -> tuple[BulletClient, str | None]:
     """A new physics client (DIRECT, or GUI when asked and possible) and why GUI was refused, if it was."""
     refused = None
@@ -117,14 +162,22 @@ def connect(gui: bool = False) -> tuple[BulletClient, str | None]:
     # level's stdout; they would land in the chat.
     if mode == p.GUI:
         _divert_c_stdout()
+        _survive_display_loss()
     with _quiet_fd(sys.stdout):
         client = bc.BulletClient(connection_mode=mode)
+    if mode == p.GUI:
+        _gui_clients.add(client._client)
     client.setAdditionalSearchPath(pybullet_data.getDataPath())
     return client, refused
 
 
 def disconnect(client: BulletClient | None) -> None:
     if client is None:
+        return
+    if DISPLAY_LOST.is_set() and client._client in _gui_clients:
+        # Its window thread waits for good (`_on_display_lost`): disconnecting would wait for it too,
+        # and so would BulletClient.__del__ at exit, unless the client is marked as gone.
+        client._client = -1
         return
     try:
         with _quiet_fd(sys.stdout), _quiet_fd(sys.stderr):  # the GUI says goodbye on stdout too

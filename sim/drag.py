@@ -28,7 +28,7 @@ import numpy as np
 import pybullet as p
 
 from agent.core.world import Quat, Scene
-from sim.client import BulletClient
+from sim.client import DISPLAY_LOST, BulletClient
 from sim import drag_geometry as dg
 
 logger = logging.getLogger(__name__)
@@ -109,6 +109,8 @@ class MouseDrag:
 
     def _run(self) -> None:
         while not self._stop.wait(CARRY_PERIOD if self._grab is not None else IDLE_PERIOD):
+            if DISPLAY_LOST.is_set():  # no window, no mouse: the session goes on headless
+                return
             try:
                 with self.lock:
                     if self._stop.is_set():

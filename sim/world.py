@@ -354,6 +354,8 @@ class PybulletWorld:
         The eye (SimConfig.camera_eye) looks over the arm at rest, so the objects are not hidden by it.
         """
         self.setup()
+        if self.gui and sim_client.DISPLAY_LOST.is_set():
+            return None  # a GUI client renders even the CPU image in its window thread, which waits for good now
         if not self._arm_visuals:
             self._load_arm_visuals()
         c = self.c

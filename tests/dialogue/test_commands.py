@@ -185,3 +185,4 @@ def test_run_and_the_library_do_not_borrow_unless_the_script_says_so() -> None:
     assert SessionOptions().transfer is False
     assert parse_script("> hello").transfer is False
     assert parse_script("@transfer on\n> hello").transfer is True
+

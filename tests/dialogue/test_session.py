@@ -94,3 +94,11 @@ def test_execution_is_streamed_at_the_given_sim_interval() -> None:
         world.tick()
     assert 9 <= recorder.scenes <= 10
     assert np.isclose(world.sim_time, 1.0)
+
+
+@pytest.mark.parametrize("line", ["/drag cup 0 0 1e308", "/drag cup nan 0 0.1", "/drag cup 5 0 0.1", "/drag cup 0 0 -1"])
+def test_a_drag_out_of_any_hands_reach_is_refused_and_nothing_moves(session: Session, line: str) -> None:
+    before = session.world.observe().get("cup").position
+    (reply,) = world_action(session, line)
+    assert reply.startswith("(a hand lets go within 2 m of the table's centre and at most 2 m up")
+    assert session.world.observe().get("cup").position == before
