@@ -505,12 +505,7 @@ class DialogueManager:
                 self._say("nothing_moved", target=c.target)
             self.rejected()
             return
-        start = self.working.scene_at(self.pending.t_command)
-        problem = demonstration_problem(start, now, c.relation, c.target, tuple(c.references), self.config.validity)
-        if problem is not None:
-            self._say(problem.key, **problem.fields)
-            self._say("show_again", **self._task_fields(c))
-            self._turn.after = State.WAIT_FOR_CUE
+        if self._invalid(now):
             self.rejected()
             return
         sample = self._sample(now)
@@ -960,17 +955,22 @@ class DialogueManager:
         The validity check of a demonstration applies (a reference the arm knocked over is not
         learned); the surprise check does not: the person has just said that it is right.
         """
+        now = self.world.observe()
+        return not self._invalid(now) and self._learn(self._sample(now))
+
+    def _invalid(self, now: Scene) -> bool:
+        """Is the scene `now` no valid demonstration of the pending command? Then the robot has said
+        what is wrong and asked to be shown again (the task waits for the cue)."""
         assert self.pending is not None
         c = self.pending.command
-        now = self.world.observe()
         start = self.working.scene_at(self.pending.t_command)
         problem = demonstration_problem(start, now, c.relation, c.target, tuple(c.references), self.config.validity)
-        if problem is not None:
-            self._say(problem.key, **problem.fields)
-            self._say("show_again", **self._task_fields(c))
-            self._turn.after = State.WAIT_FOR_CUE
+        if problem is None:
             return False
-        return self._learn(self._sample(now))
+        self._say(problem.key, **problem.fields)
+        self._say("show_again", **self._task_fields(c))
+        self._turn.after = State.WAIT_FOR_CUE
+        return True
 
     def _ask_again(self) -> None:
         """After an answer given while a question stays open, ask it again."""
