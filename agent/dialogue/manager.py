@@ -173,6 +173,8 @@ class Question:
     """Utterances answered while the question stays open (then `again` is said); None: every other utterance drops it."""
     again: Callable[[], None] = lambda: None
     """Asks the question again, after an utterance that left it open."""
+    cancel: Callable[[], None] | None = None
+    """What "cancel" does; None: the same as "no" (forget, undo). A question about the pending task drops the task."""
 
 
 @dataclass
@@ -335,7 +337,8 @@ class DialogueManager:
             self._turn.end_confirmed = True
 
         self.question = Question(on_yes=learn, on_no=lambda: self._say("end_not_yet", **fields), dropped=lambda: None,
-                                 resume=State.WAIT_FOR_CUE)
+                                 resume=State.WAIT_FOR_CUE, stays_open=_answered_around,
+                                 again=lambda: self._say("end_again", **fields), cancel=self._cancel_task)
         self._say("end_doubt", **fields, why=render(f"end_why_{doubt}", **fields, others=objects_phrase(list(others))))
         self.wondered()
         return list(self._turn.replies)
@@ -692,13 +695,18 @@ class DialogueManager:
         if self.question is not None:
             question, self.question = self.question, None
             self._turn.after = question.resume
-            question.on_no()
+            (question.cancel or question.on_no)()
         elif self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
-            self._say("cancelled", **self._task_fields(self.pending.command))
-            self._drop_pending()
-            self._turn.after = State.IDLE
+            self._cancel_task()
         else:
             self._say("nothing_to_cancel")
+
+    def _cancel_task(self) -> None:
+        """"Cancel": the robot stops waiting for (or asking about) the pending task, and learns nothing of it."""
+        assert self.pending is not None
+        self._say("cancelled", **self._task_fields(self.pending.command))
+        self._drop_pending()
+        self._turn.after = State.IDLE
 
     def _answer_yes(self, request: Request) -> None:
         self._answer_question(yes=True)
@@ -898,7 +906,7 @@ class DialogueManager:
 
         self.question = Question(on_yes=learn, on_no=decline, dropped=lambda: self._say("surprise_dropped", **fields),
                                  resume=resume, stays_open=_answered_around,
-                                 again=lambda: self._say("surprise_again", **fields))
+                                 again=lambda: self._say("surprise_again", **fields), cancel=self._cancel_task)
         self._say("surprising", **fields)
 
     # --- "Like this?": placing where unsure, and asking (issue 27) ------------------------------
@@ -929,34 +937,59 @@ class DialogueManager:
         fields = self._task_fields(self.pending.command)
 
         def accept() -> None:
-            if self._learn_placement():
+            learned = self._learn_placement()
+            if learned is True:
                 self._say("like_this_learned", phrase=fields["phrase"])
                 self._drop_pending()
                 self._turn.after = State.IDLE
+            elif learned is None:  # it could not be stored (said why): the question stays, to be answered again
+                self.question = question
+                self._turn.after = State.CONFIRM
+                self._say("like_this_again", **fields)
 
         def show_me() -> None:
             assert self.pending is not None
             self.pending.guess_declined = True
-            self._say("like_this_show_me", **fields)
+            self._say("like_this_show_me_moved" if self._moved_since_placed() else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
-        self.question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
-                                 resume=State.DONE, stays_open=_answered_around,
-                                 again=lambda: self._say("like_this_again", **fields))
+        question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
+                            resume=State.DONE, stays_open=_answered_around,
+                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task)
+        self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted
             self._say("like_this_borrowed")
         else:
             self._say("like_this", why=why, **fields)
 
-    def _learn_placement(self) -> bool:
+    def _learn_placement(self) -> bool | None:
         """The person accepted the robot's placement: learn the scene as it stands, as a demonstration.
+        True: learned; False: refused, having said why (the task waits for the cue); None: it could not
+        be stored (said why).
 
-        The validity check of a demonstration applies (a reference the arm knocked over is not
-        learned); the surprise check does not: the person has just said that it is right.
+        Refused if anything moved since the robot put the target down: then the yes is not about the
+        robot's placement, and what the person did is taken through the cue like any demonstration.
+        The validity check applies (a reference the arm knocked over is not learned); the surprise
+        check does not: the person has just said that it is right.
         """
+        assert self.pending is not None
+        moved = self._moved_since_placed()
+        if moved:
+            target = self.pending.command.target
+            self._say("like_this_moved_target" if moved == [target] else "like_this_moved", moved=objects_phrase(moved),
+                      **self._task_fields(self.pending.command))
+            self._turn.after = State.WAIT_FOR_CUE
+            return False
         now = self.world.observe()
-        return not self._invalid(now) and self._learn(self._sample(now))
+        if self._invalid(now):
+            return False
+        return True if self._learn(self._sample(now)) else None
+
+    def _moved_since_placed(self) -> list[str]:
+        """The objects moved since the robot put the target down (the pending task's baseline)."""
+        assert self.pending is not None
+        return self.working.scene_at(self.pending.t_baseline).moved_objects(self.world.observe(), self.config.move_tolerance)
 
     def _invalid(self, now: Scene) -> bool:
         """Is the scene `now` no valid demonstration of the pending command? Then the robot has said
