@@ -59,7 +59,12 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+_received: list[int] = []
+"""The ending signals received, so that one swallowed on its way up still ends with its exit status."""
+
+
 def _on_signal(signum: int, frame: object) -> None:
+    _received.append(signum)
     raise Terminated(signum)
 
 
@@ -114,7 +119,10 @@ def _main(argv: list[str] | None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
     previous = {sig: signal.signal(sig, _on_signal) for sig in ENDING_SIGNALS}
     try:
-        return int(args._run(args) or 0)
+        code = int(args._run(args) or 0)
+        if _received:  # raised where something caught it, or arrived as the run ended: still an ending signal
+            raise Terminated(_received[0])
+        return code
     except RobotError as e:
         print(f"spatial-teach: {e}", file=sys.stderr)
         return e.exit_code
