@@ -26,20 +26,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-from app.commands.evaluate import DEFAULT_DEMOS, display_path, file_sha256, make_sim_parts
+from app.commands.evaluate import display_path, file_sha256, make_sim_parts
 from agent.core.defaults import LEARNER_NAMES, PAPER_PROTOCOL, PROTOCOLS
 from agent.core.formats import read_demonstrations
 from agent.evaluation.report import CLAIM_AFTER, Report, Repetition, claimed_rows, confirmation_rows
 from agent.evaluation.scenarios import EvaluationConfig, evaluate
 from agent.model.learning import default_candidates, learner_config
+from bench_teachers import add_data_arguments, data_sets  # a sibling script: benchmarks/ is on sys.path
 
-DEFAULT_LABEL = "data/demos.jsonl"
-
-
-def data_set(text: str) -> tuple[str, Path]:
-    """LABEL=FILE, or FILE (labelled by its name)."""
-    label, sep, path = text.partition("=")
-    return (label, Path(path)) if sep else (Path(text).stem, Path(text))
 
 
 def sources(repetitions: list[Repetition], k: int) -> dict[str, float]:
@@ -109,9 +103,7 @@ def table(rows: list[dict[str, Any]], weights: list[float], markdown: bool) -> s
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--demos", nargs="+", default=[], metavar="LABEL=FILE", type=data_set,
-                    help=f"more data sets, after {DEFAULT_LABEL} (FILE alone: labelled by its name)")
-    ap.add_argument("--no-default-demos", action="store_true", help=f"leave out {DEFAULT_LABEL}")
+    add_data_arguments(ap)
     ap.add_argument("--learner", choices=LEARNER_NAMES, default="default")
     ap.add_argument("--protocol", choices=PROTOCOLS, default=PAPER_PROTOCOL,
                     help="the teacher's protocol (corrections: a wrong placement is corrected as well)")
@@ -128,12 +120,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from agent.core.outputs import check_output, write_atomically
 
-    sets = ([] if args.no_default_demos else [(DEFAULT_LABEL, DEFAULT_DEMOS)]) + args.demos
-    if not sets:
-        ap.error("no data set: give --demos or drop --no-default-demos")
-    for label, path in sets:
-        if not path.is_file():
-            ap.error(f"{label}: no such demonstration file {path}")
+    sets = data_sets(ap, args)
     if not all(0.0 <= w <= 1.0 for w in args.weights):
         ap.error("--weights: each must be between 0 and 1 (a share of a demonstration)")
     if args.json:

@@ -58,6 +58,24 @@ def data_set(text: str) -> tuple[str, Path]:
     return (label, Path(path)) if sep else (Path(text).stem, Path(text))
 
 
+def add_data_arguments(ap: argparse.ArgumentParser) -> None:
+    """--demos LABEL=FILE ... and --no-default-demos, shared with bench_confirmations.py."""
+    ap.add_argument("--demos", nargs="+", default=[], metavar="LABEL=FILE", type=data_set,
+                    help=f"more data sets, after {DEFAULT_LABEL} (FILE alone: labelled by its name)")
+    ap.add_argument("--no-default-demos", action="store_true", help=f"leave out {DEFAULT_LABEL}")
+
+
+def data_sets(ap: argparse.ArgumentParser, args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The data sets asked for, each an existing file (else the parser's usage error)."""
+    sets = ([] if args.no_default_demos else [(DEFAULT_LABEL, DEFAULT_DEMOS)]) + args.demos
+    if not sets:
+        ap.error("no data set: give --demos or drop --no-default-demos")
+    for label, path in sets:
+        if not path.is_file():
+            ap.error(f"{label}: no such demonstration file {path}")
+    return sets
+
+
 def figures(report: Report) -> dict[str, Any]:
     """The row's figures from a report (fractions; the times in milliseconds)."""
     o = report.summary["overall"]
@@ -108,9 +126,7 @@ def plain(rows: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--demos", nargs="+", default=[], metavar="LABEL=FILE", type=data_set,
-                    help=f"more data sets, after {DEFAULT_LABEL} (FILE alone: labelled by its name)")
-    ap.add_argument("--no-default-demos", action="store_true", help=f"leave out {DEFAULT_LABEL}")
+    add_data_arguments(ap)
     ap.add_argument("--learners", nargs="+", choices=LEARNER_NAMES, default=["paper", "default"])
     ap.add_argument("--protocols", nargs="+", choices=PROTOCOLS, default=list(PROTOCOLS))
     ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
@@ -125,12 +141,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from agent.core.outputs import check_output, write_atomically
 
-    sets = ([] if args.no_default_demos else [(DEFAULT_LABEL, DEFAULT_DEMOS)]) + args.demos
-    if not sets:
-        ap.error("no data set: give --demos or drop --no-default-demos")
-    for label, path in sets:
-        if not path.is_file():
-            ap.error(f"{label}: no such demonstration file {path}")
+    sets = data_sets(ap, args)
     variants = {}
     for name in args.learners:
         try:

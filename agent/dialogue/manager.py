@@ -950,7 +950,7 @@ class DialogueManager:
         def show_me() -> None:
             assert self.pending is not None
             self.pending.guess_declined = True
-            self._say("like_this_show_me_moved" if self._moved_since_placed() else "like_this_show_me", **fields)
+            self._say("like_this_show_me_moved" if self._moved_since_placed(self.world.observe()) else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
@@ -974,22 +974,22 @@ class DialogueManager:
         check does not: the person has just said that it is right.
         """
         assert self.pending is not None
-        moved = self._moved_since_placed()
+        now = self.world.observe()
+        moved = self._moved_since_placed(now)
         if moved:
             target = self.pending.command.target
             self._say("like_this_moved_target" if moved == [target] else "like_this_moved", moved=objects_phrase(moved),
                       **self._task_fields(self.pending.command))
             self._turn.after = State.WAIT_FOR_CUE
             return False
-        now = self.world.observe()
         if self._invalid(now):
             return False
         return True if self._learn(self._sample(now)) else None
 
-    def _moved_since_placed(self) -> list[str]:
-        """The objects moved since the robot put the target down (the pending task's baseline)."""
+    def _moved_since_placed(self, now: Scene) -> list[str]:
+        """The objects moved in `now` since the robot put the target down (the pending task's baseline)."""
         assert self.pending is not None
-        return self.working.scene_at(self.pending.t_baseline).moved_objects(self.world.observe(), self.config.move_tolerance)
+        return self.working.scene_at(self.pending.t_baseline).moved_objects(now, self.config.move_tolerance)
 
     def _invalid(self, now: Scene) -> bool:
         """Is the scene `now` no valid demonstration of the pending command? Then the robot has said

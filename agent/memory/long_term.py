@@ -144,7 +144,7 @@ class LongTermMemory:
             app_id = self._conn.execute("PRAGMA application_id").fetchone()[0]
             tables = {r[0] for r in self._conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         except sqlite3.DatabaseError as e:
-            raise self._read_error(e, "not a spatial-teach memory (not an SQLite database: {})") from None
+            raise _file_error(self.path, e, "not a spatial-teach memory (not an SQLite database: {})") from None
         return int(app_id), tables
 
     def _check_or_create(self) -> None:
@@ -575,13 +575,10 @@ class LongTermMemory:
         try:
             return self._conn.execute(sql, params)
         except sqlite3.DatabaseError as e:
-            raise self._read_error(e, "cannot read the memory ({})") from None
+            raise _file_error(self.path, e, "cannot read the memory ({})") from None
 
     def _error(self, message: str) -> MemoryFileError:
         return MemoryFileError(f"{self.path}: {message}")
-
-    def _read_error(self, e: sqlite3.DatabaseError, message: str) -> MemoryFileError:
-        return _file_error(self.path, e, message)
 
     def _parse_spec(self, text: str) -> RelationSpec:
         try:

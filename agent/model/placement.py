@@ -181,7 +181,7 @@ def asked_position(plan: PlanLike) -> np.ndarray | None:
     """Where the robot places and asks "Like this?" (confirmations on): a plan from a model borrowed
     from a related relation (it has never been shown this one), or the tentative place of an
     "untypical" plan; None: act on the plan, or ask to be shown."""
-    if plan.ok and getattr(plan, "transfer", None) is not None and plan.position is not None:
+    if plan.ok and transfer_of(plan) is not None and plan.position is not None:
         return np.asarray(plan.position, float).copy()
     return tentative_position(plan)
 
