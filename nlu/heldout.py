@@ -1,8 +1,8 @@
 """Exact-match accuracy of an Understander on labelled utterances (tests/data/nlu_heldout*.jsonl).
 
 A line is {"id", "text", "objects", "context_target"?, "gold", "class"?} where gold is a
-formats.md output without "id"/"message": a command must match in kind, target, relation and
-references (in order), a cue in `correction`, a request in its name and arguments, an error in
+formats.md output without "id"/"message": a command must match in kind, target, relation,
+references (in order), degree and further tasks (`then`, each alike; both absent unless said), a cue in `correction`, a request in its name and arguments, an error in
 its code. Results are grouped by the gold relation (cues, requests and errors as groups of their
 own) and, where lines carry one, by their "class" (a kind of phrasing). A **misread** is a wrong
 answer the robot would act on (a command or request other than the gold one), counted apart
@@ -48,7 +48,7 @@ def read_labelled(path: str | Path) -> list[Labelled]:
     return rows
 
 
-_COMPARED = {"command": ("kind", "target", "relation", "references"), "cue": ("kind", "correction"),
+_COMPARED = {"command": ("kind", "target", "relation", "references", "degree", "then"), "cue": ("kind", "correction"),
              "request": ("kind", "request", "relation", "target", "references", "phrase"), "error": ("kind", "error")}
 
 
@@ -58,6 +58,9 @@ def comparable(outcome: dict[str, Any]) -> dict[str, Any]:
     out = {k: outcome.get(k) for k in keys}
     if outcome["kind"] == "request":
         out["references"] = list(outcome.get("references") or [])
+    if outcome["kind"] == "command":  # several tasks: each compared as a command is
+        out["then"] = [{k: t.get(k) for k in ("target", "relation", "references", "degree")}
+                       for t in outcome.get("then") or []]
     return out
 
 

@@ -21,10 +21,22 @@ ERROR_CODES = (
 
 @dataclass(frozen=True)
 class GroundedCommand:
+    """A placing command. `degree` "small" is a dynamic relation said with a small-degree word ("a bit
+    closer"); `then` holds the further tasks of the same utterance, in the order they are to be done
+    ("put the cup left of the plate and the fork behind it"): formats.md lets a reader ignore both."""
+
     target: str
     relation: str
     references: tuple[str, ...]
+    degree: str | None = None
+    then: tuple["GroundedCommand", ...] = ()
     kind = "command"
+
+    @property
+    def tasks(self) -> tuple["GroundedCommand", ...]:
+        """Every task of the utterance, this one first, each without further tasks of its own."""
+        first = GroundedCommand(self.target, self.relation, self.references, self.degree)
+        return (first,) + tuple(t.tasks[0] for t in self.then)
 
 
 @dataclass(frozen=True)
@@ -44,9 +56,10 @@ class NluError:
 
 REQUESTS = (
     "greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "what_means", "holds",
-    "where_is", "undo", "forget", "new_relation",
+    "where_is", "undo", "forget", "new_relation", "put_back", "goodbye",
 )
-"""formats.md's requests: what a person may ask the robot that is not a placing command."""
+"""formats.md's requests: what a person may ask the robot that is not a placing command, and two
+more it allows: put_back (undo the robot's own last placement in the world) and goodbye (end the chat)."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +91,13 @@ Outcome = Union[GroundedCommand, Cue, Request, NluError]
 def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object]:
     head: dict[str, object] = {} if id is None else {"id": id}
     match outcome:
-        case GroundedCommand(target=t, relation=r, references=refs):
-            return head | {"kind": "command", "target": t, "relation": r, "references": list(refs)}
+        case GroundedCommand(target=t, relation=r, references=refs, degree=d, then=more):
+            command: dict[str, object] = head | {"kind": "command", "target": t, "relation": r, "references": list(refs)}
+            if d is not None:
+                command["degree"] = d
+            if more:
+                command["then"] = [_task_dict(task) for task in more]
+            return command
         case Cue(correction=c):
             return head | {"kind": "cue", "correction": c}
         case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n, count=k):
@@ -100,3 +118,10 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
         case NluError(error=e, message=m):
             return head | {"kind": "error", "error": e, "message": m}
     raise TypeError(f"not an outcome: {outcome!r}")
+
+
+def _task_dict(task: GroundedCommand) -> dict[str, object]:
+    out: dict[str, object] = {"target": task.target, "relation": task.relation, "references": list(task.references)}
+    if task.degree is not None:
+        out["degree"] = task.degree
+    return out

@@ -39,3 +39,13 @@ def test_the_second_blind_set_stays_at_97_percent_with_no_class_below_90(underst
 def test_the_development_sets_have_no_misreads(understander):
     for name in ("nlu_heldout.jsonl", "nlu_heldout_fresh.jsonl"):
         assert evaluate(understander, read_labelled(ROOT / "tests" / "data" / name)).misreads == []
+
+
+def test_several_tasks_and_degree_are_compared_as_commands_are():
+    from nlu.heldout import comparable
+
+    gold = {"kind": "command", "target": "cup", "relation": "left_of", "references": ["plate"],
+            "then": [{"target": "fork", "relation": "closer", "references": ["plate"], "degree": "small"}]}
+    assert comparable(gold) == comparable(dict(gold))
+    assert comparable(gold) != comparable({**gold, "then": []})
+    assert comparable(gold) != comparable({**gold, "then": [{**gold["then"][0], "degree": None}]})

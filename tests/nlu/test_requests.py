@@ -57,6 +57,10 @@ SAID = [
     ("'amid' is a new relation with two objects", Request("new_relation", phrase="amid", reference_count=2)),
     ("'next to' is like 'close to'", Request("new_relation", phrase="next to", relation="close_to")),
     ("beside is just like close to", Request("new_relation", phrase="beside", relation="close_to")),
+    ("put it back", Request("put_back")),
+    ("Put the cup back where it was.", Request("put_back")),
+    ("bye", Request("goodbye")),
+    ("Goodbye, robot!", Request("goodbye")),
 ]
 
 
