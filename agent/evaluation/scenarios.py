@@ -281,7 +281,12 @@ def _scenario(rel: str, unit_demos: tuple[Demonstration, ...], unit: Unit, parts
         confirmation = None
         if asked is not None:  # an attempt not placed but feasible, or placed by a borrowed model
             confirmation = Confirmation(asked, bool(parts.judge(demos[task_id].task, list(asked))))
-        demonstrated = needs_demonstration(attempt, unit.protocol) and not (confirmation and confirmation.accepted)
+        # A no to "Like this?" is followed by "show me", as in the dialogue, even where the robot had
+        # placed (by a borrowed model) and the paper's protocol would not demonstrate after a placement.
+        if confirmation is not None:
+            demonstrated = not confirmation.accepted
+        else:
+            demonstrated = needs_demonstration(attempt, unit.protocol)
         if demonstrated or confirmation is not None and confirmation.accepted:
             memory.add_demonstration(demos[task_id] if demonstrated else confirmed_sample(demos[task_id], asked or ()))
             n_demos += demonstrated

@@ -56,3 +56,19 @@ def test_the_summary_of_a_plain_run_has_no_such_section(plain) -> None:
     from app.summary import markdown_summary
 
     assert "Taught one after another" not in markdown_summary(plain)
+
+
+def test_with_transfer_and_confirmations_a_no_to_a_borrowed_placement_is_followed_by_a_demonstration() -> None:
+    from agent.evaluation.report import Report
+
+    config = EvaluationConfig(repetitions=2, candidates=1000, learner="default", order=ORDER, transfer=True,
+                              confirmations=True)  # the paper's protocol: no demonstration after a placement
+    report = evaluate(DEMOS, config, make_sim_parts)
+    asked = []
+    for rep in report.relations["left_of"].repetitions:
+        for before, it in zip(rep.interactions, rep.interactions[1:]):
+            if it.confirmation is not None:
+                asked.append((before.tasks[it.task].solved, it.confirmation.accepted, it.demonstrated))
+    assert any(placed and not accepted for placed, accepted, _ in asked)  # a borrowed placement the person declined
+    assert all(demonstrated is not accepted for _, accepted, demonstrated in asked)
+    assert Report.from_dict(report.to_dict()).relations.keys() == report.relations.keys()
