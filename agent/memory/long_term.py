@@ -34,7 +34,7 @@ from agent.memory.ports import RelationEntry as RelationEntry
 from agent.memory.ports import StoredDemonstration
 from agent.model.robust import RobustConfig
 from agent.core.relations import DEFAULT_RELATIONS, RelationRegistry, RelationSpec, transfer_sources
-from agent.model.transfer import transferred_model
+from agent.model.transfer import blended_model, transferred_model
 from agent.core.world import Demonstration
 
 logger = logging.getLogger(__name__)
@@ -255,10 +255,12 @@ class LongTermMemory:
         if dist is None:
             return self._transferred(spec) if self.transfer else None
         samples = None
-        if self.config.robust is not None:  # it weighs the samples against each other (agent.model.robust)
+        blend = self.transfer and self.config.prior is not None  # the borrowed model stays as a prior
+        if self.config.robust is not None or blend:  # it weighs the samples against each other (agent.model.robust)
             rows = self._query("SELECT r, phi, h FROM samples WHERE relation = ? ORDER BY seq", (relation_id,))
             samples = np.array(rows.fetchall(), float).reshape(-1, 3)
-        return LearnedModel(dist, spec, self.config, samples)
+        own = LearnedModel(dist, spec, self.config, samples)
+        return blended_model(own, self._transferred(spec)) if blend else own
 
     def _transferred(self, spec: RelationSpec) -> LearnedModel | None:
         """The relation's model borrowed from the first related relation that has demonstrations, if any."""

@@ -228,19 +228,25 @@ class LearnedModel:
         else:
             case = frame_case(self.spec, self.config.frame, len(task.references))
         if case not in self._predictive:
-            agreement = self.consensus(case)
-            if agreement is None or agreement.unanimous:
-                self._predictive[case] = Predictive.of(self.distribution, self.config.prior, case)
-            else:
-                assert self.samples is not None
-                self._predictive[case] = weighted_predictive(self.samples, agreement.weights, self.config.prior,
-                                                             case, self.config.kappa_max)
-            side = radius_side(self.spec.id) if self.spec.id in self.config.one_sided else 0
-            if side:
-                self._predictive[case] = replace(self._predictive[case], open_side=side,
-                                                 shift=self.config.one_sided_shift,
-                                                 closed_scale=self.config.one_sided_closed)
+            self._predictive[case] = self.one_sided(self.fitted(case))
         return self._predictive[case]
+
+    def fitted(self, case: str) -> Predictive:
+        """The predictive of the believed samples for a frame case, before the one-sided reading."""
+        assert self.config.prior is not None
+        agreement = self.consensus(case)
+        if agreement is None or agreement.unanimous:
+            return Predictive.of(self.distribution, self.config.prior, case)
+        assert self.samples is not None
+        return weighted_predictive(self.samples, agreement.weights, self.config.prior, case, self.config.kappa_max)
+
+    def one_sided(self, predictive: Predictive) -> Predictive:
+        """`predictive` read one-sided if the relation is one of `config.one_sided` (ONE_SIDED)."""
+        side = radius_side(self.spec.id) if self.spec.id in self.config.one_sided else 0
+        if not side:
+            return predictive
+        return replace(predictive, open_side=side, shift=self.config.one_sided_shift,
+                       closed_scale=self.config.one_sided_closed)
 
     def consensus(self, case: str) -> Consensus | None:
         """Which samples this frame case's predictive believes (agent.model.robust), worked out once
@@ -249,9 +255,14 @@ class LearnedModel:
         if robust is None or prior is None or self.samples is None or len(self.samples) < 2:
             return None
         if case not in self._consensus:
-            directional = case != "stacked" and self.spec.frame_mode is not FrameMode.TOWARD_TARGET
-            self._consensus[case] = consensus(self.samples, prior, case, self.config.kappa_max, robust, directional)
+            self._consensus[case] = consensus(self.samples, prior, case, self.config.kappa_max, robust,
+                                              self.directional(case))
         return self._consensus[case]
+
+    def directional(self, case: str) -> bool:
+        """Does a careful person fix the azimuth (so two samples can contradict in it alone)? Not
+        for close to and far from (measured from where the target started) nor on top of."""
+        return case != "stacked" and self.spec.frame_mode is not FrameMode.TOWARD_TARGET
 
     def agrees(self, task: Task) -> bool:
         """Do the demonstrations this model believes agree for this task's frame case? False: two (or

@@ -213,16 +213,23 @@ def _reweighted(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, 
     return weights
 
 
+def contradicts(predictive: Predictive, x: np.ndarray, config: RobustConfig, azimuth: bool = True) -> np.ndarray:
+    """(N,) bool: the (r, phi, h) samples x lie beyond the conflict limits of `predictive`: the
+    azimuth beyond `conflict_azimuth`'s χ²₁ quantile (only if `azimuth`), or (r, h) beyond
+    `conflict_rh`'s χ²₂ quantile."""
+    rh_limit = -2.0 * math.log1p(-config.conflict_rh)  # the χ²₂ quantile, in closed form
+    az_limit = chi2_1(config.conflict_azimuth) if azimuth else math.inf
+    rh, az = predictive.distance_parts(np.asarray(x, float).reshape(-1, 3))
+    return np.asarray((rh > rh_limit) | (az > az_limit), bool)
+
+
 def _conflicts(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, config: RobustConfig,
                azimuth: bool) -> np.ndarray:
     """(N, N) bool: sample i lies beyond the conflict limits of sample j's one-sample predictive, or j of i's."""
-    rh_limit = -2.0 * math.log1p(-config.conflict_rh)  # the χ²₂ quantile, in closed form
-    az_limit = chi2_1(config.conflict_azimuth) if azimuth else math.inf
     n = len(x)
     out = np.zeros((n, n), bool)
     for j in range(n):
-        rh, az = weighted_predictive(x[j:j + 1], np.ones(1), prior, case, kappa_max).distance_parts(x)
-        out[:, j] = (rh > rh_limit) | (az > az_limit)
+        out[:, j] = contradicts(weighted_predictive(x[j:j + 1], np.ones(1), prior, case, kappa_max), x, config, azimuth)
     return out | out.T
 
 
@@ -273,11 +280,8 @@ def _vote_measured(x: np.ndarray, conflicts: np.ndarray, prior: PriorConfig, cas
 def _agree(x: np.ndarray, prior: PriorConfig, case: str, kappa_max: float, config: RobustConfig,
            azimuth: bool) -> bool:
     """Does each of two samples lie within the conflict limits of the other's predictive?"""
-    rh_limit = -2.0 * math.log1p(-config.conflict_rh)  # the χ²₂ quantile, in closed form
-    az_limit = chi2_1(config.conflict_azimuth) if azimuth else math.inf
     for i in (0, 1):
         other = weighted_predictive(x[1 - i:2 - i], np.ones(1), prior, case, kappa_max)
-        rh, az = other.distance_parts(x[i:i + 1])
-        if rh[0] > rh_limit or az[0] > az_limit:
+        if contradicts(other, x[i:i + 1], config, azimuth)[0]:
             return False
     return True

@@ -3,9 +3,11 @@
 A relation the robot has not been shown may start from the demonstrations of one it knows
 (templates/transfer.toml says which, agent.core.relations.transfer_sources in what order): each
 of the source's demonstrations becomes one sample of the relation, changed by the link's rule,
-and the model is fitted to those samples as if they were its own. It is a prior in the plainest
-sense: it stands only while the relation has no demonstration of its own (LongTermMemory.model);
-the first one replaces it, so the relation's own statistics, batch or incremental, never see it.
+and the model is fitted to those samples as if they were its own. It is a prior: alone while the
+relation has no sample of its own (LongTermMemory.model); after that, with the default learner,
+blended into the relation's own model as pseudo-observations worth one observation, whose share
+fades as the own samples arrive (BlendedModel; the paper learner drops it at the first). The
+relation's own statistics, batch or incremental, never see it.
 
 The rules, one per kind of link:
   mirrored    the source's sample turned half a turn: azimuth + pi
@@ -31,6 +33,8 @@ from agent.core.world import Demonstration
 from agent.model.cylindrical import CylindricalDistribution
 from agent.model.frame import frame_for, wrap_angle
 from agent.model.learning import LearnedModel, ModelConfig, demonstration_coords, stream_of
+from agent.model.predictive import Predictive
+from agent.model.robust import RobustConfig, contradicts, weighted_predictive
 
 Rule = Callable[[Demonstration, RelationSpec, RelationSpec, bool, ModelConfig], np.ndarray]
 """(source demonstration, source spec, relation spec, inverse, config) -> the relation's (3,) sample."""
@@ -100,6 +104,8 @@ class TransferredModel(LearnedModel):
                  samples: np.ndarray, link: TransferLink) -> None:
         super().__init__(distribution, spec, config, samples if config.robust is not None else None)
         self.transfer = link
+        self.borrowed = np.asarray(samples, float).reshape(-1, 3)
+        """The borrowed samples, whatever `config.robust` (a BlendedModel's prior)."""
 
     def __repr__(self) -> str:
         return f"TransferredModel({self.spec.id} from {self.transfer.source}, {self.distribution!r})"
@@ -119,3 +125,50 @@ def transfer_of(model: object) -> TransferLink | None:
     """The link a model was borrowed by; None for a relation's own model (or none)."""
     link = getattr(model, "transfer", None)
     return link if isinstance(link, TransferLink) else None
+
+
+class BlendedModel(LearnedModel):
+    """A relation's own model with the model borrowed from a related one kept as its prior.
+
+    The borrowed samples enter the predictive (agent.model.predictive) as pseudo-observations
+    worth `PriorConfig.weight` observations in all (the weight the learner's own generic prior
+    has: one), each sample an equal share; the relation's n own samples weigh 1 each, so the
+    borrowed model's share fades as 1 / (n + 1). Unless one of the own samples the model believes
+    contradicts it (agent.model.robust.contradicts, the conflict limits two demonstrations are
+    tested by): a prior the relation's own demonstrations contradict is dropped. Built at
+    prediction time only: the stored statistics and samples are the relation's own.
+    """
+
+    def __init__(self, distribution: CylindricalDistribution, spec: RelationSpec, config: ModelConfig,
+                 samples: np.ndarray, borrowed: np.ndarray, link: TransferLink) -> None:
+        if config.prior is None:
+            raise ValueError("a borrowed prior needs a learner with a prior (the default learner)")
+        super().__init__(distribution, spec, config, samples)
+        self.borrowed = np.asarray(borrowed, float).reshape(-1, 3)
+        self.prior_link = link
+        """The link the prior was borrowed by (not `transfer`: the relation has been shown, its plans are its own)."""
+
+    def fitted(self, case: str) -> Predictive:
+        own = super().fitted(case)
+        prior = self.config.prior
+        assert prior is not None and self.samples is not None
+        agreement = self.consensus(case)
+        believed = np.ones(len(self.samples)) if agreement is None else agreement.weights
+        borrowed = weighted_predictive(self.borrowed, np.ones(len(self.borrowed)), prior, case, self.config.kappa_max)
+        if contradicts(borrowed, self.samples[believed > 0], self.config.robust or RobustConfig(),
+                       self.directional(case)).any():
+            return own
+        share = np.full(len(self.borrowed), prior.weight / len(self.borrowed))
+        return weighted_predictive(np.vstack([self.samples, self.borrowed]), np.concatenate([believed, share]),
+                                   prior, case, self.config.kappa_max)
+
+    def __repr__(self) -> str:
+        return f"BlendedModel({self.spec.id}, prior from {self.prior_link.source}, {self.distribution!r})"
+
+
+def blended_model(own: LearnedModel, borrowed: LearnedModel | None) -> LearnedModel:
+    """`own` with `borrowed` (a TransferredModel of the same relation) as its prior, if the learner
+    has a prior to blend into and `borrowed` its samples; otherwise `own` as it is (the paper learner)."""
+    if not isinstance(borrowed, TransferredModel) or own.samples is None or own.config.prior is None:
+        return own
+    return BlendedModel(own.distribution, own.spec, own.config, own.samples, borrowed.borrowed, borrowed.transfer)

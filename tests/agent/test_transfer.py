@@ -1,4 +1,5 @@
-"""Transfer between relations (issue 27): the rules, the borrowed model as a prior, the data file."""
+"""Transfer between relations (issue 27): the rules, the borrowed model as a prior (alone, then blended
+with the own samples), the data file."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ from agent.core.formats import read_demonstrations
 from agent.core.paths import data_dir
 from agent.core.relations import DEFAULT_RELATIONS, TransferLink, load_transfer, parse_transfer, transfer_sources
 from agent.memory.long_term import LongTermMemory
-from agent.model.learning import demonstration_coords, learner_config
+from agent.model.learning import LearnedModel, demonstration_coords, learner_config
 from agent.model.placement import plan
-from agent.model.transfer import TransferredModel, transferred_samples
+from agent.model.transfer import BlendedModel, TransferredModel, transfer_of, transferred_samples
 
 CONFIG = learner_config("default")
 DEMOS = read_demonstrations(data_dir() / "demos.jsonl")
@@ -73,7 +74,7 @@ def test_without_transfer_a_relation_not_shown_has_no_model() -> None:
     assert memory.model("left_of") is None
 
 
-def test_the_borrowed_model_is_never_stored_and_gives_way_to_the_first_own_demonstration() -> None:
+def test_the_borrowed_model_is_never_stored_and_after_the_first_own_demonstration_is_its_prior() -> None:
     memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
     for d in demos_of("right_of", 2):
         memory.add_demonstration(d)
@@ -81,7 +82,61 @@ def test_the_borrowed_model_is_never_stored_and_gives_way_to_the_first_own_demon
     assert memory.distribution("left_of") is None and memory.entry("left_of").n_demonstrations == 0
     memory.add_demonstration(demos_of("left_of", 1)[0])
     own = memory.model("left_of")
-    assert own is not None and not isinstance(own, TransferredModel) and own.distribution.n == 1
+    assert isinstance(own, BlendedModel) and transfer_of(own) is None  # its plans are its own
+    assert own.distribution.n == 1 and memory.entry("left_of").n_demonstrations == 1
+
+
+def blended_mean(n_own: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(the (r, h) mean of left of's predictive after n_own own demonstrations beside two of right of,
+    its own samples, the borrowed samples)."""
+    memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    for d in demos_of("left_of", n_own):
+        memory.add_demonstration(d)
+    model = memory.model("left_of")
+    assert isinstance(model, BlendedModel) and model.samples is not None
+    return model.predictive(demos_of("left_of", 1)[0].task).mean, model.samples, model.borrowed
+
+
+@pytest.mark.parametrize("n_own", [1, 3])
+def test_the_borrowed_prior_counts_as_one_observation_beside_the_own_ones(n_own: int) -> None:
+    mean, own, borrowed = blended_mean(n_own)
+    expected = (own[:, [0, 2]].sum(axis=0) + borrowed[:, [0, 2]].mean(axis=0)) / (n_own + 1)
+    assert np.allclose(mean, expected)
+    assert not np.allclose(mean, own[:, [0, 2]].mean(axis=0))
+
+
+def test_a_borrowed_prior_that_an_own_demonstration_contradicts_is_dropped() -> None:
+    from dataclasses import replace
+
+    memory = LongTermMemory(":memory:", config=CONFIG, transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    wrong_side = replace(demos_of("right_of", 3)[2], id="shown-right-for-left", relation="left_of")
+    memory.add_demonstration(wrong_side)  # on the right: half a turn from the mirrored prior
+    model = memory.model("left_of")
+    assert isinstance(model, BlendedModel)
+    task = demos_of("left_of", 1)[0].task
+    plain = LearnedModel(model.distribution, model.spec, CONFIG, model.samples)
+    assert np.allclose(model.predictive(task).mean, plain.predictive(task).mean)
+    assert model.predictive(task).kappa == pytest.approx(plain.predictive(task).kappa)
+
+
+def test_the_paper_learner_drops_the_borrowed_model_at_the_first_own_demonstration() -> None:
+    memory = LongTermMemory(":memory:", config=learner_config("paper"), transfer=True)
+    for d in demos_of("right_of", 2):
+        memory.add_demonstration(d)
+    assert isinstance(memory.model("left_of"), TransferredModel)
+    memory.add_demonstration(demos_of("left_of", 1)[0])
+    assert type(memory.model("left_of")) is LearnedModel
+
+
+def test_without_transfer_an_own_model_has_no_borrowed_prior() -> None:
+    memory = LongTermMemory(":memory:", config=CONFIG)
+    for d in demos_of("right_of", 2) + demos_of("left_of", 1):
+        memory.add_demonstration(d)
+    assert type(memory.model("left_of")) is LearnedModel
 
 
 @pytest.mark.parametrize("learner", ["default", "paper"])
