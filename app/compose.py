@@ -193,6 +193,9 @@ class SessionDriver:
     def grounded(self) -> tuple[str, str | None]:
         return self.session.dialogue.last_grounding()
 
+    def ended(self) -> bool:
+        return self.session.dialogue.ended
+
     def close(self) -> None:
         try:
             self.session.close()

@@ -24,6 +24,8 @@
     ? grounded error unknown_object  the NLU's result for the last utterance: command [RELATION], cue, or
                                      error [CODE] (formats.md kinds and codes); "request" for a request
                                      (greeting, undo, holds, ...)
+    ? ended                          the person ended the chat ("bye", issue 30): as after /quit, nothing
+                                     after it is heard (a later utterance or action fails the script)
 
 Parsing is pure (`parse_script`); `run_script` drives any `ScriptSession` and stops at the
 first expectation that fails, returning a readable diff of expected against actual.
@@ -42,7 +44,7 @@ from agent.core.defaults import LEARNER_NAMES
 from agent.core.errors import FormatError
 from agent.core.formats import Where, decode_text, read_bytes
 
-EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded")
+EXPECTATIONS = ("reply", "state", "near", "demonstrations", "grounded", "ended")
 ACTIONS = ("/move", "/demo", "/drag", "/wait", "/scene", "/models", "/restart", "/help")
 
 
@@ -158,6 +160,9 @@ def _check_expectation(body: str, path: str | None, line: int) -> None:
     elif kind == "demonstrations":
         if len(words) != 2 or not re.fullmatch(r"[0-9]+", words[1]):  # not isdigit(): "²" is a digit
             raise FormatError("expected '? demonstrations RELATION N'", path, line, "demonstrations")
+    elif kind == "ended":
+        if words:
+            raise FormatError("expected '? ended'", path, line, "ended")
     elif kind == "grounded":
         if not 1 <= len(words) <= 2 or words[0] not in ("command", "cue", "error", "request"):
             raise FormatError("expected '? grounded command|cue|error|request [RELATION|CODE|REQUEST]'", path, line, "grounded")
@@ -192,6 +197,9 @@ class ScriptSession(Protocol):
     def hear(self, recording: Path) -> tuple[str, list[str]]:
         """The person says what a WAV file holds: (the transcript, the robot's replies)."""
         ...
+    def ended(self) -> bool:
+        """The person said goodbye: the chat is over, as after /quit."""
+        ...
 
 
 @dataclass
@@ -213,18 +221,26 @@ def run_script(script: Script, session: ScriptSession, echo: Callable[[str], Non
         if echo is not None:
             echo(line)
 
+    ended_at: int | None = None
     for step in script.steps:
+        if step.kind != "expect" and ended_at is not None:
+            where = f"{script.path or '<script>'}:{step.line}"
+            result.ok = False
+            result.failure = f"{where}: the chat ended at line {ended_at} (goodbye), as /quit ends it: nothing after it is heard\n"
+            return result
         if step.kind == "say":
             note(f"person: {step.text}")
             last = session.say(step.text)
             for r in last:
                 note(f"robot: {r}")
+            ended_at = step.line if session.ended() else None
         elif step.kind == "hear":
             recording = Path(script.path).parent / step.text if script.path else Path(step.text)
             text, last = session.hear(recording)
             note(f"person (heard {step.text}): {text}")
             for r in last:
                 note(f"robot: {r}")
+            ended_at = step.line if session.ended() else None
         elif step.kind == "action":
             note(step.text)
             last = session.act(step.text)
@@ -253,6 +269,8 @@ def _expect(body: str, session: ScriptSession, replies: list[str]) -> str | None
             return f"- robot: (a reply matching /{pattern}/)\n{actual}"
         return None
     words = rest.split()
+    if kind == "ended":
+        return None if session.ended() else "- the chat ended (goodbye)\n+ the chat goes on\n"
     if kind == "state":
         state = session.state()
         return None if state == words[0] else f"- state {words[0]}\n+ state {state}\n"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -17,12 +18,13 @@ from agent.core.paths import templates_dir
 from agent.core.relations import RelationRegistry, RelationSpec
 from nlu import pipeline
 from nlu.cues import CueSpotter
-from nlu.clauses import Clauses, last_instruction
+from nlu.clauses import Clauses
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
                            says_relation, objects_named, split_run_together)
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
+from nlu.tasks import Said, TaskSplitter, sentences_and_restarts, tasks_of
 from nlu.templates import Templates
 from nlu.text import plain
 
@@ -31,6 +33,8 @@ logger = logging.getLogger(__name__)
 _HYPHEN = re.compile(r"(?<=[^\W\d_])-(?=[^\W\d_])")
 _SURROGATE = re.compile("[\ud800-\udfff]")
 
+_PRONOUNS = frozenset({"it", "this", "that", "them", "one", "the", "same", "thing"})
+_NO_OBJECT = frozenset({"here", "there", "please", "now", "then", "thanks"})
 MAX_UTTERANCE_CHARS = 500
 """Longer input is refused with a sentence (parsing cost grows with length; no command is this long)."""
 MAX_OBJECTS = 64
@@ -69,6 +73,7 @@ class SpacyUnderstander:
         self._cues: CueSpotter | None = None
         self._requests: RequestGrammar | None = None
         self._clauses: Clauses | None = None
+        self._tasks: TaskSplitter | None = None
         self._answers: dict[tuple[object, ...], Outcome] = {}
         """Outcomes of utterances seen before (people repeat themselves; a batch repeats lines)."""
         self._parses: dict[str, Parsed] = {}
@@ -82,6 +87,7 @@ class SpacyUnderstander:
         self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
                                               self._templates.homophones)
         self._requests = RequestGrammar.load((self.templates_dir or templates_dir()) / "requests.toml")
+        self._tasks = TaskSplitter.build((self.templates_dir or templates_dir()) / "tasks.txt")
         self._nlp = pipeline.load(self.model_path)
         self._build_lexicon()
 
@@ -157,22 +163,28 @@ class SpacyUnderstander:
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
-        clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
+        assert self._tasks is not None
+        clauses = sentences_and_restarts(self._clauses.corrected(text), self._clauses.restart) or [(text, False)]
+        pieces = self._tasks.pieces(clauses, _Reader(self, lexicon))
         whole = (text, said)  # a clause that is the whole utterance was matched against the requests above
-        # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
-        # "it" in a later sentence is the object of an earlier one.
-        answers: list[tuple[Outcome, bool]] = []
+        # Several sentences, tasks or a restart ("on second thought, ..."): nlu.tasks decides which
+        # instructions are tasks of their own; "it" in a later one is the object of an earlier one.
+        answers: list[Said] = []
         target, reference = context_target, None
-        for clause in clauses:
-            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference,
-                                                   matched=whole)
-            answers.append((outcome, is_instruction))
+        for piece in pieces:
+            outcome, is_instruction = self._clause(piece.text, scene, lexicon, target, implied=target,
+                                                   earlier=reference, matched=whole)
+            about = None
             if isinstance(outcome, GroundedCommand):
                 target, reference = outcome.target, outcome.references[-1]
+                about = target
             elif is_instruction:
-                named = objects_named(self._parsed(clause), scene)
+                named = objects_named(self._parsed(piece.text), scene)
+                about = named[0]
                 target, reference = named[0] or target, named[1] or reference
-        outcome = last_instruction(answers)
+            answers.append(Said(outcome, is_instruction, piece, about))
+        outcome = tasks_of(answers, lambda ordinal, part, error: NluError(
+            error.error, lexicon.say("in_task", ordinal=ordinal, text=part, message=error.message)))
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
             outcome = self._cues.spot(text) or outcome
         return outcome
@@ -228,6 +240,30 @@ class SpacyUnderstander:
         if said.request == "forget":
             return Request("forget", count=said.number)
         return Request(said.request)
+
+
+@dataclass(frozen=True)
+class _Reader:
+    """nlu.tasks.Reader: what the pipeline says about a stretch of the utterance being understood."""
+
+    understander: SpacyUnderstander
+    lexicon: Lexicon
+
+    def _parsed(self, text: str) -> Parsed:
+        return self.understander._parsed(split_run_together(text, self.lexicon))
+
+    def relations_in(self, text: str) -> int:
+        return sum(m.label == "RELATION" for m in self._parsed(text).mentions)
+
+    def says_task(self, text: str) -> bool:
+        # Not says_relation: that one skips "can" after a relation, for "can you".
+        parsed = self._parsed(text)
+        return any(m.label == "RELATION" and any(w.isalnum() and w not in _NO_OBJECT for w in parsed.words[m.end:])
+                   for m in parsed.mentions)
+
+    def names_target(self, text: str, pronoun: bool) -> bool:
+        parsed = self._parsed(text)
+        return any(m.label == "TARGET" and (pronoun or set(parsed.span(m)) - _PRONOUNS) for m in parsed.mentions)
 
 
 def _small_talk(outcome: Outcome, lexicon: Lexicon) -> bool:

@@ -30,7 +30,7 @@ from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, PlanLike, Planner, Recorder, SearchedModel,
                               Simulator, Understander)
 from agent.core.relations import RelationSpec, slug
-from agent.core.world import Demonstration, Scene, Task
+from agent.core.world import Demonstration, Scene, Task, Vec3
 from agent.dialogue.checking import holds, where_is
 from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
@@ -103,6 +103,7 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "placing_unsure"},
     {"trigger": "planned", "source": "plan", "dest": "query"},
     {"trigger": "executed", "source": "execute", "dest": "confirm", "conditions": ["execution_ok", "asking"]},
+    {"trigger": "executed", "source": "execute", "dest": "command", "conditions": ["execution_ok", "more_tasks"]},
     {"trigger": "executed", "source": "execute", "dest": "done", "conditions": "execution_ok"},
     {"trigger": "executed", "source": "execute", "dest": "query"},
     {"trigger": "asked", "source": "query", "dest": "wait_for_cue"},
@@ -110,9 +111,11 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "doubted", "source": "update", "dest": "confirm"},
     {"trigger": "rejected", "source": "update", "dest": "done", "conditions": "back_to_done"},
     {"trigger": "rejected", "source": "update", "dest": "wait_for_cue"},
+    {"trigger": "thanked", "source": "thank", "dest": "command", "conditions": "more_tasks"},
     {"trigger": "thanked", "source": "thank", "dest": "idle"},
     {"trigger": "resume", "source": "answer", "dest": "understand", "conditions": "carry_on"},
     {"trigger": "resume", "source": "answer", "dest": "update", "conditions": "end_confirmed"},
+    {"trigger": "resume", "source": ["clarify", "answer"], "dest": "command", "conditions": ["more_tasks", "task_finished"]},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "confirm", "conditions": "asking"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "wait_for_cue", "conditions": "back_to_waiting"},
     {"trigger": "resume", "source": ["clarify", "answer"], "dest": "done", "conditions": "back_to_done"},
@@ -146,6 +149,16 @@ class PendingTask:
     guess_declined: bool = False
     """The person said no to the robot's "Like this?": the place then shown is expected to differ from
     what the robot believes, so it is not questioned again ("shall I learn it anyway?")."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One of the robot's own placements, as "put it back" takes it back: where the target stood before."""
+
+    target: str
+    position: Vec3
+    """The target's centre before the robot moved it."""
+    relation: str
 
 
 @dataclass(frozen=True)
@@ -253,6 +266,14 @@ class DialogueManager:
         self.pending: PendingTask | None = None
         self.question: Question | None = None
         self.lessons: list[Lesson] = []
+        self.queue: list[GroundedCommand] = []
+        """Tasks of the last command still to come after the pending one, in the order said (issue 30)."""
+        self.placements: list[Placement] = []
+        """The robot's own placements of this session, newest last: what "put it back" takes back."""
+        self._queue_text = ""
+        """The utterance the queue's tasks were said in (a demonstration of one is stored with it)."""
+        self.ended = False
+        """The person said goodbye: the chat ends, as /quit ends it."""
         """The person's learning actions of this session, newest last: what undo takes back."""
         self.last_target: str | None = None
         self._held_up: str | None = None
@@ -386,6 +407,13 @@ class DialogueManager:
     def execution_ok(self, event: EventData) -> bool:
         return self._turn.result is not None and self._turn.result.ok
 
+    def more_tasks(self, event: EventData) -> bool:
+        return bool(self.queue)
+
+    def task_finished(self, event: EventData) -> bool:
+        """Nothing is awaited for the pending task any more (done, learned or cancelled): the next may start."""
+        return self._turn.after in (State.IDLE, State.DONE)
+
     def carry_on(self, event: EventData) -> bool:
         return self._turn.carry is not None
 
@@ -417,7 +445,8 @@ class DialogueManager:
             self._held_up = turn.text
         elif isinstance(outcome, Request) and outcome.request == "new_relation":
             self._held_up = held_up
-        if self.question is not None and not (isinstance(outcome, Request) and outcome.request in ("yes", "no", "cancel")):
+        if self.question is not None and not (isinstance(outcome, Request)
+                                              and outcome.request in ("yes", "no", "cancel", "goodbye")):
             if self.question.stays_open is not None and self.question.stays_open(outcome):
                 turn.kept = self.question
             else:
@@ -427,13 +456,38 @@ class DialogueManager:
         self.grounded()
 
     def on_enter_command(self, event: EventData) -> None:
+        assert event.transition is not None
+        if event.transition.source != State.UNDERSTAND.value:  # the task before is finished: the next one
+            self._next_task()
+            return
         command = self._turn.outcome
         assert isinstance(command, GroundedCommand)
         if self.pending is not None and self._turn.after is State.WAIT_FOR_CUE:
             self._say("dropped_pending", **self._task_fields(self.pending.command))
-        self.working.set_command(command, self._turn.t)
-        self.pending = PendingTask(command, self._turn.text, self._turn.t, self._turn.t)
-        self.last_target = command.target
+        if self.queue:
+            self._say("dropped_queue", tasks=self._tasks_phrase(self.queue))
+        tasks = command.tasks
+        if len(tasks) > 1:  # what it understood, before anything moves
+            self._say("tasks_understood", first=self._task_phrase(tasks[0]), rest=self._tasks_phrase(tasks[1:]))
+        self.queue, self._queue_text = list(tasks[1:]), self._turn.text
+        self.last_target = tasks[-1].target  # "it" in the next utterance: the object named last
+        self._store(tasks[0], self._turn.t, several=len(tasks) > 1)
+
+    def _next_task(self) -> None:
+        """Start the next task of the queue, in the scene as it is now (after the task before)."""
+        command = self.queue.pop(0)
+        turn = self._turn
+        turn.t = self.working.observe(self.world.observe())
+        turn.task, turn.plan, turn.result, turn.unsure = None, None, None, None
+        turn.query, turn.query_fields = "no_model", {}
+        self._store(command, turn.t, several=True)
+
+    def _store(self, command: GroundedCommand, t: int, several: bool) -> None:
+        self.working.set_command(command, t)
+        self.pending = PendingTask(command, self._queue_text, t, t)  # the utterance that asked for it
+        if several:
+            self.recorder.log_utterance("queue", render("queue_log", now=self._task_phrase(command),
+                                                        rest=self._tasks_phrase(self.queue) or render("queue_log_last")))
         self.stored()
 
     def on_enter_plan(self, event: EventData) -> None:
@@ -476,8 +530,11 @@ class DialogueManager:
         assert position is not None
         c = self.pending.command
         self._say("executing", **self._task_fields(c))
+        before = self.world.observe().get(c.target).position
         result = self.world.pick_and_place(c.target, [float(v) for v in position])
         self._turn.result = result
+        if result.ok:
+            self.placements.append(Placement(c.target, cast(Vec3, tuple(float(v) for v in before)), c.relation))
         scene = self._observe_and_log()
         self.pending.t_baseline = self.working.observe(scene)
         if result.ok and unsure is not None:
@@ -582,7 +639,7 @@ class DialogueManager:
             self._say("memory_unavailable", reason=str(event.error))
             return
         self.machine.set_state(State.IDLE.value)
-        self.pending, self.question = None, None
+        self.pending, self.question, self.queue = None, None, []
         assert event.error is not None
         raise event.error
 
@@ -628,6 +685,14 @@ class DialogueManager:
     def _task_fields(self, c: GroundedCommand) -> dict[str, object]:
         return {"target": c.target, "phrase": self._spoken(c.relation), "references": objects_phrase(c.references)}
 
+    def _task_phrase(self, c: GroundedCommand) -> str:
+        """"the cup to the left of the plate": one task, as the robot says it."""
+        return render("task_phrase", **self._task_fields(c))
+
+    def _tasks_phrase(self, tasks: list[GroundedCommand] | tuple[GroundedCommand, ...]) -> str:
+        """"the fork behind the plate, then the knife next to the spoon": tasks in the order they come."""
+        return render("tasks_then").join(self._task_phrase(c) for c in tasks)
+
     def _failure_words(self, reason: str) -> str:
         key = f"failure_{reason}"
         try:
@@ -671,7 +736,10 @@ class DialogueManager:
         self.question = Question(on_yes=go_on, on_no=lambda: self._say("confirm_cancelled"),
                                  dropped=lambda: None, resume=self._turn.after)
         self._turn.after = State.CONFIRM
-        self._say("confirm_command", **self._task_fields(command))
+        if command.then:  # the whole queue, in order
+            self._say("confirm_tasks", tasks=self._tasks_phrase(command.tasks))
+        else:
+            self._say("confirm_command", **self._task_fields(command))
 
     # --- answers to requests (one method per formats.md request) -------------------------------
 
@@ -707,6 +775,8 @@ class DialogueManager:
         self._say("cancelled", **self._task_fields(self.pending.command))
         self._drop_pending()
         self._turn.after = State.IDLE
+        if self.queue:  # the next task starts once this answer is given (resume -> command)
+            self._say("tasks_left", tasks=self._tasks_phrase(self.queue))
 
     def _answer_yes(self, request: Request) -> None:
         self._answer_question(yes=True)
@@ -776,6 +846,43 @@ class DialogueManager:
             return
         key, fields = where_is(self.world.observe(), request.target)
         self._say(key, **fields)
+
+    def _answer_put_back(self, request: Request) -> None:
+        """"Put it back": the robot's own last placement is undone in the world, through the same port
+        and feasibility check the placing uses. Not a lesson: the memory is untouched."""
+        if not self.placements:
+            self._say("put_back_nothing")
+            return
+        placement = self.placements[-1]
+        now = self.world.observe()
+        if placement.target not in now:
+            self.placements.pop()
+            self._say("put_back_nothing")
+            return
+        # A relation no record has: the target rests on the table, not on a reference (agent.core.relations.stacks).
+        task = Task(now, "put_back", placement.target, ())
+        check = self.world.check(task, np.array([placement.position], float))
+        if not check.feasible[0]:
+            _, fields = why_infeasible(task, check.positions, check.reasons)  # for a collision: the object in the way
+            self._say("put_back_blocked", target=placement.target, why=render(f"put_back_{check.reasons[0].value}", **fields))
+            return
+        result = self.world.pick_and_place(placement.target, [float(v) for v in check.positions[0]])
+        self._observe_and_log()
+        if not result.ok:
+            self._say("put_back_failed", target=placement.target, failure=self._failure_words(result.reason))
+            return
+        self.placements.pop()
+        self._say("put_back_done", target=placement.target)
+        if self.pending is not None and self._turn.after is State.DONE and self.pending.command.target == placement.target:
+            self._drop_pending()  # the placement a correction would refer to is gone
+            self._turn.after = State.IDLE
+
+    def _answer_goodbye(self, request: Request) -> None:
+        """"Bye": the chat ends as /quit ends it, whatever was open; nothing is learned or forgotten."""
+        if self.question is not None:
+            self._turn.after, self.question = self.question.resume, None
+        self.ended = True
+        self._say("goodbye")
 
     def _answer_undo(self, request: Request) -> None:
         if self._turn.heard:  # a misheard "undo" must not take a lesson back unasked (issue 13)

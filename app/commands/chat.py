@@ -121,6 +121,8 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                     if line.text:
                         session.say(line.text, heard=line)
                         voice.hear_scene(session.world)
+                    if session.dialogue.ended:  # "bye" (issue 30): as /quit
+                        break
                     continue
                 # --- end voice ---
                 text = line.strip()
@@ -133,6 +135,8 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                         print(out, flush=True)
                 else:
                     session.say(text)  # replies are printed by `speak` as they are said
+                    if session.dialogue.ended:  # "bye", "quit", "goodbye" (issue 30): as /quit, the robot said goodbye
+                        break
                 voice.hear_scene(session.world)  # voice (issue 13): the scene as this turn left it
         except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
             from app.cli import Terminated
@@ -140,7 +144,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
             if isinstance(e, Terminated):  # SIGTERM or SIGHUP ends the program (exit 143 / 129) once the session is closed
                 raise
             print()
-        if interactive:
+        if interactive and not session.dialogue.ended:
             speak(render("chat_goodbye"))
     finally:
         session.close()

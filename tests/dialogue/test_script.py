@@ -77,6 +77,9 @@ class Canned:
     def grounded(self) -> tuple[str, str | None]:
         return "command", "right_of"
 
+    def ended(self) -> bool:
+        return "bye" in self.said
+
 
 def verdict(body: str, replies: list[str] | None = None) -> str | None:
     session = Canned({"go": replies if replies is not None else ["I am sorry.", "Done."]})
@@ -119,3 +122,15 @@ def test_the_runner_stops_at_the_first_failure_and_keeps_the_transcript() -> Non
 def test_action_output_is_what_reply_expectations_see() -> None:
     result = run_script(parse_script("/demo\n? reply ~ did /demo\n"), Canned({}))
     assert result.ok and result.transcript == ["/demo", "(did /demo)"]
+
+
+def test_nothing_after_goodbye_is_heard() -> None:
+    session = Canned({"bye": ["Goodbye!"]})
+    result = run_script(parse_script("> bye\n? ended\n? reply ~ ^Goodbye\n> go\n", "t.txt"), session)
+    assert not result.ok and "t.txt:4: the chat ended at line 1" in (result.failure or "")
+    assert session.said == ["bye"]
+
+
+def test_an_ended_chat_is_expected_with_ended() -> None:
+    assert run_script(parse_script("> bye\n? ended\n", "t.txt"), Canned({})).ok
+    assert "the chat goes on" in (run_script(parse_script("> go\n? ended\n", "t.txt"), Canned({})).failure or "")
