@@ -20,6 +20,8 @@ from typing import Callable, Iterable, Protocol, Sequence
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 
 _SENTENCE_END = re.compile(r"(?<=[.!?;])\s+")
+PRONOUNS = frozenset({"it", "this", "that", "them", "one", "the", "same", "thing"})
+"""Words that name no object of their own as a task's target ("and put it ...")."""
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth")
 
 
@@ -52,8 +54,9 @@ class Said:
 class Reader(Protocol):
     """What the splitter asks of the pipeline about a stretch of an utterance (nlu.understander)."""
 
-    def relations_in(self, text: str) -> int:
-        """How many relation phrases it holds."""
+    def mentions_in(self, text: str) -> list[tuple[str, int, int]] | None:
+        """The pipeline's role phrases in it, (label, start, end) in characters, in order; None if that
+        cannot be said in the text's own characters (it was read with run-together words split)."""
         ...
 
     def says_task(self, text: str) -> bool:
@@ -109,23 +112,30 @@ class TaskSplitter:
             sequenced = opened is not None and not restart and bool(out)
             if opened is not None and reader.says_task(text[opened.end():]):
                 text = text[opened.end():]
-            if reader.relations_in(text) < 2:
+            mentions = reader.mentions_in(text) if self.then.search(text) else []
+            if mentions is not None and sum(label == "RELATION" for label, _, _ in mentions) < 2:
                 out.append(Piece(text, restart, sequenced))
             else:
-                out += self._split(text, restart, sequenced, reader)
+                out += self._split(text, restart, sequenced, reader, mentions)
         if len(out) > 1:
             out = [Piece(self._without_first(p.text), p.restart, p.sequenced) for p in out]
         return out
 
-    def _split(self, text: str, restart: bool, sequenced: bool, reader: Reader) -> list[Piece]:
+    def _split(self, text: str, restart: bool, sequenced: bool, reader: Reader,
+               mentions: list[tuple[str, int, int]] | None) -> list[Piece]:
         matches = list(self.then.finditer(text))
         if not matches:
             return [Piece(text, restart, sequenced)]
         pieces: list[Piece] = []
         start, flags = 0, (restart, sequenced)
         for i, m in enumerate(matches):
-            left = self._without_first(text[start:m.start()])
-            right = text[m.end():matches[i + 1].start() if i + 1 < len(matches) else len(text)]
+            end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
+            if mentions is not None and not _may_join(text, mentions, (start, m.start()), (m.end(), end),
+                                                      m.group("then") is not None):
+                continue  # told by the whole clause's reading, without reading the pieces again
+            # The texts the pieces will have, so the pipeline's reading of them is read once.
+            left = self._without_first(text[start:m.start()].strip(" ,;:-"))
+            right = text[m.end():end].strip(" ,;:-")
             if not left.strip() or not reader.says_task(left) or not reader.says_task(right):
                 continue
             if m.group("then") is None and not (reader.names_target(left, True) and reader.names_target(right, False)):
@@ -138,6 +148,20 @@ class TaskSplitter:
     def _without_first(self, text: str) -> str:
         m = self.first.match(text)
         return text[m.end():] if m is not None else text
+
+
+def _may_join(text: str, mentions: Sequence[tuple[str, int, int]], left: tuple[int, int], right: tuple[int, int],
+              then: bool) -> bool:
+    """Can a connector between `left` and `right` (character ranges) join two tasks, by the whole
+    clause's reading? Both sides need a relation phrase; joined by "and" or a comma, both need an
+    object named before their relation phrase, the right one not a pronoun ("..., behind it")."""
+    sides = [[(label, a, b) for label, a, b in mentions if lo <= a and b <= hi] for lo, hi in (left, right)]
+    if not all(any(label == "RELATION" for label, _, _ in side) for side in sides):
+        return False
+    if then:
+        return True
+    firsts = [side[0] for side in sides]
+    return all(label != "RELATION" for label, _, _ in firsts) and text[firsts[1][1]:firsts[1][2]].lower() not in PRONOUNS
 
 
 def sentences_and_restarts(text: str, restart: re.Pattern[str]) -> list[tuple[str, bool]]:

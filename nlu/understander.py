@@ -24,7 +24,7 @@ from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
-from nlu.tasks import Said, TaskSplitter, sentences_and_restarts, tasks_of
+from nlu.tasks import PRONOUNS, Said, TaskSplitter, sentences_and_restarts, tasks_of
 from nlu.templates import Templates
 from nlu.text import plain
 
@@ -33,7 +33,6 @@ logger = logging.getLogger(__name__)
 _HYPHEN = re.compile(r"(?<=[^\W\d_])-(?=[^\W\d_])")
 _SURROGATE = re.compile("[\ud800-\udfff]")
 
-_PRONOUNS = frozenset({"it", "this", "that", "them", "one", "the", "same", "thing"})
 _NO_OBJECT = frozenset({"here", "there", "please", "now", "then", "thanks"})
 MAX_UTTERANCE_CHARS = 500
 """Longer input is refused with a sentence (parsing cost grows with length; no command is this long)."""
@@ -252,8 +251,19 @@ class _Reader:
     def _parsed(self, text: str) -> Parsed:
         return self.understander._parsed(split_run_together(text, self.lexicon))
 
-    def relations_in(self, text: str) -> int:
-        return sum(m.label == "RELATION" for m in self._parsed(text).mentions)
+    def mentions_in(self, text: str) -> list[tuple[str, int, int]] | None:
+        parsed = self._parsed(text)
+        if parsed.text != text:
+            return None
+        starts, at, low = [], 0, text.lower()
+        for w in parsed.words:  # each word is a piece of the text, in order ("'s" read as "s")
+            at = low.find(w, at)
+            if at < 0:
+                return None
+            starts.append(at)
+            at += len(w)
+        ends = [a + len(w) for a, w in zip(starts, parsed.words)]
+        return [(m.label, starts[m.start], ends[m.end - 1]) for m in parsed.mentions]
 
     def says_task(self, text: str) -> bool:
         # Not says_relation: that one skips "can" after a relation, for "can you".
@@ -263,7 +273,7 @@ class _Reader:
 
     def names_target(self, text: str, pronoun: bool) -> bool:
         parsed = self._parsed(text)
-        return any(m.label == "TARGET" and (pronoun or set(parsed.span(m)) - _PRONOUNS) for m in parsed.mentions)
+        return any(m.label == "TARGET" and (pronoun or set(parsed.span(m)) - PRONOUNS) for m in parsed.mentions)
 
 
 def _small_talk(outcome: Outcome, lexicon: Lexicon) -> bool:
