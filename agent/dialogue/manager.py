@@ -158,7 +158,6 @@ class Placement:
     target: str
     position: Vec3
     """The target's centre before the robot moved it."""
-    relation: str
 
 
 @dataclass(frozen=True)
@@ -266,15 +265,15 @@ class DialogueManager:
         self.pending: PendingTask | None = None
         self.question: Question | None = None
         self.lessons: list[Lesson] = []
+        """The person's learning actions of this session, newest last: what undo takes back."""
         self.queue: list[GroundedCommand] = []
         """Tasks of the last command still to come after the pending one, in the order said (issue 30)."""
-        self.placements: list[Placement] = []
-        """The robot's own placements of this session, newest last: what "put it back" takes back."""
         self._queue_text = ""
         """The utterance the queue's tasks were said in (a demonstration of one is stored with it)."""
+        self.placements: list[Placement] = []
+        """The robot's own placements of this session, newest last: what "put it back" takes back."""
         self.ended = False
         """The person said goodbye: the chat ends, as /quit ends it."""
-        """The person's learning actions of this session, newest last: what undo takes back."""
         self.last_target: str | None = None
         self._held_up: str | None = None
         """The last utterance if it named a relation the robot does not know (carried on once it is taught)."""
@@ -530,11 +529,11 @@ class DialogueManager:
         assert position is not None
         c = self.pending.command
         self._say("executing", **self._task_fields(c))
-        before = self.world.observe().get(c.target).position
         result = self.world.pick_and_place(c.target, [float(v) for v in position])
         self._turn.result = result
-        if result.ok:
-            self.placements.append(Placement(c.target, cast(Vec3, tuple(float(v) for v in before)), c.relation))
+        if result.ok:  # where it stood when the command was given: where "put it back" returns it
+            before = self.working.scene_at(self.pending.t_command).get(c.target).position
+            self.placements.append(Placement(c.target, cast(Vec3, tuple(float(v) for v in before))))
         scene = self._observe_and_log()
         self.pending.t_baseline = self.working.observe(scene)
         if result.ok and unsure is not None:
