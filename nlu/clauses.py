@@ -23,18 +23,42 @@ def _alternation(phrases: Iterable[str]) -> str:
     return "|".join(re.escape(p).replace(r"\ ", r"\s+") for p in sorted(set(phrases), key=len, reverse=True))
 
 
+_TOKEN = re.compile(r"[\w']+|[^\w\s]")
+_REPAIR_DETERMINERS = frozenset({"the", "a", "an", "my", "your", "this"})
+_PRONOUNS = frozenset({"it", "them"})
+_PREPOSITIONS = frozenset({"to", "of", "from", "on", "at", "by", "with"})
+
+
+@dataclass(frozen=True)
+class _Token:
+    word: str
+    start: int
+    end: int
+
+
+def _tokens(text: str) -> list[_Token]:
+    return [_Token(m.group(0).lower(), m.start(), m.end()) for m in _TOKEN.finditer(text)]
+
+
 @dataclass(frozen=True)
 class Clauses:
     restart: re.Pattern[str]
     correct: re.Pattern[str] | None
+    markers: frozenset[tuple[str, ...]] = frozenset()
+    """Self-repair markers ("sorry", "I mean", "er", "make that"): what follows replaces what was said."""
+    phrases: frozenset[tuple[str, ...]] = frozenset()
+    """Every relation phrasing, as words: what a repair of the relation starts with."""
 
     @classmethod
-    def build(cls, path: Path, relation_words: Iterable[str]) -> Clauses:
-        """Compile templates/clauses.txt; `relation_words` are the words a correction may replace."""
+    def build(cls, path: Path, relation_words: Iterable[str], phrases: Iterable[Sequence[str]] = ()) -> Clauses:
+        """Compile templates/clauses.txt; `relation_words` are the words a correction may replace,
+        `phrases` the relation phrasings (as words) a self-repair may replace."""
         lines = [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines()
                  if ln.strip() and not ln.startswith("#")]
         restart = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("restart:")]
         correct = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("correct:")]
+        repair = [ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("repair:")]
+        markers = frozenset(tuple(m.lower().split()) for m in restart + correct + repair)
         words = _alternation(w for w in relation_words if w.isalpha())
         edge = r"(?:^|[,;:.!?]|\s-)\s*"
         marker = rf"\b(?:{_alternation(restart)})\b"
@@ -46,14 +70,108 @@ class Clauses:
         correction = rf"\s*[-,]*\s*\b(?:{_alternation(correct)})\b[\s,]*"
         correct_re = re.compile(
             rf"\b(?P<old>{words})\b(?:(?P<mid>(?:\s+[\w']+){{0,4}}?){correction}|{correction}{said_again})"
-            rf"(?P<new>{words})\b\s*(?:-\s*|,\s*)?", re.IGNORECASE) if words and correct else None
-        return cls(restart_re, correct_re)
+            rf"(?P<new>{words})\b(?(mid)(?=\s*(?:[-,.;!?]|$)))\s*(?:-\s*|,\s*)?", re.IGNORECASE) \
+            if words and correct else None
+        # (After words between, the correction is the word alone: "left of the bowl - no, right";
+        # "left of the apple er right of the apple" is a self-repair of the whole phrase, `repaired`.)
+        return cls(restart_re, correct_re, markers, frozenset(tuple(p) for p in phrases if p))
 
     def corrected(self, text: str) -> str:
-        """ "to the right - I mean left - of the tray" -> "to the left of the tray"."""
-        if self.correct is None:
-            return text
-        return self.correct.sub(lambda m: f"{m['new']}{m['mid'] or ''} ", text).strip()
+        """ "to the right - I mean left - of the tray" -> "to the left of the tray"; then self-repairs
+        of a relation with its reference or of an object (`repaired`)."""
+        if self.correct is not None:
+            text = self.correct.sub(lambda m: f"{m['new']}{m['mid'] or ''} ", text).strip()
+        return self.repaired(text)
+
+    def repaired(self, text: str) -> str:
+        """Self-repairs as people speak: the later relation, object or reference after a repair
+        marker stands, in place of the one said just before it.
+
+        "move the cup left of the plate, sorry, right of it" -> "move the cup right of the plate";
+        "put the fork, no wait, the spoon behind the bowl" -> "put the spoon behind the bowl";
+        "put the cup behind the bowl er no the plate" -> "put the cup behind the plate".
+        A repair that starts with a verb ("..., no wait, put it on the plate") is a restart, left
+        to `split`; words after a marker that are no relation or object phrase are left as said.
+        """
+        for _ in range(4):  # each repair shortens the text; a few per utterance at most
+            toks = _tokens(text)
+            for i in range(2, len(toks)):
+                run = self._marker_run(toks, i)
+                if run is None:
+                    continue
+                new = self._repair(text, toks[:i], toks[run:])
+                if new is not None:
+                    text = new
+                    break
+            else:
+                return text
+        return text
+
+    def _marker_run(self, toks: Sequence[_Token], i: int) -> int | None:
+        """The index after the repair markers starting at toks[i] (with the commas and dashes between
+        them), or None if no marker starts there."""
+        j, found = i, False
+        while j < len(toks):
+            if not toks[j].word[0].isalnum():
+                if toks[j].word in ",-—–.;:!":
+                    j += 1
+                    continue
+                break
+            n = self._marker_at(toks, j)
+            if not n:
+                break
+            j, found = j + n, True
+        return j if found and toks[i].word[0].isalnum() else None
+
+    def _marker_at(self, toks: Sequence[_Token], j: int) -> int:
+        words = tuple(t.word for t in toks[j:j + 4])
+        return max((len(m) for m in self.markers if words[:len(m)] == m), default=0)
+
+    def _phrase_at(self, words: Sequence[str], i: int) -> int:
+        """The length of the longest relation phrasing starting at words[i] (0 if none)."""
+        return max((len(p) for p in self.phrases if tuple(words[i:i + len(p)]) == p), default=0)
+
+    def _repair(self, text: str, before: Sequence[_Token], after: Sequence[_Token]) -> str | None:
+        said = [t for t in before if t.word[0].isalnum()]
+        new = [t for t in after]
+        while new and not new[0].word[0].isalnum():
+            new = new[1:]
+        if len(said) < 2 or not new:
+            return None
+        words = [t.word for t in said]
+        later = [t.word for t in new]
+        rest = text[new[0].start:]
+        # The object said just before the marker: "the bowl" in "behind the bowl, sorry, ...".
+        np_at = self._last_noun_phrase(words)
+        if self._phrase_at(later, 0):  # a relation said again: "..., sorry, right of it"
+            at = max((i for i in range(len(words)) if self._phrase_at(words, i)), default=None)
+            if at is None or np_at is not None and np_at < at:
+                return None
+            reference = text[said[np_at].start:said[-1].end] if np_at is not None else ""
+            n = self._phrase_at(later, 0)
+            if reference and not any(w.isalnum() for w in later[n:]):
+                rest = text[new[0].start:new[n - 1].end] + " " + reference + text[new[n - 1].end:]
+            elif reference:
+                pronoun = next((t for t in new[n:] if t.word in _PRONOUNS), None)
+                if pronoun is not None:
+                    rest = text[new[0].start:pronoun.start] + reference + text[pronoun.end:]
+            return text[:said[at].start] + rest
+        k = 1 if later[0] in _PREPOSITIONS and len(later) > 1 else 0
+        if later[k] in _REPAIR_DETERMINERS and np_at is not None:  # "..., no, the plate"
+            if k and (np_at == 0 or words[np_at - 1] != later[0]):
+                return None  # "near the bowl, sorry, to the plate" names another relation
+            return text[:said[np_at].start] + text[new[k].start:]
+        return None
+
+    def _last_noun_phrase(self, words: Sequence[str]) -> int | None:
+        """Where the noun phrase that ends `words` starts ("the cereal box"), if they end in one."""
+        for d in range(len(words) - 1, max(-1, len(words) - 6), -1):
+            if words[d] in _REPAIR_DETERMINERS:
+                tail = words[d + 1:]
+                if tail and all(w.isalnum() and not self._phrase_at(words, d + 1 + k) for k, w in enumerate(tail)):
+                    return d
+                return None
+        return None
 
     def split(self, text: str) -> list[str]:
         """The clauses of an utterance, in order, without empty ones."""

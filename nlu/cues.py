@@ -25,19 +25,29 @@ class CueSpotter:
     cue: re.Pattern[str]
     correction: re.Pattern[str]
     homophones: dict[str, str] = field(default_factory=dict)
-    """Read "put it hear" as "put it here"."""
+    """Read "put it hear" as "put it here"; a key "^know" applies to the first word only."""
+    fillers: frozenset[str] = frozenset()
+    """Hesitations ("uh", "like", "yeah"): a cue said among them is still a cue ("um... there")."""
 
     @classmethod
     def from_patterns(cls, cues: tuple[str, ...], corrections: tuple[str, ...],
-                      homophones: dict[str, str] | None = None) -> CueSpotter:
+                      homophones: dict[str, str] | None = None, fillers: tuple[str, ...] = ()) -> CueSpotter:
         def whole(patterns: tuple[str, ...]) -> re.Pattern[str]:
             return re.compile(r"(?<![\w'])(?:" + "|".join(f"(?:{p})" for p in patterns) + r")(?![\w'])")
 
-        return cls(whole(cues), whole(corrections), dict(homophones or {}))
+        return cls(whole(cues), whole(corrections), dict(homophones or {}),
+                   frozenset(f for f in fillers if " " not in f))
 
     def spot(self, text: str) -> Cue | None:
-        """The cue the utterance gives, if it contains a cue phrase; None otherwise."""
-        t = " ".join(self.homophones.get(w, w) for w in normalise(text).split()).replace("'", "")
-        if not self.cue.search(t):
-            return None
-        return Cue(correction=bool(self.correction.search(t)))
+        """The cue the utterance gives, if it contains a cue phrase; None otherwise. Fillers are
+        dropped only if the words as said hold no cue ("like this" is a cue, "um... there" too)."""
+        words = normalise(text).split()
+        said = [self.homophones.get(w, w) for w in words]
+        first = next((i for i, w in enumerate(words) if w not in self.fillers), None)
+        if first is not None and "^" + words[first] in self.homophones:  # "know, put it here", "uh know, here"
+            said[first] = self.homophones["^" + words[first]]
+        for t in (" ".join(said), " ".join(w for w in said if w not in self.fillers)):
+            t = t.replace("'", "")
+            if self.cue.search(t):
+                return Cue(correction=bool(self.correction.search(t)))
+        return None

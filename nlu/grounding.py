@@ -10,10 +10,11 @@ the relation phrase. "it" means the caller's `context_target`.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Sequence, cast
 
+from agent.core.catalogue import CATALOGUE
 from agent.core.outcomes import GroundedCommand, NluError
 from agent.core.relations import RelationRegistry, RelationSpec
 from nlu.mentions import Parsed
@@ -65,6 +66,17 @@ class Lexicon:
     """Phrasing -> the relation it means after a verb of moving: "move it away from" is farther."""
     moving_verbs: frozenset[str] = field(default=frozenset())
     """Verbs that move an object from where it is ("move", "push", "slide"), unlike "put"."""
+    object_words: frozenset[str] = field(default=frozenset())
+    """Nouns that name objects (the catalogue's names and aliases, objects.txt): after a scene name
+    such a noun makes another object ("the tea towel"); any other word does not ("the remote control")."""
+    small: tuple[tuple[str, ...], ...] = ()
+    """Degree words of a small change ("a bit", "slightly"): a dynamic relation's degree "small"."""
+    comparative: dict[tuple[str, str], str] = field(default_factory=dict)
+    """(comparative word, relation said) -> the relation meant: ("more", close_to) -> closer."""
+    negated: dict[str, str] = field(default_factory=dict)
+    """Relation -> the relation its negation means when nothing else is said: close_to -> far_from."""
+    modifier_words: frozenset[str] = field(default=frozenset())
+    """Words of modifiers.txt that are no relation word: never typo-corrected into one ("upright")."""
 
     @classmethod
     def build(cls, templates: Templates, registry: RelationRegistry) -> Lexicon:
@@ -80,7 +92,7 @@ class Lexicon:
             phrases[s.id] = tuple(sorted((p for p in said if p), key=lambda p: (-len(p), p)))
             keywords[s.id] = known.keywords if known else ()
         skippable = {w for line in templates.verbs + templates.fillers + templates.polite_before
-                     + templates.polite_after for w in words_of(line)}
+                     + templates.polite_after for w in words_of(line)} | templates.modifiers.words()
         vocabulary = {w for ps in phrases.values() for p in ps for w in p} | {w for ks in keywords.values() for w in ks}
         return cls(specs, phrases, keywords, frozenset(templates.adjectives), frozenset(skippable),
                    dict(templates.messages), frozenset(vocabulary),
@@ -94,10 +106,30 @@ class Lexicon:
                    {w: r.id for r in templates.relations.values() for w in r.gap_words if r.id in specs},
                    frozenset(w for r in templates.relations.values() for w in r.gap_nouns),
                    {words_of(p): r.id for r in templates.relations.values() for p in r.moved if r.id in specs},
-                   frozenset(w for r in templates.relations.values() for w in r.moving_verbs))
+                   frozenset(w for r in templates.relations.values() for w in r.moving_verbs),
+                   _object_words(templates), tuple(words_of(p) for p in templates.modifiers.small),
+                   _comparatives(templates, specs),
+                   {said: meant for said, meant in templates.modifiers.negated if said in specs and meant in specs},
+                   templates.modifiers.all_words() - vocabulary)
 
     def say(self, key: str, **fields: object) -> str:
         return self.messages[key].format(**fields)
+
+    @property
+    def dynamic(self) -> frozenset[str]:
+        """Relations said as comparatives (closer, farther): the ones a degree word gives a degree."""
+        return frozenset(self.comparative.values())
+
+
+def _object_words(templates: Templates) -> frozenset[str]:
+    names = [e.name for e in CATALOGUE.values()] + [a for e in CATALOGUE.values() for a in e.aliases]
+    return frozenset(w for name in names + list(templates.objects) for w in words_of(name)[-1:]
+                     if w not in DETERMINERS and len(w) > 2)
+
+
+def _comparatives(templates: Templates, specs: dict[str, RelationSpec]) -> dict[tuple[str, str], str]:
+    """("more", "close_to") -> "closer" from modifiers.txt's comparative: lines (known relations only)."""
+    return {(w, said): meant for w, said, meant in templates.modifiers.comparatives if said in specs and meant in specs}
 
 
 def _contains(words: Sequence[str], phrase: Sequence[str]) -> bool:
@@ -109,7 +141,7 @@ def match_relation(words: Sequence[str], lex: Lexicon) -> str | None:
     """The relation id a phrase means: exact phrasing, then the longest phrasing it contains, then a
     keyword; each tried again after correcting typos against the relation words."""
     said = [w for w in words if is_word(w)]
-    corrected = [c for w in said for c in _correct(w, lex.relation_vocabulary)]
+    corrected = [c for w in said for c in ((w,) if w in lex.modifier_words else _correct(w, lex.relation_vocabulary))]
     for ws in (said, corrected):
         for rid, ps in lex.phrases.items():
             if tuple(ws) in ps:
@@ -185,8 +217,8 @@ def split_run_together(text: str, lex: Lexicon) -> str:
     def split(m: re.Match[str]) -> str:
         w = m.group(0)
         low = w.lower()
-        if low in lex.relation_vocabulary or len(low) < 5:
-            return w
+        if low in lex.relation_vocabulary or low in lex.modifier_words or len(low) < 5:
+            return w  # "upright" is no "up right"
         for i in range(2, len(low) - 1):
             if low[:i] in lex.relation_vocabulary and low[i:] in lex.relation_vocabulary:
                 return f"{w[:i]} {w[i:]}"
@@ -262,8 +294,8 @@ def _parts(words: Sequence[str], start: int, end: int) -> list[tuple[int, int]]:
 
 def _relation_like(said: Sequence[str], lex: Lexicon) -> bool:
     """Words that are (misspelt) relation words, which the NER took for an object: "the rigth of"."""
-    return bool(said) and all(w in lex.relation_vocabulary or _closest(w, lex.relation_vocabulary) != w
-                              for w in said)
+    return bool(said) and all(w in lex.relation_vocabulary or w not in lex.modifier_words
+                              and _closest(w, lex.relation_vocabulary) != w for w in said)
 
 
 def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene: SceneNames, lex: Lexicon) -> list[_Obj]:
@@ -286,9 +318,11 @@ def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene:
             other = [words[i] for i in range(a, m.start) if is_word(words[i]) and words[i] not in DETERMINERS
                      and words[i] not in lex.adjectives and words[i] not in lex.skippable]
             # "the tea towel" with a tea in the scene: a noun after the name makes it another object.
+            # Any other word after it is a modifier ("the mug squarely") or part of the name said in
+            # full ("the remote control" for the remote).
             after = [w for w in words[m.end:b] if is_word(w) and w not in lex.skippable and w not in _CUE_WORDS
                      and w != "s" and w not in lex.gap_words and w not in lex.adjectives
-                     and not _relation_like([w], lex)]
+                     and not _relation_like([w], lex) and w in lex.object_words]
             if (m.partial and other) or after:
                 out.append(_Obj(a, b, role, said=" ".join(other + list(words[m.start:b])), determined=True))
                 continue
@@ -345,7 +379,8 @@ def _find_objects_in_sentence(parsed: Parsed, scene: SceneNames, lex: Lexicon) -
             objs += _object_phrase(words, m.start, m.end, m.label, scene, lex)
     for f in find_objects(words, scene, fuzzy=False):
         span = range(f.start, f.end)
-        single_common = f.end - f.start == 1 and words[f.start] in lex.skippable  # "can you ..."
+        single_common = f.end - f.start == 1 and words[f.start] in lex.skippable \
+            and not (f.start > 0 and words[f.start - 1] in ARTICLES)  # "can you ...", but "the can"
         # A relation mention may have swallowed the reference ("to the cup"), never a relation word.
         free = all(not covered[i] or (in_relation[i] and words[i] not in lex.relation_vocabulary) for i in span)
         if free and not single_common:
@@ -386,19 +421,24 @@ class _Choice:
     """Two different asserted relations: the person must say which."""
 
 
-_NEGATORS = frozenset({"not", "n't", "nt", "never", "rather", "instead", "nor"})
+_NEGATORS = frozenset({"not", "n't", "nt", "never", "rather", "instead", "nor", "nowhere"})
 _CLAUSE_EDGES = frozenset({",", "but", ";", "-", "and", ".", ":"})
 
 
 def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_Said]:
     """Every RELATION mention with its relation, whether it is negated, and the objects after it."""
     words = parsed.words
-    mentions = sorted((m for m in parsed.mentions if m.label == "RELATION"), key=lambda m: m.start)
+    named = [o for o in objs if o.name is not None]
+    # A scene object the NER called a relation ("the laptop") is the object, not a phrase.
+    mentions = sorted((m for m in parsed.mentions if m.label == "RELATION" and not (
+        m.relation_id is None and any(m.start <= o.start and o.end <= m.end for o in named)
+        and match_relation(parsed.span(m), lex) is None)), key=lambda m: m.start)
     out: list[_Said] = []
     previous_end = 0
     for k, m in enumerate(mentions):
         rid = m.relation_id if m.relation_id in lex.specs else match_relation(parsed.span(m), lex)
         rid = _after_moving(parsed.span(m), words, rid, lex)
+        rid = _compared(words, m.start, m.end, _said_from(objs, m.start, previous_end), rid, lex)
         start = m.start
         # "the plate's left side": the possessor before "'s" is the reference.
         owner = [o for o in objs if o.end == m.start - 1 and words[m.start - 1] == "s" and o.role != "TARGET"]
@@ -409,7 +449,8 @@ def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_S
         else:
             objects = tuple(o for o in objs if m.end <= o.start < nxt and o.role != "TARGET")
         out.append(_Said(rid, start, m.end, " ".join(_content(words, m.start, m.end)), negated, objects, bool(owner)))
-        previous_end = m.end
+        if rid is not None:  # "not anywhere" labelled alone still negates the phrase after it
+            previous_end = m.end
     # "on the plate's left side": "on" only introduces the possessor, the side word is the relation.
     owned = {o for p in out if p.possessive for o in p.objects}
     return [p for p in out if p.possessive or not p.objects or not set(p.objects) <= owned]
@@ -425,6 +466,44 @@ def _after_moving(phrase: Sequence[str], words: Sequence[str], rid: str | None, 
     moved = lex.moved.get(longest)  # "far away from" is itself a phrasing: it keeps its relation
     verb = next((w for w in words if w in lex.verbs or w in lex.moving_verbs), None)
     return moved if moved is not None and verb in lex.moving_verbs else rid
+
+
+def _said_from(objs: Sequence[_Obj], start: int, previous_end: int) -> int:
+    """Where the words said about a relation phrase begin: after the object or phrase before it,
+    at most four words back ("the cup *a bit more* near the bowl")."""
+    ends = [o.end for o in objs if o.end <= start]
+    return max([previous_end, start - 4] + ends[-1:])
+
+
+def _compared(words: Sequence[str], start: int, end: int, lo: int, rid: str | None, lex: Lexicon) -> str | None:
+    """A comparative made of "more"/"less" and a relation phrase: "more near" and "less far from"
+    are closer, "more away from" and "less close to" farther. A phrasing that holds the word
+    itself ("make less space between", "more distant from") keeps its own relation."""
+    if rid is None:
+        return None
+    inside = [w for w in words[start:end] if is_word(w)]
+    whole = tuple(w for w in inside if w not in DETERMINERS)
+    said = list(words[lo:start]) + ([] if any(whole in ps for ps in lex.phrases.values()) else inside)
+    for w in reversed(said):
+        meant = lex.comparative.get((w, rid))
+        if meant is not None:
+            return meant
+    return rid
+
+
+def _degree(parsed: Parsed, choice: _Choice, objs: Sequence[_Obj], lex: Lexicon) -> str | None:
+    """ "small" for a dynamic relation said with a small-degree word ("a bit closer", "slightly
+    farther", "a touch less far"); static relations and plain comparatives have none."""
+    if choice.rid not in lex.dynamic or choice.at < 0:
+        return None
+    words = parsed.words
+    end = next((m.end for m in parsed.mentions if m.label == "RELATION" and m.start <= choice.at < m.end),
+               min(len(words), choice.at + 4))
+    # ... or after its references, to the end of the clause: "towards the salt a little".
+    stop = next((i for i in range(end, len(words)) if words[i] in _CLAUSE_EDGES - {"and"}), len(words))
+    said = tuple(words[_said_from(objs, choice.at, 0):end]) + tuple(
+        w for i, w in enumerate(words[end:stop], end) if not any(o.start <= i < o.end for o in objs))
+    return "small" if any(_contains(said, p) for p in lex.small) else None
 
 
 def _negated(words: Sequence[str], start: int, since: int = 0) -> bool:
@@ -480,6 +559,11 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
     ("beside the plate, on its left"), and two different relations are a question back."""
     words = parsed.words
     said = _phrases_said(parsed, objs, lex)
+    if not any(p.rid is not None and not p.negated for p in said):
+        # Only a negated phrase: "not close to the bowl" is far from it, "not far from" close to it
+        # (`negated:` of commands/<relation>.txt); any other negated relation is asked back.
+        said = [replace(p, rid=lex.negated[p.rid], negated=False) if p.negated and p.rid in lex.negated else p
+                for p in said]
     excluded = {o for o in objs if _is_surface(o, lex)}
     excluded |= {o for p in said if p.rid is not None and p.negated for o in p.objects}
     kept = [p for p in said if p.rid is not None and not p.negated]
@@ -554,7 +638,7 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     `earlier_reference` what a reference "it" means there ("on the left of the bowl - no wait - on
     the right of it").
     """
-    parsed = Parsed(parsed.text, tuple(lex.homophones.get(w, w) for w in parsed.words), parsed.mentions)
+    parsed = Parsed(parsed.text, spoken(parsed.words, lex), parsed.mentions)
     words = parsed.words
     objects_text = _join(scene.names)
     if not any(is_word(w) for w in words):
@@ -580,12 +664,14 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
             return NluError("unknown_object", lex.say("unknown_object_empty_scene", name=o.said))
         return NluError("unknown_object", lex.say("unknown_object", name=o.said, objects=objects_text))
 
-    hard = [o for o in unknown if o.determined]
+    hard = [o for o in unknown if o.determined and not _aside(o, words, grounded, choice, lex)]
     if hard:
         return unknown_object(hard[0])
     if choice.rivals:
         return _two_relations(choice.rivals, grounded, lex, context_target)
     outcome = _command(parsed, grounded, choice, scene, lex, context_target, antecedent, implied_target)
+    if isinstance(outcome, GroundedCommand) and outcome.relation in lex.dynamic:
+        outcome = replace(outcome, degree=_degree(parsed, choice, objs, lex))
     # An unknown word without an article may be a filler the NER mislabelled ("so yeah put ..."):
     # it only matters if the command does not work out without it, and is part of the relation
     # phrase if it stands in it ("put the can diagonal to the book").
@@ -596,6 +682,38 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
     if unknown and isinstance(outcome, NluError) and outcome.error in explains:
         return unknown_object(unknown[0])
     return outcome
+
+
+_PREPOSITIONS = frozenset({"to", "of"})
+
+
+def spoken(words: Sequence[str], lex: Lexicon) -> tuple[str, ...]:
+    """The words meant where a speech recogniser wrote a homophone: "rite" -> right, "serial" ->
+    cereal. One meaning a preposition ("two"/"too" -> to) only before a determiner or a relation
+    word ("two the left of", "closer too the bowl"), so "the two cups" and "too far" stay as said."""
+    out = []
+    for i, w in enumerate(words):
+        meant = lex.homophones.get(w, w)
+        if meant in _PREPOSITIONS and meant != w:
+            nxt = words[i + 1] if i + 1 < len(words) else ""
+            meant = meant if nxt in DETERMINERS or nxt in lex.relation_vocabulary and nxt not in _PREPOSITIONS else w
+        out.append(meant)
+    return tuple(out)
+
+
+def _aside(o: _Obj, words: Sequence[str], grounded: Sequence[_Obj], choice: _Choice, lex: Lexicon) -> bool:
+    """An unknown noun phrase that stands outside the command: in a preamble before the verb, with
+    the object to move named after it ("would you be *a star* and put the cup ..."), or in a
+    phrase after the references that starts with other words ("..., facing *the same way*")."""
+    verb = next((i for i, w in enumerate(words) if w in lex.verbs and i > o.end), None)
+    if verb is not None and (choice.at < 0 or verb < choice.at) \
+            and any(g.name and verb < g.start < max(choice.at, verb + 1) for g in grounded):
+        return True
+    before = [g for g in grounded if g.name and choice.at >= 0 and choice.at < g.end <= o.start]
+    if not before:
+        return False
+    between = [w for w in words[before[-1].end:o.start] if is_word(w) and w not in DETERMINERS]
+    return bool(between) and not any(w in SEPARATORS or w in lex.relation_vocabulary for w in between)
 
 
 def objects_named(parsed: Parsed, scene: SceneNames) -> tuple[str | None, str | None]:
@@ -661,6 +779,13 @@ def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneName
     if not targets:
         if loose and loose[-1].start > r_at and len(refs) + len(loose) > spec.min_references:
             targets = [loose[-1]]  # "between the fork and the spoon, put the plate"
+    if relation_first and len(targets) > 1:
+        # "Between the fork and the spoon, put the plate": the object after the verb is the one to
+        # move, those between the relation and the verb are its references, whatever the NER said.
+        verb = next((i for i in range(max(r_at, 0), len(parsed.words)) if parsed.words[i] in lex.verbs), None)
+        moved = [o for o in targets if verb is not None and o.start > verb]
+        if moved and len(moved) < len(targets):
+            refs, targets = refs + [o for o in targets if o not in moved], moved
     refs = sorted([o for o in refs + loose if o not in targets and o.start >= r_at], key=lambda o: o.start)
     if len(targets) > 1 and not choice.gap and any(o.start < r_at for o in targets):
         # The NER called a reference a target: the object to move stands before the relation.

@@ -23,7 +23,7 @@ T = TypeVar("T")
 
 TARGET, RELATION, REFERENCE = "TARGET", "RELATION", "REFERENCE"
 LABELS = (TARGET, RELATION, REFERENCE)
-SYNTHESIS_VERSION = 2
+SYNTHESIS_VERSION = 3
 """Bump when the sampling below changes, so a model trained by an older version is seen as stale."""
 
 
@@ -198,10 +198,14 @@ class Synthesiser:
             and self._chance(0.12)
         b = _Builder()
         if frame.startswith("{verb}") and self._chance(0.45):
-            b.add(self._pick(self.t.polite_before))
+            b.add(self._preamble())
         pieces = [p for p in _SLOT.split(frame) if p.strip()]
         slots = set(_SLOT.findall(frame))
+        previous = ""
         for piece in pieces:
+            if piece == "relation" and previous == "target" and self._chance(0.15):
+                b.add(self._modifier())  # "put the mug squarely behind the kettle": no role
+            previous = piece
             if piece in slots:
                 if piece == "verb":
                     b.add(self._verb())
@@ -233,9 +237,35 @@ class Synthesiser:
             else:
                 for chunk in piece.strip().split(" "):
                     b.add(chunk)
+        if pieces and pieces[-1] in ("refs", "ref") and self._chance(0.1):
+            if self._chance(0.5):
+                b.add(",")
+            b.add(self._trailing())  # "..., handle facing me"
         if self._chance(0.2):
             b.add(self._pick(self.t.polite_after))
         return self._surface(b.build())
+
+    def _preamble(self) -> str:
+        """An opening: mostly politeness ("could you"), now and then one with a noun ("be a star and")."""
+        m = self.t.modifiers
+        if m.preambles and self._chance(0.2):
+            return self._filled(self._pick(m.preambles))
+        return self._pick(self.t.polite_before)
+
+    def _modifier(self) -> str:
+        """A degree word, manner adverb or comparative word said before the relation ("slightly")."""
+        m = self.t.modifiers
+        pool = m.small + m.manner + m.comparative_words
+        return self._pick(pool) if pool else ""
+
+    def _trailing(self) -> str:
+        m = self.t.modifiers
+        return self._filled(self._pick(m.trailing)) if m.trailing else ""
+
+    def _filled(self, template: str) -> str:
+        """A modifier template with its {slot}s filled from modifiers.txt's lines of that name."""
+        fillers = self.t.modifiers.slots
+        return _SLOT.sub(lambda s: self._pick(fillers[s.group(1)]) if fillers.get(s.group(1)) else "", template)
 
     def incomplete(self) -> Annotated:
         """A command missing its relation, target or references: the NER must not invent them."""

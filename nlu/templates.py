@@ -10,7 +10,7 @@ nothing imports spaCy.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from agent.core.template_files import read_toml
@@ -31,6 +31,7 @@ TRAINING_FILES: tuple[str, ...] = (
     "cues.txt",
     "sides.txt",
     "places.txt",
+    "modifiers.txt",
 )
 """Files (besides commands/*.txt) the trained NER depends on; their hash marks a stale model."""
 
@@ -60,6 +61,51 @@ class RelationPhrases:
 
 
 @dataclass(frozen=True)
+class Modifiers:
+    """templates/modifiers.txt: words and phrases that fill no role (issue 30)."""
+
+    small: tuple[str, ...] = ()
+    """Degree words of a small change ("a bit", "slightly")."""
+    manner: tuple[str, ...] = ()
+    """Adverbs said before the relation ("squarely", "neatly")."""
+    trailing: tuple[str, ...] = ()
+    """Phrases after the references, with {slot}s filled from `slots`."""
+    preambles: tuple[str, ...] = ()
+    """Openings with a noun ("would you be {noun} and")."""
+    slots: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """Slot name -> fillers ("part" -> handle, label, ...; "noun" -> a star, a bother, ...)."""
+    comparatives: tuple[tuple[str, str, str], ...] = ()
+    """(word, relation said, relation meant): ("more", "close_to", "closer"), ("less", "far_from", "closer")."""
+    negated: tuple[tuple[str, str], ...] = ()
+    """(relation said, relation meant) when only a negated one is said: ("close_to", "far_from")."""
+
+    @classmethod
+    def read(cls, lines: list[str]) -> Modifiers:
+        return cls(tuple(_tagged(lines, "small")), tuple(_tagged(lines, "manner")), tuple(_tagged(lines, "trailing")),
+                   tuple(_tagged(lines, "preamble")),
+                   {k: tuple(_tagged(lines, k)) for k in ("part", "way", "pose", "touch", "place", "noun")},
+                   tuple((w, said, meant) for w, said, meant in (ln.split() for ln in _tagged(lines, "comparative"))),
+                   tuple((said, meant) for said, meant in (ln.split() for ln in _tagged(lines, "negated"))))
+
+    @property
+    def comparative_words(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(w for w, _, _ in self.comparatives))
+
+    def all_words(self) -> frozenset[str]:
+        """Every word said in a modifier or trailing phrase ("upright", "facing"): words that are
+        never a misspelt relation word, though "upright" is two letters from "right"."""
+        phrases = (self.small + self.manner + self.comparative_words + self.preambles + self.trailing
+                   + tuple(p for v in self.slots.values() for p in v))
+        return frozenset(w for p in phrases for w in re.findall(r"[^\W_{}]+", p.lower()))
+
+    def words(self) -> frozenset[str]:
+        """The words of degree words, manner adverbs and preambles with their nouns ("star", "bother"):
+        none of them names an object, wherever the NER puts it."""
+        phrases = self.small + self.manner + self.comparative_words + self.preambles + self.slots.get("noun", ())
+        return frozenset(w for p in phrases for w in re.findall(r"[^\W_]+", p.lower()) if w not in ("a", "an", "the"))
+
+
+@dataclass(frozen=True)
 class Templates:
     relations: dict[str, RelationPhrases]
     frames: tuple[str, ...]
@@ -84,6 +130,8 @@ class Templates:
     """Phrases that fill no role ("on the counter", "in about an hour")."""
     surfaces: frozenset[str] = frozenset()
     """Words for the support surface ("table", "counter"): never an object unless the scene has one."""
+    modifiers: Modifiers = field(default_factory=Modifiers)
+    """Degree words, manner adverbs, trailing phrases and preambles (templates/modifiers.txt)."""
 
     @classmethod
     def load(cls, directory: Path | None = None) -> Templates:
@@ -129,6 +177,7 @@ class Templates:
             refined_by_sides=tuple(w for line in _tagged(_lines(d / "sides.txt"), "refines") for w in line.split()),
             places=tuple(line for line in places if not _TAG.match(line)),
             surfaces=frozenset(w for line in _tagged(places, "surface") for w in line.split()),
+            modifiers=Modifiers.read(_lines(d / "modifiers.txt")) if (d / "modifiers.txt").is_file() else Modifiers(),
         )
 
 

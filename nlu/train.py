@@ -144,6 +144,20 @@ def _not_ours(output: Path) -> str | None:
     return None
 
 
+def _scores_in_label_order(meta_path: Path) -> dict[str, Any]:
+    """meta.json with its per-label scores in label order. spaCy adds a label to them when it
+    first meets it, and a label first met among wrongly predicted spans comes out of a set, in
+    an order that depends on the hash seed: the same model would be written two ways."""
+    meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    performance = meta.get("performance")
+    if isinstance(performance, dict):
+        for key, value in performance.items():
+            if key.endswith("_per_type") and isinstance(value, dict):
+                performance[key] = dict(sorted(value.items()))
+        write_atomically(meta_path, lambda fh: fh.write(json.dumps(meta, indent=2) + "\n"))
+    return dict(meta)
+
+
 def train_model(
     output: Path,
     templates_dir: Path | None = None,
@@ -176,7 +190,7 @@ def train_model(
         logger.info("training on %d sentences (dev %d)", len(train_sents), len(dev_sents))
         train(CONFIG_PATH, work / "out", use_gpu=-1, overrides=overrides)
         best = work / "out" / "model-best"
-        meta = json.loads((best / "meta.json").read_text(encoding="utf-8"))
+        meta = _scores_in_label_order(best / "meta.json")
         record["dev_scores"] = {k: v for k, v in meta.get("performance", {}).items() if k.startswith("ents")}
         _forget_corpus_paths(best / "config.cfg")
         write_atomically(best / RECORD_NAME, lambda fh: fh.write(json.dumps(record, indent=2, sort_keys=True) + "\n"))

@@ -80,7 +80,7 @@ class SpacyUnderstander:
             return
         self._templates = Templates.load(self.templates_dir)
         self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
-                                              self._templates.homophones)
+                                              self._templates.homophones, self._templates.fillers)
         self._requests = RequestGrammar.load((self.templates_dir or templates_dir()) / "requests.toml")
         self._nlp = pipeline.load(self.model_path)
         self._build_lexicon()
@@ -98,7 +98,8 @@ class SpacyUnderstander:
         pipeline.set_relation_phrases(
             self._nlp, {rid: [" ".join(p) for p in ps] for rid, ps in self._lexicon.phrases.items()})
         words = {w for ks in self._lexicon.keywords.values() for w in ks}
-        self._clauses = Clauses.build((self.templates_dir or templates_dir()) / "clauses.txt", words)
+        self._clauses = Clauses.build((self.templates_dir or templates_dir()) / "clauses.txt", words,
+                                      [p for ps in self._lexicon.phrases.values() for p in ps])
         self._answers.clear()  # what an utterance means depends on the relations known
         self._parses.clear()  # the ruler's phrases changed
         return self._lexicon

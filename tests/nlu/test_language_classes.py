@@ -78,7 +78,7 @@ def test_5_the_asserted_relation_wins_over_a_negated_or_corrected_one(understand
 def test_6_dynamic_relations_in_plain_words(understander):
     _check(understander, [
         ("move the cup towards the bowl", C("cup", "closer", ("bowl",))),
-        ("move the cup a touch closer to the bowl", C("cup", "closer", ("bowl",))),
+        ("move the cup a touch closer to the bowl", C("cup", "closer", ("bowl",), "small")),
         ("increase the gap between the fork and the knife", C("fork", "farther", ("knife",))),
         ("reduce the distance between the fork and the knife", C("fork", "closer", ("knife",))),
         ("make the gap between the fork and the knife bigger", C("fork", "farther", ("knife",))),
@@ -90,7 +90,7 @@ def test_6_away_from_after_a_verb_of_moving_is_farther_and_otherwise_far_from(un
     _check(understander, [
         ("move the fork away from the knife", C("fork", "farther", ("knife",))),
         ("Push the milk away from the bowl.", C("milk", "farther", ("bowl",))),
-        ("could you slide the spoon a bit away from the plate", C("spoon", "farther", ("plate",))),
+        ("could you slide the spoon a bit away from the plate", C("spoon", "farther", ("plate",), "small")),
         ("away from the tray, shift the cup", C("cup", "farther", ("tray",))),
         ("put the fork away from the knife", C("fork", "far_from", ("knife",))),
         ("keep the milk away from the bowl", C("milk", "far_from", ("bowl",))),

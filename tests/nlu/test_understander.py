@@ -47,14 +47,14 @@ def test_construction_loads_nothing():
 def test_every_phrasing_of_every_relation_is_understood(understander, rid, phrase):
     refs = _refs(rid)
     out = understander.understand(f"Put the cup {phrase} {_said(refs)}.", SCENE)
-    assert out == GroundedCommand("cup", rid, refs)
+    assert out == GroundedCommand("cup", rid, refs, out.degree)  # "a bit closer" also says how much (degree)
 
 
 @pytest.mark.parametrize("rid,phrase", PHRASINGS[::3], ids=[f"{r}:{p}" for r, p in PHRASINGS[::3]])
 def test_every_relation_is_understood_with_the_relation_first(understander, rid, phrase):
     refs = _refs(rid)
     out = understander.understand(f"{phrase} {_said(refs)}, place the bowl", SCENE)
-    assert out == GroundedCommand("bowl", rid, refs)
+    assert out == GroundedCommand("bowl", rid, refs, out.degree)
 
 
 def test_word_order_does_not_matter(understander):
