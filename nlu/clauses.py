@@ -48,6 +48,9 @@ class Clauses:
     """Self-repair markers ("sorry", "I mean", "er", "make that"): what follows replaces what was said."""
     phrases: frozenset[tuple[str, ...]] = frozenset()
     """Every relation phrasing, as words: what a repair of the relation starts with."""
+    marker_starts: frozenset[str] = frozenset()
+    phrase_starts: frozenset[str] = frozenset()
+    """The first words of the markers and phrasings (most words start none)."""
 
     @classmethod
     def build(cls, path: Path, relation_words: Iterable[str], phrases: Iterable[Sequence[str]] = ()) -> Clauses:
@@ -74,7 +77,9 @@ class Clauses:
             if words and correct else None
         # (After words between, the correction is the word alone: "left of the bowl - no, right";
         # "left of the apple er right of the apple" is a self-repair of the whole phrase, `repaired`.)
-        return cls(restart_re, correct_re, markers, frozenset(tuple(p) for p in phrases if p))
+        said = frozenset(tuple(p) for p in phrases if p)
+        return cls(restart_re, correct_re, markers, said, frozenset(m[0] for m in markers if m),
+                   frozenset(p[0] for p in said))
 
     def corrected(self, text: str) -> str:
         """ "to the right - I mean left - of the tray" -> "to the left of the tray"; then self-repairs
@@ -124,11 +129,16 @@ class Clauses:
         return j if found and toks[i].word[0].isalnum() else None
 
     def _marker_at(self, toks: Sequence[_Token], j: int) -> int:
+        if toks[j].word not in self.marker_starts:
+            return 0
         words = tuple(t.word for t in toks[j:j + 4])
         return max((len(m) for m in self.markers if words[:len(m)] == m), default=0)
 
+
     def _phrase_at(self, words: Sequence[str], i: int) -> int:
         """The length of the longest relation phrasing starting at words[i] (0 if none)."""
+        if i >= len(words) or words[i] not in self.phrase_starts:
+            return 0
         return max((len(p) for p in self.phrases if tuple(words[i:i + len(p)]) == p), default=0)
 
     def _repair(self, text: str, before: Sequence[_Token], after: Sequence[_Token]) -> str | None:

@@ -322,7 +322,7 @@ def _object_phrase(words: Sequence[str], start: int, end: int, role: str, scene:
             # full ("the remote control" for the remote).
             after = [w for w in words[m.end:b] if is_word(w) and w not in lex.skippable and w not in _CUE_WORDS
                      and w != "s" and w not in lex.gap_words and w not in lex.adjectives
-                     and not _relation_like([w], lex) and w in lex.object_words]
+                     and w in lex.object_words and not _relation_like([w], lex)]
             if (m.partial and other) or after:
                 out.append(_Obj(a, b, role, said=" ".join(other + list(words[m.start:b])), determined=True))
                 continue
@@ -550,6 +550,13 @@ def _named_gap(words: Sequence[str], lex: Lexicon) -> tuple[str, int] | None:
     return None
 
 
+def _on_surface(words: Sequence[str], p: _Said, lex: Lexicon) -> bool:
+    """The phrase is said about the support surface: the first word after it that is no
+    determiner or adjective is a surface word ("on *the counter*")."""
+    after = next((w for w in words[p.end:] if is_word(w) and w not in DETERMINERS and w not in lex.adjectives), "")
+    return after in lex.surfaces
+
+
 def _is_surface(o: _Obj, lex: Lexicon) -> bool:
     return o.name is None and o.pronoun is None and bool(o.said) and o.said.split()[-1] in lex.surfaces
 
@@ -566,7 +573,8 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
                 for p in said]
     excluded = {o for o in objs if _is_surface(o, lex)}
     excluded |= {o for p in said if p.rid is not None and p.negated for o in p.objects}
-    kept = [p for p in said if p.rid is not None and not p.negated]
+    # "on the counter, over there, behind the cup": a phrase about the support surface places nothing.
+    kept = [p for p in said if p.rid is not None and not p.negated and not (not p.objects and _on_surface(words, p, lex))]
     placed = [p for p in kept if any(o not in excluded for o in p.objects)]
     sides = [p for p in kept if p not in placed and p.rid in lex.side_relations]
     # "left or right of the plate", "on the plate or beside it": the person offers a choice.
