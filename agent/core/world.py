@@ -114,6 +114,9 @@ class Task:
     relation: str
     target: str
     references: tuple[str, ...]
+    degree: str | None = None
+    """"small" for a dynamic relation asked with a small-degree word ("a bit closer"): the planner
+    prefers the accepted place that moves the target least."""
 
 
 @dataclass(frozen=True)

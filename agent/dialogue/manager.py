@@ -610,7 +610,7 @@ class DialogueManager:
     def _task_of(self, pending: PendingTask) -> Task:
         """The pending command as a task, in the scene at command time (what the planner plans in)."""
         c = pending.command
-        return Task(self.working.scene_at(pending.t_command), c.relation, c.target, c.references)
+        return Task(self.working.scene_at(pending.t_command), c.relation, c.target, c.references, c.degree)
 
     def _demonstration_scene(self, now: Scene) -> Scene:
         """The scene a demonstration is read in: everything as it stands now, the target where it started."""

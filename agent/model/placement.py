@@ -92,7 +92,20 @@ def _plan(task: Task, model: PlacementModel | None, checker: FeasibilityChecker,
     # NaN scores never win; argmax returns the first of equal maxima, i.e. the lowest index.
     ranked = np.where(np.isnan(scores[feasible_idx]), -np.inf, scores[feasible_idx])
     best = int(feasible_idx[int(np.argmax(ranked))])
+    if task.degree == "small":
+        accepted = feasible_idx[np.asarray(model.accepts(task, candidates[feasible_idx]), bool)]
+        best = _least_moved(task, candidates, accepted, best)
     return Plan(OK, candidates[best].copy(), candidates, scores, list(verdict.reasons), best)
+
+
+def _least_moved(task: Task, candidates: np.ndarray, accepted: np.ndarray, best: int) -> int:
+    """"a bit closer": of the accepted candidates, the one that moves the target least from where it
+    stands (the first of equals); `best` (the densest) if none is accepted."""
+    if len(accepted) == 0:
+        return best
+    start = task.scene.position(task.target)[:2]
+    moved = np.linalg.norm(candidates[accepted, :2] - start, axis=1)
+    return int(accepted[int(np.argmin(moved))])
 
 
 def _searched(model: PlacementModel) -> TypeGuard[SearchedModel]:
@@ -153,6 +166,8 @@ def _search(task: Task, model: SearchedModel, checker: FeasibilityChecker, n: in
             if ok.any():
                 idx = np.flatnonzero(ok)
                 best = int(idx[int(np.argmax(np.where(np.isnan(scores[idx]), -np.inf, scores[idx])))])
+                if task.degree == "small":  # of this chunk's acceptable candidates, the least move
+                    best = _least_moved(task, rest, idx, best)
                 return _finish(OK, checked, scored, reasons, offset + best)
         if (feasible_seen and not planning.retry_untypical) or budget <= 0:
             break

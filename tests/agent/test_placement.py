@@ -137,3 +137,13 @@ def test_with_the_learned_model_plans_are_feasible_reproducible_and_mostly_right
             assert first.scores[first.best] == first.scores[first.feasible].max()
             right += person.judge(demo.task, first.position)
     assert right >= 7
+
+
+def test_with_degree_small_the_accepted_candidate_that_moves_the_target_least_wins():
+    # "a bit closer": the cup stands at (-0.3, -0.2); of the accepted (within 5 cm of the mode)
+    # the one nearest the cup wins, not the densest; an unaccepted nearer one does not.
+    model = FixedModel([[0.0, 0.0, 0], [-0.03, -0.04, 0], [-0.2, -0.15, 0]], best=(0.0, 0.0))
+    small = Task(TASK.scene, "closer", "cup", ("plate",), degree="small")
+    checker = ListChecker([Reason.OK] * 3)
+    assert plan(small, model, checker, 3, np.random.default_rng(0)).best == 1
+    assert plan(Task(TASK.scene, "closer", "cup", ("plate",)), model, checker, 3, np.random.default_rng(0)).best == 0
