@@ -39,15 +39,19 @@ class CueSpotter:
                    frozenset(f for f in fillers if " " not in f))
 
     def spot(self, text: str) -> Cue | None:
-        """The cue the utterance gives, if it contains a cue phrase; None otherwise. Fillers are
-        dropped only if the words as said hold no cue ("like this" is a cue, "um... there" too)."""
+        """The cue the utterance gives, if it contains a cue phrase; None otherwise. Fillers and an
+        opening correction word are dropped only if the words as said hold no cue ("like this" is a
+        cue, "um... there" and "nope, there" too: the latter a correction)."""
         words = normalise(text).split()
         said = [self.homophones.get(w, w) for w in words]
         first = next((i for i, w in enumerate(words) if w not in self.fillers), None)
         if first is not None and "^" + words[first] in self.homophones:  # "know, put it here", "uh know, here"
             said[first] = self.homophones["^" + words[first]]
-        for t in (" ".join(said), " ".join(w for w in said if w not in self.fillers)):
-            t = t.replace("'", "")
-            if self.cue.search(t):
-                return Cue(correction=bool(self.correction.search(t)))
+        whole = " ".join(said).replace("'", "")
+        heard = [w for w in said if w not in self.fillers]
+        while heard and self.correction.fullmatch(heard[0]):  # "nope, there": the cue after the "no"
+            heard = heard[1:]
+        for t in (whole, " ".join(heard).replace("'", "")):
+            if t and self.cue.search(t):
+                return Cue(correction=bool(self.correction.search(whole)))
         return None

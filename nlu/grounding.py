@@ -421,7 +421,7 @@ class _Choice:
     """Two different asserted relations: the person must say which."""
 
 
-_NEGATORS = frozenset({"not", "n't", "nt", "never", "rather", "instead", "nor", "nowhere"})
+_NEGATORS = frozenset({"not", "n't", "nt", "never", "rather", "instead", "nor", "nowhere", "except"})
 _CLAUSE_EDGES = frozenset({",", "but", ";", "-", "and", ".", ":"})
 
 
@@ -509,7 +509,12 @@ def _degree(parsed: Parsed, choice: _Choice, objs: Sequence[_Obj], lex: Lexicon)
 def _negated(words: Sequence[str], start: int, since: int = 0) -> bool:
     """A negator in the same clause, before the phrase: "not on the plate", ", not next to it"."""
     lo = max([since] + [i + 1 for i in range(since, start) if words[i] in _CLAUSE_EDGES])
+    if lo >= 2 and words[lo - 1] == "but" and words[lo - 2] in _ANYWHERE:
+        return True  # "anywhere but near the bowl"
     return any(w in _NEGATORS for w in words[lo:start])
+
+
+_ANYWHERE = frozenset({"anywhere", "everywhere", "somewhere", "anyplace"})
 
 
 def _or_between(words: Sequence[str], p: _Said, q: _Said) -> bool:

@@ -82,6 +82,7 @@ def test_negated_closeness_is_far_from_and_negated_distance_close_to(understande
         ("put the cup nowhere near the bowl", C("cup", "far_from", ("bowl",))),
         ("put the cup not far from the bowl", C("cup", "close_to", ("bowl",))),
         ("put the cup not too far from the bowl", C("cup", "close_to", ("bowl",))),
+        ("put the cup anywhere but near the bowl", C("cup", "far_from", ("bowl",))),
     ])
 
 
@@ -140,6 +141,13 @@ def test_know_opening_a_cue_is_no_and_you_know_stays_a_filler():
     assert spotter.spot("know, put it here") == Cue(correction=True)
     assert spotter.spot("uh know, over here") == Cue(correction=True)
     assert spotter.spot("you know, put it here") == Cue(correction=False)
+
+
+def test_a_cue_after_an_opening_no_is_a_correction():
+    t = Templates.load()
+    spotter = CueSpotter.from_patterns(t.cue_patterns, t.correction_patterns, t.homophones, t.fillers)
+    for text in ("no, there", "nope, there", "know, there"):
+        assert spotter.spot(text) == Cue(correction=True), text
 
 
 def test_a_cue_among_fillers_is_still_a_cue(understander):
