@@ -27,6 +27,8 @@ _TOKEN = re.compile(r"[\w']+|[^\w\s]")
 _REPAIR_DETERMINERS = frozenset({"the", "a", "an", "my", "your", "this"})
 _PRONOUNS = frozenset({"it", "them"})
 _PREPOSITIONS = frozenset({"to", "of", "from", "on", "at", "by", "with"})
+_JOINERS = frozenset({"and", "then", "or", "but", "after", "next", "first", "also", "too"})
+"""Words that end a noun phrase and join another task ("... the plate and then ...")."""
 
 
 @dataclass(frozen=True)
@@ -178,7 +180,8 @@ class Clauses:
         for d in range(len(words) - 1, max(-1, len(words) - 6), -1):
             if words[d] in _REPAIR_DETERMINERS:
                 tail = words[d + 1:]
-                if tail and all(w.isalnum() and not self._phrase_at(words, d + 1 + k) for k, w in enumerate(tail)):
+                if tail and all(w.isalnum() and w not in _JOINERS and not self._phrase_at(words, d + 1 + k)
+                                for k, w in enumerate(tail)):
                     return d
                 return None
         return None
