@@ -499,10 +499,14 @@ def _degree(parsed: Parsed, choice: _Choice, objs: Sequence[_Obj], lex: Lexicon)
     words = parsed.words
     end = next((m.end for m in parsed.mentions if m.label == "RELATION" and m.start <= choice.at < m.end),
                min(len(words), choice.at + 4))
-    # ... or after its references, to the end of the clause: "towards the salt a little".
-    stop = next((i for i in range(end, len(words)) if words[i] in _CLAUSE_EDGES - {"and"}), len(words))
-    said = tuple(words[_said_from(objs, choice.at, 0):end]) + tuple(
-        w for i, w in enumerate(words[end:stop], end) if not any(o.start <= i < o.end for o in objs))
+    # ... anywhere in its clause but in an object's name: "just slightly nudge the cup nearer the
+    # bowl", "towards the salt a little".
+    edges = _CLAUSE_EDGES - {"and"}
+    start = max([0] + [i + 1 for i in range(0, choice.at) if words[i] in edges])
+    stop = next((i for i in range(end, len(words)) if words[i] in edges), len(words))
+    named = [(o.start, o.end) for o in objs]  # a grounded object's span is its name alone
+    said = tuple(w for i, w in enumerate(words[start:stop], start)
+                 if start <= i < stop and not any(a <= i < b for a, b in named))
     return "small" if any(_contains(said, p) for p in lex.small) else None
 
 
@@ -714,11 +718,19 @@ def spoken(words: Sequence[str], lex: Lexicon) -> tuple[str, ...]:
     return tuple(out)
 
 
+def _is_verb(word: str, lex: Lexicon) -> bool:
+    """A placing verb, also as said in "-ing" ("putting", "placing", "setting")."""
+    if word in lex.verbs:
+        return True
+    stem = word[:-3] if word.endswith("ing") else ""
+    return bool(stem) and (stem in lex.verbs or stem + "e" in lex.verbs or stem[:-1] in lex.verbs)
+
+
 def _aside(o: _Obj, words: Sequence[str], grounded: Sequence[_Obj], choice: _Choice, lex: Lexicon) -> bool:
     """An unknown noun phrase that stands outside the command: in a preamble before the verb, with
     the object to move named after it ("would you be *a star* and put the cup ..."), or in a
     phrase after the references that starts with other words ("..., facing *the same way*")."""
-    verb = next((i for i, w in enumerate(words) if w in lex.verbs and i > o.end), None)
+    verb = next((i for i, w in enumerate(words) if _is_verb(w, lex) and i > o.end), None)
     if verb is not None and (choice.at < 0 or verb < choice.at) \
             and any(g.name and verb < g.start < max(choice.at, verb + 1) for g in grounded):
         return True

@@ -52,6 +52,7 @@ def test_a_small_degree_word_with_closer_or_farther_sets_degree_small(understand
         ("move the cup a smidge closer to the bowl", C("cup", "closer", ("bowl",), "small")),
         ("nudge the fork slightly farther from the knife", C("fork", "farther", ("knife",), "small")),
         ("move the pepper towards the salt a little", C("pepper", "closer", ("salt",), "small")),
+        ("could you just slightly nudge the cup nearer the bowl", C("cup", "closer", ("bowl",), "small")),
         ("move the cup closer to the bowl", C("cup", "closer", ("bowl",))),
         ("move the cup much closer to the bowl", C("cup", "closer", ("bowl",))),
     ])
@@ -118,6 +119,7 @@ def test_preambles_with_nouns_ground_no_object(understander):
         ("do me a favour and put the cup behind the bowl", C("cup", "behind", ("bowl",))),
         ("if you've got a minute, put the cup behind the bowl", C("cup", "behind", ("bowl",))),
         ("be a sweetheart and put the cup behind the bowl", C("cup", "behind", ("bowl",))),
+        ("would you mind being a sweetie and putting the cup behind the bowl", C("cup", "behind", ("bowl",))),
     ])
 
 
