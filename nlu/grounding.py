@@ -600,7 +600,7 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
         return _Choice(gap[0], gap[1], "", tuple(excluded), gap=True)
     if placed:
         first = placed[0]
-        if sides and first.rid not in lex.side_relations:  # "next to the plate, on its left" -> left_of
+        if sides and first.rid in lex.refined_by_sides:  # "next to the plate, on its left" -> left_of
             return _Choice(sides[0].rid, first.start, sides[0].words, tuple(excluded))
         refined = _refined(placed, lex)
         if refined is not None:  # "left of the tea, right beside it" -> left_of

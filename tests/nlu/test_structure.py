@@ -35,6 +35,7 @@ def test_a_trailing_phrase_fills_no_role(understander):
         ("put the fork next to the knife so that they just touch", C("fork", "close_to", ("knife",))),
         ("put the mug over on the shelf, left of the tray", C("mug", "left_of", ("tray",))),
         ("put the cup right of the bowl on the worktop", C("cup", "right_of", ("bowl",))),
+        ("put the cup on top of the tray, handle to the left", C("cup", "on_top_of", ("tray",))),
     ])
 
 
