@@ -72,7 +72,7 @@ def training_environment() -> dict[str, str]:
     }
 
 
-INPUTS = ("templates_sha256", "config_sha256", "synthesis_version", "seed", "n_train", "n_dev", "max_steps")
+INPUTS = ("templates_sha256", "config_sha256", "kind_config_sha256", "synthesis_version", "seed", "n_train", "n_dev", "max_steps")
 """The training record's fields that name what a model was trained from."""
 
 

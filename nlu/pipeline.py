@@ -171,3 +171,23 @@ def set_relation_phrases(nlp: Any, phrases: Mapping[str, Sequence[str]]) -> None
     ruler.clear()
     ruler.add_patterns([{"label": "RELATION", "pattern": p, "id": rid}
                         for rid, ps in phrases.items() for p in ps])
+
+
+
+def kind_classifier(nlp: Any) -> Callable[[str], dict[str, float]] | None:
+    """The kind classifier of the pipeline (nlu/kinds.py): utterance -> score per kind, summing to 1;
+    None if the model has none (one trained before it). It is a disabled component, so reading a
+    clause with the NER does not run it; it runs alone on the utterance as kinds.kind_text writes it."""
+    from nlu.kinds import kind_text
+    from nlu.train import KIND
+
+    if KIND not in nlp.component_names:
+        return None
+    textcat = nlp.get_pipe(KIND)
+    labels = tuple(textcat.labels)
+
+    def scores(text: str) -> dict[str, float]:
+        row = textcat.predict([nlp.make_doc(kind_text(text))])[0]
+        return {label: float(s) for label, s in zip(labels, row)}
+
+    return scores

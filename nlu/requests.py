@@ -18,6 +18,7 @@ from agent.core.template_files import read_toml
 from agent.core.outcomes import REQUESTS
 
 _QUOTES = "'\"`"
+_COPULA = re.compile(r" (?:is sitting|is standing|is now|really is|is|are|'s|s|sits|stands) ")
 _EDGE = " ?!.,;:-"
 
 
@@ -62,14 +63,28 @@ class RequestGrammar:
         for request, pattern in self.patterns:
             m = pattern.fullmatch(norm)
             if m:
-                g = m.groupdict()
-                phrase = g.get("phrase") or g.get("term")
-                return RequestMatch(request, _unquote(phrase), g.get("statement"), g.get("object"),
-                                    g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")),
-                                    _number(g.get("number"), g.get("one")), _unquote(g.get("like")))
+                return _read(request, m)
         for request, pattern in self.stacked:
             if pattern.fullmatch(norm):
                 return RequestMatch(request)
+        return None
+
+    def arguments(self, request: str, text: str) -> RequestMatch | None:
+        """The arguments of `request`, which the kind classifier heard in `text`, read by that
+        request's patterns: on the whole utterance, else on its end (extra clauses said before it:
+        "brilliant, what does 'left of' mean"), else on its start (said after it). None if no
+        pattern of the request matches any of them (the caller may read the NER's roles instead)."""
+        norm = normalise(text)
+        patterns = [p for r, p in self.patterns if r == request]
+        words = norm.split()
+        spans = [norm] + [" ".join(words[i:]) for i in range(1, len(words))] \
+            + [" ".join(words[:j]) for j in range(len(words) - 1, 0, -1)]
+        for span in spans:
+            span = span.strip(_EDGE)
+            found = [m for said in dict.fromkeys((span, self._strip_polite(span))) for p in patterns
+                     if (m := p.fullmatch(said))]
+            if found:  # the pattern that explains the most words: "is it true that X" is about X
+                return _read(request, min(found, key=_argument_length))
         return None
 
     def _strip_polite(self, norm: str) -> str:
@@ -84,6 +99,21 @@ class RequestGrammar:
                 if norm.endswith(" " + w):
                     norm, changed = norm[: -len(w) - 1].strip(_EDGE), True
         return norm
+
+
+def _argument_length(m: re.Match[str]) -> int:
+    return sum(len(v) for v in m.groupdict().values() if v)
+
+
+def _read(request: str, m: re.Match[str]) -> RequestMatch:
+    """A pattern's match as the request's arguments."""
+    g = m.groupdict()
+    phrase = g.get("phrase") or g.get("term")
+    claim = g.get("claim")  # "the fork is left of the knife": the placement, read as "the fork left of the knife"
+    statement = g.get("statement") or (_COPULA.sub(" ", claim, count=1) if claim is not None else None)
+    return RequestMatch(request, _unquote(phrase), statement, g.get("object"),
+                        g.get("count") is not None, _is_quoted(phrase), _is_one_word(g.get("term")),
+                        _number(g.get("number"), g.get("one")), _unquote(g.get("like")))
 
 
 def normalise(text: str) -> str:

@@ -31,8 +31,12 @@ TRAINING_FILES: tuple[str, ...] = (
     "cues.txt",
     "sides.txt",
     "places.txt",
+    "requests.toml",
+    "kinds.toml",
 )
-"""Files (besides commands/*.txt) the trained NER depends on; their hash marks a stale model."""
+"""Files (besides commands/*.txt) the trained NER and kind classifier depend on; their hash marks a
+stale model (requests.toml and kinds.toml: the kind classifier's request, command and small-talk
+sentences)."""
 
 _TAG = re.compile(r"^[a-z_]+:")
 """A tagged line ("keywords: ..."), not a phrasing."""

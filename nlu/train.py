@@ -23,6 +23,7 @@ import numpy as np
 
 from agent.core.outputs import check_folder, replace_folder, write_atomically, write_binary_atomically
 from nlu.fingerprint import training_environment
+from nlu.kinds import KINDS, KindTemplates, synthesise_kinds
 from nlu.synthesis import SYNTHESIS_VERSION, Annotated, synthesise
 from nlu.templates import Templates, templates_hash, training_files
 
@@ -30,6 +31,9 @@ logger = logging.getLogger(__name__)
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CONFIG_PATH = PACKAGE_DIR / "config.cfg"
+KIND_CONFIG_PATH = PACKAGE_DIR / "kind.cfg"
+KIND = "kind"
+"""The kind classifier's component in the shipped pipeline (disabled: the understander calls it itself)."""
 DEFAULT_MODEL_DIR = PACKAGE_DIR / "model"
 RECORD_NAME = "training.json"
 
@@ -41,6 +45,16 @@ class TrainingSettings:
     n_dev: int = 400
     max_steps: int | None = None
     """None keeps config.cfg's cap."""
+
+    @property
+    def n_kind_train(self) -> int:
+        """Sentences of the kind classifier: two and a half times the NER's (they are short and cheap,
+        and each of its 18 kinds needs its own share)."""
+        return self.n_train * 5 // 2
+
+    @property
+    def n_kind_dev(self) -> int:
+        return self.n_dev * 5 // 2
 
 
 def _sha256(path: Path) -> str:
@@ -63,6 +77,19 @@ def _docbin(sentences: list[Annotated], path: Path) -> None:
     write_binary_atomically(path, db.to_bytes())
 
 
+def _kind_docbin(sentences: list[tuple[str, str]], path: Path) -> None:
+    import spacy
+    from spacy.tokens import DocBin
+
+    nlp = spacy.blank("en")
+    db = DocBin()
+    for text, kind in sentences:
+        doc = nlp.make_doc(text)
+        doc.cats = {k: float(k == kind) for k in KINDS}
+        db.add(doc)
+    write_binary_atomically(path, db.to_bytes())
+
+
 def training_record(templates_dir: Path | None, settings: TrainingSettings) -> dict[str, Any]:
     """What a model is trained from; compared against later to detect a stale model."""
     import spacy
@@ -74,6 +101,7 @@ def training_record(templates_dir: Path | None, settings: TrainingSettings) -> d
         "templates_sha256": templates_hash(d),
         "template_files": {f.relative_to(d).as_posix(): _sha256(f) for f in training_files(d)},
         "config_sha256": _sha256(CONFIG_PATH),
+        "kind_config_sha256": _sha256(KIND_CONFIG_PATH),
         "synthesis_version": SYNTHESIS_VERSION,
         "seed": settings.seed,
         "n_train": settings.n_train,
@@ -107,6 +135,7 @@ def is_stale(model_dir: Path = DEFAULT_MODEL_DIR, templates_dir: Path | None = N
     return (
         record.get("templates_sha256") != templates_hash(templates_dir)
         or record.get("config_sha256") != _sha256(CONFIG_PATH)
+        or record.get("kind_config_sha256") != _sha256(KIND_CONFIG_PATH)
         or record.get("synthesis_version") != SYNTHESIS_VERSION
     )
 
@@ -134,8 +163,10 @@ def _not_ours(output: Path) -> str | None:
             return None
 
     meta, record = load("meta.json"), load(RECORD_NAME)
-    pipeline = meta.get("pipeline", []) if isinstance(meta, dict) else []
-    components = {c for c in pipeline if isinstance(c, str)} if isinstance(pipeline, list) else set()
+    components: set[str] = set()
+    for key in ("pipeline", "components"):  # "components" also lists the disabled ones (the kind classifier)
+        listed = meta.get(key, []) if isinstance(meta, dict) else []
+        components |= {c for c in listed if isinstance(c, str)} if isinstance(listed, list) else set()
     foreign = sorted({p.name for p in output.iterdir()} - _MODEL_FILES - components)
     if foreign:
         return ", ".join(foreign[:3])
@@ -178,7 +209,39 @@ def train_model(
         best = work / "out" / "model-best"
         meta = json.loads((best / "meta.json").read_text(encoding="utf-8"))
         record["dev_scores"] = {k: v for k, v in meta.get("performance", {}).items() if k.startswith("ents")}
+        record["kind_dev_scores"] = _train_kind(templates, templates_dir, settings, work, best)
         _forget_corpus_paths(best / "config.cfg")
         write_atomically(best / RECORD_NAME, lambda fh: fh.write(json.dumps(record, indent=2, sort_keys=True) + "\n"))
         replace_folder(output, best, _not_ours)
     return record
+
+
+def _train_kind(templates: Templates, templates_dir: Path | None, settings: TrainingSettings, work: Path,
+                best: Path) -> dict[str, Any]:
+    """Train the kind classifier (kind.cfg) apart from the NER and add it, disabled, to the NER's
+    pipeline at `best`; returns its dev scores. Its own streams of the one seed (3 and 4)."""
+    import spacy
+    from spacy.cli.train import train
+
+    from agent.core.paths import templates_dir as default_templates_dir
+
+    kinds = KindTemplates.load(Path(templates_dir) if templates_dir is not None else default_templates_dir())
+    _kind_docbin(synthesise_kinds(templates, kinds, settings.n_kind_train, np.random.default_rng([settings.seed, 3])),
+                 work / "kind-train.spacy")
+    _kind_docbin(synthesise_kinds(templates, kinds, settings.n_kind_dev, np.random.default_rng([settings.seed, 4])),
+                 work / "kind-dev.spacy")
+    overrides: dict[str, Any] = {"paths.train": str(work / "kind-train.spacy"),
+                                 "paths.dev": str(work / "kind-dev.spacy"), "system.seed": settings.seed}
+    if settings.max_steps is not None:
+        overrides["training.max_steps"] = settings.max_steps
+    train(KIND_CONFIG_PATH, work / "kind-out", use_gpu=-1, overrides=overrides)
+    kind_best = work / "kind-out" / "model-best"
+    kind_meta = json.loads((kind_best / "meta.json").read_text(encoding="utf-8"))
+    nlp = spacy.load(best)
+    nlp.add_pipe(KIND, source=spacy.load(kind_best))
+    nlp.disable_pipe(KIND)
+    performance = kind_meta.get("performance", {})
+    nlp.meta["performance"] = {**nlp.meta.get("performance", {}),
+                               **{k: v for k, v in performance.items() if k.startswith("cats")}}
+    nlp.to_disk(best)  # the assembled pipeline in the NER's place (all of it was read by spacy.load)
+    return {k: v for k, v in performance.items() if k in ("cats_score", "cats_macro_f", "cats_micro_f")}

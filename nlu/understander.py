@@ -10,9 +10,9 @@ from __future__ import annotations
 import logging
 import re
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
-from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
+from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.paths import templates_dir
 from agent.core.relations import RelationRegistry, RelationSpec
 from nlu import pipeline
@@ -20,6 +20,7 @@ from nlu.cues import CueSpotter
 from nlu.clauses import Clauses, last_instruction
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
                            says_relation, objects_named, split_run_together)
+from nlu.kinds import COMMAND, CUE
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -35,6 +36,14 @@ MAX_UTTERANCE_CHARS = 500
 """Longer input is refused with a sentence (parsing cost grows with length; no command is this long)."""
 MAX_OBJECTS = 64
 """As agent.core.formats.MAX_SCENE_OBJECTS: grounding cost grows with the number of names."""
+SURE = 0.5
+"""The kind classifier's least score for a kind to count: a request below it gets the ordinary reading
+(which refuses unless the words make a command); a command the words make is asked back, not
+carried out, if the classifier is this sure the utterance is a request or no instruction at all
+("would you agree the fork is left of the knife?" whose question was not read): a misread is worse
+than a question."""
+WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
+                               "put_back", "goodbye"})
 
 
 def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
@@ -63,6 +72,8 @@ class SpacyUnderstander:
         self.model_path = model_path
         self.templates_dir = templates_dir
         self._nlp: Any = None
+        self._kinds: Callable[[str], dict[str, float]] | None = None
+        """The kind classifier (None: a model trained before it; the request patterns decide)."""
         self._templates: Templates | None = None
         self._lexicon: Lexicon | None = None
         self._scenes: dict[tuple[str, ...], SceneNames] = {}
@@ -83,6 +94,7 @@ class SpacyUnderstander:
                                               self._templates.homophones)
         self._requests = RequestGrammar.load((self.templates_dir or templates_dir()) / "requests.toml")
         self._nlp = pipeline.load(self.model_path)
+        self._kinds = pipeline.kind_classifier(self._nlp)
         self._build_lexicon()
 
     def set_relations(self, relations: Iterable[RelationSpec]) -> None:
@@ -150,22 +162,22 @@ class SpacyUnderstander:
     def _understand(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None) -> Outcome:
         assert self._clauses is not None and self._cues is not None and self._requests is not None
         text = plain(text)  # the entry point (screened) has bounded its length
-        said = self._requests.match(text)  # "no thanks", "Yeah." are whole requests, before any splitting
-        request = self._request(said, scene, lexicon, context_target) if said is not None else None
+        # The kind of the whole utterance first: "Yeah." is a request, "brilliant, thank you so much" too.
+        scores = self._kinds(text) if self._kinds is not None else {}
+        request = self._heard_request(text, scores, scene, lexicon, context_target)
         if request is not None:
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
         clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
-        whole = (text, said)  # a clause that is the whole utterance was matched against the requests above
         # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
         # "it" in a later sentence is the object of an earlier one.
         answers: list[tuple[Outcome, bool]] = []
         target, reference = context_target, None
         for clause in clauses:
             outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference,
-                                                   matched=whole)
+                                                   whole=text)
             answers.append((outcome, is_instruction))
             if isinstance(outcome, GroundedCommand):
                 target, reference = outcome.target, outcome.references[-1]
@@ -175,17 +187,65 @@ class SpacyUnderstander:
         outcome = last_instruction(answers)
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
             outcome = self._cues.spot(text) or outcome
+        heard = max(scores, key=lambda k: scores[k]) if scores else COMMAND
+        if isinstance(outcome, GroundedCommand) and heard not in (COMMAND, CUE) and scores[heard] >= SURE:
+            # The words make a command, but the classifier is sure the utterance is something else
+            # ("would you agree the fork is left of the knife?" whose question was not read): ask, do not act.
+            return NluError("not_understood", lexicon.say("not_understood_kind", text=text,
+                                                          example=example_command(scene)))
         return outcome
+
+    def _heard_request(self, text: str, scores: dict[str, float], scene: SceneNames, lexicon: Lexicon,
+                       context_target: str | None) -> Outcome | None:
+        """The request the kind classifier hears in `text` (sure of it), with its arguments; None if it
+        hears another kind, or is unsure, or the arguments make no request after all."""
+        assert self._requests is not None
+        if not scores:  # a model without the kind classifier: the request patterns decide, as before
+            said = self._requests.match(text)
+            return self._request(said, scene, lexicon, context_target) if said is not None else None
+        kind = max(scores, key=lambda k: scores[k])
+        if kind not in REQUESTS or scores[kind] < SURE:
+            return None
+        if kind in WITHOUT_ARGUMENTS:
+            return Request(kind)
+        said = self._requests.arguments(kind, text)
+        if said is not None:
+            request = self._request(said, scene, lexicon, context_target)
+            if request is not None or kind != "holds":
+                return request
+        return self._request_from_roles(kind, text, scene, lexicon, context_target)
+
+    def _request_from_roles(self, kind: str, text: str, scene: SceneNames, lexicon: Lexicon,
+                            context_target: str | None) -> Outcome | None:
+        """A request's arguments read from the NER's roles where no pattern of it matched: the relation
+        asked about or to forget, the placement asked about, the object looked for."""
+        parsed = self._parsed(split_run_together(text, lexicon))
+        if kind in ("what_means", "forget"):
+            relations = [m for m in parsed.mentions if m.label == "RELATION"]
+            relation = relation_of_phrase(" ".join(parsed.span(relations[0])), lexicon) if len(relations) == 1 else None
+            if relation is not None:
+                return Request(kind, relation=relation)
+            return Request("forget") if kind == "forget" and not relations else None
+        if kind == "holds":
+            outcome = ground(parsed, scene, lexicon, context_target)
+            if isinstance(outcome, GroundedCommand):
+                return Request("holds", relation=outcome.relation, target=outcome.target,
+                               references=outcome.references)
+            return None
+        if kind == "where_is":
+            named = objects_named(parsed, scene)[0]
+            return Request("where_is", target=named) if named is not None else None
+        return None
 
     def _clause(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None,
                 implied: str | None = None, earlier: str | None = None,
-                matched: tuple[str, RequestMatch | None] | None = None) -> tuple[Outcome, bool]:
+                whole: str | None = None) -> tuple[Outcome, bool]:
         """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk).
-        `matched` is a text already matched against the requests, and what it matched."""
+        `whole` is the utterance, whose kind was decided already."""
         assert self._requests is not None and self._cues is not None
-        said = matched[1] if matched is not None and matched[0] == text else self._requests.match(text)
-        if said is not None:
-            request = self._request(said, scene, lexicon, context_target)
+        if text != whole:
+            scores = self._kinds(text) if self._kinds is not None else {}
+            request = self._heard_request(text, scores, scene, lexicon, context_target)
             if request is not None:
                 return request, False
         parsed = self._parsed(split_run_together(text, lexicon))
