@@ -43,11 +43,15 @@ KINDS: tuple[str, ...] = (COMMAND, CUE, OTHER) + tuple(REQUESTS)
 _WORD = re.compile(r"[a-z0-9]+|\?")
 
 
+_POLITE = frozenset({"please", "pls", "plz"})
+"""Said with every kind alike, so never a clue to one; the classifier does not see them."""
+
+
 def kind_text(text: str) -> str:
     """The utterance as the classifier reads it: lower-case words, apostrophes dropped ("that's" =
-    "thats"), "?" kept as a word, between a start and an end word (so "is the ..." at the start
-    and "..., right?" at the end are features of their own)."""
-    words = _WORD.findall(plain(text).lower().replace("'", ""))
+    "thats"), "please" dropped, "?" kept as a word, between a start and an end word (so "is the ..."
+    at the start and "..., right?" at the end are features of their own)."""
+    words = [w for w in _WORD.findall(plain(text).lower().replace("'", "")) if w not in _POLITE]
     return " ".join(["xxbos", *words, "xxeos"])
 
 

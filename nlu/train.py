@@ -48,13 +48,13 @@ class TrainingSettings:
 
     @property
     def n_kind_train(self) -> int:
-        """Sentences of the kind classifier: two and a half times the NER's (they are short and cheap,
-        and each of its 18 kinds needs its own share)."""
-        return self.n_train * 5 // 2
+        """Sentences of the kind classifier: four times the NER's (they are short and cheap, and each
+        of its 18 kinds needs its own share; fewer made borderline utterances flip between builds)."""
+        return self.n_train * 4
 
     @property
     def n_kind_dev(self) -> int:
-        return self.n_dev * 5 // 2
+        return self.n_dev * 4
 
 
 def _sha256(path: Path) -> str:

@@ -207,6 +207,10 @@ class SpacyUnderstander:
         if kind not in REQUESTS or scores[kind] < SURE:
             return None
         if kind in WITHOUT_ARGUMENTS:
+            # A cue phrase said ("um, here you go") stands unless the request's own wording is there too.
+            if self._cues is not None and self._cues.spot(text) is not None \
+                    and self._requests.arguments(kind, text) is None:
+                return None
             return Request(kind)
         said = self._requests.arguments(kind, text)
         if said is not None:

@@ -52,6 +52,8 @@ ALLOWED = {
     ("benchmarks/bench_sweep.py", "open"): "the Ray head's log in the benchmark's own scratch folder (mkdtemp)",
     ("benchmarks/bench_sweep.py", "rmtree"): "removes the benchmark's own scratch folder (mkdtemp) at the end",
     ("benchmarks/bench_outputs.py", "open"): "the direct write the door is measured against, in a temporary folder",
+    ("nlu/train.py", "to_disk"): "spaCy writes the NER and the kind classifier, assembled, into training's own "
+                                 "temporary folder (tempfile); the folder is installed through replace_folder",
 }
 """What cannot go through the door, each with the reason: one call each; nothing else may write a file."""
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agent.core.outcomes import REQUESTS, GroundedCommand, NluError, Request
+from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Request
 from agent.core.paths import templates_dir
 from nlu import pipeline
 from nlu.kinds import KINDS, KindTemplates, kind_text, synthesise_kinds
@@ -23,6 +23,7 @@ TABLE = ["cup", "plate", "fork", "knife", "jar", "can"]
 
 def test_the_classifier_reads_lower_case_words_between_a_start_and_an_end_word():
     assert kind_text("Brilliant, that's GREAT!") == "xxbos brilliant thats great xxeos"
+    assert kind_text("Please undo that, please.") == "xxbos undo that xxeos"
     assert kind_text("is it left of the plate?") == "xxbos is it left of the plate ? xxeos"
 
 
@@ -102,3 +103,8 @@ def test_a_model_without_the_classifier_falls_back_to_the_request_patterns(tmp_p
     u.setup()
     u._kinds = None
     assert u.understand("thanks", list(SCENE)) == Request("thanks")
+
+
+def test_a_cue_phrase_stands_unless_the_request_heard_is_also_worded(understander):
+    """"um here you go" is a cue, whatever request its words resemble."""
+    assert understander.understand("um here you go", list(SCENE), context_target="cup") == Cue(correction=False)
