@@ -16,7 +16,7 @@ setup(
     ext_modules=[Extension("sim._native", ["sim/_native.c"], extra_compile_args=["-O2", "-ffp-contract=off"])],
     package_data={
         "agent.core": ["schemas/*.json"],
-        "nlu": ["model/**/*", "config.cfg"],
+        "nlu": ["model/**/*", "config.cfg", "kind.cfg"],
         "sim": ["scenes/*.json", "reach_map.npz"],
         "voice": ["model/*", "whisper-model.txt"],
         "agent.templates": ["*.txt", "*.toml"],
