@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import importlib
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -65,6 +65,11 @@ class KindTemplates:
     gerunds: tuple[str, ...]
     copulas: tuple[str, ...]
     words: tuple[str, ...]
+    own_before: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """Extra clauses said with one kind of request ("thanks, bye"; "no, undo that move, put it back")."""
+    own_after: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    frames: tuple[str, ...] = ()
+    """Question frames around a command that fill no role ("why don't you ...", "..., could you?")."""
 
     @classmethod
     def load(cls, directory: Path) -> KindTemplates:
@@ -77,8 +82,15 @@ class KindTemplates:
                 raise ValueError(f"{directory / 'kinds.toml'}: unknown kind {name!r}; expected one of {KINDS}")
             patterns[name] += list(body["patterns"])
         extra, slots = kinds["extra"], kinds["slots"]
+        own = {k: v for k, v in extra.items() if isinstance(v, dict)}
+        for name in own:
+            if name not in patterns:
+                raise ValueError(f"{directory / 'kinds.toml'}: unknown kind {name!r} in [extra]; expected one of {KINDS}")
         return cls({k: tuple(v) for k, v in patterns.items()}, tuple(extra["before"]), tuple(extra["after"]),
-                   tuple(slots["gerunds"]), tuple(slots["copulas"]), tuple(slots["words"]))
+                   tuple(slots["gerunds"]), tuple(slots["copulas"]), tuple(slots["words"]),
+                   {k: tuple(v.get("before", ())) for k, v in own.items()},
+                   {k: tuple(v.get("after", ())) for k, v in own.items()},
+                   tuple(kinds.get("command_frames", {}).get("strip", ())))
 
 
 class KindSynthesiser:
@@ -168,9 +180,14 @@ class KindSynthesiser:
         names = {v: k for k, v in parsed.state.groupdict.items()}
         text = " ".join(self._sample(list(parsed), None, names).split())
         if kind in REQUESTS or kind == OTHER:
-            if self._chance(0.35):
+            before, after = self.k.own_before.get(kind, ()), self.k.own_after.get(kind, ())
+            if before and self._chance(0.3):  # the clauses said with this request in particular
+                text = f"{self._pick(before)} {text}"
+            elif self._chance(0.35):
                 text = f"{self._pick(self.k.before)} {text}"
-            if self._chance(0.25):
+            if after and self._chance(0.2):
+                text = f"{text} {self._pick(after)}"
+            elif self._chance(0.25):
                 text = f"{text} {self._pick(self.k.after)}"
         return self._ending(text, question=kind in _QUESTIONS)
 
@@ -225,3 +242,14 @@ def synthesise_kinds(templates: Templates, kinds: KindTemplates, n: int,
             text = s.sample(kind)
         out.append((kind_text(text), kind))
     return out
+
+
+def without_question_frame(text: str, frames: Sequence[re.Pattern[str]]) -> str:
+    """A command said as a question, without the question's frame ("why don't you put the spoon next
+    to the cup?" -> "put the spoon next to the cup?"; "..., could you?"): the frame fills no role, and
+    its "don't" negates no relation."""
+    for frame in frames:
+        stripped = frame.sub("", text).strip(" ,")
+        if stripped and stripped != text:
+            text = stripped
+    return text

@@ -21,7 +21,7 @@ from nlu.cues import CueSpotter
 from nlu.clauses import Clauses
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
                            says_relation, objects_named, split_run_together)
-from nlu.kinds import COMMAND, CUE
+from nlu.kinds import COMMAND, CUE, KindTemplates, without_question_frame
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -76,6 +76,7 @@ class SpacyUnderstander:
         self.templates_dir = templates_dir
         self._nlp: Any = None
         self._kinds: Callable[[str], dict[str, float]] | None = None
+        self._frames: tuple[re.Pattern[str], ...] = ()
         """The kind classifier (None: a model trained before it; the request patterns decide)."""
         self._templates: Templates | None = None
         self._lexicon: Lexicon | None = None
@@ -100,6 +101,8 @@ class SpacyUnderstander:
         self._tasks = TaskSplitter.build((self.templates_dir or templates_dir()) / "tasks.txt")
         self._nlp = pipeline.load(self.model_path)
         self._kinds = pipeline.kind_classifier(self._nlp)
+        self._frames = tuple(re.compile(f, re.IGNORECASE)
+                             for f in KindTemplates.load(self.templates_dir or templates_dir()).frames)
         self._build_lexicon()
 
     def set_relations(self, relations: Iterable[RelationSpec]) -> None:
@@ -175,6 +178,8 @@ class SpacyUnderstander:
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
+        if scores and max(scores, key=lambda k: scores[k]) == COMMAND and scores[COMMAND] >= SURE:
+            text = without_question_frame(text, self._frames)  # "why don't you put ...": an order, not a negation
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
         assert self._tasks is not None
         clauses = sentences_and_restarts(self._clauses.corrected(text), self._clauses.restart) or [(text, False)]
@@ -238,7 +243,8 @@ class SpacyUnderstander:
         parsed = self._parsed(split_run_together(text, lexicon))
         if kind in ("what_means", "forget"):
             relations = [m for m in parsed.mentions if m.label == "RELATION"]
-            relation = relation_of_phrase(" ".join(parsed.span(relations[0])), lexicon) if len(relations) == 1 else None
+            # Only a phrasing the ruler marked exactly: "take back what I taught you" names no "back" (behind).
+            relation = relations[0].relation_id if len(relations) == 1 else None
             if relation is not None:
                 return Request(kind, relation=relation)
             return Request("forget") if kind == "forget" and not relations else None
