@@ -108,3 +108,16 @@ def test_a_model_without_the_classifier_falls_back_to_the_request_patterns(tmp_p
 def test_a_cue_phrase_stands_unless_the_request_heard_is_also_worded(understander):
     """"um here you go" is a cue, whatever request its words resemble."""
     assert understander.understand("um here you go", list(SCENE), context_target="cup") == Cue(correction=False)
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("why don't you set the jar behind the can?", GroundedCommand("jar", "behind", ("can",))),
+    ("you couldn't move the cup left of the plate, could you?", GroundedCommand("cup", "left_of", ("plate",))),
+])
+def test_a_commands_question_frame_fills_no_role_and_negates_nothing(understander, text, expected):
+    assert understander.understand(text, TABLE) == expected
+
+
+def test_a_request_names_a_relation_from_the_roles_only_by_a_phrasing_the_ruler_marked(understander):
+    """"take back what I showed you" is an undo: its "back" is no "behind"."""
+    assert understander.understand("take back what I showed you", list(SCENE)) == Request("undo")
