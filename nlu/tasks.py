@@ -153,15 +153,18 @@ class TaskSplitter:
 def _may_join(text: str, mentions: Sequence[tuple[str, int, int]], left: tuple[int, int], right: tuple[int, int],
               then: bool) -> bool:
     """Can a connector between `left` and `right` (character ranges) join two tasks, by the whole
-    clause's reading? Both sides need a relation phrase; joined by "and" or a comma, both need an
-    object named before their relation phrase, the right one not a pronoun ("..., behind it")."""
-    sides = [[(label, a, b) for label, a, b in mentions if lo <= a and b <= hi] for lo, hi in (left, right)]
-    if not all(any(label == "RELATION" for label, _, _ in side) for side in sides):
+    clause's reading? Both sides need a relation phrase; joined by "and" or a comma, both need words
+    before their relation phrase that can name an object to move, not a pronoun ("..., behind it")."""
+    firsts = [next((a for label, a, b in mentions if label == "RELATION" and lo <= a and b <= hi), None)
+              for lo, hi in (left, right)]
+    if firsts[0] is None or firsts[1] is None:
         return False
-    if then:
-        return True
-    firsts = [side[0] for side in sides]
-    return all(label != "RELATION" for label, _, _ in firsts) and text[firsts[1][1]:firsts[1][2]].lower() not in PRONOUNS
+    return then or all(set(_WORD.findall(text[lo:a].lower())) - PRONOUNS - _JOINING
+                       for (lo, _), a in zip((left, right), firsts))
+
+
+_WORD = re.compile(r"[^\W\d_]+")
+_JOINING = frozenset({"a", "an", "and", "plus", "also", "then", "uh", "um", "er", "erm"})
 
 
 def sentences_and_restarts(text: str, restart: re.Pattern[str]) -> list[tuple[str, bool]]:

@@ -25,6 +25,7 @@ from nlu.kinds import COMMAND, CUE
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
+from nlu.acts import acting
 from nlu.tasks import PRONOUNS, Said, TaskSplitter, sentences_and_restarts, tasks_of
 from nlu.templates import Templates
 from nlu.text import plain
@@ -158,6 +159,7 @@ class SpacyUnderstander:
             return known
         try:
             outcome = self._understand(text, self._scene(names), lexicon, context_target)
+            outcome = acting(plain(text), outcome, self._request_code)
         finally:
             self._parses.clear()
         if len(self._answers) >= 4096:
@@ -206,6 +208,12 @@ class SpacyUnderstander:
             return NluError("not_understood", lexicon.say("not_understood_kind", text=text,
                                                           example=example_command(scene)))
         return outcome
+
+    def _request_code(self, text: str) -> str | None:
+        """The request `text` said alone makes by the patterns (nlu.acts asks it of a clause)."""
+        assert self._requests is not None
+        said = self._requests.match(text)
+        return said.request if said is not None else None
 
     def _heard_request(self, text: str, scores: dict[str, float], scene: SceneNames, lexicon: Lexicon,
                        context_target: str | None) -> Outcome | None:
