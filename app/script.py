@@ -25,7 +25,8 @@
                                      error [CODE] (formats.md kinds and codes); "request" for a request
                                      (greeting, undo, holds, ...)
     ? ended                          the person ended the chat ("bye", issue 30): as after /quit, nothing
-                                     after it is heard (a later utterance or action fails the script)
+                                     after it is heard (a later utterance or action fails the script,
+                                     but /restart, a new chat on the same memory)
 
 Parsing is pure (`parse_script`); `run_script` drives any `ScriptSession` and stops at the
 first expectation that fails, returning a readable diff of expected against actual.
@@ -223,6 +224,8 @@ def run_script(script: Script, session: ScriptSession, echo: Callable[[str], Non
 
     ended_at: int | None = None
     for step in script.steps:
+        if step.kind == "action" and step.text.split()[0] == "/restart":
+            ended_at = None  # a new chat on the same memory
         if step.kind != "expect" and ended_at is not None:
             where = f"{script.path or '<script>'}:{step.line}"
             result.ok = False

@@ -159,7 +159,7 @@ class SpacyUnderstander:
             return known
         try:
             outcome = self._understand(text, self._scene(names), lexicon, context_target)
-            outcome = acting(plain(text), outcome, self._request_code)
+            outcome = acting(plain(text), outcome, self._request_code, WITHOUT_ARGUMENTS)
         finally:
             self._parses.clear()
         if len(self._answers) >= 4096:

@@ -37,3 +37,11 @@ def test_without_an_acting_clause_the_outcome_stands() -> None:
 
 def test_goodbye_goes_before_put_back() -> None:
     assert acting("put it back, bye", NluError("not_understood", "?"), request_of) == Request("goodbye")
+
+
+def test_a_plain_request_the_patterns_read_whole_stands_where_nothing_was_understood() -> None:
+    said = {"cancel": "cancel"}
+    outcome = acting("cancel", NluError("not_understood", "?"), said.get, frozenset({"cancel"}))
+    assert outcome == Request("cancel")
+    assert acting("cancel", NluError("unknown_object", "?"), said.get, frozenset({"cancel"})) == \
+        NluError("unknown_object", "?")
