@@ -9,20 +9,23 @@ from __future__ import annotations
 
 import logging
 import re
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
-from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
+from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.paths import templates_dir
 from agent.core.relations import RelationRegistry, RelationSpec
 from nlu import pipeline
 from nlu.cues import CueSpotter
-from nlu.clauses import Clauses, last_instruction
+from nlu.clauses import Clauses
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
                            says_relation, objects_named, split_run_together)
+from nlu.kinds import COMMAND, CUE
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
+from nlu.tasks import PRONOUNS, Said, TaskSplitter, sentences_and_restarts, tasks_of
 from nlu.templates import Templates
 from nlu.text import plain
 
@@ -31,10 +34,19 @@ logger = logging.getLogger(__name__)
 _HYPHEN = re.compile(r"(?<=[^\W\d_])-(?=[^\W\d_])")
 _SURROGATE = re.compile("[\ud800-\udfff]")
 
+_NO_OBJECT = frozenset({"here", "there", "please", "now", "then", "thanks"})
 MAX_UTTERANCE_CHARS = 500
 """Longer input is refused with a sentence (parsing cost grows with length; no command is this long)."""
 MAX_OBJECTS = 64
 """As agent.core.formats.MAX_SCENE_OBJECTS: grounding cost grows with the number of names."""
+SURE = 0.5
+"""The kind classifier's least score for a kind to count: a request below it gets the ordinary reading
+(which refuses unless the words make a command); a command the words make is asked back, not
+carried out, if the classifier is this sure the utterance is a request or no instruction at all
+("would you agree the fork is left of the knife?" whose question was not read): a misread is worse
+than a question."""
+WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
+                               "put_back", "goodbye"})
 
 
 def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
@@ -63,12 +75,15 @@ class SpacyUnderstander:
         self.model_path = model_path
         self.templates_dir = templates_dir
         self._nlp: Any = None
+        self._kinds: Callable[[str], dict[str, float]] | None = None
+        """The kind classifier (None: a model trained before it; the request patterns decide)."""
         self._templates: Templates | None = None
         self._lexicon: Lexicon | None = None
         self._scenes: dict[tuple[str, ...], SceneNames] = {}
         self._cues: CueSpotter | None = None
         self._requests: RequestGrammar | None = None
         self._clauses: Clauses | None = None
+        self._tasks: TaskSplitter | None = None
         self._answers: dict[tuple[object, ...], Outcome] = {}
         """Outcomes of utterances seen before (people repeat themselves; a batch repeats lines)."""
         self._parses: dict[str, Parsed] = {}
@@ -82,7 +97,9 @@ class SpacyUnderstander:
         self._cues = CueSpotter.from_patterns(self._templates.cue_patterns, self._templates.correction_patterns,
                                               self._templates.homophones, self._templates.fillers)
         self._requests = RequestGrammar.load((self.templates_dir or templates_dir()) / "requests.toml")
+        self._tasks = TaskSplitter.build((self.templates_dir or templates_dir()) / "tasks.txt")
         self._nlp = pipeline.load(self.model_path)
+        self._kinds = pipeline.kind_classifier(self._nlp)
         self._build_lexicon()
 
     def set_relations(self, relations: Iterable[RelationSpec]) -> None:
@@ -151,42 +168,100 @@ class SpacyUnderstander:
     def _understand(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None) -> Outcome:
         assert self._clauses is not None and self._cues is not None and self._requests is not None
         text = plain(text)  # the entry point (screened) has bounded its length
-        said = self._requests.match(text)  # "no thanks", "Yeah." are whole requests, before any splitting
-        request = self._request(said, scene, lexicon, context_target) if said is not None else None
+        # The kind of the whole utterance first: "Yeah." is a request, "brilliant, thank you so much" too.
+        scores = self._kinds(text) if self._kinds is not None else {}
+        request = self._heard_request(text, scores, scene, lexicon, context_target)
         if request is not None:
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
-        clauses = self._clauses.split(self._clauses.corrected(text)) or [text]
-        whole = (text, said)  # a clause that is the whole utterance was matched against the requests above
-        # Several sentences or a restart ("on second thought, ..."): the last instruction stands, and
-        # "it" in a later sentence is the object of an earlier one.
-        answers: list[tuple[Outcome, bool]] = []
+        assert self._tasks is not None
+        clauses = sentences_and_restarts(self._clauses.corrected(text), self._clauses.restart) or [(text, False)]
+        pieces = self._tasks.pieces(clauses, _Reader(self, lexicon))
+        # Several sentences, tasks or a restart ("on second thought, ..."): nlu.tasks decides which
+        # instructions are tasks of their own; "it" in a later one is the object of an earlier one.
+        answers: list[Said] = []
         target, reference = context_target, None
-        for clause in clauses:
-            outcome, is_instruction = self._clause(clause, scene, lexicon, target, implied=target, earlier=reference,
-                                                   matched=whole)
-            answers.append((outcome, is_instruction))
+        for piece in pieces:
+            outcome, is_instruction = self._clause(piece.text, scene, lexicon, target, implied=target,
+                                                   earlier=reference, whole=text)
+            about = None
             if isinstance(outcome, GroundedCommand):
                 target, reference = outcome.target, outcome.references[-1]
+                about = target
             elif is_instruction:
-                named = objects_named(self._parsed(clause), scene)
+                named = objects_named(self._parsed(piece.text), scene)
+                about = named[0]
                 target, reference = named[0] or target, named[1] or reference
-        outcome = last_instruction(answers)
+            answers.append(Said(outcome, is_instruction, piece, about))
+        outcome = tasks_of(answers, lambda ordinal, part, error: NluError(
+            error.error, lexicon.say("in_task", ordinal=ordinal, text=part, message=error.message)))
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
             outcome = self._cues.spot(text) or outcome
+        heard = max(scores, key=lambda k: scores[k]) if scores else COMMAND
+        if isinstance(outcome, GroundedCommand) and heard not in (COMMAND, CUE) and scores[heard] >= SURE:
+            # The words make a command, but the classifier is sure the utterance is something else
+            # ("would you agree the fork is left of the knife?" whose question was not read): ask, do not act.
+            return NluError("not_understood", lexicon.say("not_understood_kind", text=text,
+                                                          example=example_command(scene)))
         return outcome
+
+    def _heard_request(self, text: str, scores: dict[str, float], scene: SceneNames, lexicon: Lexicon,
+                       context_target: str | None) -> Outcome | None:
+        """The request the kind classifier hears in `text` (sure of it), with its arguments; None if it
+        hears another kind, or is unsure, or the arguments make no request after all."""
+        assert self._requests is not None
+        if not scores:  # a model without the kind classifier: the request patterns decide, as before
+            said = self._requests.match(text)
+            return self._request(said, scene, lexicon, context_target) if said is not None else None
+        kind = max(scores, key=lambda k: scores[k])
+        if kind not in REQUESTS or scores[kind] < SURE:
+            return None
+        if kind in WITHOUT_ARGUMENTS:
+            # A cue phrase said ("um, here you go") stands unless the request's own wording is there too.
+            if self._cues is not None and self._cues.spot(text) is not None \
+                    and self._requests.arguments(kind, text) is None:
+                return None
+            return Request(kind)
+        said = self._requests.arguments(kind, text)
+        if said is not None:
+            request = self._request(said, scene, lexicon, context_target)
+            if request is not None or kind != "holds":
+                return request
+        return self._request_from_roles(kind, text, scene, lexicon, context_target)
+
+    def _request_from_roles(self, kind: str, text: str, scene: SceneNames, lexicon: Lexicon,
+                            context_target: str | None) -> Outcome | None:
+        """A request's arguments read from the NER's roles where no pattern of it matched: the relation
+        asked about or to forget, the placement asked about, the object looked for."""
+        parsed = self._parsed(split_run_together(text, lexicon))
+        if kind in ("what_means", "forget"):
+            relations = [m for m in parsed.mentions if m.label == "RELATION"]
+            relation = relation_of_phrase(" ".join(parsed.span(relations[0])), lexicon) if len(relations) == 1 else None
+            if relation is not None:
+                return Request(kind, relation=relation)
+            return Request("forget") if kind == "forget" and not relations else None
+        if kind == "holds":
+            outcome = ground(parsed, scene, lexicon, context_target)
+            if isinstance(outcome, GroundedCommand):
+                return Request("holds", relation=outcome.relation, target=outcome.target,
+                               references=outcome.references)
+            return None
+        if kind == "where_is":
+            named = objects_named(parsed, scene)[0]
+            return Request("where_is", target=named) if named is not None else None
+        return None
 
     def _clause(self, text: str, scene: SceneNames, lexicon: Lexicon, context_target: str | None,
                 implied: str | None = None, earlier: str | None = None,
-                matched: tuple[str, RequestMatch | None] | None = None) -> tuple[Outcome, bool]:
+                whole: str | None = None) -> tuple[Outcome, bool]:
         """One instruction's outcome, and whether it was an instruction (not a request, cue or small talk).
-        `matched` is a text already matched against the requests, and what it matched."""
+        `whole` is the utterance, whose kind was decided already."""
         assert self._requests is not None and self._cues is not None
-        said = matched[1] if matched is not None and matched[0] == text else self._requests.match(text)
-        if said is not None:
-            request = self._request(said, scene, lexicon, context_target)
+        if text != whole:
+            scores = self._kinds(text) if self._kinds is not None else {}
+            request = self._heard_request(text, scores, scene, lexicon, context_target)
             if request is not None:
                 return request, False
         parsed = self._parsed(split_run_together(text, lexicon))
@@ -229,6 +304,41 @@ class SpacyUnderstander:
         if said.request == "forget":
             return Request("forget", count=said.number)
         return Request(said.request)
+
+
+@dataclass(frozen=True)
+class _Reader:
+    """nlu.tasks.Reader: what the pipeline says about a stretch of the utterance being understood."""
+
+    understander: SpacyUnderstander
+    lexicon: Lexicon
+
+    def _parsed(self, text: str) -> Parsed:
+        return self.understander._parsed(split_run_together(text, self.lexicon))
+
+    def mentions_in(self, text: str) -> list[tuple[str, int, int]] | None:
+        parsed = self._parsed(text)
+        if parsed.text != text:
+            return None
+        starts, at, low = [], 0, text.lower()
+        for w in parsed.words:  # each word is a piece of the text, in order ("'s" read as "s")
+            at = low.find(w, at)
+            if at < 0:
+                return None
+            starts.append(at)
+            at += len(w)
+        ends = [a + len(w) for a, w in zip(starts, parsed.words)]
+        return [(m.label, starts[m.start], ends[m.end - 1]) for m in parsed.mentions]
+
+    def says_task(self, text: str) -> bool:
+        # Not says_relation: that one skips "can" after a relation, for "can you".
+        parsed = self._parsed(text)
+        return any(m.label == "RELATION" and any(w.isalnum() and w not in _NO_OBJECT for w in parsed.words[m.end:])
+                   for m in parsed.mentions)
+
+    def names_target(self, text: str, pronoun: bool) -> bool:
+        parsed = self._parsed(text)
+        return any(m.label == "TARGET" and (pronoun or set(parsed.span(m)) - PRONOUNS) for m in parsed.mentions)
 
 
 def _small_talk(outcome: Outcome, lexicon: Lexicon) -> bool:
