@@ -10,7 +10,7 @@ said just before it. The phrases live in templates/clauses.txt.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -24,6 +24,7 @@ def _alternation(phrases: Iterable[str]) -> str:
 
 
 _TOKEN = re.compile(r"[\w']+|[^\w\s]")
+_WORD = re.compile(r"[^\W\d_]+")
 _REPAIR_DETERMINERS = frozenset({"the", "a", "an", "my", "your", "this"})
 _PRONOUNS = frozenset({"it", "them"})
 _PREPOSITIONS = frozenset({"to", "of", "from", "on", "at", "by", "with"})
@@ -53,9 +54,14 @@ class Clauses:
     marker_starts: frozenset[str] = frozenset()
     phrase_starts: frozenset[str] = frozenset()
     """The first words of the markers and phrasings (most words start none)."""
+    keywords: frozenset[str] = frozenset()
+    """Relation words ("right", "behind"): a repair may say the relation without its preposition."""
+    spoken: dict[str, str] = field(default_factory=dict)
+    """Homophones of relation words ("rite" -> right): the NER and the ruler read the word meant."""
 
     @classmethod
-    def build(cls, path: Path, relation_words: Iterable[str], phrases: Iterable[Sequence[str]] = ()) -> Clauses:
+    def build(cls, path: Path, relation_words: Iterable[str], phrases: Iterable[Sequence[str]] = (),
+              homophones: dict[str, str] | None = None) -> Clauses:
         """Compile templates/clauses.txt; `relation_words` are the words a correction may replace,
         `phrases` the relation phrasings (as words) a self-repair may replace."""
         lines = [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines()
@@ -80,12 +86,21 @@ class Clauses:
         # (After words between, the correction is the word alone: "left of the bowl - no, right";
         # "left of the apple er right of the apple" is a self-repair of the whole phrase, `repaired`.)
         said = frozenset(tuple(p) for p in phrases if p)
+        if homophones is None and path.with_name("homophones.txt").is_file():  # templates/homophones.txt
+            homophones = {k.strip().lower(): v.strip().lower() for k, v in (
+                ln.split(":", 1) for ln in path.with_name("homophones.txt").read_text(encoding="utf-8").splitlines()
+                if ":" in ln and not ln.startswith("#"))}
+        vocabulary = {w for p in said for w in p}
+        spoken = {k: v for k, v in (homophones or {}).items() if not k.startswith("^") and v in vocabulary
+                  and v not in ("to", "of") and k.isalpha()}
         return cls(restart_re, correct_re, markers, said, frozenset(m[0] for m in markers if m),
-                   frozenset(p[0] for p in said))
+                   frozenset(p[0] for p in said), frozenset(w.lower() for w in relation_words), spoken)
 
     def corrected(self, text: str) -> str:
         """ "to the right - I mean left - of the tray" -> "to the left of the tray"; then self-repairs
         of a relation with its reference or of an object (`repaired`)."""
+        if self.spoken:  # "on the rite of the juice": the ruler and the NER read "right"
+            text = _WORD.sub(lambda m: self.spoken.get(m.group(0).lower(), m.group(0)), text)
         if self.correct is not None:
             text = self.correct.sub(lambda m: f"{m['new']}{m['mid'] or ''} ", text).strip()
         return self.repaired(text)
@@ -133,6 +148,8 @@ class Clauses:
     def _marker_at(self, toks: Sequence[_Token], j: int) -> int:
         if toks[j].word not in self.marker_starts:
             return 0
+        if toks[j].word == "know" and j > 0 and toks[j - 1].word in ("you", "i", "don't", "y'"):
+            return 0  # "you know" is a filler; "know" alone is what a recogniser writes for "no"
         words = tuple(t.word for t in toks[j:j + 4])
         return max((len(m) for m in self.markers if words[:len(m)] == m), default=0)
 
@@ -155,14 +172,18 @@ class Clauses:
         rest = text[new[0].start:]
         # The object said just before the marker: "the bowl" in "behind the bowl, sorry, ...".
         np_at = self._last_noun_phrase(words)
-        if self._phrase_at(later, 0):  # a relation said again: "..., sorry, right of it"
+        n = self._phrase_at(later, 0) or self._keyword_phrase(later)
+        if n:  # a relation said again: "..., sorry, right of it", "..., make that to the right"
             at = max((i for i in range(len(words)) if self._phrase_at(words, i)), default=None)
             if at is None or np_at is not None and np_at < at:
                 return None
             reference = text[said[np_at].start:said[-1].end] if np_at is not None else ""
-            n = self._phrase_at(later, 0)
             if reference and not any(w.isalnum() for w in later[n:]):
-                rest = text[new[0].start:new[n - 1].end] + " " + reference + text[new[n - 1].end:]
+                # "to the left of the kettle, ..., to the right": the preposition said before, then the reference
+                old = words[at:at + self._phrase_at(words, at)]
+                prep = old[-1] if old and old[-1] in _PREPOSITIONS and later[n - 1] != old[-1] else ""
+                rest = text[new[0].start:new[n - 1].end] + (f" {prep} " if prep else " ") + reference \
+                    + text[new[n - 1].end:]
             elif reference:
                 pronoun = next((t for t in new[n:] if t.word in _PRONOUNS), None)
                 if pronoun is not None:
@@ -172,8 +193,21 @@ class Clauses:
         if later[k] in _REPAIR_DETERMINERS and np_at is not None:  # "..., no, the plate"
             if k and (np_at == 0 or words[np_at - 1] != later[0]):
                 return None  # "near the bowl, sorry, to the plate" names another relation
+            first = next((i for i, w in enumerate(words) if w in _REPAIR_DETERMINERS), np_at)
+            if not k and any(self._phrase_at(later, i) for i in range(1, len(later))) and first < np_at:
+                np_at = first  # "the fork next to the plate, sorry, the knife next to the plate": all again
             return text[:said[np_at].start] + text[new[k].start:]
         return None
+
+    def _keyword_phrase(self, words: Sequence[str]) -> int:
+        """The length of a relation said without its preposition at the start of `words` ("to the
+        right", "the left"): up to a relation word within the first three words, else 0."""
+        for i, w in enumerate(words[:3]):
+            if w in self.keywords:
+                return i + 1
+            if w not in ("to", "on", "the", "at", "in", "its"):
+                return 0
+        return 0
 
     def _last_noun_phrase(self, words: Sequence[str]) -> int | None:
         """Where the noun phrase that ends `words` starts ("the cereal box"), if they end in one."""

@@ -403,6 +403,8 @@ class _Said:
     objects: tuple[_Obj, ...]
     possessive: bool = False
     """Said after its reference: "the plate's left side"."""
+    base: str | None = None
+    """The relation of the phrase itself, before the verb of moving made it another ("away from")."""
 
 
 @dataclass(frozen=True)
@@ -437,6 +439,7 @@ def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_S
     previous_end = 0
     for k, m in enumerate(mentions):
         rid = m.relation_id if m.relation_id in lex.specs else match_relation(parsed.span(m), lex)
+        base = rid
         rid = _after_moving(parsed.span(m), words, rid, lex)
         rid = _compared(words, m.start, m.end, _said_from(objs, m.start, previous_end), rid, lex)
         start = m.start
@@ -448,7 +451,8 @@ def _phrases_said(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> list[_S
             start, objects = owner[0].start, tuple(owner)
         else:
             objects = tuple(o for o in objs if m.end <= o.start < nxt and o.role != "TARGET")
-        out.append(_Said(rid, start, m.end, " ".join(_content(words, m.start, m.end)), negated, objects, bool(owner)))
+        out.append(_Said(rid, start, m.end, " ".join(_content(words, m.start, m.end)), negated, objects, bool(owner),
+                         base))
         if rid is not None:  # "not anywhere" labelled alone still negates the phrase after it
             previous_end = m.end
     # "on the plate's left side": "on" only introduces the possessor, the side word is the relation.
@@ -580,11 +584,14 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
         # (`negated:` of commands/<relation>.txt); any other negated relation is asked back.
         said = [replace(p, rid=lex.negated[p.rid], negated=False) if p.negated and p.rid in lex.negated else p
                 for p in said]
+    # "move the mug away from the kettle, not near it": the negation says the place, far from it.
+    said = [replace(p, rid=p.base) if p.base is not None and p.base != p.rid and not p.negated and any(
+        q.negated and lex.negated.get(q.rid or "") == p.base for q in said) else p for p in said]
     excluded = {o for o in objs if _is_surface(o, lex)}
     excluded |= {o for p in said if p.rid is not None and p.negated for o in p.objects}
     # "on the counter, over there, behind the cup": a phrase about the support surface places nothing.
     kept = [p for p in said if p.rid is not None and not p.negated and not (not p.objects and _on_surface(words, p, lex))]
-    placed = [p for p in kept if any(o not in excluded for o in p.objects)]
+    placed = [p for p in kept if any(o not in excluded and o.grounded for o in p.objects)]
     sides = [p for p in kept if p not in placed and p.rid in lex.side_relations]
     # "left or right of the plate", "on the plate or beside it": the person offers a choice.
     offered = [(p, q) for p, q in zip(kept, kept[1:]) if p.rid != q.rid and _or_between(words, p, q)]
@@ -616,13 +623,16 @@ def _relation(parsed: Parsed, objs: Sequence[_Obj], lex: Lexicon) -> _Choice:
     anchors = [o for o in objs if o.grounded]
     gaps = [(a.end, b.start) for a, b in zip(anchors, anchors[1:]) if b.start > a.end]
     for lo, hi in gaps:
+        if any(w in _NEGATORS for w in words[lo:hi]):
+            continue  # "the cup not left of the plate" asserts no relation
         rid = match_relation(words[lo:hi], lex)
         if rid is not None:
             return _Choice(rid, lo, " ".join(_content(words, lo, hi)), tuple(excluded))
     # What to call the unknown phrase: a new relation the NER labelled, else the words between objects.
     relations = [m for m in parsed.mentions if m.label == "RELATION"]
     labelled = [tuple(_content(words, m.start, m.end)) for m in relations if not _negated(words, m.start)]
-    gap_words = [[w for w in _content(words, lo, hi) if w not in _CUE_WORDS] for lo, hi in gaps]
+    gap_words = [[w for w in _content(words, lo, hi) if w not in _CUE_WORDS] for lo, hi in gaps
+                 if not any(w in _NEGATORS for w in words[lo:hi])]
     phrase = next((" ".join(p) for p in labelled if p in lex.novel_relations), "") \
         or next((" ".join(g) for g in gap_words if g), "") or next((" ".join(p) for p in labelled if p), "")
     return _Choice(None, relations[0].start if relations else -1, phrase, tuple(excluded))
@@ -681,7 +691,7 @@ def ground(parsed: Parsed, scene: SceneNames, lex: Lexicon, context_target: str 
             return NluError("unknown_object", lex.say("unknown_object_empty_scene", name=o.said))
         return NluError("unknown_object", lex.say("unknown_object", name=o.said, objects=objects_text))
 
-    hard = [o for o in unknown if o.determined and not _aside(o, words, grounded, choice, lex)]
+    hard = [o for o in unknown if o.determined and not _aside(o, parsed, grounded, choice, lex)]
     if hard:
         return unknown_object(hard[0])
     if choice.rivals:
@@ -726,19 +736,22 @@ def _is_verb(word: str, lex: Lexicon) -> bool:
     return bool(stem) and (stem in lex.verbs or stem + "e" in lex.verbs or stem[:-1] in lex.verbs)
 
 
-def _aside(o: _Obj, words: Sequence[str], grounded: Sequence[_Obj], choice: _Choice, lex: Lexicon) -> bool:
-    """An unknown noun phrase that stands outside the command: in a preamble before the verb, with
-    the object to move named after it ("would you be *a star* and put the cup ..."), or in a
-    phrase after the references that starts with other words ("..., facing *the same way*")."""
+def _aside(o: _Obj, parsed: Parsed, grounded: Sequence[_Obj], choice: _Choice, lex: Lexicon) -> bool:
+    """An unknown noun phrase that stands outside the command: in a preamble before the verb, when
+    the object to move and its relation are said after the verb ("would you be *a star* and put the
+    cup behind ...", "on *the count* of three, put the bowl behind ..."), or in a phrase after the
+    references that starts with other words and names no relation ("..., facing *the same way*")."""
+    words = parsed.words
+    relations = [m.start for m in parsed.mentions if m.label == "RELATION"]
     verb = next((i for i, w in enumerate(words) if _is_verb(w, lex) and i > o.end), None)
-    if verb is not None and (choice.at < 0 or verb < choice.at) \
-            and any(g.name and verb < g.start < max(choice.at, verb + 1) for g in grounded):
+    if verb is not None and any(g.name and g.start > verb for g in grounded) and any(r > verb for r in relations):
         return True
     before = [g for g in grounded if g.name and choice.at >= 0 and choice.at < g.end <= o.start]
     if not before:
         return False
     between = [w for w in words[before[-1].end:o.start] if is_word(w) and w not in DETERMINERS]
-    return bool(between) and not any(w in SEPARATORS or w in lex.relation_vocabulary for w in between)
+    return bool(between) and not any(w in SEPARATORS for w in between) \
+        and not any(before[-1].end <= r < o.start for r in relations)
 
 
 def objects_named(parsed: Parsed, scene: SceneNames) -> tuple[str | None, str | None]:
@@ -847,7 +860,12 @@ def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneName
             ref_names.append(antecedent)  # "not on the plate but next to it"
         elif context_target is not None and context_target in scene.names:
             ref_names.append(context_target)  # "put the cup next to it": the previous target
+    if not ref_names and not refs and choice.excluded and antecedent is not None:
+        ref_names.append(antecedent)  # "not next to the kettle but well away": away from the kettle
     ref_names = list(dict.fromkeys(ref_names))
+    if not spec.accepts(len(ref_names)) and len(ref_names) > spec.min_references:
+        # "behind the teapot with the handle pointing at the kettle": the later object is in an aside
+        ref_names = _before_aside(parsed.words, [o for o in refs if o.name], ref_names, lex)
     if target_name in ref_names:
         if len(ref_names) == 1 or not spec.accepts(len(ref_names) - 1):
             return NluError("target_is_reference", lex.say("target_is_reference", target=target_name, phrase=phrase))
@@ -864,6 +882,17 @@ def _command(parsed: Parsed, objs: list[_Obj], choice: _Choice, scene: SceneName
         return NluError("not_understood", lex.say("too_many_references", phrase=phrase, n=len(ref_names),
                                                   references=_refs_text(ref_names)))
     return GroundedCommand(target_name, rid, tuple(ref_names))
+
+
+def _before_aside(words: Sequence[str], refs: Sequence[_Obj], names: list[str], lex: Lexicon) -> list[str]:
+    """The references said before the first one that follows other words than separators and
+    determiners (a trailing phrase: "with the handle pointing at the kettle"), or all of them."""
+    for k in range(1, len(refs)):
+        between = [w for w in words[refs[k - 1].end:refs[k].start] if is_word(w) and w not in DETERMINERS]
+        if any(w not in SEPARATORS and w not in lex.relation_vocabulary for w in between):
+            kept = list(dict.fromkeys(o.name for o in refs[:k] if o.name))
+            return kept if kept else names
+    return names
 
 
 def _quote(text: str, limit: int = 60) -> str:

@@ -164,3 +164,33 @@ def test_the_development_lines_of_every_class_stay_at_95_percent_without_misread
     assert len(report.class_totals) == 7 and min(report.class_totals.values()) >= 30
     assert min(report.class_accuracy(c) for c in report.class_totals) >= 0.95, report.wrong
     assert report.misreads == []
+
+
+def test_an_object_in_a_trailing_phrase_is_no_further_reference(understander):
+    assert understander.understand("put the cup behind the plate with the handle pointing at the bowl", SCENE) == \
+        C("cup", "behind", ("plate",))
+
+
+def test_a_negated_closeness_keeps_away_from_the_place_it_says(understander):
+    _check(understander, [
+        ("push the fork away from the knife, not close to it", C("fork", "far_from", ("knife",))),
+        ("put the fork not beside the knife but far away", C("fork", "far_from", ("knife",))),
+    ])
+
+
+def test_repairs_said_without_the_preposition_or_with_the_whole_task_again(understander):
+    _check(understander, [
+        ("place the fork behind the knife, um no, make that in front", C("fork", "in_front_of", ("knife",))),
+        ("put the cup next to the plate, oh sorry, I meant the fork next to the plate", C("fork", "close_to", ("plate",))),
+        ("put the cup behind the bowl know in front of the bowl", C("cup", "in_front_of", ("bowl",))),
+        ("put the cup, you know, behind the bowl", C("cup", "behind", ("bowl",))),
+    ])
+
+
+def test_a_relation_word_s_homophone_is_read_before_the_ner(understander):
+    assert understander.understand("put the cup on the rite of the plate", SCENE) == C("cup", "right_of", ("plate",))
+
+
+def test_a_preamble_with_a_relation_word_before_a_complete_command_is_no_object(understander):
+    assert understander.understand("on a count of five, put the cup behind the bowl", SCENE) == \
+        C("cup", "behind", ("bowl",))
