@@ -750,6 +750,8 @@ def _aside(o: _Obj, parsed: Parsed, grounded: Sequence[_Obj], choice: _Choice, l
     if not before:
         return False
     between = [w for w in words[before[-1].end:o.start] if is_word(w) and w not in DETERMINERS]
+    if lex.surfaces & set(between):
+        return True  # a place said after the command: "... on the worktop by the window"
     return bool(between) and not any(w in SEPARATORS for w in between) \
         and not any(before[-1].end <= r < o.start for r in relations)
 
