@@ -136,6 +136,8 @@ class TaskSplitter:
             # The texts the pieces will have, so the pipeline's reading of them is read once.
             left = self._without_first(text[start:m.start()].strip(" ,;:-"))
             right = text[m.end():end].strip(" ,;:-")
+            if _ALTERNATIVE.match(right):  # "in front of the juice, or maybe behind it": a choice offered, no task
+                continue
             if not left.strip() or not reader.says_task(left) or not reader.says_task(right):
                 continue
             if m.group("then") is None and not (reader.names_target(left, True) and reader.names_target(right, False)):
@@ -164,6 +166,7 @@ def _may_join(text: str, mentions: Sequence[tuple[str, int, int]], left: tuple[i
 
 
 _WORD = re.compile(r"[^\W\d_]+")
+_ALTERNATIVE = re.compile(r"(?:or|either)\b", re.IGNORECASE)
 _JOINING = frozenset({"a", "an", "and", "plus", "also", "then", "uh", "um", "er", "erm"})
 
 

@@ -49,3 +49,22 @@ def test_several_tasks_and_degree_are_compared_as_commands_are():
     assert comparable(gold) == comparable(dict(gold))
     assert comparable(gold) != comparable({**gold, "then": []})
     assert comparable(gold) != comparable({**gold, "then": [{**gold["then"][0], "degree": None}]})
+
+
+BLIND_V3 = ROOT / "tests" / "data" / "nlu_heldout_blind_v3.jsonl"
+HELD_OUT_V3B = ROOT / "tests" / "data" / "nlu_heldout_blind_v3b.jsonl"
+
+
+def test_the_third_blind_set_stays_at_97_percent_with_no_class_below_92_and_no_misreads(understander):
+    # Issue 30's blind set (448 lines, another author; docs/nlu.md): blind on its first run only.
+    report = evaluate(understander, read_labelled(BLIND_V3))
+    assert report.accuracy() >= 0.97
+    low = {c: round(report.class_accuracy(c), 3) for c in report.class_totals if report.class_accuracy(c) < 0.92}
+    assert not low, low
+    assert report.misreads == [], report.misreads
+
+
+def test_the_set_held_out_from_issue_30s_fixes_stays_where_its_one_run_put_it(understander):
+    # Written by a third author and run once, after the fixes (docs/nlu.md); a floor, not a target.
+    report = evaluate(understander, read_labelled(HELD_OUT_V3B))
+    assert report.accuracy() >= HELD_OUT_V3B_FLOOR

@@ -100,3 +100,8 @@ def test_the_same_target_sequenced_is_two_tasks_and_unsequenced_one() -> None:
 def test_an_error_among_tasks_is_the_answer_with_its_ordinal() -> None:
     wrong = Said(NluError("unknown_object", "no mango"), True, Piece("the mango behind it"), None)
     assert tasks_of([said("cup", "left_of", "plate"), wrong], in_task) == NluError("unknown_object", "second: no mango")
+
+
+def test_a_clause_opened_by_or_offers_a_choice_and_is_no_task_of_its_own(understander):
+    outcome = understander.understand("Put the can in front of the kettle, or maybe behind it.", SCENE + ("can",))
+    assert isinstance(outcome, NluError) and outcome.error == "ambiguous_relation"
