@@ -53,6 +53,8 @@ def test_several_tasks_and_degree_are_compared_as_commands_are():
 
 BLIND_V3 = ROOT / "tests" / "data" / "nlu_heldout_blind_v3.jsonl"
 HELD_OUT_V3B = ROOT / "tests" / "data" / "nlu_heldout_blind_v3b.jsonl"
+HELD_OUT_V3B_FLOOR = 0.95
+"""Its one run after issue 30's fixes: 239/250 = 95.6 % (docs/nlu.md)."""
 
 
 def test_the_third_blind_set_stays_at_97_percent_with_no_class_below_92_and_no_misreads(understander):
