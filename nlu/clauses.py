@@ -2,8 +2,8 @@
 
 People say "Slide the spoon to the left. Place it in front of the cup.", "on second thought,
 put it far from the bowl" and "to the right - I mean left - of the tray". Sentence ends and
-restart phrases split an utterance into clauses, of which the last complete instruction stands
-(`last_instruction`); a correction phrase before a relation word replaces the relation word
+restart phrases split an utterance into clauses (nlu/tasks.py decides which are tasks of their
+own and which replace an earlier one); a correction phrase before a relation word replaces the relation word
 said just before it. The phrases live in templates/clauses.txt.
 """
 
@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
-from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 
 _SENTENCE_END = re.compile(r"(?<=[.!?;])\s+")
 
@@ -220,21 +219,10 @@ class Clauses:
                 return None
         return None
 
-    def split(self, text: str) -> list[str]:
-        """The clauses of an utterance, in order, without empty ones."""
-        out: list[str] = []
+    def split(self, text: str) -> list[tuple[str, bool]]:
+        """The clauses of an utterance, in order, without empty ones, each with whether a restart
+        phrase opened it (nlu.tasks: a restart replaces the instruction before it)."""
+        out: list[tuple[str, bool]] = []
         for sentence in _SENTENCE_END.split(text):
-            out += [p.strip(" ,;:-") for p in self.restart.split(" " + sentence)]
-        return [c for c in out if any(ch.isalnum() for ch in c)]
-
-
-def last_instruction(outcomes: Sequence[tuple[Outcome, bool]]) -> Outcome:
-    """The outcome an utterance of several clauses stands for: the last instruction (a command or
-    a command gone wrong) if there is one, else the last cue, else the last request, else the last
-    answer. `outcomes` pairs each clause's outcome with whether the clause was an instruction."""
-    instructions = [o for o, is_instruction in outcomes if is_instruction or isinstance(o, GroundedCommand)]
-    for kind in (None, Cue, Request):
-        found = instructions if kind is None else [o for o, _ in outcomes if isinstance(o, kind)]
-        if found:
-            return found[-1]
-    return outcomes[-1][0] if outcomes else NluError("empty_input", "")
+            out += [(part.strip(" ,;:-"), k > 0) for k, part in enumerate(self.restart.split(" " + sentence))]
+        return [(c, r) for c, r in out if any(ch.isalnum() for ch in c)]

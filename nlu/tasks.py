@@ -19,7 +19,6 @@ from typing import Callable, Iterable, Protocol, Sequence
 
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 
-_SENTENCE_END = re.compile(r"(?<=[.!?;])\s+")
 PRONOUNS = frozenset({"it", "this", "that", "them", "one", "the", "same", "thing"})
 """Words that name no object of their own as a task's target ("and put it ...")."""
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth", "tenth")
@@ -168,15 +167,6 @@ def _may_join(text: str, mentions: Sequence[tuple[str, int, int]], left: tuple[i
 _WORD = re.compile(r"[^\W\d_]+")
 _ALTERNATIVE = re.compile(r"(?:or|either)\b", re.IGNORECASE)
 _JOINING = frozenset({"a", "an", "and", "plus", "also", "then", "uh", "um", "er", "erm"})
-
-
-def sentences_and_restarts(text: str, restart: re.Pattern[str]) -> list[tuple[str, bool]]:
-    """nlu.clauses.Clauses.split, keeping for each clause whether a restart phrase opened it."""
-    out: list[tuple[str, bool]] = []
-    for sentence in _SENTENCE_END.split(text):
-        for k, part in enumerate(restart.split(" " + sentence)):
-            out.append((part.strip(" ,;:-"), k > 0))
-    return [(c, r) for c, r in out if any(ch.isalnum() for ch in c)]
 
 
 def same_target(earlier: Said, later: Said) -> bool:

@@ -26,7 +26,7 @@ from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
 from nlu.acts import acting
-from nlu.tasks import PRONOUNS, Said, TaskSplitter, sentences_and_restarts, tasks_of
+from nlu.tasks import PRONOUNS, Said, TaskSplitter, tasks_of
 from nlu.templates import Templates
 from nlu.text import plain
 
@@ -184,7 +184,7 @@ class SpacyUnderstander:
             text = without_question_frame(text, self._frames)  # "why don't you put ...": an order, not a negation
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
         assert self._tasks is not None
-        clauses = sentences_and_restarts(self._clauses.corrected(text), self._clauses.restart) or [(text, False)]
+        clauses = self._clauses.split(self._clauses.corrected(text)) or [(text, False)]
         pieces = self._tasks.pieces(clauses, _Reader(self, lexicon))
         # Several sentences, tasks or a restart ("on second thought, ..."): nlu.tasks decides which
         # instructions are tasks of their own; "it" in a later one is the object of an earlier one.
