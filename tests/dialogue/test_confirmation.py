@@ -15,11 +15,6 @@ READ_BACK = render("confirm_command", target="cup", phrase="to the right of", re
 
 
 @pytest.fixture
-def world() -> TableWorld:
-    return TableWorld()
-
-
-@pytest.fixture
 def dialogue(world: TableWorld):
     with LongTermMemory(":memory:") as memory:
         yield DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, rng=np.random.default_rng(0))

@@ -19,22 +19,6 @@ COMMAND = "put the cup right of the plate"
 
 
 @pytest.fixture
-def world() -> TableWorld:
-    return TableWorld()
-
-
-@pytest.fixture
-def memory():
-    with LongTermMemory(":memory:") as m:
-        yield m
-
-
-@pytest.fixture
-def recorder() -> ListRecorder:
-    return ListRecorder()
-
-
-@pytest.fixture
 def dialogue(world: TableWorld, memory: LongTermMemory, recorder: ListRecorder) -> DialogueManager:
     return DialogueManager(understander=RegexUnderstander(), world=world, memory=memory, recorder=recorder,
                            rng=np.random.default_rng(0))

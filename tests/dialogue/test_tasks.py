@@ -39,22 +39,6 @@ class TasksUnderstander(RegexUnderstander):
 
 
 @pytest.fixture
-def world() -> TableWorld:
-    return TableWorld()
-
-
-@pytest.fixture
-def memory():
-    with LongTermMemory(":memory:") as m:
-        yield m
-
-
-@pytest.fixture
-def recorder() -> ListRecorder:
-    return ListRecorder()
-
-
-@pytest.fixture
 def dialogue(world: TableWorld, memory: LongTermMemory, recorder: ListRecorder) -> DialogueManager:
     return DialogueManager(understander=TasksUnderstander(), world=world, memory=memory, recorder=recorder,
                            rng=np.random.default_rng(0))
