@@ -32,7 +32,7 @@ from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, Pla
 from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task, Vec3
 from agent.dialogue.checking import holds, where_is
-from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
+from agent.dialogue.meta import borrowed_in_units, describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
@@ -803,6 +803,9 @@ class DialogueManager:
         self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=text)
 
     def _answer_what_means(self, request: Request) -> None:
+        spec = self.memory.relations.get(request.relation) if request.relation else None
+        if spec is not None and self._n_demos(spec.id) == 0 and self._answer_borrowed_meaning(spec):
+            return
         learned = self._learned_or_say(request.relation, "meaning_unknown")
         if learned is None:
             return
@@ -811,6 +814,17 @@ class DialogueManager:
         summary = describe(m) if m is not None else ""
         self._say("meaning", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n), summary=summary)
 
+    def _answer_borrowed_meaning(self, spec: RelationSpec) -> bool:
+        """What a relation the robot has not been shown means, by the model it would borrow (issue
+        27): said as borrowed, as when it acts on it. False: it has none to borrow (not said)."""
+        borrowed = borrowed_in_units(self.memory, spec.id)
+        if borrowed is None:
+            return False
+        link, m = borrowed
+        self._say("meaning_borrowed", phrase=spec.phrase, source=self._spec(link.source).phrase,
+                  guess=render(f"transferred_{link.kind}"), summary=describe(m) if m is not None else "")
+        return True
+
     def _answer_holds(self, request: Request) -> None:
         spec = self._relation_or_say(request.relation)
         if spec is None or request.target is None:
@@ -818,18 +832,23 @@ class DialogueManager:
         fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
         model = self.memory.model(spec.id)
         demos = self.memory.demonstrations(spec.id)
+        link = transfer_of(model)
+        if link is not None:  # never shown, but it places by a borrowed model: it judges by that one too, and says so
+            demos = self.memory.demonstrations(link.source)
+            fields |= {"short": spec.phrase, "source": self._spec(link.source).phrase}
         if model is None or not demos:
             self._say("holds_unknown", **fields)
             return
         now = self.world.observe()
         task = Task(now, spec.id, request.target, tuple(request.references))
         verdict = holds(model, task, demos, start=self._start_of(request.target, now))
+        borrowed = "_borrowed" if link is not None else ""
         if verdict is None:
-            self._say("holds_too_few", **fields)
+            self._say("holds_borrowed_unsure" if link is not None else "holds_too_few", **fields)
         elif not verdict and not _agrees(model, task):
-            self._say("holds_undecided", **fields)
+            self._say("holds_borrowed_unsure" if link is not None else "holds_undecided", **fields)
         else:
-            self._say("holds_yes" if verdict else "holds_no", **fields)
+            self._say(("holds_yes" if verdict else "holds_no") + borrowed, **fields)
 
     def _start_of(self, name: str, now: Scene) -> np.ndarray | None:
         """Where `name` stood before it was last moved (the working memory's snapshots), or None if it never moved."""

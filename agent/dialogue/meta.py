@@ -16,9 +16,10 @@ from typing import TYPE_CHECKING
 
 from agent.core.template_files import read_toml
 from agent.core.paths import templates_dir
-from agent.core.relations import FrameMode
+from agent.core.relations import FrameMode, TransferLink
 from agent.dialogue.replies import render
 from agent.model.describe import ModelInUnits, in_units
+from agent.model.transfer import transfer_of
 
 if TYPE_CHECKING:
     from agent.memory.ports import Memory, StoredDemonstration
@@ -56,6 +57,16 @@ def learned_in_units(memory: Memory, relation: str) -> ModelInUnits | None:
     if spec is None or entry is None or dist is None or dist.n == 0:
         return None
     return in_units(spec, dist, memory.demonstrations(relation), memory.config, entry.n_demonstrations)
+
+
+def borrowed_in_units(memory: Memory, relation: str) -> tuple[TransferLink, ModelInUnits | None] | None:
+    """The link and the model in units a relation never shown would borrow (issue 27), measured where
+    its source was last taught; None if it would borrow none (transfer off, or nothing to borrow)."""
+    spec, model = memory.relations.get(relation), memory.model(relation)
+    link = transfer_of(model)
+    if spec is None or model is None or link is None:
+        return None
+    return link, in_units(spec, model.distribution, memory.demonstrations(link.source), memory.config, 0)
 
 
 def whole(x: float) -> int:
