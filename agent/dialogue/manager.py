@@ -799,8 +799,13 @@ class DialogueManager:
             return
         items = [render("knows_item", phrase=spoken_phrase(e.spec), demonstrations=self._demonstrations_phrase(e.n_demonstrations))
                  for e in learned]
-        text = ", ".join(items[:-1]) + f" {render('and')} " + items[-1] if len(items) > 1 else items[0]
-        self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=text)
+        self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=_listed(items))
+        borrowed = [(e.spec, link) for e in self.memory.entries() if e.n_demonstrations == 0
+                    for link in [transfer_of(self.memory.model(e.spec.id))] if link is not None]
+        if borrowed:  # issue 27: what it would act on without being shown, said as such
+            self._say("knows_borrowed", items=_listed([render("knows_borrowed_item", phrase=spec.phrase,
+                                                              source=self._spec(link.source).phrase)
+                                                       for spec, link in borrowed]))
 
     def _answer_what_means(self, request: Request) -> None:
         spec = self.memory.relations.get(request.relation) if request.relation else None
@@ -1305,6 +1310,11 @@ def _answered_around(outcome: Outcome) -> bool:
         return True
     return isinstance(outcome, Request) and (outcome.request in _ANSWERED_AROUND_A_QUESTION or (
         outcome.request == "forget" and outcome.relation is None and outcome.count == 1))
+
+
+def _listed(items: list[str]) -> str:
+    """'a', 'a and b', 'a, b and c'."""
+    return ", ".join(items[:-1]) + f" {render('and')} " + items[-1] if len(items) > 1 else items[0]
 
 
 def _agrees(model: PlacementModel, task: Task) -> bool:
