@@ -100,7 +100,7 @@ def open_session(
             from app.watch import DemoWatch
             from sim.tracker import PoseTracker
 
-            watch = DemoWatch(recorder, waiting=lambda: dialogue.state == "wait_for_cue")
+            watch = DemoWatch(recorder, waiting=dialogue.watching)
             tracker = PoseTracker(world, watch.feed, clock=clock, wanted=lambda: watch.armed)
         session = Session(dialogue, world, person, recorder, np.random.default_rng([options.seed, 1]),
                           options.image_size, closers=closers, recording_path=path, hands=world, watch=watch,

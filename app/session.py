@@ -242,14 +242,16 @@ class Session:
     # --- the end of a demonstration without a cue (issue 26) ---------------------------------------
 
     def _arm(self, again: bool = False) -> None:
-        """Watch the pending target while the dialogue waits for a demonstration (`again`: after an attempt)."""
+        """Watch the pending target while the dialogue waits for a demonstration, or for the answer to
+        "Like this?" (`DialogueManager.watching`; `again`: after an attempt)."""
         watch, dialogue = self.watch, self.dialogue
         if watch is None or self.clock is None:
             return
-        if dialogue.state != "wait_for_cue" or dialogue.pending is None:
+        if not dialogue.watching():
             if watch.armed:
                 watch.disarm()
             return
+        assert dialogue.pending is not None
         if watch.armed and watch.pending is dialogue.pending and not again:
             return
         watch.arm(dialogue.pending.command.target, self.clock.now(), self.world.observe(), dialogue.pending)

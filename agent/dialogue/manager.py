@@ -98,6 +98,8 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
     {"trigger": "saw_end", "source": "wait_for_cue", "dest": "update"},
     {"trigger": "wondered", "source": "wait_for_cue", "dest": "confirm"},
+    {"trigger": "saw_end", "source": "confirm", "dest": "update"},  # "Like this?" answered by showing (cue optional)
+    {"trigger": "wondered", "source": "confirm", "dest": "confirm"},
     {"trigger": "stored", "source": "command", "dest": "plan"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "plan_ok"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "placing_unsure"},
@@ -187,6 +189,9 @@ class Question:
     """Asks the question again, after an utterance that left it open."""
     cancel: Callable[[], None] | None = None
     """What "cancel" does; None: the same as "no" (forget, undo). A question about the pending task drops the task."""
+    shown: Callable[[], None] | None = None
+    """With the cue optional, what the person showing the place instead of answering means ("Like this?":
+    a no, and then the demonstration); None: the robot does not watch for a demonstration while it is open."""
 
 
 @dataclass
@@ -338,16 +343,32 @@ class DialogueManager:
         c = self.pending.command
         return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
 
+    def watching(self) -> bool:
+        """Does the robot watch for the end of a demonstration (cue optional, issue 26)? While it waits
+        for one, and while its "Like this?" is open: a person may answer that by moving the object."""
+        if self.pending is None:
+            return False
+        if self.current is State.CONFIRM:
+            return self.question is not None and self.question.shown is not None
+        return self.current is State.WAIT_FOR_CUE
+
     def demonstration_ended(self, doubt: str | None = None, others: tuple[str, ...] = ()) -> list[str]:
         """The robot saw the person finish showing the pending task, without a cue (issue 26); the replies.
 
         A sure end is learned as if the cue had been said; an uncertain one (`doubt`, from
         agent.dialogue.demo_end) asks "Is this where it goes?" first: yes learns, no keeps waiting.
-        Nothing happens unless the robot is waiting for a demonstration.
+        Shown while "Like this?" is open, it is the answer: a no, then this demonstration.
+        Nothing happens unless the robot is watching (`watching`).
         """
-        if self.current is not State.WAIT_FOR_CUE or self.pending is None:
+        if not self.watching():
             return []
-        self._turn = _Turn("", source=State.WAIT_FOR_CUE, after=State.WAIT_FOR_CUE)
+        assert self.pending is not None
+        source = self.current
+        self._turn = _Turn("", source=source, after=State.WAIT_FOR_CUE)
+        if source is State.CONFIRM:
+            assert self.question is not None and self.question.shown is not None
+            question, self.question = self.question, None
+            question.shown()
         if doubt is None:
             self.saw_end()
             return list(self._turn.replies)
@@ -1083,9 +1104,13 @@ class DialogueManager:
             self._say("like_this_show_me_moved" if self._moved_since_placed(self.world.observe()) else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
+        def shown() -> None:  # (cue optional) moved and put down instead of an answer: no, and here
+            assert self.pending is not None
+            self.pending.guess_declined = True
+
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
                             resume=State.DONE, stays_open=_answered_around,
-                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task)
+                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task, shown=shown)
         self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted
