@@ -366,9 +366,10 @@ class DialogueManager:
         source = self.current
         self._turn = _Turn("", source=source, after=State.WAIT_FOR_CUE)
         if source is State.CONFIRM:
-            assert self.question is not None and self.question.shown is not None
-            question, self.question = self.question, None
-            question.shown()
+            assert self.question is not None
+            shown, self.question = self.question.shown, None
+            assert shown is not None
+            shown()
         if doubt is None:
             self.saw_end()
             return list(self._turn.replies)
