@@ -32,7 +32,7 @@ from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, Pla
 from agent.core.relations import RelationSpec, slug
 from agent.core.world import Demonstration, Scene, Task, Vec3
 from agent.dialogue.checking import holds, where_is
-from agent.dialogue.meta import describe, learned_in_units, unfit_relation_name
+from agent.dialogue.meta import borrowed_in_units, describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
@@ -98,6 +98,8 @@ TRANSITIONS: list[dict[str, Any]] = [
     {"trigger": "grounded", "source": "understand", "dest": "clarify"},
     {"trigger": "saw_end", "source": "wait_for_cue", "dest": "update"},
     {"trigger": "wondered", "source": "wait_for_cue", "dest": "confirm"},
+    {"trigger": "saw_end", "source": "confirm", "dest": "update"},  # "Like this?" answered by showing (cue optional)
+    {"trigger": "wondered", "source": "confirm", "dest": "confirm"},
     {"trigger": "stored", "source": "command", "dest": "plan"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "plan_ok"},
     {"trigger": "planned", "source": "plan", "dest": "execute", "conditions": "placing_unsure"},
@@ -187,6 +189,9 @@ class Question:
     """Asks the question again, after an utterance that left it open."""
     cancel: Callable[[], None] | None = None
     """What "cancel" does; None: the same as "no" (forget, undo). A question about the pending task drops the task."""
+    shown: Callable[[], None] | None = None
+    """With the cue optional, what the person showing the place instead of answering means ("Like this?":
+    a no, and then the demonstration); None: the robot does not watch for a demonstration while it is open."""
 
 
 @dataclass
@@ -338,16 +343,33 @@ class DialogueManager:
         c = self.pending.command
         return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
 
+    def watching(self) -> bool:
+        """Does the robot watch for the end of a demonstration (cue optional, issue 26)? While it waits
+        for one, and while its "Like this?" is open: a person may answer that by moving the object."""
+        if self.pending is None:
+            return False
+        if self.current is State.CONFIRM:
+            return self.question is not None and self.question.shown is not None
+        return self.current is State.WAIT_FOR_CUE
+
     def demonstration_ended(self, doubt: str | None = None, others: tuple[str, ...] = ()) -> list[str]:
         """The robot saw the person finish showing the pending task, without a cue (issue 26); the replies.
 
         A sure end is learned as if the cue had been said; an uncertain one (`doubt`, from
         agent.dialogue.demo_end) asks "Is this where it goes?" first: yes learns, no keeps waiting.
-        Nothing happens unless the robot is waiting for a demonstration.
+        Shown while "Like this?" is open, it is the answer: a no, then this demonstration.
+        Nothing happens unless the robot is watching (`watching`).
         """
-        if self.current is not State.WAIT_FOR_CUE or self.pending is None:
+        if not self.watching():
             return []
-        self._turn = _Turn("", source=State.WAIT_FOR_CUE, after=State.WAIT_FOR_CUE)
+        assert self.pending is not None
+        source = self.current
+        self._turn = _Turn("", source=source, after=State.WAIT_FOR_CUE)
+        if source is State.CONFIRM:
+            assert self.question is not None
+            shown, self.question = self.question.shown, None
+            assert shown is not None
+            shown()
         if doubt is None:
             self.saw_end()
             return list(self._turn.replies)
@@ -799,10 +821,18 @@ class DialogueManager:
             return
         items = [render("knows_item", phrase=spoken_phrase(e.spec), demonstrations=self._demonstrations_phrase(e.n_demonstrations))
                  for e in learned]
-        text = ", ".join(items[:-1]) + f" {render('and')} " + items[-1] if len(items) > 1 else items[0]
-        self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=text)
+        self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=_listed(items))
+        borrowed = [(e.spec, link) for e in self.memory.entries() if e.n_demonstrations == 0
+                    for link in [transfer_of(self.memory.model(e.spec.id))] if link is not None]
+        if borrowed:  # issue 27: what it would act on without being shown, said as such
+            self._say("knows_borrowed", items=_listed([render("knows_borrowed_item", phrase=spec.phrase,
+                                                              source=self._spec(link.source).phrase)
+                                                       for spec, link in borrowed]))
 
     def _answer_what_means(self, request: Request) -> None:
+        spec = self.memory.relations.get(request.relation) if request.relation else None
+        if spec is not None and self._n_demos(spec.id) == 0 and self._answer_borrowed_meaning(spec):
+            return
         learned = self._learned_or_say(request.relation, "meaning_unknown")
         if learned is None:
             return
@@ -811,6 +841,17 @@ class DialogueManager:
         summary = describe(m) if m is not None else ""
         self._say("meaning", phrase=spoken_phrase(spec), demonstrations=self._demonstrations_phrase(n), summary=summary)
 
+    def _answer_borrowed_meaning(self, spec: RelationSpec) -> bool:
+        """What a relation the robot has not been shown means, by the model it would borrow (issue
+        27): said as borrowed, as when it acts on it. False: it has none to borrow (not said)."""
+        borrowed = borrowed_in_units(self.memory, spec.id)
+        if borrowed is None:
+            return False
+        link, m = borrowed
+        self._say("meaning_borrowed", phrase=spec.phrase, source=self._spec(link.source).phrase,
+                  guess=render(f"transferred_{link.kind}"), summary=describe(m) if m is not None else "")
+        return True
+
     def _answer_holds(self, request: Request) -> None:
         spec = self._relation_or_say(request.relation)
         if spec is None or request.target is None:
@@ -818,18 +859,23 @@ class DialogueManager:
         fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
         model = self.memory.model(spec.id)
         demos = self.memory.demonstrations(spec.id)
+        link = transfer_of(model)
+        if link is not None:  # never shown, but it places by a borrowed model: it judges by that one too, and says so
+            demos = self.memory.demonstrations(link.source)
+            fields |= {"short": spec.phrase, "source": self._spec(link.source).phrase}
         if model is None or not demos:
             self._say("holds_unknown", **fields)
             return
         now = self.world.observe()
         task = Task(now, spec.id, request.target, tuple(request.references))
         verdict = holds(model, task, demos, start=self._start_of(request.target, now))
+        borrowed = "_borrowed" if link is not None else ""
         if verdict is None:
-            self._say("holds_too_few", **fields)
+            self._say("holds_borrowed_unsure" if link is not None else "holds_too_few", **fields)
         elif not verdict and not _agrees(model, task):
-            self._say("holds_undecided", **fields)
+            self._say("holds_borrowed_unsure" if link is not None else "holds_undecided", **fields)
         else:
-            self._say("holds_yes" if verdict else "holds_no", **fields)
+            self._say(("holds_yes" if verdict else "holds_no") + borrowed, **fields)
 
     def _start_of(self, name: str, now: Scene) -> np.ndarray | None:
         """Where `name` stood before it was last moved (the working memory's snapshots), or None if it never moved."""
@@ -1059,9 +1105,13 @@ class DialogueManager:
             self._say("like_this_show_me_moved" if self._moved_since_placed(self.world.observe()) else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
+        def shown() -> None:  # (cue optional) moved and put down instead of an answer: no, and here
+            assert self.pending is not None
+            self.pending.guess_declined = True
+
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
                             resume=State.DONE, stays_open=_answered_around,
-                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task)
+                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task, shown=shown)
         self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted
@@ -1286,6 +1336,11 @@ def _answered_around(outcome: Outcome) -> bool:
         return True
     return isinstance(outcome, Request) and (outcome.request in _ANSWERED_AROUND_A_QUESTION or (
         outcome.request == "forget" and outcome.relation is None and outcome.count == 1))
+
+
+def _listed(items: list[str]) -> str:
+    """'a', 'a and b', 'a, b and c'."""
+    return ", ".join(items[:-1]) + f" {render('and')} " + items[-1] if len(items) > 1 else items[0]
 
 
 def _agrees(model: PlacementModel, task: Task) -> bool:
