@@ -65,9 +65,9 @@ def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:
     if abs(x) > sx / 2 or abs(y) > sy / 2 or lo[2] < -0.02:
         return "where_off_table", {"target": name}
     others = [o for o in scene.objects if o.name != name]
-    under = [o for o in others if _covers(o, x, y) and o.aabb()[1][2] <= lo[2] + 0.01 and o.aabb()[1][2] > 0.005]
-    if under:
-        return "where_on_top", {"target": name, "other": max(under, key=lambda o: o.aabb()[1][2]).name}
+    other = support(scene, name)
+    if other is not None:
+        return "where_on_top", {"target": name, "other": other}
     if not others:
         return "where_alone", {"target": name}
     near = min(others, key=lambda o: math.hypot(x - o.position[0], y - o.position[1]))
@@ -79,6 +79,17 @@ def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:
 
 def _direction(octant: str) -> str:
     return render(f"where_{octant}")
+
+
+def support(scene: Scene, name: str) -> str | None:
+    """The object `name` stands on in `scene` (the highest whose box covers its centre, top within 1 cm
+    below its bottom); None: the table."""
+    obj = scene.get(name)
+    x, y, _ = obj.position
+    bottom = obj.aabb()[0][2]
+    under = [o for o in scene.objects if o.name != name and _covers(o, x, y)
+             and 0.005 < o.aabb()[1][2] <= bottom + 0.01]
+    return max(under, key=lambda o: o.aabb()[1][2]).name if under else None
 
 
 def _covers(o: SceneObject, x: float, y: float) -> bool:

@@ -29,9 +29,9 @@ from agent.core.errors import MemoryFileError
 from agent.core.outcomes import Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, PlanLike, Planner, Recorder, SearchedModel,
                               Simulator, Understander)
-from agent.core.relations import RelationSpec, slug
+from agent.core.relations import RelationSpec, slug, stacks
 from agent.core.world import Demonstration, Scene, Task, Vec3
-from agent.dialogue.checking import holds, where_is
+from agent.dialogue.checking import holds, support, where_is
 from agent.dialogue.meta import borrowed_in_units, describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
@@ -904,8 +904,14 @@ class DialogueManager:
             self.placements.pop()
             self._say("put_back_nothing")
             return
-        # A relation no record has: the target rests on the table, not on a reference (agent.core.relations.stacks).
-        task = Task(now, "put_back", placement.target, ())
+        # Where it stood on another object (the tray), it goes back on top of that one; otherwise a
+        # relation no record has: it rests on the table, not on a reference (agent.core.relations.stacks).
+        under = support(now.with_pose(placement.target, placement.position), placement.target)
+        stacked = next((spec.id for spec in self.memory.relations if stacks(spec.id)), None)
+        if under is not None and stacked is not None:
+            task = Task(now, stacked, placement.target, (under,))
+        else:
+            task = Task(now, "put_back", placement.target, ())
         check = self.world.check(task, np.array([placement.position], float))
         if not check.feasible[0]:
             _, fields = why_infeasible(task, check.positions, check.reasons)  # for a collision: the object in the way
