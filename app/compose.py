@@ -167,16 +167,16 @@ class SessionDriver:
         heard = self._transcriber.transcribe(read_wav(recording))
         return heard.text, (self.session.say(heard.text, heard=heard) if heard.text else [])
 
-    def act(self, line: str) -> list[str]:
-        """The action's lines, then the robot's replies to a demonstration it saw end meanwhile (issue 26)."""
+    def act(self, line: str) -> tuple[list[str], list[str]]:
+        """The action's lines, and the robot's replies to a demonstration it saw end meanwhile (issue 26)."""
         if line.split()[0] == "/restart":
             self.session.close()
             self.session = open_session(replace(self.options, record=None, no_record=True),
                                         understander=self.understander)
-            return []
+            return [], []
         seen = len(self.session.ends)
         lines = world_action(self.session, line)
-        return lines + [reply for _, _, replies in self.session.ends[seen:] for reply in replies]
+        return lines, [reply for _, _, replies in self.session.ends[seen:] for reply in replies]
 
     def state(self) -> str:
         return self.session.dialogue.state

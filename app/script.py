@@ -186,7 +186,9 @@ class ScriptSession(Protocol):
     """What the runner needs of a session (app.session.Session, driven by app.compose.SessionDriver)."""
 
     def say(self, text: str) -> list[str]: ...
-    def act(self, line: str) -> list[str]: ...
+    def act(self, line: str) -> tuple[list[str], list[str]]:
+        """(what the world answers, the robot's replies to an end it saw meanwhile)."""
+        ...
     def state(self) -> str: ...
     def position(self, name: str) -> np.ndarray: ...
     def demonstrations(self, relation: str) -> int:
@@ -246,9 +248,12 @@ def run_script(script: Script, session: ScriptSession, echo: Callable[[str], Non
             ended_at = step.line if session.ended() else None
         elif step.kind == "action":
             note(step.text)
-            last = session.act(step.text)
-            for r in last:
-                note(r)
+            lines, replies = session.act(step.text)
+            for out in lines:
+                note(out)
+            for r in replies:
+                note(f"robot: {r}")
+            last = lines + replies  # an expectation reads both: "(there is no pending task ...)" is the world's answer
         else:
             failure = _expect(step.text, session, last)
             if failure is not None:

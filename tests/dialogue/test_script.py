@@ -60,8 +60,8 @@ class Canned:
         self.said.append(text)
         return self.replies.get(text, [])
 
-    def act(self, line: str) -> list[str]:
-        return [f"(did {line})"]
+    def act(self, line: str) -> tuple[list[str], list[str]]:
+        return [f"(did {line})"], []
 
     def state(self) -> str:
         return "wait_for_cue"
