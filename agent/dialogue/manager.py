@@ -989,10 +989,18 @@ class DialogueManager:
     def _say_undone(self, relation: str) -> None:
         self._log_model(relation)
         n = self._n_demos(relation)
+        source = self._borrowed_source(relation) if n == 0 else None
         if n:
             self._say("undone", phrase=self._spoken(relation), demonstrations=self._demonstrations_phrase(n))
+        elif source is not None:  # not "I don't know what it means" of a relation it would act on by a borrowed model
+            self._say("undone_all_borrowed", phrase=self._spoken(relation), source=source)
         else:
             self._say("undone_all", phrase=self._spoken(relation))
+
+    def _borrowed_source(self, relation: str) -> str | None:
+        """The phrase of the relation whose model a relation without demonstrations borrows (issue 27); None if none."""
+        link = transfer_of(self.memory.model(relation))
+        return self._spec(link.source).phrase if link is not None else None
 
     def _answer_forget(self, request: Request) -> None:
         if request.count is not None:  # "that one was wrong", "forget the last two demonstrations of left of"
@@ -1230,7 +1238,10 @@ class DialogueManager:
         self._log_model(relation)
         n = self._n_demos(relation)
         key = f"{key}_none" if n == 0 else key if len(ids) > 1 else f"{key}_one"  # none left: only the one just given
-        self._say(key, phrase=self._spoken(relation), ids=", ".join(ids),
+        source = self._borrowed_source(relation) if n == 0 else None
+        if source is not None:  # it still acts on a borrowed model: said so, not "I don't know what it means"
+            key = f"{key}_borrowed"
+        self._say(key, phrase=self._spoken(relation), ids=", ".join(ids), source=source,
                   forgotten=self._demonstrations_phrase(len(ids)), demonstrations=self._demonstrations_phrase(n))
 
     def _restore(self, lesson: Lesson) -> None:
