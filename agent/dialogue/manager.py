@@ -336,9 +336,10 @@ class DialogueManager:
         """The task a demonstration is awaited for, in the scene now with the target where it started.
 
         A demonstration is read relative to the references as they stand when the cue is given;
-        only the target's start (closer, farther, other side) is taken from command time.
+        only the target's start (closer, farther, other side) is taken from command time. While
+        "Like this?" is open a demonstration answers it too (`watching`), so the task is given then.
         """
-        if self.pending is None or self._listening() is not State.WAIT_FOR_CUE:
+        if self.pending is None or not (self._listening() is State.WAIT_FOR_CUE or self.watching()):
             return None
         c = self.pending.command
         return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
