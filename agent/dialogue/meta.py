@@ -66,7 +66,8 @@ def borrowed_in_units(memory: Memory, relation: str) -> tuple[TransferLink, Mode
     link = transfer_of(model)
     if spec is None or model is None or link is None:
         return None
-    return link, in_units(spec, model.distribution, memory.demonstrations(link.source), memory.config, 0)
+    demos = memory.demonstrations(link.source)  # its samples, one per demonstration: their spread is said as an own model's
+    return link, in_units(spec, model.distribution, demos, memory.config, len(demos))
 
 
 def whole(x: float) -> int:
