@@ -166,9 +166,15 @@ class Session:
             self._next_step()
             if heard is not None:
                 self.recorder.log_audio("person", heard.text, heard.audio)
+            before = self.world.observe()
             replies = self.dialogue.respond(text, heard=heard is not None)
             self._log_step()
-            self._arm(again=self.dialogue.last_grounding()[0] == "cue")
+            grounding = self.dialogue.last_grounding()
+            # "put it back" is the one turn in which the robot moves things and the task stays the same
+            # (a command is a new task, watched afresh); in the GUI the person may drag meanwhile, so only then
+            moved = (before.moved_objects(self.world.observe(), self.dialogue.config.move_tolerance)
+                     if grounding == ("request", "put_back") else [])
+            self._arm(again=grounding[0] == "cue", robot_moved=moved)
             return replies
 
     def move(self, name: str, x: float, y: float) -> Scene:
@@ -241,9 +247,11 @@ class Session:
 
     # --- the end of a demonstration without a cue (issue 26) ---------------------------------------
 
-    def _arm(self, again: bool = False) -> None:
+    def _arm(self, again: bool = False, robot_moved: list[str] | None = None) -> None:
         """Watch the pending target while the dialogue waits for a demonstration, or for the answer to
-        "Like this?" (`DialogueManager.watching`; `again`: after an attempt)."""
+        "Like this?" (`DialogueManager.watching`; `again`: after an attempt). `robot_moved`: what the
+        robot itself moved in the turn ("put it back"): the target is then watched afresh from where it
+        stands, the others counted as never moved, so the robot's own motion is never learned or questioned."""
         watch, dialogue = self.watch, self.dialogue
         if watch is None or self.clock is None:
             return
@@ -252,9 +260,14 @@ class Session:
                 watch.disarm()
             return
         assert dialogue.pending is not None
+        target = dialogue.pending.command.target
         if watch.armed and watch.pending is dialogue.pending and not again:
-            return
-        watch.arm(dialogue.pending.command.target, self.clock.now(), self.world.observe(), dialogue.pending)
+            if not robot_moved:
+                return
+            if target not in robot_moved:
+                watch.moved_by_robot(self.world.observe(), robot_moved)
+                return
+        watch.arm(target, self.clock.now(), self.world.observe(), dialogue.pending)
 
     def _seen_end(self, generation: int | None = None) -> list[str]:
         """If the watch decided an end, hand it to the dialogue (call with the lock held); the replies."""

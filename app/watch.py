@@ -51,6 +51,18 @@ class DemoWatch:
             self._detector, self._end, self._logged = EndDetector(target, t, scene, self.config), None, -float("inf")
         self.recorder.log_demo_end(t, f"watching the {target} for the end of a demonstration")
 
+    def moved_by_robot(self, scene: Scene, names: list[str]) -> None:
+        """The robot itself moved these objects while watching ("put it back"): its own motion is no part
+        of a demonstration, so where they stand in `scene` counts as where they started."""
+        with self._lock:
+            detector = self._detector
+            if detector is None:
+                return
+            for name in names:
+                if name in scene and name in detector.start:
+                    o = scene.get(name)
+                    detector.start = detector.start.with_pose(name, o.position, o.orientation)
+
     def disarm(self) -> None:
         with self._lock:
             self.generation += 1
