@@ -83,6 +83,10 @@ class PoseTracker:
                 continue
             try:
                 self.sample()
-            except Exception:  # the world is shutting down under us
-                logger.debug("pose tracker stopped", exc_info=True)
+            except Exception as e:
+                if self._stop.is_set():  # the world is shutting down under us
+                    logger.debug("pose tracker stopped", exc_info=True)
+                else:  # it stops for good: say so, the cue still works
+                    logger.warning("stopped watching the table (%s): a demonstration now ends only when you say so",
+                                   e or type(e).__name__, exc_info=logger.isEnabledFor(logging.DEBUG))
                 return
