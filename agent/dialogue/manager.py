@@ -365,7 +365,9 @@ class DialogueManager:
             return []
         assert self.pending is not None
         source = self.current
-        self._turn = _Turn("", source=source, after=State.WAIT_FOR_CUE)
+        # Shown while "Like this?" was open, that question is answered (a no): what follows is as from
+        # waiting for the demonstration, also if the memory fails in it (the turn goes back there).
+        self._turn = _Turn("", source=State.WAIT_FOR_CUE, after=State.WAIT_FOR_CUE)
         if source is State.CONFIRM:
             assert self.question is not None
             shown, self.question = self.question.shown, None
