@@ -39,10 +39,13 @@ def source_files(directory: Path | None = None) -> list[Path]:
 
 
 def corpus_hash(directory: Path | None = None) -> str:
-    """sha256 over the template files the corpus is made of, and the catalogue's names."""
+    """sha256 over the template files the corpus is made of, the catalogue's names and each relation's
+    number of references (relations.toml's `references`, which `sentences` samples from: the rest of
+    that file does not change the corpus, so it does not make the model stale)."""
     d = Path(directory) if directory is not None else templates_dir()
     names = "".join("|".join((e.name, *e.aliases)) + "\n" for e in CATALOGUE.values())
-    return files_sha256(d, source_files(d), names.encode())
+    refs = "".join(f"{s.id} {s.min_references} {s.max_references}\n" for s in DEFAULT_RELATIONS)
+    return files_sha256(d, source_files(d), (names + refs).encode())
 
 
 @dataclass(frozen=True)

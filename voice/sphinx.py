@@ -70,7 +70,9 @@ def dictionary(words: Iterable[str], lexicon: dict[str, list[str]], variants: bo
 
 def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 20_000, seed: int = 0,
           variants: bool = True) -> dict[str, Any]:
-    """Write the domain language model, its dictionary and a record of what it was built from."""
+    """Write the domain language model, its dictionary and a record of what it was built from.
+
+    The same templates and seed write the same bytes (the build time is returned, not written)."""
     t0 = time.perf_counter()
     lexicon = pronunciations()
     kept, oov = [], set()
@@ -86,9 +88,9 @@ def build(model_dir: Path = MODEL_DIR, templates: Path | None = None, n: int = 2
     write_atomically(check_output(model_dir / LM_FILE, "text"), lambda fh: fh.write(lm))
     write_atomically(check_output(model_dir / DICT_FILE, "text"), lambda fh: fh.write(dic))
     record = {"corpus_sha256": corpus_hash(templates), "sentences": len(kept), "words": len(words),
-              "unpronounceable": sorted(oov), "seed": seed, "seconds": round(time.perf_counter() - t0, 2)}
+              "unpronounceable": sorted(oov), "seed": seed}
     write_atomically(check_output(model_dir / RECORD_FILE, "json"), lambda fh: fh.write(json.dumps(record, indent=2) + "\n"))
-    return record
+    return {**record, "seconds": round(time.perf_counter() - t0, 2)}  # not in the file: a rebuild writes the same bytes
 
 
 def read_record(model_dir: Path = MODEL_DIR) -> dict[str, Any] | None:

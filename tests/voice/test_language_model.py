@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import math
+import shutil
+from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
+import voice.corpus
+from agent.core.paths import templates_dir
 from voice.corpus import answers, corpus_hash, normalise, sentences
 from voice.language_model import BackoffModel, arpa
-from voice.sphinx import DICT_FILE, MODEL_DIR, dictionary, is_stale, read_record
+from voice.sphinx import DICT_FILE, LM_FILE, MODEL_DIR, RECORD_FILE, build, dictionary, is_stale, read_record
 
 
 def parse(text: str) -> tuple[list[dict[tuple[str, ...], float]], list[dict[tuple[str, ...], float]]]:
@@ -69,6 +74,31 @@ def test_the_shipped_model_was_built_from_these_templates() -> None:
     record = read_record(MODEL_DIR)
     assert record is not None and record["corpus_sha256"] == corpus_hash()
     assert not is_stale()
+
+
+def test_a_rebuild_writes_the_shipped_model_byte_for_byte(tmp_path: Path) -> None:
+    """The record's hash covers the templates; this covers the rest the build reads (voice/corpus.py and
+    voice/language_model.py's code, the wheel's pronouncing dictionary). If it fails: python -m voice.build"""
+    pytest.importorskip("pocketsphinx", reason='pocketsphinx is not installed (pip install -e ".[speech]")')
+    build(tmp_path)
+    for name in (LM_FILE, DICT_FILE, RECORD_FILE):
+        assert (tmp_path / name).read_bytes() == (MODEL_DIR / name).read_bytes(), f"{name} is stale: python -m voice.build"
+
+
+def test_a_changed_phrasing_makes_the_shipped_model_stale(tmp_path: Path) -> None:
+    copy = tmp_path / "templates"
+    shutil.copytree(templates_dir(), copy)
+    assert not is_stale(MODEL_DIR, copy)
+    with open(copy / "commands" / "right_of.txt", "a", encoding="utf-8") as fh:
+        fh.write("rightish of\n")
+    assert is_stale(MODEL_DIR, copy)
+
+
+def test_a_relation_s_number_of_references_makes_the_shipped_model_stale(monkeypatch: pytest.MonkeyPatch) -> None:
+    """relations.toml's `references` decide how many objects a sampled command names: part of the corpus."""
+    more = tuple(replace(s, max_references=3) if s.id == "between" else s for s in voice.corpus.DEFAULT_RELATIONS)
+    monkeypatch.setattr(voice.corpus, "DEFAULT_RELATIONS", more)
+    assert is_stale()
 
 
 def test_the_dictionary_gives_every_pronunciation_of_a_word_the_usual_one_first() -> None:
