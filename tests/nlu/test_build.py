@@ -8,31 +8,49 @@ is compared with the shipped model only where the environment recorded with it i
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from nlu.fingerprint import differing_files, environment_differences, input_differences, training_environment
 from nlu.train import DEFAULT_MODEL_DIR, read_record
+from tests.nlu.background import Training, Trainings
 
-ROOT = Path(__file__).resolve().parents[2]
-SMALL = ["--n-train", "400", "--n-dev", "50", "--max-steps", "60"]
+SMALL = ("--n-train", "400", "--n-dev", "50", "--max-steps", "60")
+SMALL_HASH_SEED_0 = Training("small-hash-seed-0", "0", SMALL)
+SMALL_HASH_SEED_1 = Training("small-hash-seed-1", "1", SMALL)
+FULL = Training("full", "0")
+"""Each `spatial-teach nlu train` in a new process (tests/nlu/background.py starts them when these tests are collected)."""
 
 
-def _train_in_a_new_process(output: Path, hash_seed: str, *args: str) -> None:
-    env = {**os.environ, "PYTHONHASHSEED": hash_seed}
-    cmd = [sys.executable, "-m", "app", "nlu", "train", "--output", str(output), *args]
-    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+def _shipped_elsewhere() -> tuple[dict[str, Any] | None, list[str]]:
+    """The shipped model's record, and how the environment it was trained in differs from this one."""
+    shipped = read_record(DEFAULT_MODEL_DIR)
+    return shipped, [] if shipped is None else environment_differences(shipped, {"environment": training_environment()})
+
+
+def trainings_of(test: str) -> list[Training]:
+    """The trainings the test named `test` compares (none for a rebuild that will not be compared here)."""
+    if test == "test_two_trainings_in_processes_with_different_hash_seeds_give_identical_files":
+        return [SMALL_HASH_SEED_0, SMALL_HASH_SEED_1]
+    if test == "test_nlu_train_rebuilds_the_shipped_model_bit_for_bit":
+        shipped, elsewhere = _shipped_elsewhere()
+        return [FULL] if shipped is not None and not elsewhere else []
+    return []
+
+
+def _trained_in_a_new_process(trainings: Trainings, training: Training) -> Path:
+    done = trainings.wait(training)
     assert done.returncode == 0, done.stderr[-2000:]
+    return done.output
 
 
 @pytest.mark.slow
-def test_two_trainings_in_processes_with_different_hash_seeds_give_identical_files(tmp_path: Path):
-    _train_in_a_new_process(tmp_path / "a", "0", *SMALL)
-    _train_in_a_new_process(tmp_path / "b", "1", *SMALL)
-    assert differing_files(tmp_path / "a", tmp_path / "b") == []
+def test_two_trainings_in_processes_with_different_hash_seeds_give_identical_files(trainings: Trainings):
+    a = _trained_in_a_new_process(trainings, SMALL_HASH_SEED_0)
+    b = _trained_in_a_new_process(trainings, SMALL_HASH_SEED_1)
+    assert differing_files(a, b) == []
 
 
 def test_a_model_trained_elsewhere_is_told_apart_by_its_environment():
@@ -44,18 +62,18 @@ def test_a_model_trained_elsewhere_is_told_apart_by_its_environment():
 
 
 @pytest.mark.slow
-def test_nlu_train_rebuilds_the_shipped_model_bit_for_bit(tmp_path: Path):
-    """The full 1600-step training (one to two minutes on 2 cores), as `spatial-teach nlu train` runs it."""
-    shipped = read_record(DEFAULT_MODEL_DIR)
+def test_nlu_train_rebuilds_the_shipped_model_bit_for_bit(trainings: Trainings):
+    """The full 1600-step training (about 80 CPU seconds, started in the background at collection), as
+    `spatial-teach nlu train` runs it."""
+    shipped, elsewhere = _shipped_elsewhere()
     assert shipped is not None
-    elsewhere = environment_differences(shipped, {"environment": training_environment()})
     if elsewhere:
         reason = "the shipped model was trained in another environment: " + "; ".join(elsewhere)
         if os.environ.get("CI"):  # CI is the project's machine: there the goal must hold, not skip
             pytest.fail(reason + " (CI runs on the project's machine: rebuild it there with "
                         "`spatial-teach nlu train --replace` and commit nlu/model)")
         pytest.skip(reason)
-    _train_in_a_new_process(tmp_path / "model", "0")
-    rebuilt = read_record(tmp_path / "model")
+    model = _trained_in_a_new_process(trainings, FULL)
+    rebuilt = read_record(model)
     assert rebuilt is not None and input_differences(shipped, rebuilt) == []
-    assert differing_files(tmp_path / "model", DEFAULT_MODEL_DIR) == []
+    assert differing_files(model, DEFAULT_MODEL_DIR) == []
