@@ -23,6 +23,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[2]
 LINKED = ("tests", "benchmarks", "results", "scripts", "templates", "data", "voice", "nlu")
@@ -98,12 +99,14 @@ def as_run(text: str, sandbox: Path) -> str:
     return _TMP.sub(str(sandbox / "tmp") + "/", text)
 
 
-def run(text: str, sandbox: Path) -> Ran:
-    """Run one command line with bash in the sandbox, no input, no display."""
+def run(text: str, sandbox: Path, started: Callable[[subprocess.Popen[str]], None] | None = None) -> Ran:
+    """Run one command line with bash in the sandbox, no input, no display (`started` is told its process)."""
     start = time.monotonic()
     process = subprocess.Popen(["bash", "-c", as_run(text, sandbox)], cwd=sandbox, env=environment(sandbox),
                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
+    if started is not None:
+        started(process)
     try:
         out, err = process.communicate(timeout=TIMEOUT)
     except subprocess.TimeoutExpired:
