@@ -8,6 +8,8 @@ import pytest
 def pytest_collection_finish(session: pytest.Session) -> None:
     from tests.docs.test_commands_in_docs import selected_units, start_runs
 
+    if session.config.option.collectonly:
+        return
     if selected_units(session.items):
         start_runs(session.config, session.items)
 

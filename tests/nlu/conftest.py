@@ -30,6 +30,8 @@ def _trainings(config: pytest.Config) -> Trainings:
 def pytest_collection_finish(session: pytest.Session) -> None:
     from tests.nlu import test_build
 
+    if session.config.option.collectonly:
+        return
     wanted = [t for item in session.items if item.nodeid.startswith("tests/nlu/test_build.py::")
               for t in test_build.trainings_of(item.name)]
     if wanted:
