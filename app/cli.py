@@ -63,6 +63,22 @@ _received: list[int] = []
 """The ending signals received, so that one swallowed on its way up still ends with its exit status."""
 
 
+def not_an_ending_signal(record: logging.LogRecord) -> bool:
+    """Drops transitions' error line for a signal that arrived inside its finalize callbacks: it
+    catches BaseException there and only logs it ("While executing finalize callbacks a Terminated
+    occurred"), and `raise_if_signalled` still ends the run with the signal's status and its one line."""
+    args = record.args if isinstance(record.args, tuple) else ()
+    return not ("finalize callbacks" in str(record.msg)
+                and any(a in (Terminated.__name__, KeyboardInterrupt.__name__) for a in args))
+
+
+def raise_if_signalled() -> None:
+    """Raise the ending signal now if one arrived and was swallowed on its way up (transitions catches
+    BaseException in its finalize callbacks): a loop calls it after each turn, so the run ends there."""
+    if _received:
+        raise Terminated(_received[0])
+
+
 def _on_signal(signum: int, frame: object) -> None:
     _received.append(signum)
     raise Terminated(signum)
@@ -117,6 +133,7 @@ def _main(argv: list[str] | None) -> int:
               "change to a folder that exists and run it again", file=sys.stderr)
         return 1
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+    logging.getLogger("transitions.core").addFilter(not_an_ending_signal)
     previous = {sig: signal.signal(sig, _on_signal) for sig in ENDING_SIGNALS}
     try:
         code = int(args._run(args) or 0)

@@ -111,6 +111,8 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
         if voice.microphone is not None:  # voice (issue 13)
             print(render("chat_listening", device=voice.microphone.description), file=sys.stderr, flush=True)
         voice.hear_scene(session.world)  # voice (issue 13): the recogniser knows the objects on the table
+        from app.cli import raise_if_signalled
+
         try:
             # voice (issue 13): a microphone never ends; on a terminal, Ctrl-D ends the chat all the same
             for line in merged(_lines(interactive), voice.heard() if voice.transcriber else None,
@@ -123,6 +125,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                         voice.hear_scene(session.world)
                     if session.dialogue.ended:  # "bye" (issue 30): as /quit
                         break
+                    raise_if_signalled()
                     continue
                 # --- end voice ---
                 text = line.strip()
@@ -138,6 +141,7 @@ def _run(args: argparse.Namespace, worker: NluWorker, voice: Voice) -> int:
                     if session.dialogue.ended:  # "bye", "quit", "goodbye" (issue 30): as /quit, the robot said goodbye
                         break
                 voice.hear_scene(session.world)  # voice (issue 13): the scene as this turn left it
+                raise_if_signalled()  # a SIGTERM swallowed inside the turn still ends the chat here
         except KeyboardInterrupt as e:  # Ctrl-C: a turn is one memory transaction, so the memory is intact
             from app.cli import Terminated
 

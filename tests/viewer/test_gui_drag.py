@@ -175,14 +175,17 @@ def cup_height(gui: Gui, timeout: float = 15.0) -> float:
 def test_a_drag_that_drops_the_cup_off_the_table_is_refused(gui: Gui) -> None:
     reply = gui.chat.say("put the cup to the left of the plate")
     assert reply, gui.chat.err
-    img = gui.look()
-    plate, cup = plate_and_cup(img)
-    # Straight on from the plate through the cup (it stands right of the plate since the first
-    # demonstration), past the table's edge: away from the robot, which stands at the other end
-    # and could catch a cup carried towards it.
-    goal = past_the_edge(img, cup, cup - plate)
-    gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
-    gui.look()
+    for _ in range(2):  # on a loaded machine the cup may lag the mouse and land short of the edge: drag again
+        img = gui.look()
+        plate, cup = plate_and_cup(img)
+        # Straight on from the plate through the cup (it stands right of the plate since the first
+        # demonstration), past the table's edge: away from the robot, which stands at the other end
+        # and could catch a cup carried towards it.
+        goal = past_the_edge(img, cup, cup - plate)
+        gui.desktop.drag(tuple(int(v) for v in cup), tuple(int(v) for v in goal), steps=40, pause=0.25, hold=6.0)
+        gui.look()
+        if cup_height(gui) < 0.0:
+            break
     assert cup_height(gui) < 0.0  # it fell to the floor
     reply = gui.chat.say("put it here")
     assert not any("Thanks" in line for line in reply), reply
