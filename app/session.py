@@ -166,15 +166,9 @@ class Session:
             self._next_step()
             if heard is not None:
                 self.recorder.log_audio("person", heard.text, heard.audio)
-            before = self.world.observe()
             replies = self.dialogue.respond(text, heard=heard is not None)
             self._log_step()
-            grounding = self.dialogue.last_grounding()
-            # "put it back" is the one turn in which the robot moves things and the task stays the same
-            # (a command is a new task, watched afresh); in the GUI the person may drag meanwhile, so only then
-            moved = (before.moved_objects(self.world.observe(), self.dialogue.config.move_tolerance)
-                     if grounding == ("request", "put_back") else [])
-            self._arm(again=grounding[0] == "cue", robot_moved=moved)
+            self._arm(again=self.dialogue.last_grounding()[0] == "cue", robot_moved=self.dialogue.moved_by_robot())
             return replies
 
     def move(self, name: str, x: float, y: float) -> Scene:
@@ -250,8 +244,9 @@ class Session:
     def _arm(self, again: bool = False, robot_moved: list[str] | None = None) -> None:
         """Watch the pending target while the dialogue waits for a demonstration, or for the answer to
         "Like this?" (`DialogueManager.watching`; `again`: after an attempt). `robot_moved`: what the
-        robot itself moved in the turn ("put it back"): the target is then watched afresh from where it
-        stands, the others counted as never moved, so the robot's own motion is never learned or questioned."""
+        robot itself moved in the turn (`DialogueManager.moved_by_robot`; with the task unchanged, "put it
+        back"): the target is then watched afresh from where it stands, the others counted as never moved,
+        so the robot's own motion is never learned or questioned."""
         watch, dialogue = self.watch, self.dialogue
         if watch is None or self.clock is None:
             return

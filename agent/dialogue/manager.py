@@ -223,6 +223,8 @@ class _Turn:
     unsure: tuple[np.ndarray, str | None] | None = None
     """Where the robot places though unsure, and why it is unsure (it then asks "Like this?")."""
     replies: list[str] = field(default_factory=list)
+    robot_moved: list[str] = field(default_factory=list)
+    """What the robot itself picked up and put down in this turn (a task, "put it back")."""
 
 
 @contextmanager
@@ -343,6 +345,10 @@ class DialogueManager:
             return None
         c = self.pending.command
         return Task(self._demonstration_scene(self.world.observe()), c.relation, c.target, c.references)
+
+    def moved_by_robot(self) -> list[str]:
+        """What the robot itself moved in the last turn: no part of a person's demonstration (the watch's start)."""
+        return list(self._turn.robot_moved)
 
     def watching(self) -> bool:
         """Does the robot watch for the end of a demonstration (cue optional, issue 26)? While it waits
@@ -554,7 +560,7 @@ class DialogueManager:
         assert position is not None
         c = self.pending.command
         self._say("executing", **self._task_fields(c))
-        result = self.world.pick_and_place(c.target, [float(v) for v in position])
+        result = self._pick_and_place(c.target, position)
         self._turn.result = result
         if result.ok:  # where it stood when the command was given: where "put it back" returns it
             before = self.working.scene_at(self.pending.t_command).get(c.target).position
@@ -825,12 +831,10 @@ class DialogueManager:
         items = [render("knows_item", phrase=spoken_phrase(e.spec), demonstrations=self._demonstrations_phrase(e.n_demonstrations))
                  for e in learned]
         self._say("knows", count=len(learned), relations=plural(len(learned), "relation"), items=_listed(items))
-        borrowed = [(e.spec, link) for e in self.memory.entries() if e.n_demonstrations == 0
-                    for link in [transfer_of(self.memory.model(e.spec.id))] if link is not None]
+        borrowed = [render("knows_borrowed_item", phrase=e.spec.phrase, source=source) for e in self.memory.entries()
+                    if e.n_demonstrations == 0 and (source := self._borrowed_source(e.spec.id)) is not None]
         if borrowed:  # issue 27: what it would act on without being shown, said as such
-            self._say("knows_borrowed", items=_listed([render("knows_borrowed_item", phrase=spec.phrase,
-                                                              source=self._spec(link.source).phrase)
-                                                       for spec, link in borrowed]))
+            self._say("knows_borrowed", items=_listed(borrowed))
 
     def _answer_what_means(self, request: Request) -> None:
         spec = self.memory.relations.get(request.relation) if request.relation else None
@@ -880,6 +884,11 @@ class DialogueManager:
         else:
             self._say(("holds_yes" if verdict else "holds_no") + borrowed, **fields)
 
+    def _pick_and_place(self, name: str, position: np.ndarray) -> ExecutionResult:
+        """The arm moves `name` there; the turn remembers that the robot moved it."""
+        self._turn.robot_moved.append(name)
+        return self.world.pick_and_place(name, [float(v) for v in position])
+
     def _start_of(self, name: str, now: Scene) -> np.ndarray | None:
         """Where `name` stood before it was last moved (the working memory's snapshots), or None if it never moved."""
         for t in range(self._turn.t - 1, -1, -1):
@@ -920,7 +929,7 @@ class DialogueManager:
             _, fields = why_infeasible(task, check.positions, check.reasons)  # for a collision: the object in the way
             self._say("put_back_blocked", target=placement.target, why=render(f"put_back_{check.reasons[0].value}", **fields))
             return
-        result = self.world.pick_and_place(placement.target, [float(v) for v in check.positions[0]])
+        result = self._pick_and_place(placement.target, check.positions[0])
         self._observe_and_log()
         if not result.ok:
             self._say("put_back_failed", target=placement.target, failure=self._failure_words(result.reason))
