@@ -7,7 +7,12 @@ Per data set (default learner, seed 0, 10 repetitions, the learner's candidates)
 - mirrored: for each mirrored pair, either way round, the partner is given its first two
   demonstrations (in each repetition's seeded task order) and the other relation, never shown,
   plans every one of its tasks with the borrowed model: the share the simulated person judges
-  correct (goal: >= 80 %); beside it, the same relation taught its own first two instead.
+  correct (goal: >= 80 %), and with a yes counted where the robot was unsure and would ask "Like
+  this?" (an "untypical" plan, placed at its densest free candidate: confirmations on); beside it,
+  the same relation taught its own first two instead, and
+  the relation's grid ceiling (agent/evaluation/ceiling.py): how many of its tasks have any place
+  the robot can reach that the judge calls correct, and the share correct of those (docs/evaluation.md,
+  "Reading the goals": where two of ten tasks have none, 80 % of all would need every other one right).
 - order: `evaluate --order` (the relations in file order, one memory) with transfer off and on,
   under both teachers' protocols: demonstrations over all twelve relations and correct after 10
   (goal: >= 30 % fewer at equal or better correct), and per relation the share correct before
@@ -31,41 +36,50 @@ from agent.core.defaults import DEFAULT_LEARNER, PROTOCOLS
 from agent.core.formats import read_demonstrations
 from agent.core.relations import DEFAULT_RELATIONS, load_transfer
 from agent.core.world import Demonstration
+from agent.evaluation.ceiling import attainable
 from agent.evaluation.report import Report, claimed_rows, confirmation_rows
 from agent.evaluation.scenarios import EvaluationConfig, evaluate, group_by_relation, plan_rng, task_order
 from agent.memory.long_term import LongTermMemory
 from agent.model.learning import default_candidates, learner_config
-from agent.model.placement import plan
+from agent.model.placement import plan, tentative_position
 
 
-def mirrored_shares(demos: list[Demonstration], repetitions: int, seed: int = 0) -> dict[str, tuple[float, float]]:
+def mirrored_shares(demos: list[Demonstration], repetitions: int,
+                    seed: int = 0) -> dict[str, tuple[float, float, float, int, int]]:
     """"partner -> relation": the share of the relation's tasks correct with the model borrowed from two
-    demonstrations of its mirrored partner, and with its own from two of its own (means over repetitions)."""
+    demonstrations of its mirrored partner, the same with a yes to an unsure placement counted, and
+    with its own from two of its own (means over repetitions); then how many of its tasks can be
+    placed correctly at all (the grid ceiling), of how many."""
     config = learner_config(DEFAULT_LEARNER)
     candidates = default_candidates(config)
     groups = group_by_relation(demos, None)
     parts = make_sim_parts()
 
-    def share(relation: str, taught: str, rep: int) -> float:
+    def share(relation: str, taught: str, rep: int) -> tuple[float, float]:
+        """(placed correctly, placed correctly or asked about and confirmed), shares of the tasks."""
         memory = LongTermMemory(":memory:", config=config, transfer=True)
         by_id = {d.id: d for d in groups[taught]}
         for task_id in task_order(seed, taught, rep, list(by_id))[:2]:
             memory.add_demonstration(by_id[task_id])
         model = memory.model(relation)
         n = 2 if taught == relation else 0
-        correct = 0
+        correct = confirmed = 0
         for d in groups[relation]:
             p = plan(d.task, model, parts.checker, candidates, plan_rng(seed, relation, rep, n, d.id))
             correct += bool(p.ok and p.position is not None and parts.judge(d.task, [float(v) for v in p.position]))
+            asked = None if p.ok else tentative_position(p)
+            confirmed += bool(asked is not None and parts.judge(d.task, [float(v) for v in asked]))
         memory.close()
-        return correct / len(groups[relation])
+        return correct / len(groups[relation]), (correct + confirmed) / len(groups[relation])
 
     out = {}
     try:
         for link in (lnk for lnk in load_transfer() if lnk.kind == "mirrored"):
-            borrowed = np.mean([share(link.relation, link.source, rep) for rep in range(repetitions)])
-            own = np.mean([share(link.relation, link.relation, rep) for rep in range(repetitions)])
-            out[f"{link.source} -> {link.relation}"] = (float(borrowed), float(own))
+            borrowed, or_yes = np.mean([share(link.relation, link.source, rep) for rep in range(repetitions)], axis=0)
+            own = np.mean([share(link.relation, link.relation, rep)[0] for rep in range(repetitions)])
+            reachable = sum(attainable(d.task, parts.checker, parts.judge) for d in groups[link.relation])
+            out[f"{link.source} -> {link.relation}"] = (float(borrowed), float(or_yes), float(own), reachable,
+                                                        len(groups[link.relation]))
     finally:
         parts.close()
     return out
@@ -110,9 +124,11 @@ def main(argv: list[str] | None = None) -> int:
         demos = read_demonstrations(Path(path))
         start = time.perf_counter()
         print(f"== {label}")
-        for pair, (borrowed, own) in mirrored_shares(demos, args.repetitions).items():
+        for pair, (borrowed, or_yes, own, reachable, tasks) in mirrored_shares(demos, args.repetitions).items():
+            of_reachable = f"{100 * borrowed * tasks / reachable:5.1f} %" if reachable else "-"
             print(f"  mirrored, partner shown twice: {pair:26s} correct before its own first {100 * borrowed:5.1f} % "
-                  f"(from two of its own: {100 * own:5.1f} %)")
+                  f"({100 * or_yes:5.1f} % with a yes where unsure; from two of its own: {100 * own:5.1f} %); "
+                  f"{reachable} of its {tasks} tasks can be placed correctly at all, {of_reachable} of those")
         for protocol in args.protocols:
             off, on = (run(demos, protocol, t, True, args.repetitions, args.workers) for t in (False, True))
             (d_off, c_off), (d_on, c_on) = figures(off), figures(on)
