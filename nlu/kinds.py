@@ -37,7 +37,14 @@ sre: Any = importlib.import_module("re._parser")
 """The standard library's regular-expression parser (public as sre_parse, deprecated since 3.11; no stubs)."""
 
 COMMAND, CUE, OTHER = "command", "cue", "other"
-KINDS: tuple[str, ...] = (COMMAND, CUE, OTHER) + tuple(REQUESTS)
+FRAMED: tuple[str, ...] = ("where_would",)
+"""Requests read by their frame around a command, not by the classifier: "where would you put <a
+command's object and relation>?" (nlu.understander, after the classifier has heard no request). The
+classifier hears the command inside; a 19th class was tried and cost three held-out lines, one of
+them a question then acted on (docs/nlu.md, "Where would you put ...?")."""
+CLASSIFIED: tuple[str, ...] = tuple(r for r in REQUESTS if r not in FRAMED)
+"""The requests the kind classifier tells apart."""
+KINDS: tuple[str, ...] = (COMMAND, CUE, OTHER) + CLASSIFIED
 """The classifier's classes: `other` is no instruction ("tell me a joke"), the rest formats.md's kinds."""
 
 _WORD = re.compile(r"[a-z0-9]+|\?")
@@ -76,7 +83,8 @@ class KindTemplates:
         kinds, requests = read_toml(directory / "kinds.toml"), read_toml(directory / "requests.toml")
         patterns: dict[str, list[str]] = {k: [] for k in KINDS}
         for name, body in requests["requests"].items():
-            patterns[name] += list(body["patterns"])
+            if name not in FRAMED:
+                patterns[name] += list(body["patterns"])
         for name, body in kinds["kinds"].items():
             if name not in patterns:
                 raise ValueError(f"{directory / 'kinds.toml'}: unknown kind {name!r}; expected one of {KINDS}")
@@ -102,7 +110,7 @@ class KindSynthesiser:
         self.rng = rng
         self.s = Synthesiser(templates, rng)
         self.compiled = {k: [sre.parse(p) for p in ps] for k, ps in kinds.patterns.items()}
-        requests = [re.compile(p) for r in REQUESTS for p in kinds.patterns[r]]
+        requests = [re.compile(p) for r in CLASSIFIED for p in kinds.patterns[r]]
         self.hesitations = tuple(f for f in templates.fillers if not any(p.fullmatch(f) for p in requests))
 
     def _pick(self, seq: Sequence[Any]) -> Any:
@@ -225,7 +233,7 @@ def synthesise_kinds(templates: Templates, kinds: KindTemplates, n: int,
                      rng: np.random.Generator) -> list[tuple[str, str]]:
     """n (utterance, kind) pairs, the utterance surfaced as kind_text reads it."""
     s = KindSynthesiser(templates, kinds, rng)
-    requests = [r for r in REQUESTS if kinds.patterns[r]]
+    requests = [r for r in CLASSIFIED if kinds.patterns[r]]
     rest = (1.0 - sum(p for _, p in _SHARES)) / len(requests)
     names = [k for k, _ in _SHARES] + requests
     weights = np.array([p for _, p in _SHARES] + [rest] * len(requests))

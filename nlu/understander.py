@@ -21,7 +21,7 @@ from nlu.cues import CueSpotter
 from nlu.clauses import Clauses
 from nlu.grounding import (Lexicon, example_command, ground, ground_object, may_name_relation, relation_of_phrase,
                            says_relation, objects_named, split_run_together)
-from nlu.kinds import COMMAND, CUE, KindTemplates, without_question_frame
+from nlu.kinds import COMMAND, CUE, FRAMED, KindTemplates, without_question_frame
 from nlu.names import SceneNames, words_of
 from nlu.mentions import Parsed, from_doc
 from nlu.requests import RequestGrammar, RequestMatch
@@ -48,6 +48,9 @@ carried out, if the classifier is this sure the utterance is a request or no ins
 than a question."""
 WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
                                "put_back", "goodbye"})
+_PLACEMENT_QUESTIONS = frozenset({"holds", "where_would"})
+"""Requests about a placement ("is the cup left of the plate?", "where would you put the cup left of the
+plate?"): their statement is grounded as a command is, into target, relation and references."""
 
 
 def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
@@ -175,7 +178,9 @@ class SpacyUnderstander:
         text = plain(text)  # the entry point (screened) has bounded its length
         # The kind of the whole utterance first: "Yeah." is a request, "brilliant, thank you so much" too.
         scores = self._kinds(text) if self._kinds is not None else {}
-        request = self._heard_request(text, scores, scene, lexicon, context_target)
+        # A frame ("where would you put ...?") decides first: the classifier hears the command, or where_is, inside it.
+        request = self._framed_request(text, scene, lexicon, context_target) \
+            or self._heard_request(text, scores, scene, lexicon, context_target)
         if request is not None:
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
@@ -240,9 +245,26 @@ class SpacyUnderstander:
         said = self._requests.arguments(kind, text)
         if said is not None:
             request = self._request(said, scene, lexicon, context_target)
-            if request is not None or kind != "holds":
+            if request is not None or kind not in _PLACEMENT_QUESTIONS:
                 return request
         return self._request_from_roles(kind, text, scene, lexicon, context_target)
+
+    def _framed_request(self, text: str, scene: SceneNames, lexicon: Lexicon,
+                        context_target: str | None) -> Outcome | None:
+        """A request of nlu.kinds.FRAMED whose frame is around `text` ("where would you put ...?"), with
+        its arguments; None without the frame. Once the frame is there the words are never a command: a
+        statement that grounds to no one placement is not understood, and nothing is moved."""
+        assert self._requests is not None
+        for kind in FRAMED:
+            said = self._requests.arguments(kind, text)
+            if said is None:
+                continue
+            outcome = self._request(said, scene, lexicon, context_target)
+            if outcome is None:
+                return NluError("not_understood", lexicon.say("would_not_understood", text=text,
+                                                              example=example_command(scene)))
+            return outcome
+        return None
 
     def _request_from_roles(self, kind: str, text: str, scene: SceneNames, lexicon: Lexicon,
                             context_target: str | None) -> Outcome | None:
@@ -256,10 +278,10 @@ class SpacyUnderstander:
             if relation is not None:
                 return Request(kind, relation=relation)
             return Request("forget") if kind == "forget" and not relations else None
-        if kind == "holds":
+        if kind in _PLACEMENT_QUESTIONS:
             outcome = ground(parsed, scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
-                return Request("holds", relation=outcome.relation, target=outcome.target,
+                return Request(kind, relation=outcome.relation, target=outcome.target,
                                references=outcome.references)
             return None
         if kind == "where_is":
@@ -299,10 +321,10 @@ class SpacyUnderstander:
                 known = ", ".join(s.phrase for s in lexicon.specs.values())
                 return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))
             return Request(said.request, relation=relation, count=said.number if said.request == "forget" else None)
-        if said.request == "holds":
+        if said.request in _PLACEMENT_QUESTIONS:
             outcome = ground(self._parsed(said.statement or ""), scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
-                return Request("holds", relation=outcome.relation, target=outcome.target,
+                return Request(said.request, relation=outcome.relation, target=outcome.target,
                                references=outcome.references)
             return None if outcome.error in ("not_understood", "empty_input") else outcome
         if said.request == "where_is":

@@ -284,7 +284,8 @@ class RerunRecorder:
 
     def log_plan(self, plan: PlanView) -> None:
         """All candidates with their verdicts, the chosen one, and the model drawn around the references."""
-        what = f"{plan.target} {plan.relation}" + (f" (model borrowed from {plan.borrowed})" if plan.borrowed else "")
+        what = f"{plan.target} {plan.relation}" + (f" (model borrowed from {plan.borrowed})" if plan.borrowed else "") \
+            + (" (asked where it would go: said, not done)" if plan.hypothetical else "")
         if len(plan.candidates) == 0:
             self.rec.log("/world/plan", rr.Clear(recursive=True))
             self.rec.log("/steps/plan", rr.TextLog(f"plan {what}: {plan.status}, no candidates", level=rr.TextLogLevel.INFO))

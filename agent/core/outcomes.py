@@ -56,18 +56,21 @@ class NluError:
 
 REQUESTS = (
     "greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "what_means", "holds",
-    "where_is", "undo", "forget", "new_relation", "put_back", "goodbye",
+    "where_is", "undo", "forget", "new_relation", "put_back", "goodbye", "where_would",
 )
-"""formats.md's requests: what a person may ask the robot that is not a placing command, and two
-more it allows: put_back (undo the robot's own last placement in the world) and goodbye (end the chat)."""
+"""formats.md's requests: what a person may ask the robot that is not a placing command, and three
+more it allows: put_back (undo the robot's own last placement in the world), goodbye (end the chat)
+and where_would ("where would you put the cup left of the plate?": the plan said, nothing moved;
++ `target`, `relation`, `references`, as holds)."""
 
 
 @dataclass(frozen=True)
 class Request:
     """Anything the person says that is not a command or a cue (formats.md, kind "request").
 
-    Arguments are filled as the request needs them: `relation` for what_means, holds and forget
-    (None = the last demonstration); `target` and `references` for holds and where_is; `phrase`
+    Arguments are filled as the request needs them: `relation` for what_means, holds, where_would
+    and forget (None = the last demonstration); `target` and `references` for holds, where_would
+    and where_is (where_is: `target` only); `phrase`
     for new_relation (the words to be learned as a relation's name), with `reference_count` 2 when
     the person says it takes two objects ("'amid' is a new relation with two objects"; formats.md
     allows further fields). `count` for forget: the newest `count` demonstrations (of `relation`,

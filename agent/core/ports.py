@@ -298,6 +298,8 @@ class PlanView:
     test the robot places by and answers "is it ...?" by); (0,) when not computed."""
     borrowed: str | None = None
     """The model was borrowed from a related relation (issue 27): "right_of, mirrored"; None: its own."""
+    hypothetical: bool = False
+    """Planned to answer "where would you put ...?": said, not carried out."""
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""Checking relations instead of making them true: "is the milk behind the bowl?", "where is the spoon?".
+"""Checking relations instead of making them true: "is the milk behind the bowl?", "where is the spoon?",
+"where would you put the cup left of the plate?".
 
 Pure: the robot's own learned model and the scene in, an answer out. `holds` asks the model the
 one test it places by (PlacementModel.accepts; docs/dialogue.md "Is it ... ?", docs/model.md
@@ -70,11 +71,29 @@ def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:
         return "where_on_top", {"target": name, "other": other}
     if not others:
         return "where_alone", {"target": name}
-    near = min(others, key=lambda o: math.hypot(x - o.position[0], y - o.position[1]))
+    return "where_near", {"target": name} | _from_nearest(x, y, others)
+
+
+def would_stand(scene: Scene, name: str, position: Sequence[float] | np.ndarray, references: Sequence[str]) -> tuple[str, dict[str, object]]:
+    """(reply key, fields) saying where `name` would stand at `position`: on top of what it would rest
+    on, or how far and which way from the nearest of `references` (of the other objects, with none)."""
+    x, y, z = (float(v) for v in position)
+    moved = scene.with_pose(name, (x, y, z))
+    other = support(moved, name)
+    if other is not None:
+        return "would_on_top", {"target": name, "other": other}
+    near = [moved.get(r) for r in references if r in moved and r != name] or [o for o in moved.objects if o.name != name]
+    if not near:
+        return "would_alone", {"target": name}
+    return "would_near", {"target": name} | _from_nearest(x, y, near)
+
+
+def _from_nearest(x: float, y: float, objects: Sequence[SceneObject]) -> dict[str, object]:
+    """The nearest of `objects` to (x, y), the distance in whole centimetres and the direction (its octant)."""
+    near = min(objects, key=lambda o: math.hypot(x - o.position[0], y - o.position[1]))
     dx, dy = x - near.position[0], y - near.position[1]
     octant = int(round(math.atan2(dy, dx) / (math.pi / 4))) % 8
-    return "where_near", {"target": name, "other": near.name, "distance": round(100 * math.hypot(dx, dy)),
-                          "direction": _direction(_OCTANTS[octant])}
+    return {"other": near.name, "distance": round(100 * math.hypot(dx, dy)), "direction": _direction(_OCTANTS[octant])}
 
 
 def _direction(octant: str) -> str:

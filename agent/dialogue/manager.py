@@ -14,6 +14,7 @@ comes from templates/ through agent.dialogue.replies.
 
 from __future__ import annotations
 
+import copy
 import logging
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -31,7 +32,7 @@ from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, Pla
                               Simulator, Understander)
 from agent.core.relations import RelationSpec, slug, stacks
 from agent.core.world import Demonstration, Scene, Task, Vec3
-from agent.dialogue.checking import holds, support, where_is
+from agent.dialogue.checking import holds, support, where_is, would_stand
 from agent.dialogue.meta import borrowed_in_units, describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
@@ -81,7 +82,8 @@ LISTENING = frozenset({State.IDLE, State.WAIT_FOR_CUE, State.DONE, State.CONFIRM
 _LISTENING = [s.value for s in State if s in LISTENING]
 MAX_RELATION_NAME = 40
 """Characters in a relation name taught at run time ("on the other side of" has 20)."""
-_ANSWERED_AROUND_A_QUESTION = frozenset({"greeting", "thanks", "help", "what_known", "what_means", "holds", "where_is"})
+_ANSWERED_AROUND_A_QUESTION = frozenset({"greeting", "thanks", "help", "what_known", "what_means", "holds", "where_is",
+                                         "where_would"})
 """Requests answered while "shall I learn it anyway?" stays open (it is asked again after them)."""
 
 # The whole control flow. Transitions sharing a trigger are tried in order; the first whose
@@ -903,6 +905,44 @@ class DialogueManager:
             return
         key, fields = where_is(self.world.observe(), request.target)
         self._say(key, **fields)
+
+    def _answer_where_would(self, request: Request) -> None:
+        """"Where would you put the cup left of the plate?": the plan the robot would make now, said;
+        nothing moves, no task is kept. Planned with a copy of the session's generator, so that the
+        same command said next, the scene unchanged, places where this said."""
+        spec = self._relation_or_say(request.relation)
+        if spec is None or request.target is None:
+            return
+        now = self.world.observe()
+        if request.target not in now or any(r not in now for r in request.references):
+            self._say("where_unknown", target=request.target if request.target not in now else
+                      next(r for r in request.references if r not in now))
+            return
+        task = Task(now, spec.id, request.target, tuple(request.references))
+        model = self.memory.model(spec.id)
+        plan = self.planner(task, model, self.world, self.config.candidates, copy.deepcopy(self.rng))
+        if not isinstance(self.recorder, NullRecorder):
+            self.recorder.log_plan(plan_view(task, plan, model, hypothetical=True))
+        fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
+        if plan.status == "no_model" or model is None:
+            self._say("would_unknown", **fields)
+        elif plan.ok and plan.position is not None:
+            self._say_borrowed(plan)
+            key, place = would_stand(now, request.target, plan.position, request.references)
+            self._say(key, **place)
+        elif plan.status == "untypical" and not _agrees(model, task):
+            self._say("would_undecided", **fields)
+        elif plan.status == "untypical":
+            key, why = why_untypical(task, plan.candidates, plan.reasons, model.accepts(task, plan.candidates))
+            unsure = self._unsure(task, plan, model)
+            stand = would_stand(now, request.target, unsure[0], request.references) if unsure is not None else None
+            if stand is not None and stand[0] == "would_near":
+                self._say("would_tentative", why=render(key, **why), **stand[1])
+            else:
+                self._say("would_untypical", why=render(key, **why), **fields)
+        else:
+            key, why = why_infeasible(task, plan.candidates, plan.reasons)
+            self._say("would_insufficient", why=render(key, **why))
 
     def _answer_put_back(self, request: Request) -> None:
         """"Put it back": the robot's own last placement is undone in the world, through the same port

@@ -24,7 +24,8 @@ DISTRIBUTION_POINTS = 300
 """Points drawn from the model around the references for each plan (an illustration)."""
 
 
-def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: int = DISTRIBUTION_POINTS) -> PlanView:
+def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: int = DISTRIBUTION_POINTS,
+              hypothetical: bool = False) -> PlanView:
     """The plan with its task's names, the references' box, `points` drawn from the model and
     which feasible candidates the model accepts (PlacementModel.accepts: the verdict the robot
     places by and answers "is it ...?" by).
@@ -48,7 +49,7 @@ def plan_view(task: Task, plan: PlanLike, model: PlacementModel | None, points: 
         candidates=candidates, scores=np.asarray(plan.scores, float).reshape(-1), reasons=tuple(plan.reasons),
         chosen=None if plan.position is None else np.asarray(plan.position, float).reshape(3),
         references_box=(lo, hi), distribution=drawn, densities=densities, accepted=accepted,
-        borrowed=None if link is None else f"{link.source}, {link.kind}",
+        borrowed=None if link is None else f"{link.source}, {link.kind}", hypothetical=hypothetical,
     )
 
 

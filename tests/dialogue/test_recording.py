@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import json
 import shutil
 import subprocess
@@ -142,6 +144,16 @@ def test_each_plan_is_tallied_as_a_step(path: Path) -> None:
     record_a_turn(path)
     assert texts(columns(path), "/steps/plan") == [
         "plan cup right_of: ok; 4 candidates: 2 ok, 1 off table, 1 collision (1 of the ok ones typical)"]
+
+
+def test_a_plan_made_to_answer_where_it_would_go_says_it_was_not_carried_out(path: Path) -> None:
+    rec = RerunRecorder(path, config={"seed": 7, "scene": "breakfast"})
+    rec.set_step(1)
+    rec.log_plan(replace(a_plan(), hypothetical=True))
+    rec.close()
+    assert texts(columns(path), "/steps/plan") == [
+        "plan cup right_of (asked where it would go: said, not done): ok; 4 candidates: 2 ok, 1 off table, 1 collision "
+        "(1 of the ok ones typical)"]
 
 
 def test_a_feasible_candidate_the_model_does_not_accept_is_labelled_untypical(path: Path) -> None:

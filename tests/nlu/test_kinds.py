@@ -12,7 +12,7 @@ import pytest
 from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Request
 from agent.core.paths import templates_dir
 from nlu import pipeline
-from nlu.kinds import KINDS, KindTemplates, kind_text, synthesise_kinds
+from nlu.kinds import FRAMED, KINDS, KindTemplates, kind_text, synthesise_kinds
 from nlu.requests import RequestGrammar
 from nlu.templates import Templates
 
@@ -34,9 +34,10 @@ def test_kind_sentences_are_the_same_for_the_same_seed_and_cover_every_kind():
     assert {kind for _, kind in first} == set(KINDS)
 
 
-def test_every_request_has_patterns_to_learn_it_from():
+def test_every_request_the_classifier_tells_apart_has_patterns_to_learn_it_from():
     k = KindTemplates.load(templates_dir())
-    assert all(k.patterns[r] for r in REQUESTS)
+    assert all(k.patterns[r] for r in REQUESTS if r not in FRAMED)
+    assert set(REQUESTS) - set(FRAMED) == set(KINDS) - {"command", "cue", "other"}
 
 
 def test_the_shipped_model_has_the_kind_classifier_with_every_kind(understander):

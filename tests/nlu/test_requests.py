@@ -61,6 +61,10 @@ SAID = [
     ("Put the cup back where it was.", Request("put_back")),
     ("bye", Request("goodbye")),
     ("Goodbye, robot!", Request("goodbye")),
+    ("where would you put the milk behind the bowl?", Request("where_would", relation="behind", target="milk",
+                                                           references=("bowl",))),
+    ("How would you place the cup between the fork and the spoon?",
+     Request("where_would", relation="between", target="cup", references=("fork", "spoon"))),
 ]
 
 
@@ -159,3 +163,26 @@ def test_one_unknown_word_asked_about_is_an_unknown_relation(understander, text,
 def test_a_word_pointing_back_is_no_term_asked_about(understander):
     out = understander.understand("what does that mean?", list(SCENE))
     assert isinstance(out, NluError) and out.error == "not_understood"
+
+
+@pytest.mark.parametrize("text", ["where would you put the cup?", "where would you put it?",
+                                  "where would you put the cup left of the plate and the spoon right of it?"])
+def test_where_would_you_put_is_never_a_command_even_when_it_names_no_one_placement(understander, text):
+    out = understander.understand(text, list(SCENE), context_target="cup")
+    assert isinstance(out, NluError), out
+
+
+def test_where_you_would_put_it_is_asked_not_where_it_is(understander):
+    assert understander.understand("Could you show me where you would put the cup right of the plate?", list(SCENE)) == \
+        Request("where_would", relation="right_of", target="cup", references=("plate",))
+
+
+def test_a_command_said_as_a_question_stays_a_command(understander):
+    out = understander.understand("would you put the cup to the right of the plate?", list(SCENE))
+    assert isinstance(out, GroundedCommand) and out.relation == "right_of"
+
+
+def test_where_would_is_read_by_its_frame_not_by_the_kind_classifier():
+    from nlu.kinds import FRAMED, KINDS
+
+    assert "where_would" in FRAMED and "where_would" not in KINDS
