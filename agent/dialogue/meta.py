@@ -14,12 +14,16 @@ from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from agent.core.template_files import read_toml
 from agent.core.paths import templates_dir
 from agent.core.relations import FrameMode, TransferLink
+from agent.core.world import Demonstration
 from agent.dialogue.replies import render
+from agent.model.cylindrical import CylindricalDistribution
 from agent.model.describe import ModelInUnits, in_units
-from agent.model.transfer import transfer_of
+from agent.model.transfer import BlendedModel, transfer_of
 
 if TYPE_CHECKING:
     from agent.memory.ports import Memory, StoredDemonstration
@@ -51,12 +55,34 @@ FLAT_KAPPA = 0.5
 
 
 def learned_in_units(memory: Memory, relation: str) -> ModelInUnits | None:
-    """The relation's model in centimetres and degrees, measured where it was last taught; None if not learned."""
+    """The relation's model in centimetres and degrees, measured where it was last taught; None if not
+    learned. With a borrowed prior still blended in (transfer on, `blended_with`), what the blend
+    believes: the model the robot places by, not its own samples alone."""
     spec, entry = memory.relations.get(relation), memory.entry(relation)
     dist = memory.distribution(relation)
     if spec is None or entry is None or dist is None or dist.n == 0:
         return None
-    return in_units(spec, dist, memory.demonstrations(relation), memory.config, entry.n_demonstrations)
+    demos = memory.demonstrations(relation)
+    blend = _blend(memory, relation, demos)
+    if blend is not None:
+        dist = CylindricalDistribution.weighted(*blend[1], kappa_max=dist.kappa_max)
+    return in_units(spec, dist, demos, memory.config, entry.n_demonstrations)
+
+
+def blended_with(memory: Memory, relation: str) -> str | None:
+    """The relation a shown relation's model still blends in as its prior (issue 27), or None: its
+    own samples alone (transfer off, nothing borrowed, or an own sample contradicts it)."""
+    blend = _blend(memory, relation, memory.demonstrations(relation))
+    return None if blend is None else blend[0]
+
+
+def _blend(memory: Memory, relation: str, demos: list[Demonstration]) -> tuple[str, tuple[np.ndarray, np.ndarray]] | None:
+    """(source, (samples, weights)) of the blend, in the frame case of the newest demonstration."""
+    model = memory.model(relation) if demos else None
+    if not isinstance(model, BlendedModel):
+        return None
+    blend = model.blend(model.case(demos[-1].task))
+    return None if blend is None else (model.prior_link.source, blend)
 
 
 def borrowed_in_units(memory: Memory, relation: str) -> tuple[TransferLink, ModelInUnits | None] | None:

@@ -130,6 +130,22 @@ class CylindricalDistribution:
         resultant = np.array([np.cos(c[:, 1]).sum(), np.sin(c[:, 1]).sum()])
         return cls(len(c), mean, dev.T @ dev, resultant, kappa_max)
 
+    @classmethod
+    def weighted(cls, coords: np.ndarray, weights: np.ndarray, kappa_max: float = KAPPA_MAX) -> CylindricalDistribution:
+        """The weighted MLE of (N, 3) samples (weights > 0 in all), kept as N samples whose mean,
+        covariance and mean resultant are the weighted ones: what a blend of a relation's own
+        samples with borrowed ones believes, to describe it (never stored, never updated)."""
+        c = _as_coords(coords)
+        w = np.asarray(weights, float).reshape(-1)
+        if len(c) == 0 or len(w) != len(c) or not (w >= 0).all() or not w.sum() > 0:
+            raise ValueError("weighted needs samples and as many non-negative weights, not all 0")
+        share = w / w.sum()
+        rh = c[:, [0, 2]]
+        mean = share @ rh
+        dev = rh - mean
+        resultant = len(c) * np.array([share @ np.cos(c[:, 1]), share @ np.sin(c[:, 1])])
+        return cls(len(c), mean, len(c) * ((share[:, None] * dev).T @ dev), resultant, kappa_max)
+
     def update(self, x: np.ndarray) -> CylindricalDistribution:
         """The MLE after one more sample x = (r, phi, h), from the statistics alone (Welford 1962)."""
         s = np.asarray(x, float).reshape(-1)

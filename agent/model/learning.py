@@ -223,13 +223,17 @@ class LearnedModel:
         """
         if self.config.prior is None:
             return None
-        if self.config.frame.kind == "paper":
-            case = "stacked"
-        else:
-            case = frame_case(self.spec, self.config.frame, len(task.references))
+        case = self.case(task)
         if case not in self._predictive:
             self._predictive[case] = self.one_sided(self.fitted(case))
         return self._predictive[case]
+
+    def case(self, task: Task) -> str:
+        """The frame case of this relation for a task's references (agent.model.frame.frame_case);
+        the paper's frame has box units for every relation, so it is always "stacked"."""
+        if self.config.frame.kind == "paper":
+            return "stacked"
+        return frame_case(self.spec, self.config.frame, len(task.references))
 
     def fitted(self, case: str) -> Predictive:
         """The predictive of the believed samples for a frame case, before the one-sided reading."""
@@ -269,9 +273,7 @@ class LearnedModel:
         more) contradict each other and none can be outvoted, so the robot should ask, not place."""
         if self.config.prior is None:
             return True
-        case = "stacked" if self.config.frame.kind == "paper" else frame_case(self.spec, self.config.frame,
-                                                                               len(task.references))
-        agreement = self.consensus(case)
+        agreement = self.consensus(self.case(task))
         return agreement is None or agreement.agreed
 
     def propose(self, task: Task, n: int, rng: np.random.Generator, spread: float = 1.0) -> np.ndarray:

@@ -149,7 +149,16 @@ class BlendedModel(LearnedModel):
         """The link the prior was borrowed by (not `transfer`: the relation has been shown, its plans are its own)."""
 
     def fitted(self, case: str) -> Predictive:
-        own = super().fitted(case)
+        blend = self.blend(case)
+        if blend is None:
+            return super().fitted(case)
+        assert self.config.prior is not None
+        return weighted_predictive(*blend, self.config.prior, case, self.config.kappa_max)
+
+    def blend(self, case: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """(samples, weights) the predictive of this frame case is fitted to: the own samples as
+        believed, then the borrowed ones sharing the prior's weight; None where an own sample
+        contradicts the borrowed model, which is then dropped (the own samples alone)."""
         prior = self.config.prior
         assert prior is not None and self.samples is not None
         agreement = self.consensus(case)
@@ -157,10 +166,9 @@ class BlendedModel(LearnedModel):
         borrowed = weighted_predictive(self.borrowed, np.ones(len(self.borrowed)), prior, case, self.config.kappa_max)
         if contradicts(borrowed, self.samples[believed > 0], self.config.robust or RobustConfig(),
                        self.directional(case)).any():
-            return own
+            return None
         share = np.full(len(self.borrowed), prior.weight / len(self.borrowed))
-        return weighted_predictive(np.vstack([self.samples, self.borrowed]), np.concatenate([believed, share]),
-                                   prior, case, self.config.kappa_max)
+        return np.vstack([self.samples, self.borrowed]), np.concatenate([believed, share])
 
     def __repr__(self) -> str:
         return f"BlendedModel({self.spec.id}, prior from {self.prior_link.source}, {self.distribution!r})"

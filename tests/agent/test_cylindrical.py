@@ -196,3 +196,17 @@ def test_summary_speaks_in_means_and_standard_deviations():
 def test_repeated_identical_samples_keep_zero_covariance(n):
     d = incremental(np.array([[0.3, -3.1, 0.2]] * n))
     assert d.cov.tolist() == [[0.0, 0.0], [0.0, 0.0]] and d.kappa == KAPPA_MAX
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(streams(min_size=1))
+def test_equal_weights_describe_exactly_what_the_batch_fit_does(stream):
+    batch, weighted = CylindricalDistribution.fit(stream), CylindricalDistribution.weighted(stream, np.full(len(stream), 0.3))
+    assert np.allclose(weighted.mean, batch.mean) and np.allclose(weighted.cov, batch.cov, atol=1e-12)
+    assert weighted.kappa == pytest.approx(batch.kappa, rel=1e-9)
+
+
+def test_a_weight_pulls_the_weighted_mean_towards_its_sample():
+    x = np.array([[0.1, 0.0, 0.0], [0.3, 0.5, 0.0]])
+    d = CylindricalDistribution.weighted(x, np.array([3.0, 1.0]))
+    assert d.mean[0] == pytest.approx(0.15) and 0.0 < d.mu_phi < 0.25
