@@ -801,10 +801,11 @@ class DialogueManager:
         else:
             self._say("nothing_to_cancel")
 
-    def _cancel_task(self) -> None:
-        """"Cancel": the robot stops waiting for (or asking about) the pending task, and learns nothing of it."""
+    def _cancel_task(self, key: str = "cancelled") -> None:
+        """"Cancel": the robot stops waiting for (or asking about) the pending task, and learns nothing
+        of it; `key` says so ("like_this_cancelled": the target it placed and asked about stays)."""
         assert self.pending is not None
-        self._say("cancelled", **self._task_fields(self.pending.command))
+        self._say(key, **self._task_fields(self.pending.command))
         self._drop_pending()
         self._turn.after = State.IDLE
         if self.queue:  # the next task starts once this answer is given (resume -> command)
@@ -1180,7 +1181,8 @@ class DialogueManager:
 
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
                             resume=State.DONE, stays_open=_answered_around,
-                            again=lambda: self._say("like_this_again", **fields), cancel=self._cancel_task, shown=shown)
+                            again=lambda: self._say("like_this_again", **fields),
+                            cancel=lambda: self._cancel_task("like_this_cancelled"), shown=shown)
         self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted
