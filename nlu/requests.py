@@ -69,6 +69,13 @@ class RequestGrammar:
                 return RequestMatch(request)
         return None
 
+    def frames(self, request: str, text: str) -> bool:
+        """Does a pattern of `request` match the whole of `text` (a frame of nlu.kinds.FRAMED, which
+        finds its words anywhere itself; a part of the utterance would find them where they are not)?"""
+        norm = normalise(text)
+        return any(p.fullmatch(said) for said in dict.fromkeys((norm, self._strip_polite(norm)))
+                   for r, p in self.patterns if r == request)
+
     def arguments(self, request: str, text: str) -> RequestMatch | None:
         """The arguments of `request`, which the kind classifier heard in `text`, read by that
         request's patterns: on the whole utterance, else on its end (extra clauses said before it:

@@ -48,9 +48,19 @@ carried out, if the classifier is this sure the utterance is a request or no ins
 than a question."""
 WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
                                "put_back", "goodbye"})
-_PLACEMENT_QUESTIONS = frozenset({"holds", "where_would"})
-"""Requests about a placement ("is the cup left of the plate?", "where would you put the cup left of the
-plate?"): their statement is grounded as a command is, into target, relation and references."""
+_KEPT_WHEN_ASKED = frozenset({"unknown_object", "unknown_relation", "target_is_reference", "missing_reference", "missing_target"})
+"""NLU errors of a command read inside "where would you put ...?" that are said as they are ("I don't
+know an object called 'kettle'"); any other failure is said as the question not understood."""
+
+
+def _asked_where(kind: str, outcome: Outcome, text: str, scene: SceneNames, lexicon: Lexicon) -> Outcome:
+    """The request a frame asks about the command its words make: one placement, never to be carried
+    out; several tasks, or none, are not understood (nothing is moved either way)."""
+    if isinstance(outcome, GroundedCommand) and not outcome.then:
+        return Request(kind, relation=outcome.relation, target=outcome.target, references=outcome.references)
+    if isinstance(outcome, NluError) and outcome.error in _KEPT_WHEN_ASKED:
+        return outcome
+    return NluError("not_understood", lexicon.say("would_not_understood", text=text, example=example_command(scene)))
 
 
 def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
@@ -178,13 +188,29 @@ class SpacyUnderstander:
         text = plain(text)  # the entry point (screened) has bounded its length
         # The kind of the whole utterance first: "Yeah." is a request, "brilliant, thank you so much" too.
         scores = self._kinds(text) if self._kinds is not None else {}
-        # A frame ("where would you put ...?") decides first: the classifier hears the command, or where_is, inside it.
-        request = self._framed_request(text, scene, lexicon, context_target) \
-            or self._heard_request(text, scores, scene, lexicon, context_target)
-        if request is not None:
+        # "Where would you put ...?" (a frame of nlu.kinds.FRAMED): the classifier hears the command, or
+        # where_is, inside it; any other request it hears stands ("how do you do?" is a greeting).
+        framed = next((kind for kind in FRAMED if self._requests.frames(kind, text)), None)
+        request = self._heard_request(text, scores, scene, lexicon, context_target)
+        if request is not None and not (framed and isinstance(request, Request) and request.request == "where_is"):
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
+        outcome = self._command_reading(text, scores, scene, lexicon, context_target)
+        if framed is not None:
+            return _asked_where(framed, outcome, text, scene, lexicon)
+        heard = max(scores, key=lambda k: scores[k]) if scores else COMMAND
+        if isinstance(outcome, GroundedCommand) and heard not in (COMMAND, CUE) and scores[heard] >= SURE:
+            # The words make a command, but the classifier is sure the utterance is something else
+            # ("would you agree the fork is left of the knife?" whose question was not read): ask, do not act.
+            return NluError("not_understood", lexicon.say("not_understood_kind", text=text,
+                                                          example=example_command(scene)))
+        return outcome
+
+    def _command_reading(self, text: str, scores: dict[str, float], scene: SceneNames, lexicon: Lexicon,
+                         context_target: str | None) -> Outcome:
+        """The utterance read as instructions: its clauses and tasks, each grounded (nlu.tasks)."""
+        assert self._clauses is not None and self._cues is not None
         if scores and max(scores, key=lambda k: scores[k]) == COMMAND and scores[COMMAND] >= SURE:
             text = without_question_frame(text, self._frames)  # "why don't you put ...": an order, not a negation
         text = _HYPHEN.sub(" ", text)  # "right-hand" is said and matched as "right hand"
@@ -211,12 +237,6 @@ class SpacyUnderstander:
             error.error, lexicon.say("in_task", ordinal=ordinal, text=part, message=error.message)))
         if isinstance(outcome, Cue):  # "no, put it here": the correction may stand before the split
             outcome = self._cues.spot(text) or outcome
-        heard = max(scores, key=lambda k: scores[k]) if scores else COMMAND
-        if isinstance(outcome, GroundedCommand) and heard not in (COMMAND, CUE) and scores[heard] >= SURE:
-            # The words make a command, but the classifier is sure the utterance is something else
-            # ("would you agree the fork is left of the knife?" whose question was not read): ask, do not act.
-            return NluError("not_understood", lexicon.say("not_understood_kind", text=text,
-                                                          example=example_command(scene)))
         return outcome
 
     def _request_code(self, text: str) -> str | None:
@@ -245,26 +265,9 @@ class SpacyUnderstander:
         said = self._requests.arguments(kind, text)
         if said is not None:
             request = self._request(said, scene, lexicon, context_target)
-            if request is not None or kind not in _PLACEMENT_QUESTIONS:
+            if request is not None or kind != "holds":
                 return request
         return self._request_from_roles(kind, text, scene, lexicon, context_target)
-
-    def _framed_request(self, text: str, scene: SceneNames, lexicon: Lexicon,
-                        context_target: str | None) -> Outcome | None:
-        """A request of nlu.kinds.FRAMED whose frame is around `text` ("where would you put ...?"), with
-        its arguments; None without the frame. Once the frame is there the words are never a command: a
-        statement that grounds to no one placement is not understood, and nothing is moved."""
-        assert self._requests is not None
-        for kind in FRAMED:
-            said = self._requests.arguments(kind, text)
-            if said is None:
-                continue
-            outcome = self._request(said, scene, lexicon, context_target)
-            if outcome is None:
-                return NluError("not_understood", lexicon.say("would_not_understood", text=text,
-                                                              example=example_command(scene)))
-            return outcome
-        return None
 
     def _request_from_roles(self, kind: str, text: str, scene: SceneNames, lexicon: Lexicon,
                             context_target: str | None) -> Outcome | None:
@@ -278,10 +281,10 @@ class SpacyUnderstander:
             if relation is not None:
                 return Request(kind, relation=relation)
             return Request("forget") if kind == "forget" and not relations else None
-        if kind in _PLACEMENT_QUESTIONS:
+        if kind == "holds":
             outcome = ground(parsed, scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
-                return Request(kind, relation=outcome.relation, target=outcome.target,
+                return Request("holds", relation=outcome.relation, target=outcome.target,
                                references=outcome.references)
             return None
         if kind == "where_is":
@@ -321,10 +324,10 @@ class SpacyUnderstander:
                 known = ", ".join(s.phrase for s in lexicon.specs.values())
                 return NluError("unknown_relation", lexicon.say("unknown_relation", phrase=said.phrase, relations=known))
             return Request(said.request, relation=relation, count=said.number if said.request == "forget" else None)
-        if said.request in _PLACEMENT_QUESTIONS:
+        if said.request == "holds":
             outcome = ground(self._parsed(said.statement or ""), scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
-                return Request(said.request, relation=outcome.relation, target=outcome.target,
+                return Request("holds", relation=outcome.relation, target=outcome.target,
                                references=outcome.references)
             return None if outcome.error in ("not_understood", "empty_input") else outcome
         if said.request == "where_is":

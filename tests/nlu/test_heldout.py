@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from agent.core.paths import ROOT
 from nlu.heldout import evaluate, read_labelled
 
@@ -70,3 +72,25 @@ def test_the_set_held_out_from_issue_30s_fixes_stays_where_its_one_run_put_it(un
     # Written by a third author and run once, after the fixes (docs/nlu.md); a floor, not a target.
     report = evaluate(understander, read_labelled(HELD_OUT_V3B))
     assert report.accuracy() >= HELD_OUT_V3B_FLOOR
+
+
+WOULD = (ROOT / "tests" / "data" / "nlu_heldout_would.jsonl", ROOT / "tests" / "data" / "nlu_heldout_would2.jsonl")
+""""Where would you put ...?" and its near misses, two sets written blind by helper sessions (60 and 50
+lines; first runs 75.0 % with 12 misreads and, after the first set's fixes, 88.0 % with 5, every misread
+a where-question read as a command; both used for the fixes since, docs/nlu.md)."""
+WOULD_HELD_OUT = ROOT / "tests" / "data" / "nlu_heldout_would3.jsonl"
+WOULD_HELD_OUT_FLOOR = 0.925
+"""A third (40 lines), written blind after those fixes and run once: 37/40 = 92.5 %, no misreads."""
+
+
+@pytest.mark.parametrize("path", WOULD, ids=[p.stem for p in WOULD])
+def test_where_would_questions_are_never_acted_on_and_commands_near_them_still_are(understander, path):
+    report = evaluate(understander, read_labelled(path))
+    assert report.misreads == [], report.misreads
+    assert report.class_accuracy("would") >= 0.95 and report.class_accuracy("command") >= 0.9
+
+
+def test_the_where_would_set_held_out_from_the_fixes_stays_where_its_one_run_put_it(understander):
+    report = evaluate(understander, read_labelled(WOULD_HELD_OUT))
+    assert report.misreads == [], report.misreads
+    assert report.accuracy() >= WOULD_HELD_OUT_FLOOR

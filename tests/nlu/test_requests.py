@@ -172,6 +172,19 @@ def test_where_would_you_put_is_never_a_command_even_when_it_names_no_one_placem
     assert isinstance(out, NluError), out
 
 
+@pytest.mark.parametrize("text,relation", [("where'd you put the mug if I wanted it behind the bowl?", "behind"),
+                                           ("so, where wuold you put the cup beside the plate?", "close_to"),
+                                           ("how would you arrange the cup on the other side of the bowl?", "other_side"),
+                                           ("what would you do if I told you to put the cup left of the plate?", "left_of")])
+def test_a_where_would_frame_anywhere_asks_about_the_command_the_rest_makes(understander, text, relation):
+    out = understander.understand(text, list(SCENE) + ["mug"])
+    assert isinstance(out, Request) and out.request == "where_would" and out.relation == relation, out
+
+
+def test_how_do_you_do_is_still_a_greeting(understander):
+    assert understander.understand("how do you do?", list(SCENE)) == Request("greeting")
+
+
 def test_where_you_would_put_it_is_asked_not_where_it_is(understander):
     assert understander.understand("Could you show me where you would put the cup right of the plate?", list(SCENE)) == \
         Request("where_would", relation="right_of", target="cup", references=("plate",))
