@@ -1175,6 +1175,11 @@ class DialogueManager:
             self._say("like_this_show_me_moved" if self._moved_since_placed(self.world.observe()) else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
+        def cancel() -> None:  # the target stays as it is: where the robot put it, unless the person has moved it since
+            assert self.pending is not None
+            moved = self.pending.command.target in self._moved_since_placed(self.world.observe())
+            self._cancel_task("like_this_cancelled_moved" if moved else "like_this_cancelled")
+
         def shown() -> None:  # (cue optional) moved and put down instead of an answer: no, and here
             assert self.pending is not None
             self.pending.guess_declined = True
@@ -1182,7 +1187,7 @@ class DialogueManager:
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
                             resume=State.DONE, stays_open=_answered_around,
                             again=lambda: self._say("like_this_again", **fields),
-                            cancel=lambda: self._cancel_task("like_this_cancelled"), shown=shown)
+                            cancel=cancel, shown=shown)
         self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted
