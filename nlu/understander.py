@@ -48,6 +48,9 @@ carried out, if the classifier is this sure the utterance is a request or no ins
 than a question."""
 WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
                                "put_back", "goodbye"})
+_CONTRACTED_WOULD = re.compile(r"\b(you|where)'d\b", re.IGNORECASE)
+""""you'd", "where'd": "would" in "tell me where you'd put ...", but also "did" ("where'd you put the
+cup?" asks where it is), so read as "would" only where the frame then grounds one placement."""
 _PLACEMENT_QUESTIONS = frozenset({"holds", "where_would"})
 """Requests about a placement ("is the cup left of the plate?", "where would you put the cup left of the
 plate?"): their statement is grounded as a command is, into target, relation and references."""
@@ -255,8 +258,14 @@ class SpacyUnderstander:
         its arguments; None without the frame. Once the frame is there the words are never a command: a
         statement that grounds to no one placement is not understood, and nothing is moved."""
         assert self._requests is not None
+        expanded = _CONTRACTED_WOULD.sub(r"\1 would", text)
         for kind in FRAMED:
             said = self._requests.arguments(kind, text)
+            if said is None and expanded != text:  # "where'd you put the cup left of the plate?"
+                said = self._requests.arguments(kind, expanded)
+                if said is not None:
+                    outcome = self._request(said, scene, lexicon, context_target)
+                    return outcome if isinstance(outcome, Request) else None  # else maybe "did": the classifier's
             if said is None:
                 continue
             outcome = self._request(said, scene, lexicon, context_target)

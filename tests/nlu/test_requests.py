@@ -186,3 +186,15 @@ def test_where_would_is_read_by_its_frame_not_by_the_kind_classifier():
     from nlu.kinds import FRAMED, KINDS
 
     assert "where_would" in FRAMED and "where_would" not in KINDS
+
+
+@pytest.mark.parametrize("text", ["tell me where you'd put the cup right of the plate",
+                                  "where'd you put the cup right of the plate?"])
+def test_where_you_would_put_said_with_a_contraction_is_asked_not_a_command(understander, text):
+    assert understander.understand(text, list(SCENE)) == \
+        Request("where_would", relation="right_of", target="cup", references=("plate",))
+
+
+def test_where_did_you_put_it_contracted_still_asks_where_it_is(understander):
+    out = understander.understand("where'd you put the cup?", list(SCENE))
+    assert isinstance(out, Request) and out.request == "where_is" and out.target == "cup"
