@@ -56,6 +56,11 @@ _PLACEMENT_QUESTIONS = frozenset({"holds", "where_would"})
 plate?"): their statement is grounded as a command is, into target, relation and references."""
 
 
+def _asked_degree(request: str, command: GroundedCommand) -> str | None:
+    """The command's degree ("a bit closer") where the request plans it (where_would); None for holds."""
+    return command.degree if request == "where_would" else None
+
+
 def screened(text: object, objects: Sequence[object]) -> tuple[str, list[str]] | tuple[str, dict[str, int]]:
     """The text entry point's guard: (text, names) the pipeline can take, or (error code, fields).
 
@@ -291,7 +296,7 @@ class SpacyUnderstander:
             outcome = ground(parsed, scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
                 return Request(kind, relation=outcome.relation, target=outcome.target,
-                               references=outcome.references)
+                               references=outcome.references, degree=_asked_degree(kind, outcome))
             return None
         if kind == "where_is":
             named = objects_named(parsed, scene)[0]
@@ -334,7 +339,7 @@ class SpacyUnderstander:
             outcome = ground(self._parsed(said.statement or ""), scene, lexicon, context_target)
             if isinstance(outcome, GroundedCommand):
                 return Request(said.request, relation=outcome.relation, target=outcome.target,
-                               references=outcome.references)
+                               references=outcome.references, degree=_asked_degree(said.request, outcome))
             return None if outcome.error in ("not_understood", "empty_input") else outcome
         if said.request == "where_is":
             found = ground_object(said.object or "", scene, lexicon, context_target)

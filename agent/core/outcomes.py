@@ -85,6 +85,9 @@ class Request:
     phrase: str | None = None
     reference_count: int | None = None
     count: int | None = None
+    degree: str | None = None
+    """where_would: "small" as a command's ("where would you put the cup a bit closer to the plate?"),
+    so the place said is the one that command would take."""
     kind = "request"
 
 
@@ -103,7 +106,7 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
             return command
         case Cue(correction=c):
             return head | {"kind": "cue", "correction": c}
-        case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n, count=k):
+        case Request(request=q, relation=r, target=t, references=refs, phrase=ph, reference_count=n, count=k, degree=d):
             out: dict[str, object] = head | {"kind": "request", "request": q}
             if r is not None:
                 out["relation"] = r
@@ -117,6 +120,8 @@ def outcome_to_dict(outcome: Outcome, id: str | None = None) -> dict[str, object
                 out["reference_count"] = n
             if k is not None:
                 out["count"] = k
+            if d is not None:
+                out["degree"] = d
             return out
         case NluError(error=e, message=m):
             return head | {"kind": "error", "error": e, "message": m}

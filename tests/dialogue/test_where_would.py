@@ -81,3 +81,25 @@ def test_asking_changes_nothing_the_robot_does_after(tmp_path: Path, understande
         finally:
             driver.close()
     assert np.array_equal(placed[0], placed[1])
+
+
+def test_a_little_closer_is_answered_where_a_little_closer_would_put_it(tmp_path: Path, understander) -> None:
+    """A small-degree word changes the place (the accepted one that moves the target least): the
+    answer plans with it, as the command does."""
+    options = SessionOptions(scene=str(resolve_scene("scene.json", SCRIPTS)), memory=str(tmp_path / "m.sqlite"),
+                             seed=3, no_record=True, learner="default",
+                             candidates=default_candidates(learner_config("default")))
+    driver = SessionDriver(options, understander=understander)
+    try:
+        driver.say("put the cup closer to the plate")
+        world_action(driver.session, "/move cup -0.12 -0.05")
+        driver.say("put it here")
+        world_action(driver.session, "/move cup -0.30 -0.12")
+        replies = driver.say("where would you put the cup a little closer to the plate?")
+        said = [m for m in map(re.compile(r"^I would put the cup (\d+) cm .* the plate\.$").match, replies) if m]
+        assert said, replies
+        assert driver.say("put the cup a little closer to the plate")[-1] == "Done."
+        cup, plate = driver.position("cup"), driver.position("plate")
+        assert abs(100 * math.hypot(*(cup - plate)[:2]) - int(said[0].group(1))) <= 1.0
+    finally:
+        driver.close()

@@ -198,3 +198,8 @@ def test_where_you_would_put_said_with_a_contraction_is_asked_not_a_command(unde
 def test_where_did_you_put_it_contracted_still_asks_where_it_is(understander):
     out = understander.understand("where'd you put the cup?", list(SCENE))
     assert isinstance(out, Request) and out.request == "where_is" and out.target == "cup"
+
+
+def test_where_would_keeps_the_small_degree_the_command_inside_it_has(understander):
+    assert understander.understand("where would you put the cup a little farther from the plate?", list(SCENE)) == \
+        Request("where_would", relation="farther", target="cup", references=("plate",), degree="small")
