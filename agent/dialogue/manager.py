@@ -929,7 +929,7 @@ class DialogueManager:
             self.recorder.log_plan(plan_view(task, plan, model, hypothetical=True))
         fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
         if plan.status == "no_model" or model is None:
-            self._say("would_unknown", **fields)
+            self._say("would_unknown_waiting" if self._waiting_for(task) else "would_unknown", **fields)
         elif plan.ok and plan.position is not None:
             self._say_borrowed(plan)
             key, place = would_stand(now, request.target, plan.position, request.references)
@@ -947,6 +947,12 @@ class DialogueManager:
         else:
             key, why = why_infeasible(task, plan.candidates, plan.reasons)
             self._say("would_insufficient", why=render(key, **why))
+
+    def _waiting_for(self, task: Task) -> bool:
+        """The robot waits to be shown this very task (asked about it then, it says so, not "say: put ...")."""
+        c = self.pending.command if self.pending is not None else None
+        return c is not None and self._turn.after is State.WAIT_FOR_CUE and \
+            (c.target, c.relation, tuple(c.references)) == (task.target, task.relation, tuple(task.references))
 
     def _answer_put_back(self, request: Request) -> None:
         """"Put it back": the robot's own last placement is undone in the world, through the same port
