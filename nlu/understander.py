@@ -274,11 +274,17 @@ class SpacyUnderstander:
             if said is None:
                 continue
             outcome = self._request(said, scene, lexicon, context_target)
-            if outcome is None:
+            if outcome is None or (isinstance(outcome, NluError) and self._several_tasks(said.statement, lexicon)):
+                # no one placement, or several ("... left of the plate, then the spoon behind the bowl?")
                 return NluError("not_understood", lexicon.say("would_not_understood", text=text,
                                                               example=example_command(scene)))
             return outcome
         return None
+
+    def _several_tasks(self, statement: str | None, lexicon: Lexicon) -> bool:
+        """The statement says more than one task, as nlu.tasks splits a command."""
+        assert self._tasks is not None
+        return len(self._tasks.pieces([(statement or "", False)], _Reader(self, lexicon))) > 1
 
     def _request_from_roles(self, kind: str, text: str, scene: SceneNames, lexicon: Lexicon,
                             context_target: str | None) -> Outcome | None:

@@ -203,3 +203,11 @@ def test_where_did_you_put_it_contracted_still_asks_where_it_is(understander):
 def test_where_would_keeps_the_small_degree_the_command_inside_it_has(understander):
     assert understander.understand("where would you put the cup a little farther from the plate?", list(SCENE)) == \
         Request("where_would", relation="farther", target="cup", references=("plate",), degree="small")
+
+
+@pytest.mark.parametrize("text", ["where would you put the cup left of the plate, then the spoon behind the bowl?",
+                                  "where would you put the cup left of the plate and the spoon right of it?"])
+def test_where_would_about_two_tasks_says_it_answers_for_one_thing_not_which_relation(understander, text):
+    out = understander.understand(text, list(SCENE))
+    assert isinstance(out, NluError) and out.error == "not_understood"
+    assert "where I would put one thing" in out.message and "Should I put" not in out.message
