@@ -922,6 +922,7 @@ class DialogueManager:
             self._say("where_unknown", target=request.target if request.target not in now else
                       next(r for r in request.references if r not in now))
             return
+        self.last_target = request.target  # "put it there" next is about the object just asked about
         task = Task(now, spec.id, request.target, tuple(request.references), request.degree)
         model = self.memory.model(spec.id)
         plan = self.planner(task, model, self.world, self.config.candidates, copy.deepcopy(self.rng))
