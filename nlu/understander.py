@@ -11,7 +11,7 @@ import logging
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence, cast
 
 from agent.core.outcomes import REQUESTS, Cue, GroundedCommand, NluError, Outcome, Request
 from agent.core.paths import templates_dir
@@ -48,6 +48,9 @@ carried out, if the classifier is this sure the utterance is a request or no ins
 than a question."""
 WITHOUT_ARGUMENTS = frozenset({"greeting", "thanks", "help", "cancel", "yes", "no", "what_known", "undo",
                                "put_back", "goodbye"})
+_ASKS_YOU = re.compile(r"\b(would|wud|wuld|wuold|woudl|wold|should|could|might|will)\s+(you|u|ya|yo)\b", re.IGNORECASE)
+"""A frame that asks what the robot would do ("where would you put the cup?"), not where something is:
+without a placement it is not understood, never answered with where the object is now."""
 _KEPT_WHEN_ASKED = frozenset({"unknown_object", "unknown_relation", "target_is_reference", "missing_reference", "missing_target"})
 """NLU errors of a command read inside "where would you put ...?" that are said as they are ("I don't
 know an object called 'kettle'"); any other failure is said as the question not understood."""
@@ -57,7 +60,8 @@ def _asked_where(kind: str, outcome: Outcome, text: str, scene: SceneNames, lexi
     """The request a frame asks about the command its words make: one placement, never to be carried
     out; several tasks, or none, are not understood (nothing is moved either way)."""
     if isinstance(outcome, GroundedCommand) and not outcome.then:
-        return Request(kind, relation=outcome.relation, target=outcome.target, references=outcome.references)
+        return Request(kind, relation=outcome.relation, target=outcome.target, references=outcome.references,
+                       degree=outcome.degree)
     if isinstance(outcome, NluError) and outcome.error in _KEPT_WHEN_ASKED:
         return outcome
     return NluError("not_understood", lexicon.say("would_not_understood", text=text, example=example_command(scene)))
@@ -192,12 +196,15 @@ class SpacyUnderstander:
         # where_is, inside it; any other request it hears stands ("how do you do?" is a greeting).
         framed = next((kind for kind in FRAMED if self._requests.frames(kind, text)), None)
         request = self._heard_request(text, scores, scene, lexicon, context_target)
-        if request is not None and not (framed and isinstance(request, Request) and request.request == "where_is"):
+        where_is = framed is not None and isinstance(request, Request) and request.request == "where_is"
+        if request is not None and not where_is:
             return request
         if all(w in lexicon.fillers for w in words_of(text)):
             return NluError("empty_input", lexicon.say("empty_input", example=example_command(scene)))
         outcome = self._command_reading(text, scores, scene, lexicon, context_target)
         if framed is not None:
+            if where_is and not isinstance(outcome, GroundedCommand) and not _ASKS_YOU.search(text):
+                return cast(Request, request)  # "where'd (did) you put the cup?", "where would I find the salt?"
             return _asked_where(framed, outcome, text, scene, lexicon)
         heard = max(scores, key=lambda k: scores[k]) if scores else COMMAND
         if isinstance(outcome, GroundedCommand) and heard not in (COMMAND, CUE) and scores[heard] >= SURE:

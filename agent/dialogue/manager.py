@@ -922,14 +922,15 @@ class DialogueManager:
             self._say("where_unknown", target=request.target if request.target not in now else
                       next(r for r in request.references if r not in now))
             return
-        task = Task(now, spec.id, request.target, tuple(request.references))
+        self.last_target = request.target  # "put it there" next is about the object just asked about
+        task = Task(now, spec.id, request.target, tuple(request.references), request.degree)
         model = self.memory.model(spec.id)
         plan = self.planner(task, model, self.world, self.config.candidates, copy.deepcopy(self.rng))
         if not isinstance(self.recorder, NullRecorder):
             self.recorder.log_plan(plan_view(task, plan, model, hypothetical=True))
         fields = {"target": request.target, "phrase": spoken_phrase(spec), "references": objects_phrase(request.references)}
         if plan.status == "no_model" or model is None:
-            self._say("would_unknown", **fields)
+            self._say("would_unknown_waiting" if self._waiting_for(task) else "would_unknown", **fields)
         elif plan.ok and plan.position is not None:
             self._say_borrowed(plan)
             key, place = would_stand(now, request.target, plan.position, request.references)
@@ -947,6 +948,12 @@ class DialogueManager:
         else:
             key, why = why_infeasible(task, plan.candidates, plan.reasons)
             self._say("would_insufficient", why=render(key, **why))
+
+    def _waiting_for(self, task: Task) -> bool:
+        """The robot waits to be shown this very task (asked about it then, it says so, not "say: put ...")."""
+        c = self.pending.command if self.pending is not None else None
+        return c is not None and self._turn.after is State.WAIT_FOR_CUE and \
+            (c.target, c.relation, tuple(c.references)) == (task.target, task.relation, tuple(task.references))
 
     def _answer_put_back(self, request: Request) -> None:
         """"Put it back": the robot's own last placement is undone in the world, through the same port
@@ -1175,6 +1182,11 @@ class DialogueManager:
             self._say("like_this_show_me_moved" if self._moved_since_placed(self.world.observe()) else "like_this_show_me", **fields)
             self._turn.after = State.WAIT_FOR_CUE
 
+        def cancel() -> None:  # the target stays as it is: where the robot put it, unless the person has moved it since
+            assert self.pending is not None
+            moved = self.pending.command.target in self._moved_since_placed(self.world.observe())
+            self._cancel_task("like_this_cancelled_moved" if moved else "like_this_cancelled")
+
         def shown() -> None:  # (cue optional) moved and put down instead of an answer: no, and here
             assert self.pending is not None
             self.pending.guess_declined = True
@@ -1182,7 +1194,7 @@ class DialogueManager:
         question = Question(on_yes=accept, on_no=show_me, dropped=lambda: self._say("like_this_dropped", **fields),
                             resume=State.DONE, stays_open=_answered_around,
                             again=lambda: self._say("like_this_again", **fields),
-                            cancel=lambda: self._cancel_task("like_this_cancelled"), shown=shown)
+                            cancel=cancel, shown=shown)
         self.question = question
         self._turn.after = State.CONFIRM
         if why is None:  # a borrowed model: the robot said so before it acted

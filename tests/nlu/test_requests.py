@@ -199,3 +199,28 @@ def test_where_would_is_read_by_its_frame_not_by_the_kind_classifier():
     from nlu.kinds import FRAMED, KINDS
 
     assert "where_would" in FRAMED and "where_would" not in KINDS
+
+
+@pytest.mark.parametrize("text", ["tell me where you'd put the cup right of the plate",
+                                  "where'd you put the cup right of the plate?"])
+def test_where_you_would_put_said_with_a_contraction_is_asked_not_a_command(understander, text):
+    assert understander.understand(text, list(SCENE)) == \
+        Request("where_would", relation="right_of", target="cup", references=("plate",))
+
+
+def test_where_did_you_put_it_contracted_still_asks_where_it_is(understander):
+    out = understander.understand("where'd you put the cup?", list(SCENE))
+    assert isinstance(out, Request) and out.request == "where_is" and out.target == "cup"
+
+
+def test_where_would_keeps_the_small_degree_the_command_inside_it_has(understander):
+    assert understander.understand("where would you put the cup a little farther from the plate?", list(SCENE)) == \
+        Request("where_would", relation="farther", target="cup", references=("plate",), degree="small")
+
+
+@pytest.mark.parametrize("text", ["where would you put the cup left of the plate, then the spoon behind the bowl?",
+                                  "where would you put the cup left of the plate and the spoon right of it?"])
+def test_where_would_about_two_tasks_says_it_answers_for_one_thing_not_which_relation(understander, text):
+    out = understander.understand(text, list(SCENE))
+    assert isinstance(out, NluError) and out.error == "not_understood"
+    assert "where I would put one thing" in out.message and "Should I put" not in out.message
