@@ -132,7 +132,7 @@ class CylindricalDistribution:
 
     @classmethod
     def weighted(cls, coords: np.ndarray, weights: np.ndarray, kappa_max: float = KAPPA_MAX) -> CylindricalDistribution:
-        """The weighted MLE of (N, 3) samples (weights > 0 in all), kept as N samples whose mean,
+        """The weighted MLE of (N, 3) samples (non-negative weights, not all 0), kept as N samples whose mean,
         covariance and mean resultant are the weighted ones: what a blend of a relation's own
         samples with borrowed ones believes, to describe it (never stored, never updated)."""
         c = _as_coords(coords)
