@@ -15,7 +15,7 @@ import numpy as np
 
 from agent.core.ports import PlacementModel
 from agent.core.world import Demonstration, Scene, SceneObject, Task
-from agent.dialogue.replies import render
+from agent.dialogue.replies import objects_phrase, render
 
 MIN_DEMONSTRATIONS = 2
 """A model whose planner has no gate (the paper learner) judges only from this many: one
@@ -27,6 +27,9 @@ SETTLING = 0.01
 tolerance (1 cm, sim.config.SimConfig.place_tolerance) of the planned resting position, and the
 object settles (mm) when let go; judged with this tolerance, a target the robot placed where its
 planner accepted it is still "right of" (benchmarks/bench_holds.py measures how often it would not be)."""
+
+MIDDLE = 0.015
+"""Metres: a place this close to the middle of several references is said to be in their middle."""
 
 _OCTANTS = ("right", "right_behind", "behind", "left_behind", "left", "left_front", "front", "right_front")
 
@@ -76,13 +79,23 @@ def where_is(scene: Scene, name: str) -> tuple[str, dict[str, object]]:
 
 def would_stand(scene: Scene, name: str, position: Sequence[float] | np.ndarray, references: Sequence[str]) -> tuple[str, dict[str, object]]:
     """(reply key, fields) saying where `name` would stand at `position`: on top of what it would rest
-    on, or how far and which way from the nearest of `references` (of the other objects, with none)."""
+    on; with two or more references ("between", "among"), how far and which way from their middle;
+    else how far and which way from the nearest of `references` (of the other objects, with none)."""
     x, y, z = (float(v) for v in position)
     moved = scene.with_pose(name, (x, y, z))
     other = support(moved, name)
     if other is not None:
         return "would_on_top", {"target": name, "other": other}
-    near = [moved.get(r) for r in references if r in moved and r != name] or [o for o in moved.objects if o.name != name]
+    refs = [r for r in references if r in moved and r != name]
+    if len(refs) >= 2:
+        cx, cy = (float(v) for v in np.mean([moved.position(r)[:2] for r in refs], axis=0))
+        d = math.hypot(x - cx, y - cy)
+        fields: dict[str, object] = {"target": name, "references": objects_phrase(refs)}
+        if d < MIDDLE:
+            return "would_middle", fields
+        octant = int(round(math.atan2(y - cy, x - cx) / (math.pi / 4))) % 8
+        return "would_off_middle", fields | {"distance": round(100 * d), "direction": _direction(_OCTANTS[octant])}
+    near = [moved.get(r) for r in refs] or [o for o in moved.objects if o.name != name]
     if not near:
         return "would_alone", {"target": name}
     return "would_near", {"target": name} | _from_nearest(x, y, near)

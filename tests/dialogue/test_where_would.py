@@ -34,6 +34,13 @@ def test_the_place_is_said_from_the_nearest_reference_in_centimetres_and_a_direc
     assert (key, fields) == ("would_near", {"target": "cup", "other": "plate", "distance": 22, "direction": "behind"})
 
 
+def test_a_place_between_references_is_said_from_their_middle() -> None:
+    assert would_stand(_scene(), "cup", (0.15, 0.005, 0.05), ("plate", "bowl")) == (
+        "would_middle", {"target": "cup", "references": "the plate and the bowl"})
+    assert would_stand(_scene(), "cup", (0.15, -0.06, 0.05), ("plate", "bowl")) == (
+        "would_off_middle", {"target": "cup", "references": "the plate and the bowl", "distance": 6, "direction": "in front of"})
+
+
 def test_a_place_on_another_object_is_said_as_on_top_of_it() -> None:
     key, fields = would_stand(_scene(), "cup", (0.3, 0.0, 0.11), ("plate",))
     assert (key, fields) == ("would_on_top", {"target": "cup", "other": "bowl"})
