@@ -38,10 +38,10 @@ sre: Any = importlib.import_module("re._parser")
 
 COMMAND, CUE, OTHER = "command", "cue", "other"
 FRAMED: tuple[str, ...] = ("where_would",)
-"""Requests read by their frame around a command, not by the classifier: "where would you put <a
-command's object and relation>?" (nlu.understander, after the classifier has heard no request). The
-classifier hears the command inside; a 19th class was tried and cost three held-out lines, one of
-them a question then acted on (docs/nlu.md, "Where would you put ...?")."""
+"""Requests found by their frame around a command, not by the classifier: "where would you put <a
+command's object and relation>?" (nlu.understander: the frame overrides the where_is or command the
+classifier hears inside it). A 19th class was tried and cost three held-out lines, one of them a
+question then acted on (docs/nlu.md, "Where would you put ...?")."""
 CLASSIFIED: tuple[str, ...] = tuple(r for r in REQUESTS if r not in FRAMED)
 """The requests the kind classifier tells apart."""
 KINDS: tuple[str, ...] = (COMMAND, CUE, OTHER) + CLASSIFIED

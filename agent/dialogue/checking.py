@@ -89,12 +89,10 @@ def would_stand(scene: Scene, name: str, position: Sequence[float] | np.ndarray,
     refs = [r for r in references if r in moved and r != name]
     if len(refs) >= 2:
         cx, cy = (float(v) for v in np.mean([moved.position(r)[:2] for r in refs], axis=0))
-        d = math.hypot(x - cx, y - cy)
         fields: dict[str, object] = {"target": name, "references": objects_phrase(refs)}
-        if d < MIDDLE:
+        if math.hypot(x - cx, y - cy) < MIDDLE:
             return "would_middle", fields
-        octant = int(round(math.atan2(y - cy, x - cx) / (math.pi / 4))) % 8
-        return "would_off_middle", fields | {"distance": round(100 * d), "direction": _direction(_OCTANTS[octant])}
+        return "would_off_middle", fields | _offset(x - cx, y - cy)
     near = [moved.get(r) for r in refs] or [o for o in moved.objects if o.name != name]
     if not near:
         return "would_alone", {"target": name}
@@ -104,9 +102,13 @@ def would_stand(scene: Scene, name: str, position: Sequence[float] | np.ndarray,
 def _from_nearest(x: float, y: float, objects: Sequence[SceneObject]) -> dict[str, object]:
     """The nearest of `objects` to (x, y), the distance in whole centimetres and the direction (its octant)."""
     near = min(objects, key=lambda o: math.hypot(x - o.position[0], y - o.position[1]))
-    dx, dy = x - near.position[0], y - near.position[1]
+    return {"other": near.name} | _offset(x - near.position[0], y - near.position[1])
+
+
+def _offset(dx: float, dy: float) -> dict[str, object]:
+    """An offset on the table as said: the distance in whole centimetres and the direction (its octant)."""
     octant = int(round(math.atan2(dy, dx) / (math.pi / 4))) % 8
-    return {"other": near.name, "distance": round(100 * math.hypot(dx, dy)), "direction": _direction(_OCTANTS[octant])}
+    return {"distance": round(100 * math.hypot(dx, dy)), "direction": _direction(_OCTANTS[octant])}
 
 
 def _direction(octant: str) -> str:

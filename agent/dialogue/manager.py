@@ -33,7 +33,7 @@ from agent.core.ports import (ExecutionResult, NullRecorder, PlacementModel, Pla
 from agent.core.relations import RelationSpec, slug, stacks
 from agent.core.world import Demonstration, Scene, Task, Vec3
 from agent.dialogue.checking import holds, support, where_is, would_stand
-from agent.dialogue.meta import blended_with, borrowed_in_units, describe, learned_in_units, unfit_relation_name
+from agent.dialogue.meta import borrowed_in_units, describe, learned_in_units, unfit_relation_name
 from agent.dialogue.reasons import why_infeasible, why_untypical
 from agent.dialogue.replies import counted, objects_phrase, plural, render, spoken_phrase
 from agent.dialogue.validity import ValidityConfig, demonstration_problem
@@ -849,7 +849,7 @@ class DialogueManager:
         spec, n = learned
         m = learned_in_units(self.memory, spec.id)
         summary = describe(m) if m is not None else ""
-        source = blended_with(self.memory, spec.id)  # a borrowed prior still counts: said, as it is placed by
+        source = m.prior_from if m is not None else None  # a borrowed prior still counts: said, as it is placed by
         self._say("meaning" if source is None else "meaning_blended", phrase=spoken_phrase(spec),
                   demonstrations=self._demonstrations_phrase(n), summary=summary,
                   source=self._spec(source).phrase if source is not None else "")

@@ -10,6 +10,7 @@ that the recording's model panel, `spatial-teach memory show` and the chat's /mo
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -56,8 +57,8 @@ FLAT_KAPPA = 0.5
 
 def learned_in_units(memory: Memory, relation: str) -> ModelInUnits | None:
     """The relation's model in centimetres and degrees, measured where it was last taught; None if not
-    learned. With a borrowed prior still blended in (transfer on, `blended_with`), what the blend
-    believes: the model the robot places by, not its own samples alone."""
+    learned. With a borrowed prior still blended in (transfer on, and no own sample contradicts it),
+    what the blend believes, the model the robot places by, and where it came from (`prior_from`)."""
     spec, entry = memory.relations.get(relation), memory.entry(relation)
     dist = memory.distribution(relation)
     if spec is None or entry is None or dist is None or dist.n == 0:
@@ -66,14 +67,8 @@ def learned_in_units(memory: Memory, relation: str) -> ModelInUnits | None:
     blend = _blend(memory, relation, demos)
     if blend is not None:
         dist = CylindricalDistribution.weighted(*blend[1], kappa_max=dist.kappa_max)
-    return in_units(spec, dist, demos, memory.config, entry.n_demonstrations)
-
-
-def blended_with(memory: Memory, relation: str) -> str | None:
-    """The relation a shown relation's model still blends in as its prior (issue 27), or None: its
-    own samples alone (transfer off, nothing borrowed, or an own sample contradicts it)."""
-    blend = _blend(memory, relation, memory.demonstrations(relation))
-    return None if blend is None else blend[0]
+    m = in_units(spec, dist, demos, memory.config, entry.n_demonstrations)
+    return m if m is None or blend is None else replace(m, prior_from=blend[0])
 
 
 def _blend(memory: Memory, relation: str, demos: list[Demonstration]) -> tuple[str, tuple[np.ndarray, np.ndarray]] | None:

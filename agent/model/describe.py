@@ -56,6 +56,9 @@ class ModelInUnits:
     scaled_radius: float | None
     """The mean radius in units of the references' size (None for a gap in metres): below
     about half of it the target sits among the references, where a direction means little."""
+    prior_from: str | None = None
+    """The relation whose borrowed samples are blended in (issue 27), described with the own ones;
+    None: the relation's own samples alone."""
 
     @property
     def one_sample(self) -> bool:
